@@ -1,0 +1,1 @@
+//! crankcheck-fmi2-export

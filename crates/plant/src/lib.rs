@@ -1,0 +1,1 @@
+//! crankcheck-plant

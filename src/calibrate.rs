@@ -1,0 +1,1 @@
+//! Residual-loss calibration from a coasting log (stage 9).

@@ -1,0 +1,1 @@
+//! The whole compensation chain: one sample, offline runs and the causal (online) form.

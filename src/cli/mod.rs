@@ -1,0 +1,6 @@
+//! The `crankcheck` command line (feature `cli`).
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> i32 {
+    0
+}

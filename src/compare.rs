@@ -1,0 +1,1 @@
+//! Comparison, gating, plateaus and per-plateau statistics (stage 11).

@@ -1,0 +1,1 @@
+//! Signal processing: Butterworth filters, derivatives, spectrum, delay estimation.

@@ -1,0 +1,1 @@
+//! The stages of the compensation chain, one module each.

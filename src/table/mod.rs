@@ -1,0 +1,1 @@
+//! Lookup tables: validated axes, multilinear interpolation, explicit clamping, CSV.

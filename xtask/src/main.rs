@@ -1,0 +1,52 @@
+//! Project automation: `cargo xtask <command>`.
+//!
+//! Each command is one module; `main` only parses the arguments and maps errors to exit codes.
+
+mod demo;
+mod fmus;
+mod generate;
+mod test;
+mod util;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "cargo xtask", about = "crankcheck project automation")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The main job: the end-to-end demo (see README).
+    Demo,
+    /// Every test: cargo tests, FMU packaging, and the Python (fmpy) tests in a venv.
+    Test {
+        /// Skip the Python tests (cargo tests only).
+        #[arg(long)]
+        no_python: bool,
+    },
+    /// Builds every FMU in release mode into target/fmus/<modelIdentifier>.fmu.
+    Fmus,
+    /// Regenerates committed data files from their formulas (demo vehicle tables,
+    /// example log, plant reference results).
+    Gen {
+        #[command(subcommand)]
+        what: generate::What,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo => demo::run(),
+        Command::Test { no_python } => test::run(no_python),
+        Command::Fmus => fmus::run().map(|_| ()),
+        Command::Gen { what } => generate::run(what),
+    };
+    if let Err(error) = result {
+        eprintln!("xtask: error: {error:#}");
+        std::process::exit(1);
+    }
+}
