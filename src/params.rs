@@ -114,10 +114,13 @@ pub struct Inertias {
 
 impl Default for Inertias {
     fn default() -> Self {
-        // Demo vehicle (spec §6): each wheel + tyre 0.78 kg·m² at the wheel; the final
-        // drive (3.075) refers them to the gearbox output: 2·0.78 / 3.075².
+        // Demo vehicle (spec §6). The wheel torque sensors sit on the wheel hubs, so the wheel
+        // and tyre inertias are on the road side of them; what lies between the gearbox output
+        // and the sensors is the final drive and differential with the half-shafts, 0.05 kg·m²
+        // referred to the gearbox output shaft. (The thesis's case, `J_final + J_wheel`, is
+        // this field set to include both wheels: + 2·0.78 / i_fd².)
         Self {
-            output_kgm2: 2.0 * 0.78 / (3.075 * 3.075),
+            output_kgm2: 0.05,
             gearbox_kgm2: 0.035,
             converter_kgm2: 0.12,
             engine_kgm2: 0.18,

@@ -1,0 +1,1 @@
+//! The co-simulation master: SSP system descriptions, stepping, CSV recording.
