@@ -4,15 +4,15 @@
 //! of the demo vehicle (`examples/logs/thesis_3rd_gear.csv`, made by `cargo xtask gen
 //! example-log`), writing `target/demo/` (processed.csv, report, plots).
 
-use crate::util::{cargo, root, run};
+use crate::util::{cargo, root, run as run_command};
 use anyhow::{Context, Result};
 use std::process::Command;
 
-pub fn run_demo() -> Result<()> {
+pub fn run() -> Result<()> {
     let root = root();
     let mut build = cargo();
     build.args(["build", "--release", "--locked", "--bin", "crankcheck"]);
-    run(build)?;
+    run_command(build)?;
     let out = root.join("target").join("demo");
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let mut verify = Command::new(root.join("target").join("release").join("crankcheck"));
@@ -24,11 +24,7 @@ pub fn run_demo() -> Result<()> {
         .arg(root.join("examples").join("vehicle").join("vehicle.toml"))
         .arg("--out")
         .arg(&out);
-    run(verify)?;
+    run_command(verify)?;
     eprintln!("xtask: demo results in {}", out.display());
     Ok(())
-}
-
-pub fn run() -> Result<()> {
-    run_demo()
 }
