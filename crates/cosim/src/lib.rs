@@ -1,1 +1,3 @@
 //! The co-simulation master: SSP system descriptions, stepping, CSV recording.
+
+pub mod cli;
