@@ -1,0 +1,173 @@
+//! Time derivatives of (filtered) speeds: `α = dω/dt` (stage 2).
+//!
+//! * Offline: [`gradient`], with `numpy.gradient(y, t)` semantics (default `edge_order=1`):
+//!   interior points by second-order central differences, also for non-uniform spacing with
+//!   `h₁ = t_i − t_{i−1}`, `h₂ = t_{i+1} − t_i`:
+//!
+//!   ```text
+//!   y'_i = −h₂/(h₁(h₁+h₂))·y_{i−1} + (h₂−h₁)/(h₁h₂)·y_i + h₁/(h₂(h₁+h₂))·y_{i+1}
+//!   ```
+//!
+//!   which for uniform spacing `h` (all differences of `t` exactly equal) is evaluated as
+//!   numpy does, `(y_{i+1} − y_{i−1}) / (2h)`; the end points by first-order one-sided
+//!   differences `(y_1 − y_0)/h_1` and `(y_{n−1} − y_{n−2})/h_{n−1}`.
+//! * Online: [`BackwardDifference`], `α_k = (ω_k − ω_{k−1}) / h_k` with `h_k = t_k − t_{k−1}`
+//!   and `α_0 = 0`.
+//!
+//! Units follow the inputs: rad/s over s gives rad/s².
+
+/// `numpy.gradient(y, t)`: the derivative of the samples `y` taken at the times `t`.
+///
+/// One sample gives `[0.0]` (numpy refuses fewer than two samples; a single sample has no
+/// slope), no samples give an empty vector.
+///
+/// # Panics
+/// If `y` and `t` differ in length (a programming error: the columns of one log).
+pub fn gradient(y: &[f64], t: &[f64]) -> Vec<f64> {
+    assert_eq!(
+        y.len(),
+        t.len(),
+        "gradient: {} values but {} time stamps",
+        y.len(),
+        t.len()
+    );
+    let n = y.len();
+    match n {
+        0 => return Vec::new(),
+        1 => return vec![0.0],
+        _ => {}
+    }
+    let dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let uniform = dt.iter().all(|&d| d == dt[0]);
+    let mut out = vec![0.0; n];
+    if uniform {
+        let h = dt[0];
+        for i in 1..n - 1 {
+            out[i] = (y[i + 1] - y[i - 1]) / (2.0 * h);
+        }
+        out[0] = (y[1] - y[0]) / h;
+        out[n - 1] = (y[n - 1] - y[n - 2]) / h;
+    } else {
+        for i in 1..n - 1 {
+            let dx1 = dt[i - 1];
+            let dx2 = dt[i];
+            let a = -dx2 / (dx1 * (dx1 + dx2));
+            let b = (dx2 - dx1) / (dx1 * dx2);
+            let c = dx1 / (dx2 * (dx1 + dx2));
+            out[i] = a * y[i - 1] + b * y[i] + c * y[i + 1];
+        }
+        out[0] = (y[1] - y[0]) / dt[0];
+        out[n - 1] = (y[n - 1] - y[n - 2]) / dt[n - 2];
+    }
+    out
+}
+
+/// Online backward difference `α_k = (ω_k − ω_{k−1}) / (t_k − t_{k−1})`, `α_0 = 0`.
+///
+/// [`BackwardDifference::rate`] gives the value for a new sample without committing it (the
+/// FMU's `fmi2GetReal` before `fmi2DoStep`); [`BackwardDifference::update`] commits it.
+/// A sample whose time does not advance (`h_k ≤ 0` or not finite) gives the last rate again
+/// and is not committed.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BackwardDifference {
+    previous: Option<(f64, f64)>,
+    last_rate: f64,
+}
+
+impl BackwardDifference {
+    /// A difference with no memory: the next sample gives rate 0.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The rate for sample `(time_s, value)` on top of the memory, without changing it.
+    pub fn rate(&self, time_s: f64, value: f64) -> f64 {
+        match self.previous {
+            None => 0.0,
+            Some((t_prev, v_prev)) => {
+                let h = time_s - t_prev;
+                if h.is_finite() && h > 0.0 {
+                    (value - v_prev) / h
+                } else {
+                    self.last_rate
+                }
+            }
+        }
+    }
+
+    /// The rate for sample `(time_s, value)`, which then becomes the memory.
+    pub fn update(&mut self, time_s: f64, value: f64) -> f64 {
+        let rate = self.rate(time_s, value);
+        let advances = match self.previous {
+            None => true,
+            Some((t_prev, _)) => {
+                let h = time_s - t_prev;
+                h.is_finite() && h > 0.0
+            }
+        };
+        if advances {
+            self.previous = Some((time_s, value));
+            self.last_rate = rate;
+        }
+        rate
+    }
+
+    /// The memory as `[has_previous (0 or 1), previous time, previous value, last rate]`.
+    pub fn to_array(&self) -> [f64; 4] {
+        match self.previous {
+            None => [0.0, 0.0, 0.0, self.last_rate],
+            Some((t, v)) => [1.0, t, v, self.last_rate],
+        }
+    }
+
+    /// The memory restored from [`BackwardDifference::to_array`].
+    pub fn from_array(values: [f64; 4]) -> Self {
+        Self {
+            previous: (values[0] != 0.0).then_some((values[1], values[2])),
+            last_rate: values[3],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gradient_of_quadratic_is_exact_in_the_interior_non_uniform() {
+        // y = t², y' = 2t; the three-point non-uniform formula is exact for quadratics.
+        let t = [0.0, 0.1, 0.25, 0.3, 0.5];
+        let y: Vec<f64> = t.iter().map(|v| v * v).collect();
+        let g = gradient(&y, &t);
+        for i in 1..4 {
+            assert!((g[i] - 2.0 * t[i]).abs() < 1e-12, "{i}: {}", g[i]);
+        }
+        // Edges: one-sided, (0.01 − 0)/0.1 = 0.1 and (0.25 − 0.09)/0.2 = 0.8.
+        assert!((g[0] - 0.1).abs() < 1e-12);
+        assert!((g[4] - 0.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn gradient_uniform_hand_values() {
+        // y = [1, 4, 9, 16], h = 0.5: [(4−1)/0.5, (9−1)/1, (16−4)/1, (16−9)/0.5].
+        let g = gradient(&[1.0, 4.0, 9.0, 16.0], &[0.0, 0.5, 1.0, 1.5]);
+        assert_eq!(g, vec![6.0, 8.0, 12.0, 14.0]);
+        assert_eq!(gradient(&[3.0], &[0.0]), vec![0.0]);
+        assert!(gradient(&[], &[]).is_empty());
+    }
+
+    #[test]
+    fn backward_difference_hand_values() {
+        let mut d = BackwardDifference::new();
+        assert_eq!(d.update(0.0, 10.0), 0.0);
+        assert_eq!(d.rate(0.01, 10.5), 50.0);
+        assert_eq!(d.update(0.01, 10.5), 50.0);
+        // h = 0.02: (10.1 − 10.5)/0.02 = −20.
+        assert!((d.update(0.03, 10.1) + 20.0).abs() < 1e-9);
+        // Time does not advance: last rate, memory unchanged.
+        assert!((d.update(0.03, 99.0) + 20.0).abs() < 1e-9);
+        let restored = BackwardDifference::from_array(d.to_array());
+        assert_eq!(restored, d);
+        assert!((restored.rate(0.04, 10.2) - 10.0).abs() < 1e-9);
+    }
+}
