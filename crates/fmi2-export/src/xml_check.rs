@@ -1,0 +1,1 @@
+//! Checks a modelDescription.xml against a model's variable table (to do).
