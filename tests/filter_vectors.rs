@@ -1,0 +1,203 @@
+//! The filters and the gradient against vectors computed by scipy 1.16.3 / numpy 2.3.5
+//! (`tests/vectors/generate_filter_vectors.py` writes them).
+//!
+//! Agreement criteria (all must hold to 1e-9):
+//! * filter coefficients and `sosfilt_zi`: elementwise relative, `|r − s| ≤ 1e-9·|s|`; an exact
+//!   zero in scipy (the padded first-order section) must be an exact zero here;
+//! * filtered signals and gradients: elementwise, relative to the signal's scale,
+//!   `|r_i − s_i| ≤ 1e-9·max(|s_i|, max_j |s_j|)`. A filtered signal crosses zero and settles
+//!   anywhere, so a pure elementwise relative error is meaningless near zero; the error is
+//!   measured against the size of the signal itself, with every sample checked.
+
+use crankcheck::signal::derivative::gradient;
+use crankcheck::signal::filter::{Sos, butter_lowpass};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+const TOLERANCE: f64 = 1e-9;
+
+fn vector_path(file: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/vectors")
+        .join(file)
+}
+
+/// All columns of a numeric CSV file by header name.
+fn read_columns(file: &str) -> BTreeMap<String, Vec<f64>> {
+    let mut reader = csv::Reader::from_path(vector_path(file)).unwrap();
+    let headers: Vec<String> = reader
+        .headers()
+        .unwrap()
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let mut columns: BTreeMap<String, Vec<f64>> =
+        headers.iter().map(|h| (h.clone(), Vec::new())).collect();
+    for record in reader.records() {
+        let record = record.unwrap();
+        for (h, v) in headers.iter().zip(record.iter()) {
+            columns.get_mut(h).unwrap().push(v.parse().unwrap());
+        }
+    }
+    columns
+}
+
+fn case_name(order: usize, fs: f64, fc: f64) -> String {
+    format!("o{order}_fs{fs}_fc{fc}")
+}
+
+struct SosRow {
+    order: usize,
+    fs: f64,
+    fc: f64,
+    section: usize,
+    coefficients: [f64; 6],
+    zi: [f64; 2],
+}
+
+fn read_sos_rows() -> Vec<SosRow> {
+    let mut reader = csv::Reader::from_path(vector_path("butter_sos.csv")).unwrap();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            let f = |i: usize| r[i].parse::<f64>().unwrap();
+            SosRow {
+                order: r[0].parse().unwrap(),
+                fs: f(1),
+                fc: f(2),
+                section: r[3].parse().unwrap(),
+                coefficients: [f(4), f(5), f(6), f(7), f(8), f(9)],
+                zi: [f(10), f(11)],
+            }
+        })
+        .collect()
+}
+
+/// The distinct (order, fs, cutoff) cases in file order.
+fn cases(rows: &[SosRow]) -> Vec<(usize, f64, f64)> {
+    let mut out: Vec<(usize, f64, f64)> = Vec::new();
+    for r in rows {
+        if r.section == 0 {
+            out.push((r.order, r.fs, r.fc));
+        }
+    }
+    out
+}
+
+fn relative_error(actual: f64, expected: f64) -> f64 {
+    if expected == 0.0 {
+        if actual == 0.0 { 0.0 } else { f64::INFINITY }
+    } else {
+        (actual - expected).abs() / expected.abs()
+    }
+}
+
+/// Largest `|r_i − s_i| / max(|s_i|, max_j |s_j|)`.
+fn scaled_error(actual: &[f64], expected: &[f64]) -> f64 {
+    assert_eq!(actual.len(), expected.len());
+    let scale = expected.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    assert!(scale > 0.0);
+    actual
+        .iter()
+        .zip(expected)
+        .map(|(a, e)| (a - e).abs() / e.abs().max(scale))
+        .fold(0.0, f64::max)
+}
+
+fn design(order: usize, fs: f64, fc: f64) -> Sos {
+    butter_lowpass(order, fc, fs).unwrap()
+}
+
+#[test]
+fn vectors_cover_orders_one_to_six_and_two_sample_rates() {
+    let rows = read_sos_rows();
+    let cases = cases(&rows);
+    assert_eq!(cases.len(), 36);
+    for order in 1..=6 {
+        for fs in [100.0, 1000.0] {
+            assert!(cases.iter().any(|c| c.0 == order && c.1 == fs));
+        }
+    }
+}
+
+#[test]
+fn butter_sections_and_steady_state_match_scipy() {
+    let rows = read_sos_rows();
+    let mut worst = 0.0_f64;
+    for (order, fs, fc) in cases(&rows) {
+        let sos = design(order, fs, fc);
+        let expected: Vec<&SosRow> = rows
+            .iter()
+            .filter(|r| r.order == order && r.fs == fs && r.fc == fc)
+            .collect();
+        assert_eq!(sos.len(), expected.len(), "sections of {order}/{fs}/{fc}");
+        let zi = sos.steady_state();
+        for (row, (section, zi)) in expected.iter().zip(sos.sections().iter().zip(&zi)) {
+            let got = section.to_row();
+            for (k, (&g, &e)) in got.iter().zip(row.coefficients.iter()).enumerate() {
+                let err = relative_error(g, e);
+                worst = worst.max(err);
+                assert!(
+                    err <= TOLERANCE,
+                    "order {order}, fs {fs}, fc {fc}, section {}, coefficient {k}: {g} vs scipy {e}",
+                    row.section
+                );
+            }
+            for (k, (&g, &e)) in zi.iter().zip(row.zi.iter()).enumerate() {
+                let err = relative_error(g, e);
+                worst = worst.max(err);
+                assert!(
+                    err <= TOLERANCE,
+                    "order {order}, fs {fs}, fc {fc}, section {}, zi{k}: {g} vs scipy {e}",
+                    row.section
+                );
+            }
+        }
+    }
+    println!("largest relative coefficient error: {worst:e}");
+}
+
+#[test]
+fn causal_filtering_matches_sosfilt_with_steady_state_start() {
+    let x = &read_columns("signal.csv")["x"];
+    let expected = read_columns("sosfilt.csv");
+    let rows = read_sos_rows();
+    let mut worst = 0.0_f64;
+    for (order, fs, fc) in cases(&rows) {
+        let y = design(order, fs, fc).filter_causal(x);
+        let err = scaled_error(&y, &expected[&case_name(order, fs, fc)]);
+        worst = worst.max(err);
+        assert!(err <= TOLERANCE, "sosfilt {order}/{fs}/{fc}: error {err:e}");
+    }
+    println!("largest scaled sosfilt error: {worst:e}");
+}
+
+#[test]
+fn zero_phase_filtering_matches_sosfiltfilt() {
+    let x = &read_columns("signal.csv")["x"];
+    let expected = read_columns("sosfiltfilt.csv");
+    let rows = read_sos_rows();
+    let mut worst = 0.0_f64;
+    for (order, fs, fc) in cases(&rows) {
+        let y = design(order, fs, fc).filtfilt(x).unwrap();
+        let err = scaled_error(&y, &expected[&case_name(order, fs, fc)]);
+        worst = worst.max(err);
+        assert!(
+            err <= TOLERANCE,
+            "sosfiltfilt {order}/{fs}/{fc}: error {err:e}"
+        );
+    }
+    println!("largest scaled sosfiltfilt error: {worst:e}");
+}
+
+#[test]
+fn gradient_matches_numpy_uniform_and_non_uniform() {
+    let c = read_columns("gradient.csv");
+    for kind in ["uniform", "nonuniform"] {
+        let g = gradient(&c[&format!("y_{kind}")], &c[&format!("t_{kind}")]);
+        let err = scaled_error(&g, &c[&format!("gradient_{kind}")]);
+        println!("gradient {kind}: scaled error {err:e}");
+        assert!(err <= TOLERANCE, "gradient {kind}: error {err:e}");
+    }
+}
