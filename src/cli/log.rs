@@ -1,0 +1,424 @@
+//! Reading measurement logs: CSV with a header row, one row per sample.
+//!
+//! Only the requested columns are kept (converted to SI as they are read), so memory grows with
+//! the nominated signals, not with the width of the log. A cell that is not a number is refused
+//! with the file, line and column; a missing column is refused with the close matches among the
+//! log's headers; time must increase strictly, and a non-uniform sample rate is reported as a
+//! warning (the filter is designed for the mean rate).
+
+use super::error::InputError;
+use super::units::Unit;
+use super::vehicle::{Input, Vehicle};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+/// Logs larger than this show a progress bar (on a terminal).
+const PROGRESS_MIN_BYTES: u64 = 4 << 20;
+
+/// One column to read from a log.
+#[derive(Debug, Clone)]
+pub struct ColumnRequest {
+    /// The header name in the log.
+    pub column: String,
+    /// Its unit (`None`: kept as recorded).
+    pub unit: Option<Unit>,
+    /// Accept `true`/`false` as 1/0.
+    pub flag: bool,
+    /// Where the name comes from, for the missing-column message (`engineSpeed`).
+    pub nominated_as: String,
+}
+
+/// The columns read from a log, in the order requested.
+#[derive(Debug, Clone)]
+pub struct Columns {
+    pub path: PathBuf,
+    pub values: Vec<Vec<f64>>,
+    /// The log's line of the first data row (for messages about samples).
+    pub first_data_line: u64,
+}
+
+/// The time base and every chain input of one log, SI units.
+#[derive(Debug, Clone)]
+pub struct NominatedLog {
+    pub path: PathBuf,
+    /// Indexed like [`Input::ALL`] (`[0]` is time).
+    columns: Vec<Vec<f64>>,
+    /// Problems that do not stop the run (non-uniform sampling).
+    pub warnings: Vec<String>,
+}
+
+impl NominatedLog {
+    /// The samples of `input` (SI units; gear as a number; lock-up as 0/1).
+    pub fn get(&self, input: Input) -> &[f64] {
+        &self.columns[input.index()]
+    }
+
+    pub fn time_s(&self) -> &[f64] {
+        self.get(Input::Time)
+    }
+
+    pub fn len(&self) -> usize {
+        self.columns[0].len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Mean sample step [s].
+    pub fn mean_step_s(&self) -> f64 {
+        mean_step(self.time_s())
+    }
+}
+
+/// Reads every nominated signal of `vehicle` from the log at `path`.
+pub fn read_nominated(path: &Path, vehicle: &Vehicle) -> Result<NominatedLog, InputError> {
+    let requests: Vec<ColumnRequest> = Input::ALL
+        .iter()
+        .map(|&input| {
+            let n = vehicle.signal(input);
+            ColumnRequest {
+                column: n.column.clone(),
+                unit: Some(n.unit),
+                flag: input.is_flag(),
+                nominated_as: format!("{} in {}", input.name(), vehicle.path.display()),
+            }
+        })
+        .collect();
+    let columns = read_columns(path, &requests)?;
+    let warnings = check_time(&columns, 0)?;
+    Ok(NominatedLog {
+        path: columns.path,
+        columns: columns.values,
+        warnings,
+    })
+}
+
+/// Mean step of a time vector [s] (0 for fewer than two samples).
+pub fn mean_step(time_s: &[f64]) -> f64 {
+    match (time_s.first(), time_s.last()) {
+        (Some(first), Some(last)) if time_s.len() > 1 => (last - first) / (time_s.len() - 1) as f64,
+        _ => 0.0,
+    }
+}
+
+/// Checks that column `index` of `columns` (time) increases strictly; returns a warning when
+/// the step varies by more than 1 % around its median.
+pub fn check_time(columns: &Columns, index: usize) -> Result<Vec<String>, InputError> {
+    let time = &columns.values[index];
+    if time.len() < 2 {
+        return Err(InputError::File {
+            path: columns.path.clone(),
+            message: format!("{} sample(s): at least two are needed", time.len()),
+        });
+    }
+    for (k, pair) in time.windows(2).enumerate() {
+        if !(pair[1] > pair[0]) {
+            return Err(InputError::Line {
+                path: columns.path.clone(),
+                line: columns.first_data_line + k as u64 + 1,
+                message: format!(
+                    "time does not increase: {} s follows {} s",
+                    pair[1], pair[0]
+                ),
+            });
+        }
+    }
+    let mut steps: Vec<f64> = time.windows(2).map(|p| p[1] - p[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let median = steps[steps.len() / 2];
+    let (min, max) = (steps[0], steps[steps.len() - 1]);
+    let mut warnings = Vec::new();
+    if (max - median).abs() > 0.01 * median || (median - min).abs() > 0.01 * median {
+        warnings.push(format!(
+            "{}: non-uniform sampling: steps from {min:.6} s to {max:.6} s (median {median:.6} s); \
+             the filter is designed for the mean rate",
+            columns.path.display()
+        ));
+    }
+    Ok(warnings)
+}
+
+/// Reads the requested columns of a CSV log with a header row.
+pub fn read_columns(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, InputError> {
+    let file = std::fs::File::open(path).map_err(|source| InputError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let progress = if size >= PROGRESS_MIN_BYTES {
+        let bar = ProgressBar::new(size);
+        if let Ok(style) =
+            ProgressStyle::with_template("{msg} {wide_bar} {bytes}/{total_bytes} ({eta})")
+        {
+            bar.set_style(style);
+        }
+        bar.set_message(format!("reading {}", path.display()));
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let reader = progress.wrap_read(file);
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_reader(reader);
+
+    let csv_error = |error: csv::Error| match error.position() {
+        Some(position) => InputError::Line {
+            path: path.to_path_buf(),
+            line: position.line(),
+            message: csv_message(&error),
+        },
+        None => InputError::File {
+            path: path.to_path_buf(),
+            message: csv_message(&error),
+        },
+    };
+
+    let headers: Vec<String> = csv
+        .headers()
+        .map_err(csv_error)?
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let mut indices = Vec::with_capacity(requests.len());
+    for request in requests {
+        match headers.iter().position(|h| *h == request.column) {
+            Some(index) => indices.push(index),
+            None => {
+                return Err(InputError::MissingColumn {
+                    path: path.to_path_buf(),
+                    column: request.column.clone(),
+                    nominated_as: request.nominated_as.clone(),
+                    hint: close_matches_hint(&request.column, &headers),
+                });
+            }
+        }
+    }
+
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); requests.len()];
+    let mut record = csv::StringRecord::new();
+    let mut first_data_line = 0;
+    while csv.read_record(&mut record).map_err(csv_error)? {
+        let line = record.position().map(|p| p.line()).unwrap_or(0);
+        if first_data_line == 0 {
+            first_data_line = line;
+        }
+        for ((request, &index), column) in requests.iter().zip(&indices).zip(values.iter_mut()) {
+            let cell = record.get(index).unwrap_or("");
+            let value = parse_cell(cell, request.flag).ok_or_else(|| InputError::Cell {
+                path: path.to_path_buf(),
+                line,
+                column_index: index + 1,
+                column: request.column.clone(),
+                message: if cell.is_empty() {
+                    "empty cell, expected a number".to_string()
+                } else if request.flag {
+                    format!("expected a number or true/false, found `{cell}`")
+                } else {
+                    format!("expected a number, found `{cell}`")
+                },
+            })?;
+            column.push(match request.unit {
+                Some(unit) => unit.to_si(value),
+                None => value,
+            });
+        }
+    }
+    progress.finish_and_clear();
+    Ok(Columns {
+        path: path.to_path_buf(),
+        values,
+        first_data_line,
+    })
+}
+
+/// All header names of a log (for `spectrum` on a raw column).
+pub fn headers(path: &Path) -> Result<Vec<String>, InputError> {
+    let mut csv = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|error| InputError::File {
+            path: path.to_path_buf(),
+            message: csv_message(&error),
+        })?;
+    Ok(csv
+        .headers()
+        .map_err(|error| InputError::File {
+            path: path.to_path_buf(),
+            message: csv_message(&error),
+        })?
+        .iter()
+        .map(str::to_string)
+        .collect())
+}
+
+fn csv_message(error: &csv::Error) -> String {
+    match error.kind() {
+        csv::ErrorKind::Io(io) => io.to_string(),
+        csv::ErrorKind::Utf8 { err, .. } => format!("not UTF-8 text: {err}"),
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => format!("{len} fields, but the header has {expected_len}"),
+        _ => error.to_string(),
+    }
+}
+
+fn parse_cell(cell: &str, flag: bool) -> Option<f64> {
+    if flag {
+        if cell.eq_ignore_ascii_case("true") {
+            return Some(1.0);
+        }
+        if cell.eq_ignore_ascii_case("false") {
+            return Some(0.0);
+        }
+    }
+    cell.parse::<f64>().ok()
+}
+
+/// "; close matches: `a`, `b`" from the headers most similar to `wanted` (or, for a short
+/// header list without a close match, all of them).
+pub fn close_matches_hint(wanted: &str, headers: &[String]) -> String {
+    let wanted_lower = wanted.to_lowercase();
+    let mut scored: Vec<(f64, &String)> = headers
+        .iter()
+        .map(|h| {
+            let h_lower = h.to_lowercase();
+            let mut score = strsim::jaro_winkler(&wanted_lower, &h_lower);
+            if h_lower.contains(&wanted_lower) || wanted_lower.contains(&h_lower) {
+                score = score.max(0.9);
+            }
+            (score, h)
+        })
+        .filter(|(score, _)| *score >= 0.8)
+        .collect();
+    scored.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.cmp(b.1)));
+    if !scored.is_empty() {
+        let names: Vec<String> = scored
+            .iter()
+            .take(5)
+            .map(|(_, h)| format!("`{h}`"))
+            .collect();
+        format!("; close matches: {}", names.join(", "))
+    } else if headers.len() <= 20 {
+        let names: Vec<String> = headers.iter().map(|h| format!("`{h}`")).collect();
+        format!("; the log's columns are: {}", names.join(", "))
+    } else {
+        format!("; no close match among the log's {} columns", headers.len())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn write(text: &str) -> tempfile::NamedTempFile {
+        let mut file = tempfile::NamedTempFile::new().expect("temp file");
+        file.write_all(text.as_bytes()).expect("write");
+        file
+    }
+
+    fn request(column: &str, unit: Option<Unit>) -> ColumnRequest {
+        ColumnRequest {
+            column: column.to_string(),
+            unit,
+            flag: false,
+            nominated_as: "engineSpeed in vehicle.toml".to_string(),
+        }
+    }
+
+    #[test]
+    fn reads_requested_columns_in_si() {
+        let file = write("time,nEng,other\n0.00,3000,x\n0.01, 1500 ,y\n");
+        let columns = read_columns(
+            file.path(),
+            &[request("nEng", Some(Unit::Rpm)), request("time", None)],
+        )
+        .expect("readable");
+        // 3000 rpm = 100π rad/s; 1500 rpm = 50π rad/s.
+        assert!((columns.values[0][0] - 100.0 * std::f64::consts::PI).abs() < 1e-12);
+        assert!((columns.values[0][1] - 50.0 * std::f64::consts::PI).abs() < 1e-12);
+        assert_eq!(columns.values[1], vec![0.0, 0.01]);
+        assert_eq!(columns.first_data_line, 2);
+    }
+
+    #[test]
+    fn non_numeric_cell_names_line_and_column() {
+        let file = write("time,nEng\n0.00,3000\n0.01,3000\n0.02,abc\n");
+        let error = read_columns(file.path(), &[request("nEng", None)]).unwrap_err();
+        let message = error.to_string();
+        assert!(message.contains(":4: column 2 `nEng`"), "{message}");
+        assert!(message.contains("found `abc`"), "{message}");
+    }
+
+    #[test]
+    fn missing_column_lists_close_matches() {
+        let file = write("time,sVcEc_n_Eng,sVcTc_n_Turb\n0,1,2\n");
+        let message = read_columns(file.path(), &[request("sVcEc_n_Engine", None)])
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains("no column `sVcEc_n_Engine`"), "{message}");
+        assert!(
+            message.contains("close matches: `sVcEc_n_Eng`"),
+            "{message}"
+        );
+        assert!(message.contains("engineSpeed"), "{message}");
+    }
+
+    #[test]
+    fn ragged_row_names_its_line() {
+        let file = write("time,a\n0,1\n0.01,2,3\n");
+        let message = read_columns(file.path(), &[request("a", None)])
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains(":3:"), "{message}");
+        assert!(
+            message.contains("3 fields, but the header has 2"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn flags_accept_words() {
+        let file = write("lu\ntrue\n0\nFALSE\n1\n");
+        let mut r = request("lu", None);
+        r.flag = true;
+        let columns = read_columns(file.path(), &[r]).expect("readable");
+        assert_eq!(columns.values[0], vec![1.0, 0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn time_must_increase() {
+        let columns = Columns {
+            path: PathBuf::from("log.csv"),
+            values: vec![vec![0.0, 0.01, 0.02, 0.02]],
+            first_data_line: 2,
+        };
+        // Samples are on lines 2..5; the repeated time is the fourth sample, line 5.
+        let message = check_time(&columns, 0).unwrap_err().to_string();
+        assert!(
+            message.starts_with("log.csv:5: time does not increase"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn non_uniform_time_warns() {
+        let columns = Columns {
+            path: PathBuf::from("log.csv"),
+            values: vec![vec![0.0, 0.01, 0.02, 0.04, 0.05]],
+            first_data_line: 2,
+        };
+        let warnings = check_time(&columns, 0).expect("increasing");
+        assert_eq!(warnings.len(), 1);
+        assert!(warnings[0].contains("non-uniform"));
+        let uniform = Columns {
+            values: vec![vec![0.0, 0.01, 0.02, 0.03]],
+            ..columns
+        };
+        assert!(check_time(&uniform, 0).expect("increasing").is_empty());
+    }
+}
