@@ -1,1 +1,88 @@
-//! crankcheck-plant
+//! crankcheck-plant: forward models of the demo vehicle that produce what the car would have
+//! measured, together with the *true* internal torques the DVM is meant to find.
+//!
+//! The models are plain Rust (no FMI, no files, no `unsafe`); the FMU crates in `fmus/` wrap
+//! them. Sign convention: positive torque drives the vehicle forward, coasting torques are
+//! negative; losses are positive numbers that oppose forward rotation. SI units inside.
+//!
+//! - [`vehicle_data`]: the demo vehicle's formulas (loss maps, converter, engine curves) and the
+//!   CSV tables generated from them;
+//! - [`table`]: the long-form loss-map CSV reader with multilinear interpolation;
+//! - [`driver`]: time schedules of torque request, gear request and lock-up command;
+//! - [`engine_ecm`]: engine torque (first-order lag, full load, fuel-cut drag) and the ECM's
+//!   modeled torque with its errors and CAN delay;
+//! - [`driveline`]: lumped engine-side inertia, losses, final drive, compliant half-shafts,
+//!   vehicle, oil temperature and wheel torque sensors;
+//! - [`noise`]: the seeded Gaussian noise source of the sensors.
+#![forbid(unsafe_code)]
+
+pub mod driveline;
+pub mod driver;
+pub mod engine_ecm;
+pub mod noise;
+pub mod table;
+pub mod vehicle_data;
+
+/// Errors of the plant models: bad parameters and bad tables.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum PlantError {
+    /// A parameter is outside its valid range.
+    #[error("parameter `{name}`: expected {expected}, got {actual}")]
+    Parameter {
+        name: &'static str,
+        expected: &'static str,
+        actual: String,
+    },
+    /// A table text could not be parsed.
+    #[error("{source_name}, line {line}, column {column}: {message}")]
+    Table {
+        source_name: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    /// A table lacks a grid point of its full grid.
+    #[error("{source_name}: {message}")]
+    TableGrid {
+        source_name: String,
+        message: String,
+    },
+}
+
+/// Checks that a parameter is finite and satisfies `ok`, else a [`PlantError::Parameter`].
+pub(crate) fn check(
+    name: &'static str,
+    value: f64,
+    expected: &'static str,
+    ok: impl Fn(f64) -> bool,
+) -> Result<(), PlantError> {
+    if value.is_finite() && ok(value) {
+        Ok(())
+    } else {
+        Err(PlantError::Parameter {
+            name,
+            expected,
+            actual: format!("{value}"),
+        })
+    }
+}
+
+/// Converts rpm to rad/s.
+pub fn rpm_to_rad_s(speed_rpm: f64) -> f64 {
+    speed_rpm * std::f64::consts::PI / 30.0
+}
+
+/// Converts rad/s to rpm.
+pub fn rad_s_to_rpm(speed_rad_s: f64) -> f64 {
+    speed_rad_s * 30.0 / std::f64::consts::PI
+}
+
+/// Converts °C to K.
+pub fn degc_to_k(temperature_degc: f64) -> f64 {
+    temperature_degc + 273.15
+}
+
+/// Converts K to °C.
+pub fn k_to_degc(temperature_k: f64) -> f64 {
+    temperature_k - 273.15
+}

@@ -1,0 +1,814 @@
+//! Driveline, vehicle and wheel torque sensors (lock-up closed, fixed gear).
+//!
+//! # Bodies and states
+//!
+//! With the lock-up clutch closed and a gear engaged, engine, converter, gearbox and final drive
+//! turn together: one rigid *engine-side* body with speed `ω_e` (turbine speed `ω_t = ω_e`,
+//! gearbox output `ω_o = ω_e/i_g`, differential `ω_d = ω_o/i_fd`). The two half-shafts (lumped
+//! into one compliant shaft of stiffness `k` and damping `c`, twist `φ`) connect it to the
+//! *road-side* body: both wheels and the vehicle, `J_v = m·r² + 2·J_wheel`, speed `ω_w`
+//! (no tyre slip: `v = ω_w·r`). The fourth state is the oil temperature `θ`.
+//! States `x = [ω_e, φ, ω_w, θ]`.
+//!
+//! # Torque path (engine side to road), the DVM's chain forwards
+//!
+//! With `α = dω_e/dt` and the inertias scaled by `truth.inertiaScale`:
+//! - `τ_oil = τ_c − τ_acc − (J_e + J_conv)·α` (the oil pump's input-side torque; `τ_c` the true
+//!   crankshaft torque, `τ_acc` the unmodeled accessory load, where the DVM's residual sits);
+//! - `τ_in = τ_oil − s_p·L_p(gear, θ, ω_e, τ_oil)` (lock-up closed: converter factor 1, the
+//!   gearbox input torque `trueGearboxInputTorque`);
+//! - `τ_m = τ_in − J_gb·α` (the mesh torque), `τ_o = (τ_m − s_g·L_g(gear, θ, ω_e, τ_m))·i_g`
+//!   (`trueGearboxOutputTorque`);
+//! - final drive (LossyGear): the shaft torque `τ_s = k·φ + c·(ω_d − ω_w)` (`trueWheelTorque`,
+//!   the sum of both half-shafts) equals `(τ_o − J_o·α/i_g)·i_fd·η` when `τ_s ≥ 0` and
+//!   `(τ_o − J_o·α/i_g)·i_fd/η` when coasting.
+//!
+//! Given the state, `τ_s` is known, so these equations fix `α`:
+//! `J_eq·α = τ_c − τ_acc − s_p·L_p − s_g·L_g − T_fd(τ_s)/i_g`, `J_eq = J_e + J_conv + J_gb + J_o/i_g²`,
+//! `T_fd(τ_s) = τ_s/(i_fd·η)` driving, `τ_s·η/i_fd` coasting. The losses depend on `α` through
+//! their torque arguments; the equation is solved by fixed-point iteration (a contraction: the
+//! loss slopes are a few per cent) to 1e-13 relative.
+//! Losses are multiplied by `tanh(ω_e/1 rad/s)` so they vanish at standstill; at engine speeds
+//! above 40 rad/s this factor is exactly 1 in f64, so the tables act unchanged.
+//!
+//! # Road side
+//!
+//! `J_v·dω_w/dt = τ_s − r·F`, `F = m·g·(c_rr·cos β·tanh(v/0.01 m/s) + sin β) + ½·ρ·C_dA·v·|v|`,
+//! `β = atan(road.grade)`; `dφ/dt = ω_d − ω_w`.
+//!
+//! # Oil temperature
+//!
+//! `C·dθ/dt = P_loss − G·(θ − θ_amb)`, `P_loss` the gearbox, pump and final-drive loss power.
+//!
+//! # Sensors (sampled at the communication points)
+//!
+//! Each hub sensor carries half the shaft torque. Left: `gain_L·τ_s/2 + offset_L + σ·n_L`;
+//! right, mounted inverted: `−gain_R·τ_s/2 + offset_R + σ·n_R`, `n` standard normals from
+//! [`GaussianNoise`] seeded with `seed` (one draw left then right at initialization and at the
+//! end of every step). The DVM recovers `τ_s` with `wheelSign.right = −1`,
+//! `wheelGain.* = 1/sensor.gain*` and `wheelOffset.* = sensor.offset*`. The noise never feeds
+//! back into the physics.
+//!
+//! # Integration
+//!
+//! Classic fixed-step RK4 with `n = ⌈h/solver.maxStepSize⌉` equal sub-steps per
+//! communication step `h`, the inputs held over the step; no allocation per step.
+//!
+//! Only a closed lock-up clutch and a fixed gear are modeled: the gear and the lock-up state are
+//! taken from the inputs at initialization; a later change of `gearRequest` or `lockupCommand`
+//! is reported by [`Driveline::ignored_commands`] and has no effect.
+
+use crate::noise::GaussianNoise;
+use crate::table::LossTable;
+use crate::vehicle_data as vd;
+use crate::{PlantError, check};
+
+/// Wheel torque sensor parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorParams {
+    /// `sensor.noiseStdDev` [N·m].
+    pub noise_std_dev_nm: f64,
+    /// `sensor.gainLeft` [1].
+    pub gain_left: f64,
+    /// `sensor.gainRight` [1].
+    pub gain_right: f64,
+    /// `sensor.offsetLeft` [N·m].
+    pub offset_left_nm: f64,
+    /// `sensor.offsetRight` [N·m].
+    pub offset_right_nm: f64,
+    /// `seed`.
+    pub seed: u64,
+}
+
+impl Default for SensorParams {
+    fn default() -> Self {
+        Self {
+            noise_std_dev_nm: 0.0,
+            gain_left: 1.0,
+            gain_right: 1.0,
+            offset_left_nm: 0.0,
+            offset_right_nm: 0.0,
+            seed: 1,
+        }
+    }
+}
+
+/// Driveline parameters; defaults are the demo vehicle.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrivelineParams {
+    pub gear_ratios: [f64; 8],
+    pub final_drive_ratio: f64,
+    pub final_drive_efficiency: f64,
+    pub engine_inertia_kgm2: f64,
+    pub converter_inertia_kgm2: f64,
+    pub gearbox_inertia_kgm2: f64,
+    pub output_inertia_kgm2: f64,
+    /// Each wheel + tyre.
+    pub wheel_inertia_kgm2: f64,
+    /// `truth.gearboxLossScale` [1].
+    pub gearbox_loss_scale: f64,
+    /// `truth.oilPumpLossScale` [1].
+    pub oil_pump_loss_scale: f64,
+    /// `truth.inertiaScale` [1]: multiplies the engine, converter, gearbox and output inertias.
+    pub inertia_scale: f64,
+    /// `accessoryTorque` [N·m]: unmodeled load at the crankshaft (≥ 0 brakes the engine).
+    pub accessory_torque_nm: f64,
+    /// `halfShaft.stiffness` [N·m/rad], both shafts together.
+    pub halfshaft_stiffness_nm_per_rad: f64,
+    /// `halfShaft.damping` [N·m·s/rad], both shafts together.
+    pub halfshaft_damping_nms_per_rad: f64,
+    /// `vehicleMass` [kg].
+    pub vehicle_mass_kg: f64,
+    /// `tyreRadius` [m].
+    pub tyre_radius_m: f64,
+    /// `road.rollingCoefficient` [1].
+    pub rolling_coefficient: f64,
+    /// `road.dragArea` [m²].
+    pub drag_area_m2: f64,
+    /// `road.airDensity` [kg/m³].
+    pub air_density_kg_m3: f64,
+    /// `road.grade` [1]: rise over run (0.05 = 5 % uphill).
+    pub road_grade: f64,
+    /// `initialVehicleSpeed` [m/s].
+    pub initial_vehicle_speed_m_s: f64,
+    /// `initialOilTemperature` [K].
+    pub initial_oil_temperature_k: f64,
+    /// `oil.ambientTemperature` [K].
+    pub ambient_temperature_k: f64,
+    /// `oil.heatCapacity` [J/K].
+    pub oil_heat_capacity_j_per_k: f64,
+    /// `oil.heatConductance` [W/K].
+    pub oil_heat_conductance_w_per_k: f64,
+    pub sensor: SensorParams,
+    /// `solver.maxStepSize` [s]: the largest RK4 sub-step.
+    pub max_sub_step_s: f64,
+}
+
+impl Default for DrivelineParams {
+    fn default() -> Self {
+        Self {
+            gear_ratios: vd::GEAR_RATIOS,
+            final_drive_ratio: vd::FINAL_DRIVE_RATIO,
+            final_drive_efficiency: vd::FINAL_DRIVE_EFFICIENCY,
+            engine_inertia_kgm2: vd::ENGINE_INERTIA_KGM2,
+            converter_inertia_kgm2: vd::CONVERTER_INERTIA_KGM2,
+            gearbox_inertia_kgm2: vd::GEARBOX_INERTIA_KGM2,
+            output_inertia_kgm2: vd::OUTPUT_INERTIA_KGM2,
+            wheel_inertia_kgm2: vd::WHEEL_INERTIA_KGM2,
+            gearbox_loss_scale: 1.0,
+            oil_pump_loss_scale: 1.0,
+            inertia_scale: 1.0,
+            accessory_torque_nm: 0.0,
+            halfshaft_stiffness_nm_per_rad: 9000.0,
+            halfshaft_damping_nms_per_rad: 60.0,
+            vehicle_mass_kg: vd::VEHICLE_MASS_KG,
+            tyre_radius_m: vd::TYRE_RADIUS_M,
+            rolling_coefficient: vd::ROLLING_COEFFICIENT,
+            drag_area_m2: vd::DRAG_AREA_M2,
+            air_density_kg_m3: vd::AIR_DENSITY_KG_M3,
+            road_grade: 0.0,
+            initial_vehicle_speed_m_s: 6.7,
+            initial_oil_temperature_k: 363.15,
+            ambient_temperature_k: 298.15,
+            oil_heat_capacity_j_per_k: 30_000.0,
+            oil_heat_conductance_w_per_k: 25.0,
+            sensor: SensorParams::default(),
+            max_sub_step_s: 1e-3,
+        }
+    }
+}
+
+impl DrivelineParams {
+    pub fn validate(&self) -> Result<(), PlantError> {
+        const POSITIVE: &str = "> 0";
+        const NON_NEGATIVE: &str = ">= 0";
+        for ratio in self.gear_ratios {
+            check("gearRatio", ratio, POSITIVE, |v| v > 0.0)?;
+        }
+        check("finalDriveRatio", self.final_drive_ratio, POSITIVE, |v| {
+            v > 0.0
+        })?;
+        check(
+            "finalDriveEfficiency",
+            self.final_drive_efficiency,
+            "0 < eta <= 1",
+            |v| v > 0.0 && v <= 1.0,
+        )?;
+        check("inertia.engine", self.engine_inertia_kgm2, POSITIVE, |v| {
+            v > 0.0
+        })?;
+        check(
+            "inertia.converter",
+            self.converter_inertia_kgm2,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check(
+            "inertia.gearbox",
+            self.gearbox_inertia_kgm2,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check(
+            "inertia.output",
+            self.output_inertia_kgm2,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check(
+            "inertia.wheel",
+            self.wheel_inertia_kgm2,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check(
+            "truth.gearboxLossScale",
+            self.gearbox_loss_scale,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check(
+            "truth.oilPumpLossScale",
+            self.oil_pump_loss_scale,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check("truth.inertiaScale", self.inertia_scale, POSITIVE, |v| {
+            v > 0.0
+        })?;
+        check(
+            "accessoryTorque",
+            self.accessory_torque_nm,
+            "a finite number",
+            |_| true,
+        )?;
+        check(
+            "halfShaft.stiffness",
+            self.halfshaft_stiffness_nm_per_rad,
+            POSITIVE,
+            |v| v > 0.0,
+        )?;
+        check(
+            "halfShaft.damping",
+            self.halfshaft_damping_nms_per_rad,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check("vehicleMass", self.vehicle_mass_kg, POSITIVE, |v| v > 0.0)?;
+        check("tyreRadius", self.tyre_radius_m, POSITIVE, |v| v > 0.0)?;
+        check(
+            "road.rollingCoefficient",
+            self.rolling_coefficient,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check("road.dragArea", self.drag_area_m2, NON_NEGATIVE, |v| {
+            v >= 0.0
+        })?;
+        check(
+            "road.airDensity",
+            self.air_density_kg_m3,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check("road.grade", self.road_grade, "-1 <= grade <= 1", |v| {
+            v.abs() <= 1.0
+        })?;
+        check(
+            "initialVehicleSpeed",
+            self.initial_vehicle_speed_m_s,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check(
+            "initialOilTemperature",
+            self.initial_oil_temperature_k,
+            POSITIVE,
+            |v| v > 0.0,
+        )?;
+        check(
+            "oil.ambientTemperature",
+            self.ambient_temperature_k,
+            POSITIVE,
+            |v| v > 0.0,
+        )?;
+        check(
+            "oil.heatCapacity",
+            self.oil_heat_capacity_j_per_k,
+            POSITIVE,
+            |v| v > 0.0,
+        )?;
+        check(
+            "oil.heatConductance",
+            self.oil_heat_conductance_w_per_k,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check(
+            "sensor.noiseStdDev",
+            self.sensor.noise_std_dev_nm,
+            NON_NEGATIVE,
+            |v| v >= 0.0,
+        )?;
+        check(
+            "sensor.gainLeft",
+            self.sensor.gain_left,
+            "a finite number",
+            |_| true,
+        )?;
+        check(
+            "sensor.gainRight",
+            self.sensor.gain_right,
+            "a finite number",
+            |_| true,
+        )?;
+        check(
+            "sensor.offsetLeft",
+            self.sensor.offset_left_nm,
+            "a finite number",
+            |_| true,
+        )?;
+        check(
+            "sensor.offsetRight",
+            self.sensor.offset_right_nm,
+            "a finite number",
+            |_| true,
+        )?;
+        check(
+            "solver.maxStepSize",
+            self.max_sub_step_s,
+            "0 < h <= 0.1 s",
+            |v| v > 0.0 && v <= 0.1,
+        )
+    }
+
+    /// Scaled engine-side inertias `(J_e + J_conv, J_gb, J_o)`.
+    fn scaled_inertias(&self) -> (f64, f64, f64) {
+        let s = self.inertia_scale;
+        (
+            s * (self.engine_inertia_kgm2 + self.converter_inertia_kgm2),
+            s * self.gearbox_inertia_kgm2,
+            s * self.output_inertia_kgm2,
+        )
+    }
+
+    /// Road-side inertia `J_v = m·r² + 2·J_wheel` [kg·m²].
+    pub fn road_side_inertia_kgm2(&self) -> f64 {
+        self.vehicle_mass_kg * self.tyre_radius_m * self.tyre_radius_m
+            + 2.0 * self.wheel_inertia_kgm2
+    }
+
+    /// Engine-side inertia `J_eq` referred to the engine [kg·m²] in `gear`.
+    pub fn engine_side_inertia_kgm2(&self, gear_ratio: f64) -> f64 {
+        let (j_front, j_gb, j_o) = self.scaled_inertias();
+        j_front + j_gb + j_o / (gear_ratio * gear_ratio)
+    }
+
+    /// Road-load force [N] at vehicle speed `v`.
+    pub fn road_force_n(&self, speed_m_s: f64) -> f64 {
+        let angle = self.road_grade.atan();
+        let weight = self.vehicle_mass_kg * vd::GRAVITY_M_S2;
+        weight * (self.rolling_coefficient * angle.cos() * (speed_m_s / 0.01).tanh() + angle.sin())
+            + 0.5 * self.air_density_kg_m3 * self.drag_area_m2 * speed_m_s * speed_m_s.abs()
+    }
+}
+
+/// The true loss tables (nominal data; the plant scales them).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrivelineTables {
+    pub gearbox_loss: LossTable,
+    pub oil_pump_loss: LossTable,
+}
+
+impl DrivelineTables {
+    /// Parses both tables from their CSV texts.
+    pub fn parse(
+        gearbox_loss_csv: &str,
+        gearbox_source: &str,
+        oil_pump_loss_csv: &str,
+        oil_pump_source: &str,
+    ) -> Result<Self, PlantError> {
+        Ok(Self {
+            gearbox_loss: LossTable::parse(gearbox_loss_csv, gearbox_source)?,
+            oil_pump_loss: LossTable::parse(oil_pump_loss_csv, oil_pump_source)?,
+        })
+    }
+
+    /// The demo vehicle's nominal tables, generated from [`crate::vehicle_data`].
+    pub fn nominal() -> Result<Self, PlantError> {
+        Self::parse(
+            &vd::gearbox_loss_csv(),
+            "gearbox_loss.csv",
+            &vd::oil_pump_loss_csv(),
+            "oil_pump_loss.csv",
+        )
+    }
+}
+
+/// Inputs, held over a communication step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrivelineInputs {
+    /// `trueCrankshaftTorque` [N·m].
+    pub true_crankshaft_torque_nm: f64,
+    /// `gearRequest`.
+    pub gear_request: i32,
+    /// `lockupCommand`.
+    pub lockup_command: bool,
+}
+
+/// The state `x = [ω_e, φ, ω_w, θ]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrivelineState {
+    pub engine_speed_rad_s: f64,
+    pub twist_rad: f64,
+    pub wheel_speed_rad_s: f64,
+    pub oil_temperature_k: f64,
+}
+
+impl DrivelineState {
+    fn to_array(self) -> [f64; 4] {
+        [
+            self.engine_speed_rad_s,
+            self.twist_rad,
+            self.wheel_speed_rad_s,
+            self.oil_temperature_k,
+        ]
+    }
+    fn from_array(x: [f64; 4]) -> Self {
+        Self {
+            engine_speed_rad_s: x[0],
+            twist_rad: x[1],
+            wheel_speed_rad_s: x[2],
+            oil_temperature_k: x[3],
+        }
+    }
+}
+
+/// The true internal torques at one instant (state + held inputs).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Internals {
+    /// `trueEngineAcceleration` α [rad/s²].
+    pub engine_acceleration_rad_s2: f64,
+    /// τ_oil: the oil pump's input-side torque [N·m].
+    pub oil_pump_input_torque_nm: f64,
+    /// `trueOilPumpLoss` [N·m] (scaled).
+    pub oil_pump_loss_nm: f64,
+    /// `trueGearboxInputTorque` τ_in [N·m].
+    pub gearbox_input_torque_nm: f64,
+    /// τ_m = τ_in − J_gb·α [N·m].
+    pub gearbox_mesh_torque_nm: f64,
+    /// `trueGearboxLoss` [N·m] (scaled, input-referred).
+    pub gearbox_loss_nm: f64,
+    /// `trueGearboxOutputTorque` τ_o [N·m].
+    pub gearbox_output_torque_nm: f64,
+    /// `trueWheelTorque` τ_s: the sum of both half-shaft torques [N·m].
+    pub wheel_torque_nm: f64,
+    /// Final-drive loss power [W] (≥ 0).
+    pub final_drive_loss_power_w: f64,
+    /// Road-load force [N].
+    pub road_force_n: f64,
+    /// Vehicle acceleration [m/s²].
+    pub vehicle_acceleration_m_s2: f64,
+    /// A loss table was evaluated outside its axes.
+    pub table_clamped: bool,
+}
+
+/// Everything the Driveline FMU reports at a communication point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrivelineOutputs {
+    pub wheel_torque_left_nm: f64,
+    pub wheel_torque_right_nm: f64,
+    pub engine_speed_rad_s: f64,
+    pub turbine_speed_rad_s: f64,
+    pub gearbox_output_speed_rad_s: f64,
+    pub gear: i32,
+    pub oil_temperature_k: f64,
+    pub lockup_closed: bool,
+    pub vehicle_speed_m_s: f64,
+    pub internals: Internals,
+}
+
+/// Commands that arrived but are not modeled (shifts, an open converter).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct IgnoredCommands {
+    pub gear_change: bool,
+    pub lockup_open: bool,
+}
+
+/// The driveline plant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Driveline {
+    params: DrivelineParams,
+    tables: DrivelineTables,
+    gear: i32,
+    gear_ratio: f64,
+    state: DrivelineState,
+    time_s: f64,
+    noise: GaussianNoise,
+    noise_left_nm: f64,
+    noise_right_nm: f64,
+    ignored: IgnoredCommands,
+}
+
+/// Gauss–Seidel tolerance of the acceleration solve.
+const ALPHA_TOLERANCE: f64 = 1e-13;
+const ALPHA_MAX_ITERATIONS: usize = 60;
+
+impl Driveline {
+    /// Builds the plant at `start_time_s`: the gear and lock-up state come from `inputs`; the
+    /// engine speed from `initialVehicleSpeed` in that gear; the half-shaft twist is set so that
+    /// both bodies accelerate alike under `inputs` (no start-up shuffle).
+    pub fn new(
+        params: DrivelineParams,
+        tables: DrivelineTables,
+        start_time_s: f64,
+        inputs: DrivelineInputs,
+    ) -> Result<Self, PlantError> {
+        params.validate()?;
+        check(
+            "trueCrankshaftTorque",
+            inputs.true_crankshaft_torque_nm,
+            "a finite number",
+            |_| true,
+        )?;
+        let gear = inputs.gear_request;
+        let gear_ratio = match usize::try_from(gear)
+            .ok()
+            .and_then(|g| g.checked_sub(1))
+            .and_then(|i| params.gear_ratios.get(i))
+        {
+            Some(&ratio) => ratio,
+            None => {
+                return Err(PlantError::Parameter {
+                    name: "gearRequest",
+                    expected: "a forward gear 1..=8 at initialization",
+                    actual: format!("{gear}"),
+                });
+            }
+        };
+        for (table, name) in [
+            (&tables.gearbox_loss, "table.gearboxLoss"),
+            (&tables.oil_pump_loss, "table.oilPumpLoss"),
+        ] {
+            if !table.gears().any(|g| g == gear) {
+                return Err(PlantError::Parameter {
+                    name,
+                    expected: "a table with rows for the engaged gear",
+                    actual: format!("no rows for gear {gear}"),
+                });
+            }
+        }
+        if !inputs.lockup_command {
+            return Err(PlantError::Parameter {
+                name: "lockupCommand",
+                expected: "true (only a closed lock-up clutch is modeled)",
+                actual: "false".into(),
+            });
+        }
+        let wheel_speed = params.initial_vehicle_speed_m_s / params.tyre_radius_m;
+        let overall = gear_ratio * params.final_drive_ratio;
+        let mut plant = Self {
+            gear,
+            gear_ratio,
+            state: DrivelineState {
+                engine_speed_rad_s: wheel_speed * overall,
+                twist_rad: 0.0,
+                wheel_speed_rad_s: wheel_speed,
+                oil_temperature_k: params.initial_oil_temperature_k,
+            },
+            time_s: start_time_s,
+            noise: GaussianNoise::new(params.sensor.seed),
+            noise_left_nm: 0.0,
+            noise_right_nm: 0.0,
+            ignored: IgnoredCommands::default(),
+            params,
+            tables,
+        };
+        plant.state.twist_rad = plant.balanced_twist(inputs.true_crankshaft_torque_nm);
+        plant.draw_noise();
+        Ok(plant)
+    }
+
+    pub fn params(&self) -> &DrivelineParams {
+        &self.params
+    }
+    pub fn state(&self) -> DrivelineState {
+        self.state
+    }
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+    pub fn gear(&self) -> i32 {
+        self.gear
+    }
+    /// Ratio of the engaged gear.
+    pub fn gear_ratio(&self) -> f64 {
+        self.gear_ratio
+    }
+    pub fn ignored_commands(&self) -> IgnoredCommands {
+        self.ignored
+    }
+
+    /// The shaft twist for which, under crankshaft torque `tau_c`, the engine side and the road
+    /// side accelerate alike (bisection on the shaft torque; the mismatch falls monotonically).
+    fn balanced_twist(&self, tau_c: f64) -> f64 {
+        let x = self.state.to_array();
+        let overall = self.gear_ratio * self.params.final_drive_ratio;
+        let j_v = self.params.road_side_inertia_kgm2();
+        let r = self.params.tyre_radius_m;
+        let v = x[2] * r;
+        let mismatch = |tau_s: f64| {
+            let (alpha, _) = self.solve_acceleration(x, tau_c, tau_s);
+            alpha / overall - (tau_s - r * self.params.road_force_n(v)) / j_v
+        };
+        let (mut lo, mut hi) = (-1e6, 1e6);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if mid == lo || mid == hi {
+                break;
+            }
+            if mismatch(mid) > 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi) / self.params.halfshaft_stiffness_nm_per_rad
+    }
+
+    /// Solves the engine-side equation for α given the state and the shaft torque.
+    fn solve_acceleration(&self, x: [f64; 4], tau_c: f64, tau_s: f64) -> (f64, Internals) {
+        let p = &self.params;
+        let (j_front, j_gb, j_o) = p.scaled_inertias();
+        let i_g = self.gear_ratio;
+        let (i_fd, eta) = (p.final_drive_ratio, p.final_drive_efficiency);
+        let j_eq = j_front + j_gb + j_o / (i_g * i_g);
+        let (omega_e, theta) = (x[0], x[3]);
+        let speed_factor = omega_e.tanh();
+        let t_fd = if tau_s >= 0.0 {
+            tau_s / (i_fd * eta)
+        } else {
+            tau_s * eta / i_fd
+        };
+        let drive = tau_c - p.accessory_torque_nm;
+        let mut alpha = (drive - t_fd / i_g) / j_eq;
+        let mut internals = Internals::default();
+        for _ in 0..ALPHA_MAX_ITERATIONS {
+            let tau_oil = drive - j_front * alpha;
+            let pump = self
+                .tables
+                .oil_pump_loss
+                .lookup(self.gear, theta, omega_e, tau_oil);
+            let (pump_loss, pump_clamped) = pump.map_or((0.0, true), |l| {
+                (l.value_nm * p.oil_pump_loss_scale * speed_factor, l.clamped)
+            });
+            let tau_in = tau_oil - pump_loss;
+            let tau_m = tau_in - j_gb * alpha;
+            let gearbox = self
+                .tables
+                .gearbox_loss
+                .lookup(self.gear, theta, omega_e, tau_m);
+            let (gear_loss, gear_clamped) = gearbox.map_or((0.0, true), |l| {
+                (l.value_nm * p.gearbox_loss_scale * speed_factor, l.clamped)
+            });
+            let next = (drive - pump_loss - gear_loss - t_fd / i_g) / j_eq;
+            internals = Internals {
+                engine_acceleration_rad_s2: alpha,
+                oil_pump_input_torque_nm: tau_oil,
+                oil_pump_loss_nm: pump_loss,
+                gearbox_input_torque_nm: tau_in,
+                gearbox_mesh_torque_nm: tau_m,
+                gearbox_loss_nm: gear_loss,
+                gearbox_output_torque_nm: (tau_m - gear_loss) * i_g,
+                wheel_torque_nm: tau_s,
+                final_drive_loss_power_w: t_fd * omega_e / i_g - tau_s * omega_e / (i_g * i_fd),
+                road_force_n: 0.0,
+                vehicle_acceleration_m_s2: 0.0,
+                table_clamped: pump_clamped || gear_clamped,
+            };
+            let converged = (next - alpha).abs() <= ALPHA_TOLERANCE * (1.0 + alpha.abs());
+            alpha = next;
+            if converged {
+                break;
+            }
+        }
+        // Re-evaluate the torques at the final α so that they satisfy the path exactly.
+        let tau_oil = drive - j_front * alpha;
+        let tau_in = tau_oil - internals.oil_pump_loss_nm;
+        let tau_m = tau_in - j_gb * alpha;
+        internals.engine_acceleration_rad_s2 = alpha;
+        internals.oil_pump_input_torque_nm = tau_oil;
+        internals.gearbox_input_torque_nm = tau_in;
+        internals.gearbox_mesh_torque_nm = tau_m;
+        internals.gearbox_output_torque_nm = (tau_m - internals.gearbox_loss_nm) * i_g;
+        (alpha, internals)
+    }
+
+    /// State derivative and the internals at `x` under crankshaft torque `tau_c`.
+    fn derivatives(&self, x: [f64; 4], tau_c: f64) -> ([f64; 4], Internals) {
+        let p = &self.params;
+        let overall = self.gear_ratio * p.final_drive_ratio;
+        let omega_d = x[0] / overall;
+        let relative = omega_d - x[2];
+        let tau_s =
+            p.halfshaft_stiffness_nm_per_rad * x[1] + p.halfshaft_damping_nms_per_rad * relative;
+        let (alpha, mut internals) = self.solve_acceleration(x, tau_c, tau_s);
+        let v = x[2] * p.tyre_radius_m;
+        let force = p.road_force_n(v);
+        let wheel_acceleration = (tau_s - p.tyre_radius_m * force) / p.road_side_inertia_kgm2();
+        let loss_power = (internals.gearbox_loss_nm + internals.oil_pump_loss_nm) * x[0]
+            + internals.final_drive_loss_power_w;
+        let oil_rate = (loss_power
+            - p.oil_heat_conductance_w_per_k * (x[3] - p.ambient_temperature_k))
+            / p.oil_heat_capacity_j_per_k;
+        internals.road_force_n = force;
+        internals.vehicle_acceleration_m_s2 = wheel_acceleration * p.tyre_radius_m;
+        ([alpha, relative, wheel_acceleration, oil_rate], internals)
+    }
+
+    fn draw_noise(&mut self) {
+        let sigma = self.params.sensor.noise_std_dev_nm;
+        self.noise_left_nm = sigma * self.noise.next_normal();
+        self.noise_right_nm = sigma * self.noise.next_normal();
+    }
+
+    fn note_commands(&mut self, inputs: DrivelineInputs) {
+        if inputs.gear_request != self.gear {
+            self.ignored.gear_change = true;
+        }
+        if !inputs.lockup_command {
+            self.ignored.lockup_open = true;
+        }
+    }
+
+    /// Advances by `step_s` with the inputs held (RK4 sub-steps), then samples the sensors.
+    pub fn do_step(&mut self, inputs: DrivelineInputs, step_s: f64) -> Result<(), PlantError> {
+        check("communicationStepSize", step_s, "> 0", |v| v > 0.0)?;
+        check(
+            "trueCrankshaftTorque",
+            inputs.true_crankshaft_torque_nm,
+            "a finite number",
+            |_| true,
+        )?;
+        self.note_commands(inputs);
+        let tau_c = inputs.true_crankshaft_torque_nm;
+        let count = (step_s / self.params.max_sub_step_s - 1e-9).ceil().max(1.0);
+        let h = step_s / count;
+        let mut x = self.state.to_array();
+        for _ in 0..(count as u64) {
+            let (k1, _) = self.derivatives(x, tau_c);
+            let (k2, _) = self.derivatives(axpy(x, 0.5 * h, k1), tau_c);
+            let (k3, _) = self.derivatives(axpy(x, 0.5 * h, k2), tau_c);
+            let (k4, _) = self.derivatives(axpy(x, h, k3), tau_c);
+            for i in 0..4 {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+        }
+        self.state = DrivelineState::from_array(x);
+        self.time_s += step_s;
+        self.draw_noise();
+        Ok(())
+    }
+
+    /// The true internal torques at the current state under `tau_c` (direct feedthrough of
+    /// the crankshaft torque into α and the torques upstream of the shaft).
+    pub fn internals(&self, tau_c: f64) -> Internals {
+        self.derivatives(self.state.to_array(), tau_c).1
+    }
+
+    /// The half-shaft torque `τ_s` [N·m] (a function of the state only).
+    pub fn shaft_torque_nm(&self) -> f64 {
+        let p = &self.params;
+        let omega_d = self.state.engine_speed_rad_s / (self.gear_ratio * p.final_drive_ratio);
+        p.halfshaft_stiffness_nm_per_rad * self.state.twist_rad
+            + p.halfshaft_damping_nms_per_rad * (omega_d - self.state.wheel_speed_rad_s)
+    }
+
+    /// All outputs at the current communication point.
+    pub fn outputs(&self, tau_c: f64) -> DrivelineOutputs {
+        let p = &self.params;
+        let half = 0.5 * self.shaft_torque_nm();
+        let s = &p.sensor;
+        DrivelineOutputs {
+            wheel_torque_left_nm: s.gain_left * half + s.offset_left_nm + self.noise_left_nm,
+            wheel_torque_right_nm: -s.gain_right * half + s.offset_right_nm + self.noise_right_nm,
+            engine_speed_rad_s: self.state.engine_speed_rad_s,
+            turbine_speed_rad_s: self.state.engine_speed_rad_s,
+            gearbox_output_speed_rad_s: self.state.engine_speed_rad_s / self.gear_ratio,
+            gear: self.gear,
+            oil_temperature_k: self.state.oil_temperature_k,
+            lockup_closed: true,
+            vehicle_speed_m_s: self.state.wheel_speed_rad_s * p.tyre_radius_m,
+            internals: self.internals(tau_c),
+        }
+    }
+}
+
+fn axpy(x: [f64; 4], a: f64, k: [f64; 4]) -> [f64; 4] {
+    [
+        x[0] + a * k[0],
+        x[1] + a * k[1],
+        x[2] + a * k[2],
+        x[3] + a * k[3],
+    ]
+}

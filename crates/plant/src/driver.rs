@@ -1,0 +1,183 @@
+//! Driver scenarios: time schedules of torque request, gear request and lock-up command.
+//!
+//! A scenario is open loop in time: the torque request is piecewise linear between breakpoints
+//! `(t, τ_req)` and held after the last one; the gear request and the lock-up command are
+//! constant. A torque request ≤ 0 means fuel cut (see [`crate::engine_ecm`]). The speeds given
+//! below are those the nominal demo vehicle (1700 kg, flat road, `initialVehicleSpeed` 6.7 m/s
+//! ≈ 1200 rpm in 3rd) reaches; a heavier car or a grade shifts them.
+//!
+//! # Scenario 1: the thesis test (3rd gear, lock-up closed, warm oil)
+//!
+//! For each level L = 250, 300, 350 N·m in turn:
+//! 1. the request ramps to L in 0.5 s and holds it while the engine sweeps ≈ 1200 → 4000 rpm
+//!    (the thesis's 3→4 shift point; the gear stays in 3rd). At the start of the 300 and
+//!    350 N·m sweeps the full-load curve limits the torque (264 N·m at 1200 rpm, 350 from
+//!    1500 rpm): the "full-throttle-limited" plateaus;
+//! 2. the request ramps to 400 N·m (full load) in 0.5 s: the engine runs on to ≈ 5500 rpm;
+//! 3. the request ramps to 0 in 0.3 s (fuel cut) and the car coasts down in 3rd to ≈ 800 rpm:
+//!    the coasting calibration run;
+//! 4. a light request (60 N·m) brings the engine back to ≈ 1200 rpm for the next level.
+//!
+//! The timeline (s) is in [`SCENARIO_1_TIMELINE`]; it starts with 2 s of steady cruise at
+//! 20 N·m and ends with the third coast-down.
+//!
+//! # Scenario 2: coast-down only
+//!
+//! Fuel cut from t = 0 (start the Driveline at `initialVehicleSpeed` ≈ 30.7 m/s for 5500 rpm
+//! in 3rd); the car coasts in 3rd gear. For residual-loss calibration runs.
+
+use crate::PlantError;
+
+/// One phase of a scenario timeline: from `start_s`, the request goes linearly to
+/// `torque_nm` over `ramp_s` and is then held until the next phase.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phase {
+    pub start_s: f64,
+    pub ramp_s: f64,
+    pub torque_nm: f64,
+    /// What the phase is for (documentation and plots).
+    pub label: &'static str,
+}
+
+const fn phase(start_s: f64, ramp_s: f64, torque_nm: f64, label: &'static str) -> Phase {
+    Phase {
+        start_s,
+        ramp_s,
+        torque_nm,
+        label,
+    }
+}
+
+/// Scenario 1 timeline (nominal demo vehicle).
+pub const SCENARIO_1_TIMELINE: [Phase; 13] = [
+    phase(0.0, 0.0, 20.0, "cruise at 1200 rpm"),
+    phase(2.0, 0.5, 250.0, "250 N.m plateau, 1200 -> 4000 rpm"),
+    phase(9.4, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
+    phase(12.6, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
+    phase(57.0, 0.5, 60.0, "back to 1200 rpm"),
+    phase(61.0, 0.5, 300.0, "300 N.m plateau, 1200 -> 4000 rpm"),
+    phase(67.0, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
+    phase(70.2, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
+    phase(114.6, 0.5, 60.0, "back to 1200 rpm"),
+    phase(118.6, 0.5, 350.0, "350 N.m plateau, 1200 -> 4000 rpm"),
+    phase(124.0, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
+    phase(127.2, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
+    phase(171.6, 0.0, 0.0, "end"),
+];
+
+/// Scenario 2 timeline.
+pub const SCENARIO_2_TIMELINE: [Phase; 1] = [phase(0.0, 0.0, 0.0, "fuel-cut coast-down in 3rd")];
+
+/// Commands of the driver at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriverCommands {
+    /// `torqueRequest` [N·m].
+    pub torque_request_nm: f64,
+    /// `gearRequest`.
+    pub gear_request: i32,
+    /// `lockupCommand`.
+    pub lockup_command: bool,
+}
+
+/// A built-in scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scenario {
+    timeline: &'static [Phase],
+    gear: i32,
+    lockup: bool,
+}
+
+impl Scenario {
+    /// The built-in scenario `number` (parameter `scenario`).
+    pub fn new(number: i32) -> Result<Self, PlantError> {
+        match number {
+            1 => Ok(Self {
+                timeline: &SCENARIO_1_TIMELINE,
+                gear: 3,
+                lockup: true,
+            }),
+            2 => Ok(Self {
+                timeline: &SCENARIO_2_TIMELINE,
+                gear: 3,
+                lockup: true,
+            }),
+            other => Err(PlantError::Parameter {
+                name: "scenario",
+                expected: "1 (thesis test) or 2 (coast-down)",
+                actual: format!("{other}"),
+            }),
+        }
+    }
+
+    pub fn timeline(&self) -> &'static [Phase] {
+        self.timeline
+    }
+
+    /// The end of the timeline [s] (the last phase's start plus its ramp).
+    pub fn duration_s(&self) -> f64 {
+        self.timeline.last().map_or(0.0, |p| p.start_s + p.ramp_s)
+    }
+
+    /// The commands at time `t_s`.
+    pub fn commands(&self, t_s: f64) -> DriverCommands {
+        // The request the previous phase ended with, ramped towards the current one.
+        let mut torque = self.timeline.first().map_or(0.0, |p| p.torque_nm);
+        let mut held = torque;
+        for p in self.timeline {
+            if t_s < p.start_s {
+                break;
+            }
+            torque = if p.ramp_s > 0.0 && t_s < p.start_s + p.ramp_s {
+                held + (p.torque_nm - held) * (t_s - p.start_s) / p.ramp_s
+            } else {
+                p.torque_nm
+            };
+            held = p.torque_nm;
+        }
+        DriverCommands {
+            torque_request_nm: torque,
+            gear_request: self.gear,
+            lockup_command: self.lockup,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schedule_interpolates_the_ramps() {
+        let s = Scenario::new(1).unwrap();
+        assert_eq!(s.commands(0.0).torque_request_nm, 20.0);
+        assert_eq!(s.commands(1.99).torque_request_nm, 20.0);
+        // Halfway up the first ramp: 20 + 0.5·(250 − 20) = 135.
+        assert!((s.commands(2.25).torque_request_nm - 135.0).abs() < 1e-12);
+        assert_eq!(s.commands(5.0).torque_request_nm, 250.0);
+        assert_eq!(s.commands(20.0).torque_request_nm, 0.0);
+        assert_eq!(s.commands(1e6).torque_request_nm, 0.0);
+        let c = s.commands(3.0);
+        assert_eq!((c.gear_request, c.lockup_command), (3, true));
+    }
+
+    #[test]
+    fn timelines_are_ordered() {
+        for number in [1, 2] {
+            let s = Scenario::new(number).unwrap();
+            for pair in s.timeline().windows(2) {
+                assert!(pair[0].start_s + pair[0].ramp_s <= pair[1].start_s);
+            }
+        }
+    }
+
+    #[test]
+    fn unknown_scenario_is_refused() {
+        assert!(matches!(
+            Scenario::new(7),
+            Err(PlantError::Parameter {
+                name: "scenario",
+                ..
+            })
+        ));
+    }
+}

@@ -1,1 +1,0 @@
-//! The whole compensation chain: one sample, offline runs and the causal (online) form.
