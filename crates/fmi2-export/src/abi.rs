@@ -651,7 +651,8 @@ pub unsafe fn do_step<M: Model>(
                 )));
             }
             let tolerance = 1e-9 * instance.time.abs().max(1.0);
-            if !((current_time - instance.time).abs() <= tolerance) {
+            let off = (current_time - instance.time).abs();
+            if off.is_nan() || off > tolerance {
                 return Err(Failure::Error(format!(
                     "expected currentCommunicationPoint {}, was {current_time}",
                     instance.time

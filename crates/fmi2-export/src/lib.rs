@@ -10,7 +10,7 @@
 //! instances are independent and can be used from different threads (one thread at a time
 //! per instance, as FMI 2.0 requires).
 //!
-//! ```ignore
+//! ```text
 //! struct MyModel { /* … */ }
 //! impl crankcheck_fmi2_export::Model for MyModel { /* … */ }
 //! crankcheck_fmi2_export::export_fmi2!(MyModel);
