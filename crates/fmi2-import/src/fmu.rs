@@ -1,0 +1,205 @@
+//! An unpacked FMU with its shared library loaded.
+
+use std::ffi::CString;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use percent_encoding::{AsciiSet, NON_ALPHANUMERIC, utf8_percent_encode};
+
+use crate::archive;
+use crate::error::ImportError;
+use crate::ffi::Api;
+use crate::instance::{Instance, Logger};
+use crate::model_description::ModelDescription;
+
+/// Folder under `binaries/` for this platform.
+#[cfg(all(target_os = "linux", target_pointer_width = "64"))]
+pub const PLATFORM: &str = "linux64";
+/// Folder under `binaries/` for this platform.
+#[cfg(all(target_os = "macos", target_pointer_width = "64"))]
+pub const PLATFORM: &str = "darwin64";
+/// Folder under `binaries/` for this platform.
+#[cfg(all(target_os = "windows", target_pointer_width = "64"))]
+pub const PLATFORM: &str = "win64";
+
+/// Characters kept as they are in a `file://` URI path: RFC 3986 unreserved and `/`.
+const URI_PATH: &AsciiSet = &NON_ALPHANUMERIC
+    .remove(b'-')
+    .remove(b'.')
+    .remove(b'_')
+    .remove(b'~')
+    .remove(b'/');
+
+/// Builds `file:///…` for an absolute path, percent-encoding everything but unreserved characters.
+pub fn file_uri(path: &Path) -> String {
+    let text = path.to_string_lossy().replace('\\', "/");
+    let encoded = utf8_percent_encode(&text, URI_PATH).to_string();
+    if encoded.starts_with('/') {
+        format!("file://{encoded}")
+    } else {
+        format!("file:///{encoded}")
+    }
+}
+
+enum Folder {
+    Temporary(tempfile::TempDir),
+    Given(PathBuf),
+}
+
+impl Folder {
+    fn path(&self) -> &Path {
+        match self {
+            Folder::Temporary(t) => t.path(),
+            Folder::Given(p) => p,
+        }
+    }
+}
+
+/// An FMU ready to instantiate: unpacked, model description read, library loaded and every
+/// FMI 2.0 Co-Simulation function resolved.
+pub struct Fmu {
+    source: PathBuf,
+    folder: Folder,
+    model_description: ModelDescription,
+    resource_uri: CString,
+    api: Arc<Api>,
+}
+
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("source", &self.source)
+            .field("model", &self.model_description.model_name)
+            .finish()
+    }
+}
+
+impl Fmu {
+    /// Opens an `.fmu` archive (unpacked safely into a temporary folder removed on drop)
+    /// or an already unpacked FMU folder.
+    pub fn open(path: &Path) -> Result<Self, ImportError> {
+        let folder = if path.is_dir() {
+            Folder::Given(path.to_path_buf())
+        } else {
+            Folder::Temporary(archive::unpack_to_temp(path)?)
+        };
+        Self::load(path, folder)
+    }
+
+    fn load(source: &Path, folder: Folder) -> Result<Self, ImportError> {
+        let root = std::fs::canonicalize(folder.path()).map_err(|e| ImportError::Io {
+            path: folder.path().to_path_buf(),
+            source: e,
+        })?;
+        let md_path = root.join("modelDescription.xml");
+        let text = std::fs::read_to_string(&md_path).map_err(|e| ImportError::Io {
+            path: source.join("modelDescription.xml"),
+            source: e,
+        })?;
+        let model_description =
+            ModelDescription::parse(&text).map_err(|e| ImportError::ModelDescription {
+                path: source.join("modelDescription.xml"),
+                source: e,
+            })?;
+        let cs = model_description.co_simulation.as_ref().ok_or_else(|| {
+            ImportError::NoCoSimulation {
+                path: source.join("modelDescription.xml"),
+            }
+        })?;
+        let library = root.join("binaries").join(PLATFORM).join(format!(
+            "{}{}",
+            cs.model_identifier,
+            std::env::consts::DLL_SUFFIX
+        ));
+        if !library.is_file() {
+            return Err(ImportError::Library {
+                path: library,
+                message: format!(
+                    "no binary for {PLATFORM} (expected binaries/{PLATFORM}/{}{})",
+                    cs.model_identifier,
+                    std::env::consts::DLL_SUFFIX
+                ),
+            });
+        }
+        let api = Arc::new(Api::load(&library)?);
+        let uri = file_uri(&root.join("resources"));
+        let resource_uri = CString::new(uri.clone()).map_err(|_| ImportError::NulInString {
+            what: "resource URI",
+            value: uri,
+        })?;
+        Ok(Self {
+            source: source.to_path_buf(),
+            folder,
+            model_description,
+            resource_uri,
+            api,
+        })
+    }
+
+    /// The path the FMU was opened from.
+    pub fn source(&self) -> &Path {
+        &self.source
+    }
+
+    /// The folder holding the unpacked FMU.
+    pub fn unpacked_folder(&self) -> &Path {
+        self.folder.path()
+    }
+
+    /// The model description.
+    pub fn model_description(&self) -> &ModelDescription {
+        &self.model_description
+    }
+
+    /// The resource location passed to `fmi2Instantiate` (`file:///…/resources`).
+    pub fn resource_uri(&self) -> &str {
+        self.resource_uri.to_str().unwrap_or_default()
+    }
+
+    /// Creates a Co-Simulation instance, passing the model description's GUID.
+    pub fn instantiate(
+        &self,
+        instance_name: &str,
+        logger: Logger,
+        logging_on: bool,
+    ) -> Result<Instance, ImportError> {
+        self.instantiate_with_guid(
+            instance_name,
+            &self.model_description.guid,
+            logger,
+            logging_on,
+        )
+    }
+
+    /// Like [`Fmu::instantiate`] with an explicit GUID (to check an FMU's GUID handling).
+    pub fn instantiate_with_guid(
+        &self,
+        instance_name: &str,
+        guid: &str,
+        logger: Logger,
+        logging_on: bool,
+    ) -> Result<Instance, ImportError> {
+        Instance::instantiate(
+            Arc::clone(&self.api),
+            instance_name,
+            &self.model_description.model_name,
+            guid,
+            &self.resource_uri,
+            logger,
+            logging_on,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_uri_percent_encodes() {
+        assert_eq!(
+            file_uri(Path::new("/tmp/a b/ü#/resources")),
+            "file:///tmp/a%20b/%C3%BC%23/resources"
+        );
+    }
+}
