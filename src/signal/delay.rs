@@ -1,1 +1,276 @@
+//! Delay between the reference torque (ECM signal) and the processed crankshaft torque, by
+//! cross-correlation with parabolic sub-sample refinement.
+//!
+//! Sign convention: a **positive delay means the reference arrives later** than the processed
+//! torque, `τ_ref[n] ≈ τ_crank[n − D]` (the CAN transport delay of the ECM signal gives a
+//! positive delay).
+//!
+//! With both signals' means removed (`a = τ_ref − mean`, `b = τ_crank − mean`) the normalized
+//! cross-correlation at integer lag `L` is taken over the overlap of the two signals:
+//!
+//! ```text
+//! r(L) = Σ_n a[n+L]·b[n] / √(Σ_n a[n+L]² · Σ_n b[n]²),   n over 0 ≤ n, n+L < N,
+//! L = −L_max … L_max
+//! ```
+//!
+//! (a correlation coefficient in [−1, 1]; direct O(N·L_max) sums, deterministic). The integer
+//! peak `L*` is refined by the vertex of the parabola through `r(L*−1), r(L*), r(L*+1)`:
+//! `δ = ½·(r₋ − r₊)/(r₋ − 2r₀ + r₊)`, `D = L* + δ` samples, `D/f_s` seconds. At the ends of
+//! the lag range no refinement is made and the estimate is flagged.
 
+use thiserror::Error;
+
+/// Why a delay could not be estimated.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum DelayError {
+    /// The two signals differ in length.
+    #[error("reference has {reference} samples but processed torque has {processed}")]
+    LengthMismatch { reference: usize, processed: usize },
+    /// Too few samples for the lag range.
+    #[error("delay estimation over ±{max_lag} samples needs at least {min_len} samples, got {len}")]
+    TooShort {
+        len: usize,
+        max_lag: usize,
+        min_len: usize,
+    },
+    /// Bad maximum lag or sample rate.
+    #[error("{name} must be a positive finite number, got {value}")]
+    InvalidParameter { name: &'static str, value: f64 },
+    /// A sample is NaN or infinite.
+    #[error("{signal} sample {index} is not finite ({value})")]
+    NonFinite {
+        signal: &'static str,
+        index: usize,
+        value: f64,
+    },
+    /// A signal is constant: no correlation can be formed.
+    #[error("{signal} is constant: its correlation is undefined")]
+    Constant { signal: &'static str },
+}
+
+/// The estimated delay.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DelayEstimate {
+    /// Delay [s]; positive = the reference arrives later than the processed torque.
+    pub delay_s: f64,
+    /// The same in samples (sub-sample refined).
+    pub delay_samples: f64,
+    /// The integer lag of the correlation peak [samples].
+    pub peak_lag_samples: i64,
+    /// Correlation coefficient at the integer peak, in [−1, 1].
+    pub correlation: f64,
+    /// The peak lies at the end of the lag range (the true delay may be larger; unrefined).
+    pub at_lag_limit: bool,
+}
+
+fn check_finite(signal: &'static str, x: &[f64]) -> Result<(), DelayError> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(DelayError::NonFinite {
+            signal,
+            index,
+            value: x[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+fn demeaned(signal: &'static str, x: &[f64]) -> Result<Vec<f64>, DelayError> {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let out: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    if out.iter().all(|&v| v == 0.0) {
+        return Err(DelayError::Constant { signal });
+    }
+    Ok(out)
+}
+
+/// `r(L)` of the module documentation for mean-removed `a` (reference) and `b` (processed).
+fn correlation_at(a: &[f64], b: &[f64], lag: i64) -> f64 {
+    let n = a.len() as i64;
+    let (start, end) = (0.max(-lag), n.min(n - lag));
+    let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+    for i in start..end {
+        let x = a[(i + lag) as usize];
+        let y = b[i as usize];
+        ab += x * y;
+        aa += x * x;
+        bb += y * y;
+    }
+    let denominator = (aa * bb).sqrt();
+    if denominator > 0.0 {
+        ab / denominator
+    } else {
+        0.0
+    }
+}
+
+/// Estimates the delay of `reference` against `processed` (same length, sampled at
+/// `sample_rate_hz`) over lags up to `max_lag_s` either way.
+pub fn estimate_delay(
+    reference: &[f64],
+    processed: &[f64],
+    sample_rate_hz: f64,
+    max_lag_s: f64,
+) -> Result<DelayEstimate, DelayError> {
+    if reference.len() != processed.len() {
+        return Err(DelayError::LengthMismatch {
+            reference: reference.len(),
+            processed: processed.len(),
+        });
+    }
+    if !(sample_rate_hz.is_finite() && sample_rate_hz > 0.0) {
+        return Err(DelayError::InvalidParameter {
+            name: "sample rate [Hz]",
+            value: sample_rate_hz,
+        });
+    }
+    if !(max_lag_s.is_finite() && max_lag_s > 0.0) {
+        return Err(DelayError::InvalidParameter {
+            name: "maximum lag [s]",
+            value: max_lag_s,
+        });
+    }
+    let max_lag = ((max_lag_s * sample_rate_hz).round() as usize).max(1);
+    let n = reference.len();
+    // Each lag keeps at least as many overlapping samples as it shifts.
+    let min_len = 2 * max_lag + 1;
+    if n < min_len {
+        return Err(DelayError::TooShort {
+            len: n,
+            max_lag,
+            min_len,
+        });
+    }
+    check_finite("reference", reference)?;
+    check_finite("processed", processed)?;
+    let a = demeaned("reference", reference)?;
+    let b = demeaned("processed", processed)?;
+
+    let lags: Vec<i64> = (-(max_lag as i64)..=max_lag as i64).collect();
+    let r: Vec<f64> = lags.iter().map(|&l| correlation_at(&a, &b, l)).collect();
+    let mut peak = 0;
+    for (i, &v) in r.iter().enumerate() {
+        if v > r[peak] {
+            peak = i;
+        }
+    }
+    let at_lag_limit = peak == 0 || peak == r.len() - 1;
+    let mut delta = 0.0;
+    if !at_lag_limit {
+        let (rm, r0, rp) = (r[peak - 1], r[peak], r[peak + 1]);
+        let curvature = rm - 2.0 * r0 + rp;
+        if curvature < 0.0 {
+            delta = (0.5 * (rm - rp) / curvature).clamp(-0.5, 0.5);
+        }
+    }
+    let delay_samples = lags[peak] as f64 + delta;
+    Ok(DelayEstimate {
+        delay_s: delay_samples / sample_rate_hz,
+        delay_samples,
+        peak_lag_samples: lags[peak],
+        correlation: r[peak],
+        at_lag_limit,
+    })
+}
+
+/// `x` advanced by `delay_samples` (may be fractional or negative): `y[n] = x(n + D)` by
+/// linear interpolation between samples, holding the first and last sample beyond the ends.
+/// Advancing the reference by its estimated delay aligns it with the processed torque.
+pub fn advance(x: &[f64], delay_samples: f64) -> Vec<f64> {
+    let n = x.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let last = (n - 1) as f64;
+    (0..n)
+        .map(|i| {
+            let pos = (i as f64 + delay_samples).clamp(0.0, last);
+            let lo = pos.floor();
+            let frac = pos - lo;
+            let lo = lo as usize;
+            if lo + 1 < n {
+                x[lo] + frac * (x[lo + 1] - x[lo])
+            } else {
+                x[lo]
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// A smooth test torque [N·m] at time `t` [s]: three incommensurate sines and a smooth step.
+    fn torque(t: f64) -> f64 {
+        200.0
+            + 40.0 * (2.0 * PI * 0.31 * t).sin()
+            + 25.0 * (2.0 * PI * 0.83 * t + 0.5).sin()
+            + 10.0 * (2.0 * PI * 2.1 * t + 1.3).sin()
+            + 60.0 * (1.0 + ((t - 4.0) / 0.3).tanh())
+    }
+
+    #[test]
+    fn recovers_a_fractional_delay_of_3_4_samples() {
+        let fs = 100.0;
+        let d = 3.4; // samples: the reference is the torque 34 ms late
+        let processed: Vec<f64> = (0..1000).map(|i| torque(i as f64 / fs)).collect();
+        let reference: Vec<f64> = (0..1000).map(|i| torque((i as f64 - d) / fs)).collect();
+        let e = estimate_delay(&reference, &processed, fs, 0.2).unwrap();
+        assert_eq!(e.peak_lag_samples, 3);
+        assert!((e.delay_samples - d).abs() < 0.1, "{e:?}");
+        assert!((e.delay_s - 0.034).abs() < 0.001);
+        assert!(e.correlation > 0.99 && !e.at_lag_limit);
+        // Swapped roles: the reference leads, negative delay.
+        let e = estimate_delay(&processed, &reference, fs, 0.2).unwrap();
+        assert!((e.delay_samples + d).abs() < 0.1, "{e:?}");
+    }
+
+    #[test]
+    fn advancing_by_the_delay_aligns_the_signals() {
+        let fs = 100.0;
+        let processed: Vec<f64> = (0..600).map(|i| torque(i as f64 / fs)).collect();
+        let reference: Vec<f64> = (0..600).map(|i| torque((i as f64 - 2.5) / fs)).collect();
+        let aligned = advance(&reference, 2.5);
+        // Inside the record the aligned reference is the processed torque up to the linear
+        // interpolation error |f''|·h²/8: |f''| ≤ 40·(2π·0.31)² + 25·(2π·0.83)² + 10·(2π·2.1)²
+        // + 60·0.77/0.3² ≈ 152 + 680 + 1741 + 513 < 3100 N·m/s², h = 0.01 s: < 0.04 N·m.
+        for i in 10..590 {
+            assert!((aligned[i] - processed[i]).abs() < 0.04, "{i}");
+        }
+        // Hand values: x = [0, 10, 20], advanced by 0.5 → [5, 15, 20 (held)].
+        assert_eq!(advance(&[0.0, 10.0, 20.0], 0.5), vec![5.0, 15.0, 20.0]);
+        assert_eq!(advance(&[0.0, 10.0, 20.0], -1.0), vec![0.0, 0.0, 10.0]);
+    }
+
+    #[test]
+    fn peak_at_lag_limit_is_flagged() {
+        let fs = 100.0;
+        let processed: Vec<f64> = (0..800).map(|i| torque(i as f64 / fs)).collect();
+        let reference: Vec<f64> = (0..800).map(|i| torque((i as f64 - 20.0) / fs)).collect();
+        let e = estimate_delay(&reference, &processed, fs, 0.05).unwrap();
+        assert!(e.at_lag_limit);
+        assert_eq!(e.peak_lag_samples, 5);
+    }
+
+    #[test]
+    fn bad_input_is_refused() {
+        let x = vec![1.0, 2.0, 3.0, 2.0, 1.0];
+        assert!(matches!(
+            estimate_delay(&x, &x[..4], 100.0, 0.01),
+            Err(DelayError::LengthMismatch { .. })
+        ));
+        assert!(matches!(
+            estimate_delay(&x, &x, 100.0, 0.1),
+            Err(DelayError::TooShort { min_len: 21, .. })
+        ));
+        assert!(matches!(
+            estimate_delay(&x, &[4.0; 5], 100.0, 0.01),
+            Err(DelayError::Constant {
+                signal: "processed"
+            })
+        ));
+        let e = estimate_delay(&x, &x, 100.0, -1.0).unwrap_err();
+        assert!(e.to_string().contains("maximum lag"), "{e}");
+    }
+}
