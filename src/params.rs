@@ -183,3 +183,183 @@ impl ChainParameters {
         }
     }
 }
+
+/// A parameter value the chain cannot run with. `name` is the FMU parameter name.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("parameter {name} = {value}: expected {expected}")]
+pub struct ParameterError {
+    /// The FMU parameter name (spec §5), e.g. `gearRatio[3]`.
+    pub name: String,
+    /// The offending value as given.
+    pub value: String,
+    /// What the value must be.
+    pub expected: String,
+}
+
+fn check(
+    ok: bool,
+    name: &str,
+    value: impl std::fmt::Display,
+    expected: &str,
+) -> Result<(), ParameterError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ParameterError {
+            name: name.to_string(),
+            value: value.to_string(),
+            expected: expected.to_string(),
+        })
+    }
+}
+
+const POSITIVE: &str = "a positive finite number";
+const NON_NEGATIVE: &str = "a finite number ≥ 0";
+const FINITE: &str = "a finite number";
+
+impl ChainParameters {
+    /// Checks every parameter that does not depend on the sample interval; the first bad
+    /// one is reported by its FMU name. See [`ChainParameters::validate_step`] for the
+    /// cutoff against the Nyquist frequency.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        let w = &self.wheel;
+        for (name, v) in [
+            ("wheelSign.left", w.sign_left),
+            ("wheelSign.right", w.sign_right),
+            ("wheelGain.left", w.gain_left),
+            ("wheelGain.right", w.gain_right),
+            ("wheelOffset.left", w.offset_left_nm),
+            ("wheelOffset.right", w.offset_right_nm),
+            ("gate.minOilTemperature", self.gate.min_oil_temperature_k),
+        ] {
+            check(v.is_finite(), name, v, FINITE)?;
+        }
+        let r = self.final_drive_ratio;
+        check(r.is_finite() && r > 0.0, "finalDriveRatio", r, POSITIVE)?;
+        let e = self.final_drive_efficiency;
+        check(
+            e > 0.0 && e <= 1.0,
+            "finalDriveEfficiency",
+            e,
+            "a number in (0, 1]",
+        )?;
+        for (i, &g) in self.gear_ratios.iter().enumerate() {
+            check(
+                g.is_finite() && g > 0.0,
+                &format!("gearRatio[{}]", i + 1),
+                g,
+                POSITIVE,
+            )?;
+        }
+        let j = &self.inertia;
+        for (name, v) in [
+            ("inertia.output", j.output_kgm2),
+            ("inertia.gearbox", j.gearbox_kgm2),
+            ("inertia.converter", j.converter_kgm2),
+            ("inertia.engine", j.engine_kgm2),
+            ("referenceDelay", self.reference_delay_s),
+            ("gate.settleAfterShift", self.gate.settle_after_shift_s),
+        ] {
+            check(v.is_finite() && v >= 0.0, name, v, NON_NEGATIVE)?;
+        }
+        check(
+            self.filter.order >= 1,
+            "filter.order",
+            self.filter.order,
+            "an integer ≥ 1",
+        )?;
+        let fc = self.filter.cutoff_hz;
+        check(
+            fc.is_finite() && fc > 0.0,
+            "filter.cutoffFrequency",
+            fc,
+            POSITIVE,
+        )?;
+        let it = &self.loss_iteration;
+        check(
+            it.max_iterations >= 1,
+            "lossIteration.maxIterations",
+            it.max_iterations,
+            "an integer ≥ 1",
+        )?;
+        let tol = it.tolerance_nm;
+        check(
+            tol.is_finite() && tol > 0.0,
+            "lossIteration.tolerance",
+            tol,
+            POSITIVE,
+        )?;
+        check(
+            self.tolerance.is_finite() && self.tolerance > 0.0,
+            "tolerance",
+            self.tolerance,
+            POSITIVE,
+        )?;
+        Ok(())
+    }
+
+    /// Checks that the filter can run at the sample interval `step_s`: the cutoff must lie
+    /// below the Nyquist frequency `1/(2·step_s)`.
+    pub fn validate_step(&self, step_s: f64) -> Result<(), ParameterError> {
+        let fc = self.filter.cutoff_hz;
+        let nyquist = 0.5 / step_s;
+        check(
+            step_s.is_finite() && step_s > 0.0 && fc < nyquist,
+            "filter.cutoffFrequency",
+            fc,
+            &format!("below the Nyquist frequency {nyquist} Hz of the step {step_s} s"),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        assert_eq!(ChainParameters::default().validate(), Ok(()));
+        assert_eq!(ChainParameters::default().validate_step(0.01), Ok(()));
+    }
+
+    #[test]
+    fn bad_parameters_are_named() {
+        let mut p = ChainParameters::default();
+        p.gear_ratios[2] = -1.95;
+        let e = p.validate().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "parameter gearRatio[3] = -1.95: expected a positive finite number"
+        );
+        let p = ChainParameters {
+            final_drive_efficiency: 1.2,
+            ..Default::default()
+        };
+        assert_eq!(p.validate().unwrap_err().name, "finalDriveEfficiency");
+        let p = ChainParameters {
+            final_drive_ratio: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(p.validate().unwrap_err().name, "finalDriveRatio");
+        let p = ChainParameters {
+            filter: FilterSpec {
+                order: 0,
+                cutoff_hz: 1.0,
+            },
+            ..Default::default()
+        };
+        assert_eq!(p.validate().unwrap_err().name, "filter.order");
+        // 60 Hz cutoff at a 0.01 s step: Nyquist is 50 Hz.
+        let p = ChainParameters {
+            filter: FilterSpec {
+                order: 2,
+                cutoff_hz: 60.0,
+            },
+            ..Default::default()
+        };
+        assert_eq!(p.validate(), Ok(()));
+        let e = p.validate_step(0.01).unwrap_err();
+        assert_eq!(e.name, "filter.cutoffFrequency");
+        assert!(e.to_string().contains("Nyquist frequency 50 Hz"), "{e}");
+    }
+}

@@ -1,1 +1,625 @@
 //! Lookup tables: validated axes, multilinear interpolation, explicit clamping, CSV.
+//!
+//! * [`Axis`]: finite, strictly increasing break points (at least one).
+//! * [`GridTable`]: an n-dimensional grid (n ≤ [`MAX_DIMENSIONS`]) with multilinear
+//!   interpolation. Outside an axis the query is **clamped** to the axis end and the lookup
+//!   says so: every lookup returns a [`Lookup`] `{ value, clamped }`.
+//!   An axis with a single point means "independent of this variable": it never clamps.
+//! * [`LossMap`]: one 3-D grid per gear over (oil temperature [K], speed [rad/s], input-side
+//!   torque [N·m]), the gear matched exactly (gearbox loss and oil pump loss).
+//! * [`Curve`]: a 1-D table (converter factor over speed ratio, residual loss over engine
+//!   speed [rad/s]).
+//!
+//! Tables are built programmatically ([`GridTable::from_fn`], [`LossMap::from_fn`],
+//! [`Curve::new`]) or parsed from CSV text ([`csv`]); the library never opens files.
+
+pub mod csv;
+
+use thiserror::Error;
+
+/// The largest number of dimensions a [`GridTable`] may have (lookups use fixed-size stack
+/// buffers, so they never allocate).
+pub const MAX_DIMENSIONS: usize = 6;
+
+/// The result of a table lookup: the interpolated value and whether any axis was clamped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lookup {
+    pub value: f64,
+    /// `true` when the query lay outside at least one axis (the value is that of the
+    /// nearest axis end), or a query coordinate was NaN (the value is then NaN).
+    pub clamped: bool,
+}
+
+impl Lookup {
+    /// A value that did not come from a clamped lookup.
+    pub fn exact(value: f64) -> Self {
+        Self {
+            value,
+            clamped: false,
+        }
+    }
+}
+
+/// Why a table could not be built.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TableError {
+    #[error("axis {axis}: has no points")]
+    EmptyAxis { axis: usize },
+    #[error("axis {axis}: point {index} is not finite ({value})")]
+    NonFiniteAxis {
+        axis: usize,
+        index: usize,
+        value: f64,
+    },
+    #[error(
+        "axis {axis}: not strictly increasing at point {index} ({previous} followed by {value})"
+    )]
+    NotIncreasing {
+        axis: usize,
+        index: usize,
+        previous: f64,
+        value: f64,
+    },
+    #[error("a table has 1 to {MAX_DIMENSIONS} axes, found {found}")]
+    Dimensions { found: usize },
+    #[error("grid of {expected} points, found {found} values")]
+    ValueCount { expected: usize, found: usize },
+    #[error("value {index} is not finite ({value})")]
+    NonFiniteValue { index: usize, value: f64 },
+    #[error("gear {gear} appears twice in the loss map")]
+    DuplicateGear { gear: i32 },
+    #[error("a loss map needs at least one gear")]
+    NoGears,
+    #[error("a loss map grid has 3 axes (oil temperature, speed, torque), found {found}")]
+    LossMapDimensions { found: usize },
+}
+
+/// Finite, strictly increasing break points of one table axis (at least one point).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    points: Vec<f64>,
+}
+
+/// Where a coordinate falls on an axis: interpolate between `lower` and `lower + 1` with
+/// weight `fraction` on the upper point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Position {
+    lower: usize,
+    fraction: f64,
+    clamped: bool,
+}
+
+impl Axis {
+    /// Validates the points (axis number 0 in the error; [`GridTable::new`] renumbers).
+    pub fn new(points: Vec<f64>) -> Result<Self, TableError> {
+        Self::validated(points, 0)
+    }
+
+    fn validated(points: Vec<f64>, axis: usize) -> Result<Self, TableError> {
+        if points.is_empty() {
+            return Err(TableError::EmptyAxis { axis });
+        }
+        for (index, &value) in points.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(TableError::NonFiniteAxis { axis, index, value });
+            }
+            if index > 0 && value <= points[index - 1] {
+                return Err(TableError::NotIncreasing {
+                    axis,
+                    index,
+                    previous: points[index - 1],
+                    value,
+                });
+            }
+        }
+        Ok(Self { points })
+    }
+
+    /// The break points.
+    pub fn points(&self) -> &[f64] {
+        &self.points
+    }
+
+    /// Number of break points (≥ 1).
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Always `false` (an axis has at least one point); present for API symmetry.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// First break point.
+    pub fn min(&self) -> f64 {
+        self.points[0]
+    }
+
+    /// Last break point.
+    pub fn max(&self) -> f64 {
+        self.points[self.points.len() - 1]
+    }
+
+    fn locate(&self, x: f64) -> Position {
+        let p = &self.points;
+        let n = p.len();
+        if n == 1 {
+            // Independent of this variable.
+            return Position {
+                lower: 0,
+                fraction: 0.0,
+                clamped: x.is_nan(),
+            };
+        }
+        if x.is_nan() {
+            return Position {
+                lower: 0,
+                fraction: f64::NAN,
+                clamped: true,
+            };
+        }
+        if x <= p[0] {
+            return Position {
+                lower: 0,
+                fraction: 0.0,
+                clamped: x < p[0],
+            };
+        }
+        if x >= p[n - 1] {
+            return Position {
+                lower: n - 2,
+                fraction: 1.0,
+                clamped: x > p[n - 1],
+            };
+        }
+        // p[0] < x < p[n-1]: the last point ≤ x.
+        let lower = p.partition_point(|&q| q <= x) - 1;
+        let fraction = (x - p[lower]) / (p[lower + 1] - p[lower]);
+        Position {
+            lower,
+            fraction,
+            clamped: false,
+        }
+    }
+}
+
+/// An n-dimensional grid table with multilinear interpolation and clamping.
+///
+/// Values are stored row-major: the last axis varies fastest.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridTable {
+    axes: Vec<Axis>,
+    values: Vec<f64>,
+    /// `strides[d]`: distance in `values` between neighbours along axis `d`.
+    strides: Vec<usize>,
+}
+
+impl GridTable {
+    /// A table from its axes and its values (row-major, last axis fastest).
+    pub fn new(axes: Vec<Axis>, values: Vec<f64>) -> Result<Self, TableError> {
+        if axes.is_empty() || axes.len() > MAX_DIMENSIONS {
+            return Err(TableError::Dimensions { found: axes.len() });
+        }
+        let expected: usize = axes.iter().map(Axis::len).product();
+        if values.len() != expected {
+            return Err(TableError::ValueCount {
+                expected,
+                found: values.len(),
+            });
+        }
+        if let Some((index, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(TableError::NonFiniteValue { index, value });
+        }
+        let mut strides = vec![1; axes.len()];
+        for d in (0..axes.len().saturating_sub(1)).rev() {
+            strides[d] = strides[d + 1] * axes[d + 1].len();
+        }
+        Ok(Self {
+            axes,
+            values,
+            strides,
+        })
+    }
+
+    /// A table from raw axis points, validating each axis (axis numbers in errors are the
+    /// position in `axes`).
+    pub fn from_points(axes: Vec<Vec<f64>>, values: Vec<f64>) -> Result<Self, TableError> {
+        let axes = axes
+            .into_iter()
+            .enumerate()
+            .map(|(i, p)| Axis::validated(p, i))
+            .collect::<Result<Vec<_>, _>>()?;
+        Self::new(axes, values)
+    }
+
+    /// A table whose value at each grid point is `f(coordinates)` (coordinates in axis order).
+    pub fn from_fn(axes: Vec<Axis>, f: impl Fn(&[f64]) -> f64) -> Result<Self, TableError> {
+        if axes.is_empty() || axes.len() > MAX_DIMENSIONS {
+            return Err(TableError::Dimensions { found: axes.len() });
+        }
+        let count: usize = axes.iter().map(Axis::len).product();
+        let mut values = Vec::with_capacity(count);
+        let mut coords = vec![0.0; axes.len()];
+        for flat in 0..count {
+            let mut rest = flat;
+            for d in (0..axes.len()).rev() {
+                let n = axes[d].len();
+                coords[d] = axes[d].points[rest % n];
+                rest /= n;
+            }
+            values.push(f(&coords));
+        }
+        Self::new(axes, values)
+    }
+
+    /// The axes.
+    pub fn axes(&self) -> &[Axis] {
+        &self.axes
+    }
+
+    /// The values, row-major (last axis fastest).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Smallest and largest value of the table. A clamped multilinear lookup never leaves
+    /// this range.
+    pub fn value_range(&self) -> (f64, f64) {
+        self.values
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                (lo.min(v), hi.max(v))
+            })
+    }
+
+    /// Multilinear interpolation at `x` (one coordinate per axis), clamped at the axis ends.
+    ///
+    /// A wrong number of coordinates gives `Lookup { value: NaN, clamped: true }`.
+    pub fn lookup(&self, x: &[f64]) -> Lookup {
+        let dims = self.axes.len();
+        if x.len() != dims {
+            return Lookup {
+                value: f64::NAN,
+                clamped: true,
+            };
+        }
+        let mut pos = [Position {
+            lower: 0,
+            fraction: 0.0,
+            clamped: false,
+        }; MAX_DIMENSIONS];
+        let mut clamped = false;
+        let mut base = 0;
+        for d in 0..dims {
+            pos[d] = self.axes[d].locate(x[d]);
+            clamped |= pos[d].clamped;
+            base += pos[d].lower * self.strides[d];
+        }
+        // Sum over the 2^dims corners of the cell; an axis with one point has one corner.
+        let mut value = 0.0;
+        for corner in 0..(1usize << dims) {
+            let mut weight = 1.0;
+            let mut offset = base;
+            let mut skip = false;
+            for (d, (axis, p)) in self.axes.iter().zip(&pos).enumerate() {
+                let upper = (corner >> d) & 1 == 1;
+                if axis.len() == 1 {
+                    if upper {
+                        skip = true;
+                        break;
+                    }
+                    continue;
+                }
+                let t = p.fraction;
+                if upper {
+                    weight *= t;
+                    offset += self.strides[d];
+                } else {
+                    weight *= 1.0 - t;
+                }
+            }
+            if skip || weight == 0.0 {
+                continue;
+            }
+            value += weight * self.values[offset];
+        }
+        if pos[..dims].iter().any(|p| p.fraction.is_nan()) {
+            value = f64::NAN;
+        }
+        Lookup { value, clamped }
+    }
+}
+
+/// The result of a [`LossMap`] lookup for a gear the map does not hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Error)]
+#[error("gear {gear} is not in the loss map")]
+pub struct UnknownGear {
+    pub gear: i32,
+}
+
+/// A loss map: per gear (matched exactly) a 3-D grid over
+/// (oil temperature [K], speed [rad/s], input-side torque [N·m]) of the loss [N·m].
+///
+/// Losses are positive numbers the engine side must supply, when driving and when coasting.
+/// Gears are kept in increasing order, so iteration and CSV output are deterministic.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LossMap {
+    gears: Vec<(i32, GridTable)>,
+}
+
+impl LossMap {
+    /// A map from one 3-D grid per gear.
+    pub fn new(mut gears: Vec<(i32, GridTable)>) -> Result<Self, TableError> {
+        if gears.is_empty() {
+            return Err(TableError::NoGears);
+        }
+        for (_, table) in &gears {
+            if table.axes().len() != 3 {
+                return Err(TableError::LossMapDimensions {
+                    found: table.axes().len(),
+                });
+            }
+        }
+        gears.sort_by_key(|(g, _)| *g);
+        for pair in gears.windows(2) {
+            if pair[0].0 == pair[1].0 {
+                return Err(TableError::DuplicateGear { gear: pair[0].0 });
+            }
+        }
+        Ok(Self { gears })
+    }
+
+    /// The same grid for every gear in `gears`, valued `f(gear, oil_temperature_k,
+    /// speed_rad_s, torque_nm)`.
+    pub fn from_fn(
+        gears: &[i32],
+        oil_temperature_k: Axis,
+        speed_rad_s: Axis,
+        torque_nm: Axis,
+        f: impl Fn(i32, f64, f64, f64) -> f64,
+    ) -> Result<Self, TableError> {
+        let mut tables = Vec::with_capacity(gears.len());
+        for &gear in gears {
+            let table = GridTable::from_fn(
+                vec![
+                    oil_temperature_k.clone(),
+                    speed_rad_s.clone(),
+                    torque_nm.clone(),
+                ],
+                |c| f(gear, c[0], c[1], c[2]),
+            )?;
+            tables.push((gear, table));
+        }
+        Self::new(tables)
+    }
+
+    /// The gears held, increasing.
+    pub fn gears(&self) -> impl Iterator<Item = i32> + '_ {
+        self.gears.iter().map(|(g, _)| *g)
+    }
+
+    /// The grid of `gear`.
+    pub fn table(&self, gear: i32) -> Result<&GridTable, UnknownGear> {
+        self.gears
+            .binary_search_by_key(&gear, |(g, _)| *g)
+            .map(|i| &self.gears[i].1)
+            .map_err(|_| UnknownGear { gear })
+    }
+
+    /// The loss of `gear` at (oil temperature [K], speed [rad/s], input-side torque [N·m]).
+    pub fn lookup(
+        &self,
+        gear: i32,
+        oil_temperature_k: f64,
+        speed_rad_s: f64,
+        torque_nm: f64,
+    ) -> Result<Lookup, UnknownGear> {
+        Ok(self
+            .table(gear)?
+            .lookup(&[oil_temperature_k, speed_rad_s, torque_nm]))
+    }
+
+    pub(crate) fn entries(&self) -> &[(i32, GridTable)] {
+        &self.gears
+    }
+}
+
+/// A 1-D table `y(x)` (converter factor over speed ratio; residual loss [N·m] over engine
+/// speed [rad/s]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curve {
+    table: GridTable,
+}
+
+impl Curve {
+    /// A curve through the points `(x[i], y[i])`; `x` strictly increasing.
+    pub fn new(x: Vec<f64>, y: Vec<f64>) -> Result<Self, TableError> {
+        Ok(Self {
+            table: GridTable::from_points(vec![x], y)?,
+        })
+    }
+
+    /// A curve with `y = f(x)` at the points of `x`.
+    pub fn from_fn(x: Axis, f: impl Fn(f64) -> f64) -> Result<Self, TableError> {
+        Ok(Self {
+            table: GridTable::from_fn(vec![x], |c| f(c[0]))?,
+        })
+    }
+
+    /// A constant curve (one point): `y = value` everywhere, never clamped.
+    pub fn constant(value: f64) -> Result<Self, TableError> {
+        Self::new(vec![0.0], vec![value])
+    }
+
+    /// The break points.
+    pub fn x(&self) -> &[f64] {
+        self.table.axes()[0].points()
+    }
+
+    /// The values at the break points.
+    pub fn y(&self) -> &[f64] {
+        self.table.values()
+    }
+
+    /// Linear interpolation at `x`, clamped at the ends.
+    pub fn lookup(&self, x: f64) -> Lookup {
+        self.table.lookup(&[x])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn axis_refuses_bad_points() {
+        assert_eq!(Axis::new(vec![]), Err(TableError::EmptyAxis { axis: 0 }));
+        assert!(matches!(
+            Axis::new(vec![0.0, f64::NAN]),
+            Err(TableError::NonFiniteAxis { index: 1, .. })
+        ));
+        assert!(matches!(
+            Axis::new(vec![0.0, 1.0, 1.0]),
+            Err(TableError::NotIncreasing { index: 2, .. })
+        ));
+        assert!(matches!(
+            GridTable::from_points(vec![vec![0.0], vec![2.0, 1.0]], vec![0.0, 0.0]),
+            Err(TableError::NotIncreasing { axis: 1, .. })
+        ));
+    }
+
+    #[test]
+    fn grid_refuses_wrong_value_count_and_nan() {
+        assert_eq!(
+            GridTable::from_points(vec![vec![0.0, 1.0], vec![0.0, 1.0]], vec![0.0; 3]),
+            Err(TableError::ValueCount {
+                expected: 4,
+                found: 3
+            })
+        );
+        assert!(matches!(
+            GridTable::from_points(vec![vec![0.0, 1.0]], vec![0.0, f64::INFINITY]),
+            Err(TableError::NonFiniteValue { index: 1, .. })
+        ));
+    }
+
+    #[test]
+    fn bilinear_hand_calculation() {
+        // x ∈ {0, 2}, y ∈ {0, 10}; values v(0,0)=1, v(0,10)=3, v(2,0)=5, v(2,10)=11.
+        let t = GridTable::from_points(
+            vec![vec![0.0, 2.0], vec![0.0, 10.0]],
+            vec![1.0, 3.0, 5.0, 11.0],
+        )
+        .unwrap();
+        // At (0.5, 2.5): tx = 0.25, ty = 0.25.
+        // (1−tx)(1−ty)·1 + (1−tx)ty·3 + tx(1−ty)·5 + tx·ty·11
+        // = 0.5625 + 0.5625 + 0.9375 + 0.6875 = 2.75
+        let l = t.lookup(&[0.5, 2.5]);
+        assert!((l.value - 2.75).abs() < 1e-15);
+        assert!(!l.clamped);
+        // Clamped in x above: x → 2, ty = 0.5: 5 + 0.5·(11 − 5) = 8.
+        let l = t.lookup(&[7.0, 5.0]);
+        assert!((l.value - 8.0).abs() < 1e-15);
+        assert!(l.clamped);
+        // Exactly at the axis end is not clamped.
+        assert!(!t.lookup(&[2.0, 0.0]).clamped);
+        assert!(t.lookup(&[0.0, -1e-9]).clamped);
+        assert!(t.lookup(&[f64::NAN, 0.0]).value.is_nan());
+        assert!(t.lookup(&[1.0]).clamped);
+    }
+
+    #[test]
+    fn single_point_axis_is_constant_and_never_clamps() {
+        let t = GridTable::from_points(vec![vec![5.0], vec![0.0, 1.0]], vec![2.0, 4.0]).unwrap();
+        let l = t.lookup(&[-100.0, 0.25]);
+        assert_eq!(l.value, 2.5);
+        assert!(!l.clamped);
+        let c = Curve::constant(-3.0).unwrap();
+        assert_eq!(c.lookup(1e6), Lookup::exact(-3.0));
+    }
+
+    #[test]
+    fn loss_map_matches_gear_exactly() {
+        let ax = |p: Vec<f64>| Axis::new(p).unwrap();
+        let map = LossMap::from_fn(
+            &[3, 1],
+            ax(vec![300.0, 350.0]),
+            ax(vec![0.0, 100.0]),
+            ax(vec![-100.0, 100.0]),
+            |g, _, w, t| g as f64 + 0.01 * w + 0.02 * t.abs(),
+        )
+        .unwrap();
+        assert_eq!(map.gears().collect::<Vec<_>>(), vec![1, 3]);
+        // gear 3 at ω = 50, τ = 100: 3 + 0.5 + 2 = 5.5.
+        let l = map.lookup(3, 320.0, 50.0, 100.0).unwrap();
+        assert!((l.value - 5.5).abs() < 1e-12);
+        assert_eq!(
+            map.lookup(2, 320.0, 50.0, 0.0),
+            Err(UnknownGear { gear: 2 })
+        );
+        assert!(LossMap::new(vec![]).is_err());
+    }
+
+    fn axis_strategy() -> impl Strategy<Value = Vec<f64>> {
+        prop::collection::vec(0.1f64..10.0, 2..5).prop_flat_map(|steps| {
+            (-50.0f64..50.0).prop_map(move |start| {
+                let mut p = vec![start];
+                for s in &steps {
+                    let last = *p.last().unwrap();
+                    p.push(last + s);
+                }
+                p
+            })
+        })
+    }
+
+    fn table_strategy() -> impl Strategy<Value = GridTable> {
+        (axis_strategy(), axis_strategy()).prop_flat_map(|(a, b)| {
+            let n = a.len() * b.len();
+            prop::collection::vec(-100.0f64..100.0, n)
+                .prop_map(move |v| GridTable::from_points(vec![a.clone(), b.clone()], v).unwrap())
+        })
+    }
+
+    proptest! {
+        #[test]
+        fn interpolation_reproduces_grid_points(t in table_strategy()) {
+            let a = t.axes()[0].points().to_vec();
+            let b = t.axes()[1].points().to_vec();
+            for (i, &x) in a.iter().enumerate() {
+                for (j, &y) in b.iter().enumerate() {
+                    let l = t.lookup(&[x, y]);
+                    prop_assert_eq!(l.value, t.values()[i * b.len() + j]);
+                    prop_assert!(!l.clamped);
+                }
+            }
+        }
+
+        #[test]
+        fn interpolation_is_linear_between_grid_points(
+            t in table_strategy(), s in 0.0f64..1.0, i in 0usize..10, j in 0usize..10,
+        ) {
+            // Along an edge of a cell (second coordinate on a grid line) the value is the
+            // straight line between the two grid values.
+            let a = t.axes()[0].points().to_vec();
+            let b = t.axes()[1].points().to_vec();
+            let i = i % (a.len() - 1);
+            let j = j % b.len();
+            let x = a[i] + s * (a[i + 1] - a[i]);
+            let v0 = t.values()[i * b.len() + j];
+            let v1 = t.values()[(i + 1) * b.len() + j];
+            let expected = v0 + (x - a[i]) / (a[i + 1] - a[i]) * (v1 - v0);
+            let l = t.lookup(&[x, b[j]]);
+            prop_assert!((l.value - expected).abs() < 1e-9 * (1.0 + expected.abs()));
+            prop_assert!(!l.clamped);
+        }
+
+        #[test]
+        fn clamped_lookup_stays_in_value_range(t in table_strategy(), x in -200.0f64..200.0, y in -200.0f64..200.0) {
+            let (lo, hi) = t.value_range();
+            let l = t.lookup(&[x, y]);
+            prop_assert!(l.value >= lo - 1e-9 && l.value <= hi + 1e-9);
+        }
+    }
+}

@@ -1,0 +1,540 @@
+//! The causal (online) chain: the state machine `CrankshaftTorqueDVM.fmu` wraps.
+//!
+//! Timing (spec §5): after the inputs of communication point `t_k` are known,
+//! [`CausalChain::evaluate`] returns the outputs of sample `k` — filters and differences
+//! updated with sample `k` on top of the memories of samples `0…k−1` — **without**
+//! changing those memories; it may be called any number of times. [`CausalChain::commit`]
+//! makes the last evaluated sample part of the memories (what `fmi2DoStep(t_k, h)` does).
+//!
+//! * Filters: the Butterworth low-pass of `filter.order` / `filter.cutoffFrequency`
+//!   designed for the actual interval `h_k = t_k − t_{k−1}` (variable steps allowed). The
+//!   design is cached and reused while later steps agree with the designed one to
+//!   [`STEP_REUSE_TOLERANCE`] (relative); a different step redesigns and keeps the section
+//!   states as they are. Each filter starts in the steady state of its first sample
+//!   (`sosfilt_zi · x_0`), so a constant input gives a constant output from the first step;
+//!   sample 0 outputs its inputs unfiltered and the states are set up on sample 1, when the
+//!   first step is known, exactly as `sosfilt` from `zi·x_0` would have them after `x_0`.
+//! * Accelerations: backward differences of the filtered speeds,
+//!   `α_k = (ω_k − ω_{k−1})/h_k`, `α_0 = 0`.
+//! * Reference: the same filter, then `referenceDelay` ([`super::DelayLine`]), then the
+//!   deviation, relative deviation and band.
+//! * Gate: `gate.gear`, lock-up, oil temperature, and no gear change within
+//!   `settle_after_shift_s` (a change is seen when the gear differs from the previous
+//!   sample's; the gear of sample 0 is not a change).
+//! * Non-finite real inputs: the last finite value is used (initially 0, oil 293.15 K) and
+//!   `inputValid` is false; the memories never see a non-finite input.
+//! * Times must be finite and strictly increasing from commit to commit; otherwise
+//!   `evaluate` returns an error and nothing changes.
+//!
+//! Allocation: none per sample once the filters are set up (sample 1), except a redesign
+//! when the step changes and the amortized growth of the delay buffer.
+
+use thiserror::Error;
+
+use super::{
+    ChainError, ChainOutputs, DelayLine, HELD_INPUTS, INITIAL_HELD, RawSample, StageInputs, Tables,
+    compare, compute_stages, gate, hold_inputs,
+};
+use crate::params::ChainParameters;
+use crate::signal::derivative::BackwardDifference;
+use crate::signal::filter::{Sos, SosState, butter_lowpass};
+use crate::stages::conditioning;
+
+/// A cached filter design is reused for steps within this relative difference.
+pub const STEP_REUSE_TOLERANCE: f64 = 1e-9;
+
+/// Filtered signals, in this order: wheel torque sum, engine, turbine and output speed,
+/// reference torque.
+const FILTERS: usize = 5;
+
+/// The memories of the causal chain: everything that `fmi2GetFMUstate` must capture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CausalState {
+    /// Samples committed so far.
+    committed: u64,
+    /// Time of the last committed sample [s].
+    previous_time_s: f64,
+    /// Last finite value of each guarded real input.
+    held: [f64; HELD_INPUTS],
+    /// Filter inputs of sample 0 (for the steady-state start on sample 1).
+    first_inputs: [f64; FILTERS],
+    /// Section states of the five filters; empty until sample 1 is committed.
+    filters: Vec<SosState>,
+    /// Backward differences of the filtered engine, turbine and output speeds.
+    derivatives: [BackwardDifference; 3],
+    /// Gear of the last committed sample.
+    last_gear: i32,
+    /// Time of the last gear change [s], −∞ when none was seen.
+    last_gear_change_s: f64,
+    /// The filtered reference, for `referenceDelay`.
+    delay: DelayLine,
+}
+
+impl Default for CausalState {
+    fn default() -> Self {
+        Self {
+            committed: 0,
+            previous_time_s: 0.0,
+            held: INITIAL_HELD,
+            first_inputs: [0.0; FILTERS],
+            filters: Vec::new(),
+            derivatives: [BackwardDifference::new(); 3],
+            last_gear: 0,
+            last_gear_change_s: f64::NEG_INFINITY,
+            delay: DelayLine::new(),
+        }
+    }
+}
+
+/// Why state bytes were refused.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum StateError {
+    #[error("state bytes: not a crankcheck chain state (bad magic)")]
+    Magic,
+    #[error("state bytes: version {found}, expected {expected}")]
+    Version { found: u32, expected: u32 },
+    #[error("state bytes: length {found}, expected {expected}")]
+    Length { found: usize, expected: usize },
+    #[error("state bytes: {0}")]
+    Invalid(String),
+    #[error(
+        "state does not fit this chain: {found} filter sections per filter, expected {expected} (filter.order differs)"
+    )]
+    Incompatible { found: usize, expected: usize },
+}
+
+const MAGIC: &[u8; 8] = b"CRKDVMST";
+const VERSION: u32 = 1;
+const HEADER_LEN: usize = 8 + 4 + 8;
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+}
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], StateError> {
+        if self.bytes.len() < N {
+            return Err(StateError::Invalid("truncated".into()));
+        }
+        let (head, rest) = self.bytes.split_at(N);
+        self.bytes = rest;
+        let mut out = [0u8; N];
+        out.copy_from_slice(head);
+        Ok(out)
+    }
+    fn f64(&mut self) -> Result<f64, StateError> {
+        Ok(f64::from_le_bytes(self.take()?))
+    }
+    fn u64(&mut self) -> Result<u64, StateError> {
+        Ok(u64::from_le_bytes(self.take()?))
+    }
+    fn count(&mut self, what: &str, max: usize) -> Result<usize, StateError> {
+        let n = self.u64()?;
+        if n > max as u64 {
+            return Err(StateError::Invalid(format!(
+                "{what} count {n} exceeds {max}"
+            )));
+        }
+        Ok(n as usize)
+    }
+}
+
+impl CausalState {
+    /// Samples committed so far.
+    pub fn committed(&self) -> u64 {
+        self.committed
+    }
+
+    /// The state as bytes: magic `CRKDVMST`, version (u32 LE), body length (u64 LE), body
+    /// of little-endian u64/f64 values.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut w = Writer(Vec::new());
+        w.u64(self.committed);
+        w.f64(self.previous_time_s);
+        self.held.iter().for_each(|&v| w.f64(v));
+        self.first_inputs.iter().for_each(|&v| w.f64(v));
+        w.u64(self.filters.len() as u64);
+        let sections = self.filters.first().map_or(0, SosState::section_count);
+        w.u64(sections as u64);
+        for f in &self.filters {
+            f.as_slice().iter().for_each(|&v| w.f64(v));
+        }
+        for d in &self.derivatives {
+            d.to_array().iter().for_each(|&v| w.f64(v));
+        }
+        w.u64(u64::from(self.last_gear as u32));
+        w.f64(self.last_gear_change_s);
+        w.u64(self.delay.entries().len() as u64);
+        for (t, y) in self.delay.entries() {
+            w.f64(t);
+            w.f64(y);
+        }
+        let body = w.0;
+        let mut out = Vec::with_capacity(HEADER_LEN + body.len());
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&VERSION.to_le_bytes());
+        out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+        out.extend_from_slice(&body);
+        out
+    }
+
+    /// A state from [`CausalState::to_bytes`]; bad bytes give an error, never a panic.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, StateError> {
+        if bytes.len() < HEADER_LEN {
+            return Err(StateError::Length {
+                found: bytes.len(),
+                expected: HEADER_LEN,
+            });
+        }
+        if &bytes[..8] != MAGIC {
+            return Err(StateError::Magic);
+        }
+        let mut version = [0u8; 4];
+        version.copy_from_slice(&bytes[8..12]);
+        let version = u32::from_le_bytes(version);
+        if version != VERSION {
+            return Err(StateError::Version {
+                found: version,
+                expected: VERSION,
+            });
+        }
+        let mut len = [0u8; 8];
+        len.copy_from_slice(&bytes[12..20]);
+        let body_len = u64::from_le_bytes(len);
+        let expected = (HEADER_LEN as u64).saturating_add(body_len);
+        if expected != bytes.len() as u64 {
+            return Err(StateError::Length {
+                found: bytes.len(),
+                expected: usize::try_from(expected).unwrap_or(usize::MAX),
+            });
+        }
+        let mut r = Reader {
+            bytes: &bytes[HEADER_LEN..],
+        };
+        let committed = r.u64()?;
+        let previous_time_s = r.f64()?;
+        let mut held = [0.0; HELD_INPUTS];
+        for v in &mut held {
+            *v = r.f64()?;
+        }
+        let mut first_inputs = [0.0; FILTERS];
+        for v in &mut first_inputs {
+            *v = r.f64()?;
+        }
+        let n_filters = r.count("filter", FILTERS)?;
+        if n_filters != 0 && n_filters != FILTERS {
+            return Err(StateError::Invalid(format!(
+                "{n_filters} filters, expected 0 or {FILTERS}"
+            )));
+        }
+        let sections = r.count("section", 1 << 16)?;
+        let mut filters = Vec::with_capacity(n_filters);
+        let mut values = vec![0.0; 2 * sections];
+        for _ in 0..n_filters {
+            for v in &mut values {
+                *v = r.f64()?;
+            }
+            filters.push(
+                SosState::from_slice(&values).map_err(|e| StateError::Invalid(e.to_string()))?,
+            );
+        }
+        let mut derivatives = [BackwardDifference::new(); 3];
+        for d in &mut derivatives {
+            let mut a = [0.0; 4];
+            for v in &mut a {
+                *v = r.f64()?;
+            }
+            *d = BackwardDifference::from_array(a);
+        }
+        let last_gear = r.u64()? as u32 as i32;
+        let last_gear_change_s = r.f64()?;
+        let n_delay = r.count("delay entry", r.bytes.len() / 16)?;
+        let mut entries = Vec::with_capacity(n_delay);
+        for _ in 0..n_delay {
+            entries.push((r.f64()?, r.f64()?));
+        }
+        if !r.bytes.is_empty() {
+            return Err(StateError::Invalid(format!(
+                "{} trailing bytes",
+                r.bytes.len()
+            )));
+        }
+        Ok(Self {
+            committed,
+            previous_time_s,
+            held,
+            first_inputs,
+            filters,
+            derivatives,
+            last_gear,
+            last_gear_change_s,
+            delay: DelayLine::from_entries(entries),
+        })
+    }
+}
+
+/// The last evaluated, not yet committed sample.
+#[derive(Debug, Clone)]
+struct Pending {
+    time_s: f64,
+    held: [f64; HELD_INPUTS],
+    gear: i32,
+    filter_inputs: [f64; FILTERS],
+    filtered: [f64; FILTERS],
+    /// Filter states set up on sample 1 (steady state of sample 0, after sample 0).
+    initial_filters: Option<Vec<SosState>>,
+}
+
+/// The online chain (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct CausalChain {
+    params: ChainParameters,
+    tables: Tables,
+    /// The filter designed for the step `.0`.
+    design: Option<(f64, Sos)>,
+    state: CausalState,
+    pending: Option<Pending>,
+}
+
+impl CausalChain {
+    /// A chain at its initial state; the parameters are validated (the cutoff against the
+    /// Nyquist frequency is checked when the first step is known).
+    pub fn new(params: ChainParameters, tables: Tables) -> Result<Self, ChainError> {
+        params.validate()?;
+        Ok(Self {
+            params,
+            tables,
+            design: None,
+            state: CausalState::default(),
+            pending: None,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ChainParameters {
+        &self.params
+    }
+
+    /// The tables.
+    pub fn tables(&self) -> &Tables {
+        &self.tables
+    }
+
+    /// The filter for `step_s`, from the cache or freshly designed.
+    fn design_for<'a>(
+        design: &'a mut Option<(f64, Sos)>,
+        params: &ChainParameters,
+        step_s: f64,
+    ) -> Result<&'a Sos, ChainError> {
+        let entry = match design.take() {
+            Some((h, sos)) if (step_s - h).abs() <= STEP_REUSE_TOLERANCE * h.abs() => (h, sos),
+            _ => {
+                params.validate_step(step_s)?;
+                let sos =
+                    butter_lowpass(params.filter.order, params.filter.cutoff_hz, 1.0 / step_s)?;
+                (step_s, sos)
+            }
+        };
+        Ok(&design.insert(entry).1)
+    }
+
+    /// The outputs of the sample `input` on top of the committed memories (which do not
+    /// change). Replaces any earlier uncommitted evaluation.
+    pub fn evaluate(&mut self, input: &RawSample) -> Result<ChainOutputs, ChainError> {
+        let index = self.state.committed;
+        let t = input.time_s;
+        if !t.is_finite() {
+            return Err(ChainError::TimeNotFinite { index, time_s: t });
+        }
+        let step = t - self.state.previous_time_s;
+        if index > 0 && (step.is_nan() || step <= 0.0) {
+            return Err(ChainError::TimeNotAdvancing {
+                index,
+                time_s: t,
+                previous_s: self.state.previous_time_s,
+            });
+        }
+        let mut x = *input;
+        let mut held = self.state.held;
+        let input_valid = hold_inputs(&mut x, &mut held);
+        let u = [
+            conditioning::wheel_sum(
+                &self.params.wheel,
+                x.wheel_torque_left_nm,
+                x.wheel_torque_right_nm,
+            ),
+            x.engine_speed_rad_s,
+            x.turbine_speed_rad_s,
+            x.gearbox_output_speed_rad_s,
+            x.reference_torque_nm,
+        ];
+        let mut y = u;
+        let mut initial_filters = None;
+        if index > 0 {
+            let first = self.state.first_inputs;
+            let needs_setup = self.state.filters.is_empty();
+            let sos = Self::design_for(&mut self.design, &self.params, step)?;
+            if needs_setup {
+                let states: Vec<SosState> = first
+                    .iter()
+                    .map(|&x0| {
+                        let mut s = SosState::steady(sos, x0);
+                        s.step(sos, x0);
+                        s
+                    })
+                    .collect();
+                for (i, s) in states.iter().enumerate() {
+                    y[i] = s.output(sos, u[i]);
+                }
+                initial_filters = Some(states);
+            } else {
+                for (i, s) in self.state.filters.iter().enumerate() {
+                    y[i] = s.output(sos, u[i]);
+                }
+            }
+        }
+        let d = &self.state.derivatives;
+        let inputs = StageInputs {
+            time_s: t,
+            wheel_torque_nm: y[0],
+            engine_speed_rad_s: y[1],
+            turbine_speed_rad_s: y[2],
+            output_speed_rad_s: y[3],
+            engine_acceleration_rad_s2: d[0].rate(t, y[1]),
+            turbine_acceleration_rad_s2: d[1].rate(t, y[2]),
+            output_acceleration_rad_s2: d[2].rate(t, y[3]),
+            gear: x.gear,
+            oil_temperature_k: x.oil_temperature_k,
+            lockup_closed: x.lockup_closed,
+        };
+        let stages = compute_stages(&self.params, &self.tables, &inputs);
+        let reference = self
+            .state
+            .delay
+            .value_at(self.params.reference_delay_s, t, y[4]);
+        let (deviation_nm, relative_deviation, within_tolerance) =
+            compare(&self.params, stages.crankshaft_torque_nm, reference);
+        let since_change = if index == 0 {
+            f64::INFINITY
+        } else if x.gear != self.state.last_gear {
+            0.0
+        } else {
+            t - self.state.last_gear_change_s
+        };
+        self.pending = Some(Pending {
+            time_s: t,
+            held,
+            gear: x.gear,
+            filter_inputs: u,
+            filtered: y,
+            initial_filters,
+        });
+        Ok(ChainOutputs {
+            inputs,
+            stages,
+            reference_filtered_nm: reference,
+            deviation_nm,
+            relative_deviation,
+            within_tolerance,
+            evaluation_valid: gate(&self.params, &x, since_change),
+            input_valid,
+        })
+    }
+
+    /// Commits the last evaluated sample to the memories.
+    pub fn commit(&mut self) -> Result<(), ChainError> {
+        let p = self.pending.take().ok_or(ChainError::NothingToCommit)?;
+        let s = &mut self.state;
+        if s.committed == 0 {
+            s.first_inputs = p.filter_inputs;
+        } else {
+            if let Some(states) = p.initial_filters {
+                s.filters = states;
+            }
+            // `evaluate` designed the filter for this sample's step.
+            if let Some((_, sos)) = &self.design {
+                for (f, &u) in s.filters.iter_mut().zip(&p.filter_inputs) {
+                    f.step(sos, u);
+                }
+            }
+            if p.gear != s.last_gear {
+                s.last_gear_change_s = p.time_s;
+            }
+        }
+        for (d, &y) in s.derivatives.iter_mut().zip(&p.filtered[1..4]) {
+            d.update(p.time_s, y);
+        }
+        s.delay
+            .push(self.params.reference_delay_s, p.time_s, p.filtered[4]);
+        s.last_gear = p.gear;
+        s.held = p.held;
+        s.previous_time_s = p.time_s;
+        s.committed += 1;
+        Ok(())
+    }
+
+    /// [`CausalChain::evaluate`] then [`CausalChain::commit`].
+    pub fn step(&mut self, input: &RawSample) -> Result<ChainOutputs, ChainError> {
+        let out = self.evaluate(input)?;
+        self.commit()?;
+        Ok(out)
+    }
+
+    /// The committed memories.
+    pub fn state(&self) -> &CausalState {
+        &self.state
+    }
+
+    /// Replaces the memories (`fmi2SetFMUstate`); an uncommitted evaluation is dropped.
+    pub fn set_state(&mut self, state: CausalState) -> Result<(), StateError> {
+        let expected = self.params.filter.order.div_ceil(2);
+        if let Some(f) = state.filters.first()
+            && f.section_count() != expected
+        {
+            return Err(StateError::Incompatible {
+                found: f.section_count(),
+                expected,
+            });
+        }
+        self.state = state;
+        self.pending = None;
+        Ok(())
+    }
+
+    /// The committed memories as bytes (`fmi2SerializeFMUstate`).
+    pub fn state_bytes(&self) -> Vec<u8> {
+        self.state.to_bytes()
+    }
+
+    /// Restores memories from [`CausalChain::state_bytes`] (`fmi2DeSerializeFMUstate`).
+    pub fn set_state_bytes(&mut self, bytes: &[u8]) -> Result<(), StateError> {
+        self.set_state(CausalState::from_bytes(bytes)?)
+    }
+
+    /// Back to the initial state (`fmi2Reset`).
+    pub fn reset(&mut self) {
+        self.state = CausalState::default();
+        self.pending = None;
+    }
+}
+
+/// Steps a fresh [`CausalChain`] over `samples`: what the FMU returns sample by sample.
+pub fn run_causal(
+    params: &ChainParameters,
+    tables: &Tables,
+    samples: &[RawSample],
+) -> Result<Vec<ChainOutputs>, ChainError> {
+    let mut chain = CausalChain::new(params.clone(), tables.clone())?;
+    samples.iter().map(|s| chain.step(s)).collect()
+}

@@ -1,0 +1,405 @@
+//! The whole compensation chain: one sample, offline runs and the causal (online) form.
+//!
+//! * [`compute_stages`]: the pure per-sample function of stages 3–10 on conditioned and
+//!   filtered inputs ([`StageInputs`] → [`StageOutputs`]).
+//! * [`run_offline`]: a whole recorded signal, zero-phase filtered (or causally, for
+//!   comparison with the online form).
+//! * [`CausalChain`]: the online state machine the FMU wraps (`evaluate` / `commit`), and
+//!   [`run_causal`] stepping it over a whole signal.
+//!
+//! Output names: every field of [`StageOutputs`] and [`ChainOutputs`] that is an FMU output
+//! names it in its doc comment (spec §5).
+//!
+//! Gears: a gear without a ratio (neutral 0, or beyond [`crate::params::GEAR_COUNT`])
+//! transmits nothing the chain could walk back: the torques from `torque.gearboxInput` on
+//! are NaN and `gear_supported` is false. A gear with a ratio but missing from a loss map
+//! is computed with that loss taken as 0 and reported by `table_clamped` and
+//! `loss_table_missing`.
+
+mod causal;
+mod delay;
+mod offline;
+
+pub use causal::{CausalChain, CausalState, StateError, run_causal};
+pub use delay::DelayLine;
+pub use offline::{FilterMode, run_offline};
+
+use thiserror::Error;
+
+use crate::params::{ChainParameters, ParameterError};
+use crate::signal::filter::FilterError;
+use crate::stages::{
+    converter, converter_inertia, engine_inertia, final_drive, gearbox_inertia, gearbox_loss,
+    oil_pump, residual,
+};
+use crate::table::{Curve, LossMap};
+
+/// The four lookup tables of the chain (SI axes, see [`crate::table`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tables {
+    /// `L_g`: per gear over (oil temperature [K], turbine speed [rad/s], gearbox input torque [N·m]).
+    pub gearbox_loss: LossMap,
+    /// `L_p`: per gear over (oil temperature [K], engine speed [rad/s], converter input torque [N·m]).
+    pub oil_pump_loss: LossMap,
+    /// `F(SR)`: converter factor over speed ratio (open converter).
+    pub converter: Curve,
+    /// `Δ(ω_e)`: residual loss [N·m] over engine speed [rad/s].
+    pub residual: Curve,
+}
+
+/// One sample as the FMU receives it: the raw inputs of spec §5.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RawSample {
+    /// Time [s] of the sample (the communication point `t_k`).
+    pub time_s: f64,
+    /// `wheelTorqueLeft` [N·m], raw.
+    pub wheel_torque_left_nm: f64,
+    /// `wheelTorqueRight` [N·m], raw.
+    pub wheel_torque_right_nm: f64,
+    /// `engineSpeed` [rad/s].
+    pub engine_speed_rad_s: f64,
+    /// `turbineSpeed` [rad/s].
+    pub turbine_speed_rad_s: f64,
+    /// `gearboxOutputSpeed` [rad/s].
+    pub gearbox_output_speed_rad_s: f64,
+    /// `gear`: engaged gear, 0 neutral, −1 reverse.
+    pub gear: i32,
+    /// `oilTemperature` [K].
+    pub oil_temperature_k: f64,
+    /// `lockupClosed`.
+    pub lockup_closed: bool,
+    /// `referenceTorque` [N·m]: the ECM's modeled crankshaft torque.
+    pub reference_torque_nm: f64,
+}
+
+/// The conditioned and filtered inputs of stages 3–10 for one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StageInputs {
+    pub time_s: f64,
+    /// Filtered conditioned wheel torque sum `τ_w` [N·m].
+    pub wheel_torque_nm: f64,
+    /// Filtered engine speed `ω_e` [rad/s].
+    pub engine_speed_rad_s: f64,
+    /// Filtered turbine (gearbox input) speed `ω_t` [rad/s].
+    pub turbine_speed_rad_s: f64,
+    /// Filtered gearbox output speed `ω_o` [rad/s].
+    pub output_speed_rad_s: f64,
+    /// `α_e` [rad/s²].
+    pub engine_acceleration_rad_s2: f64,
+    /// `α_t` [rad/s²].
+    pub turbine_acceleration_rad_s2: f64,
+    /// `α_o` [rad/s²].
+    pub output_acceleration_rad_s2: f64,
+    pub gear: i32,
+    pub oil_temperature_k: f64,
+    pub lockup_closed: bool,
+}
+
+/// Every intermediate of stages 3–10 for one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StageOutputs {
+    /// `torque.wheelSum` [N·m]: the filtered conditioned sum fed to stage 3.
+    pub wheel_sum_nm: f64,
+    /// `torque.gearboxOutput` [N·m]: after final drive and output inertia (stage 3).
+    pub gearbox_output_nm: f64,
+    /// Gearbox input torque after loss compensation, before gearbox inertia (stage 4) [N·m].
+    pub gearbox_mesh_nm: f64,
+    /// Gearbox loss added in stage 4 [N·m].
+    pub gearbox_loss_nm: f64,
+    /// `torque.gearboxInput` [N·m]: after gearbox inertia (stage 5).
+    pub gearbox_input_nm: f64,
+    /// Converter speed ratio `ω_t/ω_e` used in stage 6.
+    pub speed_ratio: f64,
+    /// `torque.converterEfficiency` [N·m]: `F(SR)·τ_in` (stage 6).
+    pub converter_efficiency_nm: f64,
+    /// Oil pump loss added in stage 7 [N·m].
+    pub oil_pump_loss_nm: f64,
+    /// `torque.oilPump` [N·m]: after oil pump loss (stage 7).
+    pub oil_pump_nm: f64,
+    /// `torque.converter` [N·m]: after converter inertia (stage 8).
+    pub converter_nm: f64,
+    /// Residual loss `Δ(ω_e)` [N·m] (stage 9, whether or not it is switched on).
+    pub residual_nm: f64,
+    /// Engine inertia term `J_e·α_e` [N·m] (stage 10, whether or not it is switched on).
+    pub engine_inertia_nm: f64,
+    /// `crankshaftTorqueVariant[1..4]` [N·m]: [1] no engine inertia, no residual;
+    /// [2] residual only; [3] engine inertia only; [4] both.
+    pub variants_nm: [f64; 4],
+    /// `crankshaftTorque` [N·m]: the variant chosen by `compensateEngineInertia` and
+    /// `compensateResidualLoss`.
+    pub crankshaft_torque_nm: f64,
+    /// `gearboxLossIterations`: fixed-point iterations of stage 4 (see
+    /// [`crate::stages::gearbox_loss`] for what is counted).
+    pub gearbox_loss_iterations: u32,
+    /// Stage 4 met its tolerance by fixed-point iteration.
+    pub gearbox_loss_converged: bool,
+    /// Stage 4 used the bracketed fallback.
+    pub gearbox_loss_fallback: bool,
+    /// Fixed-point iterations of stage 7.
+    pub oil_pump_loss_iterations: u32,
+    /// Stage 7 used the bracketed fallback.
+    pub oil_pump_loss_fallback: bool,
+    /// `tableClamped`: any table lookup of this sample was clamped (or a loss map lacked
+    /// the gear).
+    pub table_clamped: bool,
+    /// The gear has a ratio (false for neutral): otherwise the torques from
+    /// `gearbox_mesh_nm` on are NaN.
+    pub gear_supported: bool,
+    /// A loss map lacked the gear; its loss was taken as 0.
+    pub loss_table_missing: bool,
+}
+
+/// The chain's result for one sample: the stages plus the comparison (spec §5 outputs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainOutputs {
+    /// The conditioned, filtered inputs the stages ran on (speeds, accelerations, …).
+    pub inputs: StageInputs,
+    pub stages: StageOutputs,
+    /// `referenceTorqueFiltered` [N·m]: the reference through the same filter (and, online,
+    /// `referenceDelay`).
+    pub reference_filtered_nm: f64,
+    /// `deviation` [N·m]: `crankshaftTorque − referenceTorqueFiltered`.
+    pub deviation_nm: f64,
+    /// `relativeDeviation` [1]: `deviation / max(|referenceTorqueFiltered|,`
+    /// [`MIN_REFERENCE_TORQUE_NM`]`)`.
+    pub relative_deviation: f64,
+    /// `withinTolerance`: `|relativeDeviation| ≤ tolerance`.
+    pub within_tolerance: bool,
+    /// `evaluationValid`: the gate of stage 11 holds for this sample.
+    pub evaluation_valid: bool,
+    /// `inputValid`: every real input of this sample was finite (non-finite ones were
+    /// replaced by their last finite value).
+    pub input_valid: bool,
+}
+
+/// Guard of the relative deviation [N·m]: below this reference magnitude the deviation is
+/// divided by this value instead.
+pub const MIN_REFERENCE_TORQUE_NM: f64 = 1.0;
+
+/// Why the chain cannot run.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ChainError {
+    #[error(transparent)]
+    Parameter(#[from] ParameterError),
+    #[error("filter: {0}")]
+    Filter(#[from] FilterError),
+    #[error(
+        "sample {index}: time {time_s} s does not advance past the previous sample's {previous_s} s"
+    )]
+    TimeNotAdvancing {
+        index: u64,
+        time_s: f64,
+        previous_s: f64,
+    },
+    #[error("sample {index}: time is not finite ({time_s})")]
+    TimeNotFinite { index: u64, time_s: f64 },
+    #[error("nothing to commit: no sample has been evaluated since the last commit")]
+    NothingToCommit,
+    #[error("the signal is empty")]
+    EmptySignal,
+}
+
+/// Stages 3–10 for one sample (pure).
+pub fn compute_stages(params: &ChainParameters, tables: &Tables, x: &StageInputs) -> StageOutputs {
+    let mut clamped = false;
+    let mut loss_table_missing = false;
+    let gearbox_output_nm = final_drive::gearbox_output_torque(
+        x.wheel_torque_nm,
+        params.final_drive_ratio,
+        params.final_drive_efficiency,
+        params.inertia.output_kgm2,
+        x.output_acceleration_rad_s2,
+    );
+    let Some(ratio) = params.gear_ratio(x.gear) else {
+        let nan = f64::NAN;
+        return StageOutputs {
+            wheel_sum_nm: x.wheel_torque_nm,
+            gearbox_output_nm,
+            gearbox_mesh_nm: nan,
+            gearbox_loss_nm: nan,
+            gearbox_input_nm: nan,
+            speed_ratio: converter::speed_ratio(x.turbine_speed_rad_s, x.engine_speed_rad_s),
+            converter_efficiency_nm: nan,
+            oil_pump_loss_nm: nan,
+            oil_pump_nm: nan,
+            converter_nm: nan,
+            residual_nm: nan,
+            engine_inertia_nm: nan,
+            variants_nm: [nan; 4],
+            crankshaft_torque_nm: nan,
+            gearbox_loss_iterations: 0,
+            gearbox_loss_converged: false,
+            gearbox_loss_fallback: false,
+            oil_pump_loss_iterations: 0,
+            oil_pump_loss_fallback: false,
+            table_clamped: false,
+            gear_supported: false,
+            loss_table_missing: false,
+        };
+    };
+
+    // Stage 4.
+    let gearbox = gearbox_loss::gearbox_mesh_torque(
+        gearbox_output_nm,
+        ratio,
+        &tables.gearbox_loss,
+        x.gear,
+        x.oil_temperature_k,
+        x.turbine_speed_rad_s,
+        &params.loss_iteration,
+    )
+    .unwrap_or_else(|_| {
+        loss_table_missing = true;
+        lossless(gearbox_output_nm / ratio)
+    });
+    clamped |= gearbox.clamped;
+    // Stage 5.
+    let gearbox_input_nm = gearbox_inertia::gearbox_input_torque(
+        gearbox.torque_nm,
+        params.inertia.gearbox_kgm2,
+        x.turbine_acceleration_rad_s2,
+    );
+    // Stage 6.
+    let speed_ratio = converter::speed_ratio(x.turbine_speed_rad_s, x.engine_speed_rad_s);
+    let eff = converter::converter_output_torque(
+        gearbox_input_nm,
+        &tables.converter,
+        speed_ratio,
+        x.lockup_closed,
+    );
+    clamped |= eff.clamped;
+    // Stage 7.
+    let pump = oil_pump::oil_pump_torque(
+        eff.value,
+        &tables.oil_pump_loss,
+        x.gear,
+        x.oil_temperature_k,
+        x.engine_speed_rad_s,
+        &params.loss_iteration,
+    )
+    .unwrap_or_else(|_| {
+        loss_table_missing = true;
+        lossless(eff.value)
+    });
+    clamped |= pump.clamped;
+    // Stage 8.
+    let converter_nm = converter_inertia::converter_torque(
+        pump.torque_nm,
+        params.inertia.converter_kgm2,
+        x.engine_acceleration_rad_s2,
+    );
+    // Stage 9 (both ways, for the variants).
+    let with_residual =
+        residual::uncompensated_torque(converter_nm, &tables.residual, x.engine_speed_rad_s, true);
+    clamped |= with_residual.clamped;
+    let residual_nm = with_residual.value - converter_nm;
+    // Stage 10 (both ways).
+    let j_e = params.inertia.engine_kgm2;
+    let a_e = x.engine_acceleration_rad_s2;
+    let variants_nm = [
+        engine_inertia::crankshaft_torque(converter_nm, j_e, a_e, false),
+        engine_inertia::crankshaft_torque(with_residual.value, j_e, a_e, false),
+        engine_inertia::crankshaft_torque(converter_nm, j_e, a_e, true),
+        engine_inertia::crankshaft_torque(with_residual.value, j_e, a_e, true),
+    ];
+    let chosen = match (
+        params.compensate_engine_inertia,
+        params.compensate_residual_loss,
+    ) {
+        (false, false) => 0,
+        (false, true) => 1,
+        (true, false) => 2,
+        (true, true) => 3,
+    };
+    StageOutputs {
+        wheel_sum_nm: x.wheel_torque_nm,
+        gearbox_output_nm,
+        gearbox_mesh_nm: gearbox.torque_nm,
+        gearbox_loss_nm: gearbox.loss_nm,
+        gearbox_input_nm,
+        speed_ratio,
+        converter_efficiency_nm: eff.value,
+        oil_pump_loss_nm: pump.loss_nm,
+        oil_pump_nm: pump.torque_nm,
+        converter_nm,
+        residual_nm,
+        engine_inertia_nm: j_e * a_e,
+        variants_nm,
+        crankshaft_torque_nm: variants_nm[chosen],
+        gearbox_loss_iterations: gearbox.iterations,
+        gearbox_loss_converged: gearbox.converged,
+        gearbox_loss_fallback: gearbox.fallback,
+        oil_pump_loss_iterations: pump.iterations,
+        oil_pump_loss_fallback: pump.fallback,
+        table_clamped: clamped || loss_table_missing,
+        gear_supported: true,
+        loss_table_missing,
+    }
+}
+
+fn lossless(torque_nm: f64) -> gearbox_loss::Inversion {
+    gearbox_loss::Inversion {
+        torque_nm,
+        loss_nm: 0.0,
+        iterations: 0,
+        converged: false,
+        fallback: false,
+        clamped: true,
+    }
+}
+
+/// The comparison of stage 11 for one sample: `(deviation, relative deviation, within)`.
+pub fn compare(
+    params: &ChainParameters,
+    crankshaft_nm: f64,
+    reference_nm: f64,
+) -> (f64, f64, bool) {
+    let deviation = crankshaft_nm - reference_nm;
+    let relative = deviation / reference_nm.abs().max(MIN_REFERENCE_TORQUE_NM);
+    (deviation, relative, relative.abs() <= params.tolerance)
+}
+
+/// The gate of stage 11 for one sample.
+fn gate(params: &ChainParameters, x: &RawSample, time_since_gear_change_s: f64) -> bool {
+    crate::compare::is_evaluated(
+        x.gear,
+        x.lockup_closed,
+        x.oil_temperature_k,
+        time_since_gear_change_s,
+        &params.gate,
+    )
+}
+
+/// Replaces non-finite real inputs by the last finite ones (`held`, updated in place).
+/// Returns whether every input was finite. The time is not touched.
+fn hold_inputs(x: &mut RawSample, held: &mut [f64; HELD_INPUTS]) -> bool {
+    let mut fields = [
+        &mut x.wheel_torque_left_nm,
+        &mut x.wheel_torque_right_nm,
+        &mut x.engine_speed_rad_s,
+        &mut x.turbine_speed_rad_s,
+        &mut x.gearbox_output_speed_rad_s,
+        &mut x.oil_temperature_k,
+        &mut x.reference_torque_nm,
+    ];
+    let mut valid = true;
+    for (field, last) in fields.iter_mut().zip(held.iter_mut()) {
+        if field.is_finite() {
+            *last = **field;
+        } else {
+            valid = false;
+            **field = *last;
+        }
+    }
+    valid
+}
+
+/// Number of real inputs [`hold_inputs`] guards.
+const HELD_INPUTS: usize = 7;
+
+/// What is held before any finite value has been seen: 0 for torques and speeds, 20 °C
+/// (293.15 K) for the oil temperature.
+const INITIAL_HELD: [f64; HELD_INPUTS] = [0.0, 0.0, 0.0, 0.0, 0.0, 293.15, 0.0];
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,683 @@
+//! CSV form of the tables (spec §4), parsed from text and written to text.
+//!
+//! Long form, a header row, one row per grid point, so engineers can edit them in a
+//! spreadsheet:
+//!
+//! * loss maps (gearbox loss, oil pump loss): `gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm`
+//! * converter factor: `speed_ratio,factor`
+//! * residual loss: `speed_rpm,residual_Nm`
+//!
+//! Display units in the files (°C, rpm) are converted to SI on parsing (K, rad/s) and back
+//! on writing.
+//!
+//! Rules checked, each refusal naming the source, the line and the column (header name):
+//! exact header; a number in every number column (an integer in `gear`); finite values;
+//! rows in strictly increasing order of the axis columns — for a loss map lexicographically
+//! by (`gear`, `oil_temperature_degC`, `speed_rpm`, `torque_Nm`), the last fastest, so an
+//! axis that goes backwards is "not increasing" and a repeated point is a "duplicate grid
+//! point"; and a complete grid per gear (every combination of that gear's temperature,
+//! speed and torque values present; a gap is reported at the row where the missing point
+//! should have been). Different gears may have different grids.
+//! A UTF-8 byte-order mark and blank space around cells are ignored.
+
+use std::fmt::{self, Write as _};
+
+use thiserror::Error;
+
+use super::{Axis, Curve, GridTable, LossMap};
+
+/// Header of a loss map file.
+pub const LOSS_MAP_HEADER: [&str; 5] = [
+    "gear",
+    "oil_temperature_degC",
+    "speed_rpm",
+    "torque_Nm",
+    "loss_Nm",
+];
+/// Header of a converter factor file.
+pub const CONVERTER_HEADER: [&str; 2] = ["speed_ratio", "factor"];
+/// Header of a residual loss file.
+pub const RESIDUAL_HEADER: [&str; 2] = ["speed_rpm", "residual_Nm"];
+
+const KELVIN_AT_0_DEGC: f64 = 273.15;
+const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
+
+/// What is wrong with a table file.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CsvErrorKind {
+    /// The text has no header row.
+    Empty,
+    /// The header has the wrong number of columns or a wrong name.
+    Header { expected: String, found: String },
+    /// A row has the wrong number of fields.
+    FieldCount { expected: usize, found: usize },
+    /// A cell that should hold a number holds something else.
+    NotANumber { found: String },
+    /// A cell of the `gear` column is not an integer.
+    NotAnInteger { found: String },
+    /// A number that is infinite or NaN.
+    NotFinite { found: String },
+    /// An axis value that does not increase where it must.
+    NotIncreasing { previous: f64, found: f64 },
+    /// The same grid point twice.
+    DuplicatePoint { first_line: u64 },
+    /// A grid point without a row.
+    MissingPoint { point: String },
+    /// No data rows.
+    NoRows,
+    /// The CSV reader itself failed (e.g. bad quoting, invalid UTF-8).
+    Syntax(String),
+}
+
+impl fmt::Display for CsvErrorKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Empty => write!(f, "empty file, expected a header row"),
+            Self::Header { expected, found } => {
+                write!(f, "expected header {expected:?}, found {found:?}")
+            }
+            Self::FieldCount { expected, found } => {
+                write!(f, "expected {expected} fields, found {found}")
+            }
+            Self::NotANumber { found } => write!(f, "expected a number, found {found:?}"),
+            Self::NotAnInteger { found } => write!(f, "expected an integer, found {found:?}"),
+            Self::NotFinite { found } => write!(f, "expected a finite number, found {found:?}"),
+            Self::NotIncreasing { previous, found } => write!(
+                f,
+                "axis not strictly increasing: {found} follows {previous}"
+            ),
+            Self::DuplicatePoint { first_line } => {
+                write!(f, "duplicate grid point (first given on line {first_line})")
+            }
+            Self::MissingPoint { point } => {
+                write!(f, "incomplete grid: no row for grid point {point}")
+            }
+            Self::NoRows => write!(f, "no data rows"),
+            Self::Syntax(message) => write!(f, "{message}"),
+        }
+    }
+}
+
+/// A refused table file: `source:line: column "name": what`.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub struct CsvError {
+    /// The name the caller gave the text (normally the file name).
+    pub source_name: String,
+    /// 1-based line number, when the problem has one.
+    pub line: Option<u64>,
+    /// The column's header name, when the problem is in one column.
+    pub column: Option<String>,
+    pub kind: CsvErrorKind,
+}
+
+impl fmt::Display for CsvError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.source_name)?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+        }
+        write!(f, ": ")?;
+        if let Some(column) = &self.column {
+            write!(f, "column {column:?}: ")?;
+        }
+        write!(f, "{}", self.kind)
+    }
+}
+
+struct Ctx<'a> {
+    source: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, line: Option<u64>, column: Option<&str>, kind: CsvErrorKind) -> CsvError {
+        CsvError {
+            source_name: self.source.to_string(),
+            line,
+            column: column.map(str::to_string),
+            kind,
+        }
+    }
+}
+
+/// Rows of the text after a checked header: `(line, fields)`.
+fn read_rows(
+    ctx: &Ctx<'_>,
+    text: &str,
+    header: &[&str],
+) -> Result<Vec<(u64, Vec<String>)>, CsvError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut reader = ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(::csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut rows = Vec::new();
+    let mut saw_header = false;
+    for record in reader.records() {
+        let record = record.map_err(|e| {
+            let line = e.position().map(|p| p.line());
+            ctx.err(line, None, CsvErrorKind::Syntax(e.to_string()))
+        })?;
+        let line = record.position().map_or(0, |p| p.line());
+        let fields: Vec<String> = record.iter().map(str::to_string).collect();
+        if fields.iter().all(String::is_empty) {
+            continue;
+        }
+        if !saw_header {
+            saw_header = true;
+            for (i, name) in header.iter().enumerate() {
+                let found = fields.get(i).map_or("", String::as_str);
+                if found != *name {
+                    return Err(ctx.err(
+                        Some(line),
+                        None,
+                        CsvErrorKind::Header {
+                            expected: header.join(","),
+                            found: fields.join(","),
+                        },
+                    ));
+                }
+            }
+            if fields.len() != header.len() {
+                return Err(ctx.err(
+                    Some(line),
+                    None,
+                    CsvErrorKind::Header {
+                        expected: header.join(","),
+                        found: fields.join(","),
+                    },
+                ));
+            }
+            continue;
+        }
+        if fields.len() != header.len() {
+            return Err(ctx.err(
+                Some(line),
+                None,
+                CsvErrorKind::FieldCount {
+                    expected: header.len(),
+                    found: fields.len(),
+                },
+            ));
+        }
+        rows.push((line, fields));
+    }
+    if !saw_header {
+        return Err(ctx.err(None, None, CsvErrorKind::Empty));
+    }
+    if rows.is_empty() {
+        return Err(ctx.err(None, None, CsvErrorKind::NoRows));
+    }
+    Ok(rows)
+}
+
+fn number(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str) -> Result<f64, CsvError> {
+    let value: f64 = cell.parse().map_err(|_| {
+        ctx.err(
+            Some(line),
+            Some(column),
+            CsvErrorKind::NotANumber {
+                found: cell.to_string(),
+            },
+        )
+    })?;
+    if !value.is_finite() {
+        return Err(ctx.err(
+            Some(line),
+            Some(column),
+            CsvErrorKind::NotFinite {
+                found: cell.to_string(),
+            },
+        ));
+    }
+    Ok(value)
+}
+
+fn integer(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str) -> Result<i32, CsvError> {
+    cell.parse().map_err(|_| {
+        ctx.err(
+            Some(line),
+            Some(column),
+            CsvErrorKind::NotAnInteger {
+                found: cell.to_string(),
+            },
+        )
+    })
+}
+
+/// Parses a 1-D table `x,y` with `x` strictly increasing; `x_to_si` converts the axis.
+fn parse_curve(
+    source: &str,
+    text: &str,
+    header: [&str; 2],
+    x_to_si: f64,
+) -> Result<Curve, CsvError> {
+    let ctx = Ctx { source };
+    let rows = read_rows(&ctx, text, &header)?;
+    let mut x: Vec<f64> = Vec::with_capacity(rows.len());
+    let mut y = Vec::with_capacity(rows.len());
+    let mut previous: Option<(f64, u64)> = None;
+    for (line, fields) in &rows {
+        let xv = number(&ctx, *line, header[0], &fields[0])?;
+        let yv = number(&ctx, *line, header[1], &fields[1])?;
+        if let Some((p, first_line)) = previous {
+            if xv == p {
+                return Err(ctx.err(
+                    Some(*line),
+                    Some(header[0]),
+                    CsvErrorKind::DuplicatePoint { first_line },
+                ));
+            }
+            if xv < p {
+                return Err(ctx.err(
+                    Some(*line),
+                    Some(header[0]),
+                    CsvErrorKind::NotIncreasing {
+                        previous: p,
+                        found: xv,
+                    },
+                ));
+            }
+        }
+        previous = Some((xv, *line));
+        x.push(xv * x_to_si);
+        y.push(yv);
+    }
+    // Scaling by a positive factor keeps the order, but two distinct close values could
+    // round to one: report that as a duplicate at the later row.
+    Curve::new(x, y)
+        .map_err(|e| ctx.err(None, Some(header[0]), CsvErrorKind::Syntax(e.to_string())))
+}
+
+/// Parses a converter factor table (`speed_ratio,factor`).
+pub fn parse_converter(source: &str, text: &str) -> Result<Curve, CsvError> {
+    parse_curve(source, text, CONVERTER_HEADER, 1.0)
+}
+
+/// Parses a residual loss table (`speed_rpm,residual_Nm`); the axis becomes rad/s.
+pub fn parse_residual(source: &str, text: &str) -> Result<Curve, CsvError> {
+    parse_curve(source, text, RESIDUAL_HEADER, RAD_S_PER_RPM)
+}
+
+struct LossRow {
+    line: u64,
+    key: [f64; 3],
+    loss: f64,
+}
+
+/// Parses a loss map (`gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm`); the axes
+/// become K, rad/s and N·m.
+pub fn parse_loss_map(source: &str, text: &str) -> Result<LossMap, CsvError> {
+    let ctx = Ctx { source };
+    let h = LOSS_MAP_HEADER;
+    let rows = read_rows(&ctx, text, &h)?;
+    let mut blocks: Vec<(i32, Vec<LossRow>)> = Vec::new();
+    let mut previous: Option<(i32, [f64; 3], u64)> = None;
+    for (line, fields) in &rows {
+        let line = *line;
+        let gear = integer(&ctx, line, h[0], &fields[0])?;
+        let mut key = [0.0; 3];
+        for d in 0..3 {
+            key[d] = number(&ctx, line, h[d + 1], &fields[d + 1])?;
+        }
+        let loss = number(&ctx, line, h[4], &fields[4])?;
+        if let Some((pg, pk, first_line)) = previous {
+            if gear < pg {
+                return Err(ctx.err(
+                    Some(line),
+                    Some(h[0]),
+                    CsvErrorKind::NotIncreasing {
+                        previous: f64::from(pg),
+                        found: f64::from(gear),
+                    },
+                ));
+            }
+            if gear == pg {
+                match (0..3).find(|&d| key[d] != pk[d]) {
+                    None => {
+                        return Err(ctx.err(
+                            Some(line),
+                            Some(h[3]),
+                            CsvErrorKind::DuplicatePoint { first_line },
+                        ));
+                    }
+                    Some(d) if key[d] < pk[d] => {
+                        return Err(ctx.err(
+                            Some(line),
+                            Some(h[d + 1]),
+                            CsvErrorKind::NotIncreasing {
+                                previous: pk[d],
+                                found: key[d],
+                            },
+                        ));
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+        previous = Some((gear, key, line));
+        let row = LossRow { line, key, loss };
+        match blocks.last_mut() {
+            Some((g, block)) if *g == gear => block.push(row),
+            _ => blocks.push((gear, vec![row])),
+        }
+    }
+
+    let mut tables = Vec::with_capacity(blocks.len());
+    for (gear, block) in blocks {
+        // The axes are the distinct values seen for this gear, increasing.
+        let mut axes: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+        for row in &block {
+            for (axis, &v) in axes.iter_mut().zip(&row.key) {
+                axis.push(v);
+            }
+        }
+        for axis in &mut axes {
+            axis.sort_by(f64::total_cmp);
+            axis.dedup();
+        }
+        let expected = axes[0].len() * axes[1].len() * axes[2].len();
+        // Rows are strictly increasing, so the grid is complete iff the rows are exactly
+        // the grid points in order; the first mismatch is the first missing point.
+        let mut rows = block.iter();
+        let mut values = Vec::with_capacity(expected);
+        let last_line = block.last().map_or(0, |r| r.line);
+        for &t in &axes[0] {
+            for &w in &axes[1] {
+                for &q in &axes[2] {
+                    let point = [t, w, q];
+                    let row = rows.clone().next();
+                    match row {
+                        Some(r) if r.key == point => {
+                            values.push(r.loss);
+                            rows.next();
+                        }
+                        other => {
+                            let (line, column) = match other {
+                                Some(r) => {
+                                    let d = (0..3).find(|&d| r.key[d] != point[d]).unwrap_or(2);
+                                    (r.line, h[d + 1])
+                                }
+                                None => (last_line, h[3]),
+                            };
+                            return Err(ctx.err(
+                                Some(line),
+                                Some(column),
+                                CsvErrorKind::MissingPoint {
+                                    point: format!(
+                                        "gear={gear}, oil_temperature_degC={t}, speed_rpm={w}, torque_Nm={q}"
+                                    ),
+                                },
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        let si_axes = vec![
+            axes[0].iter().map(|t| t + KELVIN_AT_0_DEGC).collect(),
+            axes[1].iter().map(|w| w * RAD_S_PER_RPM).collect(),
+            axes[2].clone(),
+        ];
+        let table = GridTable::from_points(si_axes, values).map_err(|e| {
+            ctx.err(
+                Some(block[0].line),
+                None,
+                CsvErrorKind::Syntax(e.to_string()),
+            )
+        })?;
+        tables.push((gear, table));
+    }
+    LossMap::new(tables).map_err(|e| ctx.err(None, None, CsvErrorKind::Syntax(e.to_string())))
+}
+
+/// Writes a loss map in the CSV form [`parse_loss_map`] reads (°C, rpm, N·m).
+pub fn write_loss_map(map: &LossMap) -> String {
+    let mut out = LOSS_MAP_HEADER.join(",");
+    out.push('\n');
+    for (gear, table) in map.entries() {
+        write_grid(&mut out, *gear, table);
+    }
+    out
+}
+
+fn write_grid(out: &mut String, gear: i32, table: &GridTable) {
+    let axes: &[Axis] = table.axes();
+    let (t, w, q) = (axes[0].points(), axes[1].points(), axes[2].points());
+    let mut values = table.values().iter();
+    for &tk in t {
+        for &ws in w {
+            for &qn in q {
+                let loss = values.next().copied().unwrap_or(f64::NAN);
+                // Writing to a String cannot fail.
+                let _ = writeln!(
+                    out,
+                    "{gear},{},{},{qn},{loss}",
+                    tk - KELVIN_AT_0_DEGC,
+                    ws / RAD_S_PER_RPM
+                );
+            }
+        }
+    }
+}
+
+fn write_curve(curve: &Curve, header: [&str; 2], x_from_si: f64) -> String {
+    let mut out = header.join(",");
+    out.push('\n');
+    for (x, y) in curve.x().iter().zip(curve.y()) {
+        let _ = writeln!(out, "{},{y}", x * x_from_si);
+    }
+    out
+}
+
+/// Writes a converter factor table (`speed_ratio,factor`).
+pub fn write_converter(curve: &Curve) -> String {
+    write_curve(curve, CONVERTER_HEADER, 1.0)
+}
+
+/// Writes a residual loss table (`speed_rpm,residual_Nm`) from a curve over rad/s.
+pub fn write_residual(curve: &Curve) -> String {
+    write_curve(curve, RESIDUAL_HEADER, 1.0 / RAD_S_PER_RPM)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = "gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm
+3,20,1000,-100,6
+3,20,1000,100,8
+3,80,1000,-100,3
+3,80,1000,100,5
+4,80,2000,0,2
+";
+
+    #[test]
+    fn parses_loss_map_in_si() {
+        let map = parse_loss_map("gearbox_loss.csv", GOOD).unwrap();
+        assert_eq!(map.gears().collect::<Vec<_>>(), vec![3, 4]);
+        let t = map.table(3).unwrap();
+        assert_eq!(t.axes()[0].points(), &[293.15, 353.15]);
+        let w = 1000.0 * std::f64::consts::PI / 30.0;
+        assert_eq!(t.axes()[1].points(), &[w]);
+        // At 50 °C (halfway), τ = 0 (halfway): mean of 6, 8, 3, 5 = 5.5.
+        let l = map.lookup(3, 323.15, w, 0.0).unwrap();
+        assert!((l.value - 5.5).abs() < 1e-12, "{l:?}");
+        assert!(!l.clamped);
+        let l = map.lookup(4, 0.0, 0.0, 0.0).unwrap();
+        assert_eq!(l.value, 2.0);
+    }
+
+    #[test]
+    fn loss_map_round_trips_through_writer() {
+        let map = parse_loss_map("a.csv", GOOD).unwrap();
+        let text = write_loss_map(&map);
+        let again = parse_loss_map("b.csv", &text).unwrap();
+        for gear in [3, 4] {
+            let (a, b) = (map.table(gear).unwrap(), again.table(gear).unwrap());
+            assert_eq!(a.values(), b.values());
+            for d in 0..3 {
+                for (x, y) in a.axes()[d].points().iter().zip(b.axes()[d].points()) {
+                    assert!((x - y).abs() < 1e-9 * x.abs().max(1.0));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn curves_parse_and_write() {
+        let c = parse_converter("converter.csv", "speed_ratio,factor\n0,0.5\n0.86,1\n").unwrap();
+        assert_eq!(c.x(), &[0.0, 0.86]);
+        assert_eq!(parse_converter("x", &write_converter(&c)).unwrap(), c);
+        let r = parse_residual(
+            "residual.csv",
+            "\u{feff}speed_rpm, residual_Nm\n800,-4\n5500,-2\n",
+        )
+        .unwrap();
+        assert!((r.x()[0] - 800.0 * std::f64::consts::PI / 30.0).abs() < 1e-12);
+        let again = parse_residual("x", &write_residual(&r)).unwrap();
+        assert!((again.x()[1] - r.x()[1]).abs() < 1e-9);
+    }
+
+    fn refuse(text: &str) -> String {
+        let e = parse_loss_map("gearbox_loss.csv", text).unwrap_err();
+        e.to_string()
+    }
+
+    #[test]
+    fn refuses_text_in_number_column() {
+        let text = GOOD.replace("3,80,1000,100,5", "3,80,1000,100,abc");
+        assert_eq!(
+            refuse(&text),
+            r#"gearbox_loss.csv:5: column "loss_Nm": expected a number, found "abc""#
+        );
+    }
+
+    #[test]
+    fn refuses_non_integer_gear_and_non_finite_value() {
+        let text = GOOD.replace("4,80,2000", "4.5,80,2000");
+        assert_eq!(
+            refuse(&text),
+            r#"gearbox_loss.csv:6: column "gear": expected an integer, found "4.5""#
+        );
+        let text = GOOD.replace("3,20,1000,100,8", "3,20,1000,100,inf");
+        assert_eq!(
+            refuse(&text),
+            r#"gearbox_loss.csv:3: column "loss_Nm": expected a finite number, found "inf""#
+        );
+        let text = GOOD.replace("3,80,1000,-100,3", "3,NaN,1000,-100,3");
+        assert_eq!(
+            refuse(&text),
+            r#"gearbox_loss.csv:4: column "oil_temperature_degC": expected a finite number, found "NaN""#
+        );
+    }
+
+    #[test]
+    fn refuses_wrong_or_missing_header() {
+        let text = GOOD.replace("speed_rpm", "speed");
+        let e = parse_loss_map("gearbox_loss.csv", &text).unwrap_err();
+        assert_eq!(e.line, Some(1));
+        assert!(
+            e.to_string()
+                .starts_with("gearbox_loss.csv:1: expected header"),
+            "{e}"
+        );
+        assert!(
+            e.to_string()
+                .contains("found \"gear,oil_temperature_degC,speed,"),
+            "{e}"
+        );
+        let text = GOOD.lines().skip(1).collect::<Vec<_>>().join("\n");
+        assert!(
+            parse_loss_map("gearbox_loss.csv", &text)
+                .unwrap_err()
+                .to_string()
+                .contains(":1: expected header")
+        );
+        let e = parse_loss_map("gearbox_loss.csv", "").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "gearbox_loss.csv: empty file, expected a header row"
+        );
+        let e = parse_converter("converter.csv", "speed_ratio,factor,extra\n0,1,2\n").unwrap_err();
+        assert_eq!(e.line, Some(1));
+    }
+
+    #[test]
+    fn refuses_wrong_field_count() {
+        let text = GOOD.replace("3,80,1000,100,5", "3,80,1000,100");
+        assert_eq!(
+            refuse(&text),
+            "gearbox_loss.csv:5: expected 5 fields, found 4"
+        );
+    }
+
+    #[test]
+    fn refuses_non_monotone_axis() {
+        // Temperature goes back from 80 to 20 within gear 3.
+        let text = "gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm
+3,80,1000,-100,3
+3,20,1000,100,8
+";
+        assert_eq!(
+            refuse(text),
+            r#"gearbox_loss.csv:3: column "oil_temperature_degC": axis not strictly increasing: 20 follows 80"#
+        );
+        let text = "gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm
+3,20,1000,100,3
+3,20,1000,-100,8
+";
+        assert_eq!(
+            refuse(text),
+            r#"gearbox_loss.csv:3: column "torque_Nm": axis not strictly increasing: -100 follows 100"#
+        );
+        let e = parse_residual(
+            "residual.csv",
+            "speed_rpm,residual_Nm\n800,-4\n3000,3\n2000,-2\n",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            r#"residual.csv:4: column "speed_rpm": axis not strictly increasing: 2000 follows 3000"#
+        );
+        let e =
+            parse_loss_map("g.csv", &GOOD.replace("4,80,2000,0,2", "2,80,2000,0,2")).unwrap_err();
+        assert_eq!(e.line, Some(6));
+        assert_eq!(e.column.as_deref(), Some("gear"));
+    }
+
+    #[test]
+    fn refuses_duplicate_grid_point() {
+        let text = GOOD.replace("3,20,1000,100,8", "3,20,1000,-100,8");
+        assert_eq!(
+            refuse(&text),
+            r#"gearbox_loss.csv:3: column "torque_Nm": duplicate grid point (first given on line 2)"#
+        );
+        let e = parse_converter("converter.csv", "speed_ratio,factor\n0,0.5\n0,0.6\n").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            r#"converter.csv:3: column "speed_ratio": duplicate grid point (first given on line 2)"#
+        );
+    }
+
+    #[test]
+    fn refuses_incomplete_grid() {
+        // Gear 3 lacks (20 °C, 1000 rpm, +100 N·m): the next row (line 3) is where it belonged.
+        let text = GOOD.replace("3,20,1000,100,8\n", "");
+        assert_eq!(
+            refuse(&text),
+            r#"gearbox_loss.csv:3: column "oil_temperature_degC": incomplete grid: no row for grid point gear=3, oil_temperature_degC=20, speed_rpm=1000, torque_Nm=100"#
+        );
+        // The last point of a gear missing: reported at that gear's last row.
+        let text = GOOD.replace("3,80,1000,100,5\n", "");
+        let e = parse_loss_map("gearbox_loss.csv", &text).unwrap_err();
+        assert_eq!(e.line, Some(4));
+        assert!(matches!(e.kind, CsvErrorKind::MissingPoint { .. }));
+    }
+
+    #[test]
+    fn refuses_table_without_rows() {
+        let e = parse_converter("converter.csv", "speed_ratio,factor\n").unwrap_err();
+        assert_eq!(e.to_string(), "converter.csv: no data rows");
+    }
+}
