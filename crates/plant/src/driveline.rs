@@ -812,3 +812,394 @@ fn axpy(x: [f64; 4], a: f64, k: [f64; 4]) -> [f64; 4] {
         x[3] + a * k[3],
     ]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{degc_to_k, rpm_to_rad_s};
+
+    fn inputs(tau_c: f64, gear: i32) -> DrivelineInputs {
+        DrivelineInputs {
+            true_crankshaft_torque_nm: tau_c,
+            gear_request: gear,
+            lockup_command: true,
+        }
+    }
+
+    fn plant(params: DrivelineParams, tau_c: f64, gear: i32) -> Driveline {
+        Driveline::new(
+            params,
+            DrivelineTables::nominal().unwrap(),
+            0.0,
+            inputs(tau_c, gear),
+        )
+        .unwrap()
+    }
+
+    /// Kinetic + spring energy [J], written out from the lumped model.
+    fn energy_j(d: &Driveline) -> f64 {
+        let p = d.params();
+        let s = d.state();
+        let i_g = d.gear_ratio();
+        let j_eq = p.inertia_scale
+            * (p.engine_inertia_kgm2
+                + p.converter_inertia_kgm2
+                + p.gearbox_inertia_kgm2
+                + p.output_inertia_kgm2 / (i_g * i_g));
+        let j_v = p.vehicle_mass_kg * p.tyre_radius_m.powi(2) + 2.0 * p.wheel_inertia_kgm2;
+        0.5 * j_eq * s.engine_speed_rad_s.powi(2)
+            + 0.5 * j_v * s.wheel_speed_rad_s.powi(2)
+            + 0.5 * p.halfshaft_stiffness_nm_per_rad * s.twist_rad.powi(2)
+    }
+
+    /// Power [W] leaving the mechanical system: road load (incl. climbing), every loss, and
+    /// the engine's drag (its input power counted negative).
+    fn dissipated_power_w(d: &Driveline, tau_c: f64) -> (f64, f64) {
+        let p = d.params();
+        let s = d.state();
+        let i = d.internals(tau_c);
+        let overall = d.gear_ratio() * p.final_drive_ratio;
+        let v = s.wheel_speed_rad_s * p.tyre_radius_m;
+        let road = i.road_force_n * v;
+        let relative = s.engine_speed_rad_s / overall - s.wheel_speed_rad_s;
+        let losses = (i.gearbox_loss_nm + i.oil_pump_loss_nm + p.accessory_torque_nm)
+            * s.engine_speed_rad_s
+            + i.final_drive_loss_power_w
+            + p.halfshaft_damping_nms_per_rad * relative * relative
+            - tau_c * s.engine_speed_rad_s;
+        (road, losses)
+    }
+
+    #[test]
+    fn coast_down_energy_balance() {
+        let params = DrivelineParams {
+            initial_vehicle_speed_m_s: 25.0,
+            road_grade: 0.02,
+            accessory_torque_nm: 5.0,
+            initial_oil_temperature_k: degc_to_k(75.0),
+            ..Default::default()
+        };
+        let tau_c = -30.0; // fuel-cut drag
+        let mut d = plant(params, tau_c, 3);
+        let h = 1e-3;
+        let e0 = energy_j(&d);
+        let (mut road_j, mut loss_j) = (0.0, 0.0);
+        let (mut road_prev, mut loss_prev) = dissipated_power_w(&d, tau_c);
+        for _ in 0..30_000 {
+            d.do_step(inputs(tau_c, 3), h).unwrap();
+            let (road, loss) = dissipated_power_w(&d, tau_c);
+            road_j += 0.5 * h * (road + road_prev);
+            loss_j += 0.5 * h * (loss + loss_prev);
+            (road_prev, loss_prev) = (road, loss);
+        }
+        let lost = e0 - energy_j(&d);
+        let balance = road_j + loss_j;
+        assert!(
+            lost > 0.3 * e0,
+            "the car must really slow down: {lost} of {e0} J"
+        );
+        let error = (lost - balance).abs() / lost;
+        assert!(
+            error < 0.005,
+            "lost {lost} J, road {road_j} J + losses {loss_j} J: {error}"
+        );
+        // In practice it balances far better than 0.5 %.
+        assert!(error < 1e-5, "{error}");
+    }
+
+    #[test]
+    fn steady_state_speed_matches_the_road_load_balance() {
+        // 6th gear, 60 N·m; oil held at 80 °C (a table grid temperature, where the table
+        // reproduces the formulas of vehicle_data exactly in speed and torque).
+        let tau_c = 60.0;
+        let (i_g, i_fd, eta, r) = (1.0, 3.075, 0.97, 0.32);
+        let m = 1700.0;
+        let theta = degc_to_k(80.0);
+        // Hand balance at α = 0: τ_in = τ_c − L_p(τ_c), τ_o = (τ_in − L_g(τ_in))·i_g,
+        // τ_s = τ_o·i_fd·η = r·F(v), F = m·g·0.012 + ½·1.2·0.68·v².
+        let residual = |v: f64| {
+            let omega_e = v / r * i_g * i_fd;
+            let n = omega_e * 30.0 / std::f64::consts::PI;
+            let pump = 1.3f64.powf(0.0) * (1.0 + 1.5 * n / 7000.0)
+                + 2.5 * (tau_c / 500.0) * (0.5 + 0.5 * n / 7000.0);
+            let tau_in = tau_c - pump;
+            let gear_loss = (2.5 + 0.1 * 1.0 + 5.0 * n / 7000.0) + 0.01 * tau_in;
+            let tau_s = (tau_in - gear_loss) * i_g * i_fd * eta;
+            tau_s - r * (m * 9.81 * 0.012 + 0.5 * 1.2 * 0.68 * v * v)
+        };
+        let (mut lo, mut hi) = (10.0, 80.0);
+        for _ in 0..100 {
+            let mid = 0.5 * (lo + hi);
+            if residual(mid) > 0.0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        let v_star = 0.5 * (lo + hi);
+        assert!(v_star > 20.0 && v_star < 50.0, "{v_star}");
+        let params = DrivelineParams {
+            initial_vehicle_speed_m_s: v_star,
+            initial_oil_temperature_k: theta,
+            ambient_temperature_k: theta,
+            oil_heat_capacity_j_per_k: 1e30,
+            ..Default::default()
+        };
+        let mut d = plant(params, tau_c, 6);
+        for _ in 0..1000 {
+            d.do_step(inputs(tau_c, 6), 0.1).unwrap();
+        }
+        let v = d.outputs(tau_c).vehicle_speed_m_s;
+        // A 0.03 N error of the road-load balance would drift the speed by ≈ 1e-3 m/s in
+        // 100 s (time constant m_eff/(dF/dv) ≈ 60 s).
+        assert!((v - v_star).abs() < 1e-3, "v = {v}, hand balance {v_star}");
+        // And from 5 m/s below it approaches the same speed.
+        let params = DrivelineParams {
+            initial_vehicle_speed_m_s: v_star - 5.0,
+            initial_oil_temperature_k: theta,
+            ambient_temperature_k: theta,
+            oil_heat_capacity_j_per_k: 1e30,
+            ..Default::default()
+        };
+        let mut d = plant(params, tau_c, 6);
+        let mut previous_gap = 5.0;
+        for _ in 0..10 {
+            for _ in 0..100 {
+                d.do_step(inputs(tau_c, 6), 0.1).unwrap();
+            }
+            let gap = v_star - d.outputs(tau_c).vehicle_speed_m_s;
+            assert!(gap > 0.0 && gap < previous_gap, "{gap}");
+            previous_gap = gap;
+        }
+        // Time constant m_eff/(dF/dv) ≈ 80 s: after 100 s about a quarter of the gap is left.
+        assert!(previous_gap < 2.0, "{previous_gap}");
+    }
+
+    #[test]
+    fn shuffle_frequency_matches_the_lumped_model() {
+        let params = DrivelineParams {
+            initial_vehicle_speed_m_s: 10.0,
+            ..Default::default()
+        };
+        let mut d = plant(params.clone(), 50.0, 3);
+        let h = 1e-3;
+        let overall = 1.95 * 3.075;
+        let mut relative = Vec::new();
+        for _ in 0..3000 {
+            d.do_step(inputs(150.0, 3), h).unwrap();
+            let s = d.state();
+            relative.push(s.engine_speed_rad_s / overall - s.wheel_speed_rad_s);
+        }
+        // Upward zero crossings, linearly interpolated.
+        let mut crossings = Vec::new();
+        for k in 1..relative.len() {
+            if relative[k - 1] < 0.0 && relative[k] >= 0.0 {
+                let frac = relative[k - 1] / (relative[k - 1] - relative[k]);
+                crossings.push((k as f64 - 1.0 + frac) * h);
+            }
+        }
+        assert!(crossings.len() >= 6, "{crossings:?}");
+        let periods = (crossings.len() - 1) as f64;
+        let measured_hz = periods / (crossings[crossings.len() - 1] - crossings[0]);
+        // Lumped model: J_up = J_eq·N²·η (LossyGear, driving) at the differential, J_v on
+        // the road side, f = √(k·(1/J_up + 1/J_v))/2π.
+        let j_eq = 0.18 + 0.12 + 0.035 + 0.05 / (1.95f64 * 1.95);
+        let j_up = j_eq * overall * overall * 0.97;
+        let j_v = 1700.0 * 0.32 * 0.32 + 2.0 * 0.78;
+        let expected_hz = (9000.0 * (1.0 / j_up + 1.0 / j_v)).sqrt() / (2.0 * std::f64::consts::PI);
+        assert!(
+            (measured_hz - expected_hz).abs() / expected_hz < 0.05,
+            "measured {measured_hz} Hz, lumped model {expected_hz} Hz"
+        );
+        assert!((2.0..8.0).contains(&measured_hz));
+    }
+
+    /// With scales 1, no noise and no accessory load, the truth pushed forward through the
+    /// nominal tables by hand gives the driveline's internal torques.
+    #[test]
+    fn truth_through_the_nominal_tables_gives_the_internal_torques() {
+        let tables = DrivelineTables::nominal().unwrap();
+        let mut d = plant(DrivelineParams::default(), 250.0, 3);
+        for step in 0..300 {
+            // A varying torque so that α and the shaft torque move.
+            let tau_c = 250.0 + 80.0 * (step as f64 * 0.05).sin();
+            d.do_step(inputs(tau_c, 3), 0.01).unwrap();
+        }
+        for tau_c in [250.0, 320.0, -25.0] {
+            let out = d.outputs(tau_c);
+            let i = out.internals;
+            let s = d.state();
+            let alpha = i.engine_acceleration_rad_s2;
+            let (omega_e, theta) = (s.engine_speed_rad_s, s.oil_temperature_k);
+            // Engine inertia, (no residual), converter inertia:
+            let tau_oil = tau_c - 0.18 * alpha - 0.12 * alpha;
+            let pump = tables
+                .oil_pump_loss
+                .lookup(3, theta, omega_e, tau_oil)
+                .unwrap()
+                .value_nm;
+            // Lock-up closed, F = 1:
+            let tau_in = tau_oil - pump;
+            let tau_m = tau_in - 0.035 * alpha;
+            let gear_loss = tables
+                .gearbox_loss
+                .lookup(3, theta, omega_e, tau_m)
+                .unwrap()
+                .value_nm;
+            let tau_o = (tau_m - gear_loss) * 1.95;
+            let net = tau_o - 0.05 * alpha / 1.95;
+            let tau_w = if net >= 0.0 {
+                net * 3.075 * 0.97
+            } else {
+                net * 3.075 / 0.97
+            };
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+            assert!(close(i.oil_pump_input_torque_nm, tau_oil));
+            assert!(close(i.oil_pump_loss_nm, pump));
+            assert!(
+                close(i.gearbox_input_torque_nm, tau_in),
+                "{} {tau_in}",
+                i.gearbox_input_torque_nm
+            );
+            assert!(close(i.gearbox_loss_nm, gear_loss));
+            assert!(close(i.gearbox_output_torque_nm, tau_o));
+            // The shaft torque is a state function; the chain must end on it.
+            assert!(
+                close(tau_w, i.wheel_torque_nm),
+                "{tau_w} vs {}",
+                i.wheel_torque_nm
+            );
+            // The sensors carry it: left + (−right) = τ_s with unit gains, no offsets, no noise.
+            assert!(close(
+                out.wheel_torque_left_nm - out.wheel_torque_right_nm,
+                tau_w
+            ));
+            assert_eq!(out.gearbox_output_speed_rad_s, omega_e / 1.95);
+        }
+        // The warm-up really moved the engine (the test is not at a trivial state).
+        assert!(d.state().engine_speed_rad_s > rpm_to_rad_s(1500.0));
+    }
+
+    #[test]
+    fn scales_and_accessory_load_change_the_torques() {
+        let base = plant(DrivelineParams::default(), 200.0, 3).internals(200.0);
+        let scaled = plant(
+            DrivelineParams {
+                gearbox_loss_scale: 1.5,
+                oil_pump_loss_scale: 2.0,
+                ..Default::default()
+            },
+            200.0,
+            3,
+        )
+        .internals(200.0);
+        assert!((scaled.oil_pump_loss_nm / base.oil_pump_loss_nm - 2.0).abs() < 0.01);
+        assert!((scaled.gearbox_loss_nm / base.gearbox_loss_nm - 1.5).abs() < 0.01);
+        let accessory = plant(
+            DrivelineParams {
+                accessory_torque_nm: 10.0,
+                ..Default::default()
+            },
+            200.0,
+            3,
+        )
+        .internals(200.0);
+        assert!(accessory.wheel_torque_nm < base.wheel_torque_nm - 20.0);
+    }
+
+    #[test]
+    fn sensors_gain_offset_and_inverted_right() {
+        let params = DrivelineParams {
+            sensor: SensorParams {
+                gain_left: 1.02,
+                gain_right: 0.98,
+                offset_left_nm: 3.0,
+                offset_right_nm: -2.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let d = plant(params, 200.0, 3);
+        let out = d.outputs(200.0);
+        let half = 0.5 * d.shaft_torque_nm();
+        assert!(half > 500.0);
+        assert_eq!(out.wheel_torque_left_nm, 1.02 * half + 3.0);
+        assert_eq!(out.wheel_torque_right_nm, -0.98 * half - 2.0);
+    }
+
+    fn run_outputs(seed: u64, sigma: f64) -> Vec<DrivelineOutputs> {
+        let params = DrivelineParams {
+            sensor: SensorParams {
+                noise_std_dev_nm: sigma,
+                seed,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut d = plant(params, 100.0, 3);
+        let mut out = vec![d.outputs(100.0)];
+        for k in 0..200 {
+            let tau_c = if k < 50 { 100.0 } else { 300.0 };
+            d.do_step(inputs(tau_c, 3), 0.01).unwrap();
+            out.push(d.outputs(tau_c));
+        }
+        out
+    }
+
+    #[test]
+    fn determinism_and_seed_changes_only_the_noise() {
+        let a = run_outputs(11, 2.0);
+        let b = run_outputs(11, 2.0);
+        let c = run_outputs(12, 2.0);
+        let quiet = run_outputs(11, 0.0);
+        assert_eq!(a, b, "same seed, bit-identical");
+        assert_ne!(a, c);
+        for ((a, c), q) in a.iter().zip(&c).zip(&quiet) {
+            assert_eq!(
+                a.engine_speed_rad_s.to_bits(),
+                c.engine_speed_rad_s.to_bits()
+            );
+            assert_eq!(a.vehicle_speed_m_s.to_bits(), c.vehicle_speed_m_s.to_bits());
+            assert_eq!(a.internals, c.internals);
+            assert_eq!(a.internals, q.internals);
+            assert_ne!(a.wheel_torque_left_nm, c.wheel_torque_left_nm);
+        }
+        // The noise has the requested standard deviation (401 pairs, ±15 %).
+        let n = a.len() as f64;
+        let var = a
+            .iter()
+            .zip(&quiet)
+            .map(|(a, q)| (a.wheel_torque_left_nm - q.wheel_torque_left_nm).powi(2))
+            .sum::<f64>()
+            / n;
+        assert!((var.sqrt() - 2.0).abs() < 0.3, "{}", var.sqrt());
+    }
+
+    #[test]
+    fn bad_inputs_and_parameters_are_refused_by_name() {
+        let tables = DrivelineTables::nominal().unwrap();
+        let bad = DrivelineParams {
+            final_drive_efficiency: 1.2,
+            ..Default::default()
+        };
+        match Driveline::new(bad, tables.clone(), 0.0, inputs(0.0, 3)) {
+            Err(PlantError::Parameter { name, .. }) => assert_eq!(name, "finalDriveEfficiency"),
+            other => panic!("{other:?}"),
+        }
+        match Driveline::new(
+            DrivelineParams::default(),
+            tables.clone(),
+            0.0,
+            inputs(0.0, 0),
+        ) {
+            Err(PlantError::Parameter { name, .. }) => assert_eq!(name, "gearRequest"),
+            other => panic!("{other:?}"),
+        }
+        let mut d =
+            Driveline::new(DrivelineParams::default(), tables, 0.0, inputs(0.0, 3)).unwrap();
+        assert!(d.do_step(inputs(f64::NAN, 3), 0.01).is_err());
+        d.do_step(inputs(0.0, 4), 0.01).unwrap();
+        assert!(d.ignored_commands().gear_change);
+        assert_eq!(d.gear(), 3);
+    }
+}

@@ -19,7 +19,26 @@
 //! 4. a light request (60 N·m) brings the engine back to ≈ 1200 rpm for the next level.
 //!
 //! The timeline (s) is in [`SCENARIO_1_TIMELINE`]; it starts with 2 s of steady cruise at
-//! 20 N·m and ends with the third coast-down.
+//! 20 N·m and ends with the third coast-down at 196.3 s:
+//!
+//! | start [s] | request | what (nominal vehicle) |
+//! |---|---|---|
+//! | 0 | 20 N·m | cruise at 1200 rpm |
+//! | 2.0 | → 250 N·m in 0.5 s | plateau, 1200 → 4000 rpm (7.5 s) |
+//! | 9.5 | → 400 N·m | full load, 4000 → 5500 rpm |
+//! | 12.5 | → 0 in 0.3 s | fuel-cut coast-down, 5500 → 800 rpm |
+//! | 63.9 | → 60 N·m | back to 1200 rpm |
+//! | 69.9 | → 300 N·m | plateau (full-load limited below 1310 rpm), 1200 → 4000 rpm (6.2 s) |
+//! | 76.1 | → 400 N·m | full load, 4000 → 5500 rpm |
+//! | 79.0 | → 0 | fuel-cut coast-down, 5500 → 800 rpm |
+//! | 130.5 | → 60 N·m | back to 1200 rpm |
+//! | 136.4 | → 350 N·m | plateau (full-load limited below 1500 rpm), 1200 → 4000 rpm (5.4 s) |
+//! | 141.8 | → 400 N·m | full load, 4000 → 5500 rpm |
+//! | 144.6 | → 0 | fuel-cut coast-down, 5500 → 800 rpm |
+//! | 196.3 | 0 | end |
+//!
+//! The start times were found by running the nominal coupled plants with phase switches on
+//! the engine-speed thresholds and rounding up to 0.1 s; a test checks the speeds.
 //!
 //! # Scenario 2: coast-down only
 //!
@@ -52,17 +71,17 @@ const fn phase(start_s: f64, ramp_s: f64, torque_nm: f64, label: &'static str) -
 pub const SCENARIO_1_TIMELINE: [Phase; 13] = [
     phase(0.0, 0.0, 20.0, "cruise at 1200 rpm"),
     phase(2.0, 0.5, 250.0, "250 N.m plateau, 1200 -> 4000 rpm"),
-    phase(9.4, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
-    phase(12.6, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
-    phase(57.0, 0.5, 60.0, "back to 1200 rpm"),
-    phase(61.0, 0.5, 300.0, "300 N.m plateau, 1200 -> 4000 rpm"),
-    phase(67.0, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
-    phase(70.2, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
-    phase(114.6, 0.5, 60.0, "back to 1200 rpm"),
-    phase(118.6, 0.5, 350.0, "350 N.m plateau, 1200 -> 4000 rpm"),
-    phase(124.0, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
-    phase(127.2, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
-    phase(171.6, 0.0, 0.0, "end"),
+    phase(9.5, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
+    phase(12.5, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
+    phase(63.9, 0.5, 60.0, "back to 1200 rpm"),
+    phase(69.9, 0.5, 300.0, "300 N.m plateau, 1200 -> 4000 rpm"),
+    phase(76.1, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
+    phase(79.0, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
+    phase(130.5, 0.5, 60.0, "back to 1200 rpm"),
+    phase(136.4, 0.5, 350.0, "350 N.m plateau, 1200 -> 4000 rpm"),
+    phase(141.8, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
+    phase(144.6, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
+    phase(196.3, 0.0, 0.0, "end"),
 ];
 
 /// Scenario 2 timeline.

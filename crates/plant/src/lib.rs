@@ -16,6 +16,7 @@
 //! - [`noise`]: the seeded Gaussian noise source of the sensors.
 #![forbid(unsafe_code)]
 
+pub mod coupled;
 pub mod driveline;
 pub mod driver;
 pub mod engine_ecm;
