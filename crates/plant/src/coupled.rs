@@ -1,0 +1,165 @@
+//! The three plants coupled in Rust, as a co-simulation master would couple their FMUs:
+//! `DriverScenario → EngineEcm (torqueRequest)`, `EngineEcm → Driveline (trueCrankshaftTorque)`,
+//! `Driveline → EngineEcm (engineSpeed)`, `DriverScenario → Driveline (gearRequest,
+//! lockupCommand)`.
+//!
+//! At each communication point `t_k = t_0 + k·h` the outputs are read (the driver's at `t_k`,
+//! the engine's and the driveline's from their states), recorded, and set as the inputs of
+//! the step to `t_{k+1}`. No plant output used in a connection depends directly on an input
+//! of the same instant, so Jacobi and Gauss–Seidel orderings give the same result.
+
+use crate::PlantError;
+use crate::driveline::{Driveline, DrivelineInputs, DrivelineParams, DrivelineTables};
+use crate::driver::Scenario;
+use crate::engine_ecm::{EngineEcm, EngineEcmInputs, EngineEcmParams};
+
+/// One recorded communication point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub time_s: f64,
+    pub torque_request_nm: f64,
+    pub gear_request: i32,
+    pub lockup_command: bool,
+    pub true_crankshaft_torque_nm: f64,
+    pub reference_torque_nm: f64,
+    pub outputs: crate::driveline::DrivelineOutputs,
+}
+
+/// Runs scenario `scenario` from t = 0 to `stop_time_s` with communication step `step_s`.
+pub fn run(
+    scenario: i32,
+    engine: EngineEcmParams,
+    driveline: DrivelineParams,
+    tables: DrivelineTables,
+    step_s: f64,
+    stop_time_s: f64,
+) -> Result<Vec<Sample>, PlantError> {
+    let scenario = Scenario::new(scenario)?;
+    let commands = scenario.commands(0.0);
+    let gear_ratio = usize::try_from(commands.gear_request)
+        .ok()
+        .and_then(|g| g.checked_sub(1))
+        .and_then(|i| driveline.gear_ratios.get(i))
+        .copied()
+        .unwrap_or(1.0);
+    let start_engine_speed = driveline.initial_vehicle_speed_m_s / driveline.tyre_radius_m
+        * gear_ratio
+        * driveline.final_drive_ratio;
+    let mut ecm = EngineEcm::new(
+        engine,
+        0.0,
+        EngineEcmInputs {
+            torque_request_nm: commands.torque_request_nm,
+            engine_speed_rad_s: start_engine_speed,
+        },
+    )?;
+    let mut plant = Driveline::new(
+        driveline,
+        tables,
+        0.0,
+        DrivelineInputs {
+            true_crankshaft_torque_nm: ecm.true_crankshaft_torque_nm(),
+            gear_request: commands.gear_request,
+            lockup_command: commands.lockup_command,
+        },
+    )?;
+    let steps = (stop_time_s / step_s).round() as u64;
+    let mut samples = Vec::with_capacity(steps as usize + 1);
+    for k in 0..=steps {
+        let t = k as f64 * step_s;
+        let commands = scenario.commands(t);
+        let tau_c = ecm.true_crankshaft_torque_nm();
+        let outputs = plant.outputs(tau_c);
+        samples.push(Sample {
+            time_s: t,
+            torque_request_nm: commands.torque_request_nm,
+            gear_request: commands.gear_request,
+            lockup_command: commands.lockup_command,
+            true_crankshaft_torque_nm: tau_c,
+            reference_torque_nm: ecm.reference_torque_nm(),
+            outputs,
+        });
+        if k == steps {
+            break;
+        }
+        ecm.do_step(
+            EngineEcmInputs {
+                torque_request_nm: commands.torque_request_nm,
+                engine_speed_rad_s: outputs.engine_speed_rad_s,
+            },
+            step_s,
+        )?;
+        plant.do_step(
+            DrivelineInputs {
+                true_crankshaft_torque_nm: tau_c,
+                gear_request: commands.gear_request,
+                lockup_command: commands.lockup_command,
+            },
+            step_s,
+        )?;
+    }
+    Ok(samples)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::driver::SCENARIO_1_TIMELINE;
+    use crate::{k_to_degc, rad_s_to_rpm};
+
+    /// Scenario 1 on the nominal vehicle reaches the speeds its timeline documents.
+    #[test]
+    fn scenario_1_reaches_the_documented_speeds() {
+        let samples = run(
+            1,
+            EngineEcmParams::default(),
+            DrivelineParams::default(),
+            DrivelineTables::nominal().unwrap(),
+            0.01,
+            196.3,
+        )
+        .unwrap();
+        let rpm_at = |t: f64| -> f64 {
+            let k = (t / 0.01).round() as usize;
+            rad_s_to_rpm(samples[k].outputs.engine_speed_rad_s)
+        };
+        // (phase start, expected engine speed there): the end of the previous phase.
+        let expected = [
+            (2.0, 1200.0),
+            (9.5, 4000.0),
+            (12.5, 5500.0),
+            (63.9, 800.0),
+            (69.9, 1200.0),
+            (76.1, 4000.0),
+            (79.0, 5500.0),
+            (130.5, 800.0),
+            (136.4, 1200.0),
+            (141.8, 4000.0),
+            (144.6, 5500.0),
+            (196.3, 800.0),
+        ];
+        for (t, rpm) in expected {
+            assert!(
+                SCENARIO_1_TIMELINE.iter().any(|p| p.start_s == t),
+                "{t} is a phase start"
+            );
+            let got = rpm_at(t);
+            assert!(
+                (got - rpm).abs() < 60.0,
+                "at {t} s: {got} rpm, expected ≈ {rpm}"
+            );
+        }
+        // The plateaus are held at their level once full load allows it.
+        for (t, level) in [(6.0f64, 250.0), (74.0, 300.0), (140.0, 350.0)] {
+            let k = (t / 0.01).round() as usize;
+            let tau = samples[k].true_crankshaft_torque_nm;
+            assert!((tau - level).abs() < 1e-6, "at {t} s: {tau}");
+        }
+        // Gear 3, lock-up closed and warm oil throughout.
+        for s in &samples {
+            assert_eq!(s.outputs.gear, 3);
+            assert!(s.outputs.lockup_closed);
+            assert!(k_to_degc(s.outputs.oil_temperature_k) >= 70.0);
+        }
+    }
+}
