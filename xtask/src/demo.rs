@@ -19,7 +19,11 @@ pub fn run() -> Result<()> {
     verify
         .current_dir(&root)
         .arg("verify")
-        .arg(root.join("examples").join("logs").join("thesis_3rd_gear.csv"))
+        .arg(
+            root.join("examples")
+                .join("logs")
+                .join("thesis_3rd_gear.csv"),
+        )
         .arg("--vehicle")
         .arg(root.join("examples").join("vehicle").join("vehicle.toml"))
         .arg("--out")

@@ -51,7 +51,14 @@ pub fn venv() -> Result<PathBuf> {
     }
     let mut install = Command::new(&python);
     install
-        .args(["-m", "pip", "install", "--quiet", "--disable-pip-version-check", "-r"])
+        .args([
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            "-r",
+        ])
         .arg(&requirements);
     run_command(install)?;
     std::fs::write(&stamp, wanted).with_context(|| format!("writing {}", stamp.display()))?;
