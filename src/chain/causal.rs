@@ -54,6 +54,8 @@ pub struct CausalState {
     committed: u64,
     /// Time of the last committed sample [s].
     previous_time_s: f64,
+    /// The step [s] the filters were last designed for (0 before the first step).
+    design_step_s: f64,
     /// Last finite value of each guarded real input.
     held: [f64; HELD_INPUTS],
     /// Filter inputs of sample 0 (for the steady-state start on sample 1).
@@ -75,6 +77,7 @@ impl Default for CausalState {
         Self {
             committed: 0,
             previous_time_s: 0.0,
+            design_step_s: 0.0,
             held: INITIAL_HELD,
             first_inputs: [0.0; FILTERS],
             filters: Vec::new(),
@@ -162,6 +165,7 @@ impl CausalState {
         let mut w = Writer(Vec::new());
         w.u64(self.committed);
         w.f64(self.previous_time_s);
+        w.f64(self.design_step_s);
         self.held.iter().for_each(|&v| w.f64(v));
         self.first_inputs.iter().for_each(|&v| w.f64(v));
         w.u64(self.filters.len() as u64);
@@ -224,6 +228,7 @@ impl CausalState {
         };
         let committed = r.u64()?;
         let previous_time_s = r.f64()?;
+        let design_step_s = r.f64()?;
         let mut held = [0.0; HELD_INPUTS];
         for v in &mut held {
             *v = r.f64()?;
@@ -273,6 +278,7 @@ impl CausalState {
         Ok(Self {
             committed,
             previous_time_s,
+            design_step_s,
             held,
             first_inputs,
             filters,
@@ -288,6 +294,7 @@ impl CausalState {
 #[derive(Debug, Clone)]
 struct Pending {
     time_s: f64,
+    design_step_s: f64,
     held: [f64; HELD_INPUTS],
     gear: i32,
     filter_inputs: [f64; FILTERS],
@@ -331,14 +338,14 @@ impl CausalChain {
         &self.tables
     }
 
-    /// The filter for `step_s`, from the cache or freshly designed.
+    /// The filter designed for `step_s` (memoized for the last step designed).
     fn design_for<'a>(
         design: &'a mut Option<(f64, Sos)>,
         params: &ChainParameters,
         step_s: f64,
     ) -> Result<&'a Sos, ChainError> {
         let entry = match design.take() {
-            Some((h, sos)) if (step_s - h).abs() <= STEP_REUSE_TOLERANCE * h.abs() => (h, sos),
+            Some((h, sos)) if h == step_s => (h, sos),
             _ => {
                 params.validate_step(step_s)?;
                 let sos =
@@ -381,10 +388,19 @@ impl CausalChain {
         ];
         let mut y = u;
         let mut initial_filters = None;
+        // Keep the committed design while the step agrees with it (the design is part of
+        // the state, so a restored state filters exactly as the original would).
+        let designed = self.state.design_step_s;
+        let design_step_s =
+            if designed > 0.0 && (step - designed).abs() <= STEP_REUSE_TOLERANCE * designed {
+                designed
+            } else {
+                step
+            };
         if index > 0 {
             let first = self.state.first_inputs;
             let needs_setup = self.state.filters.is_empty();
-            let sos = Self::design_for(&mut self.design, &self.params, step)?;
+            let sos = Self::design_for(&mut self.design, &self.params, design_step_s)?;
             if needs_setup {
                 let states: Vec<SosState> = first
                     .iter()
@@ -434,6 +450,7 @@ impl CausalChain {
         };
         self.pending = Some(Pending {
             time_s: t,
+            design_step_s,
             held,
             gear: x.gear,
             filter_inputs: u,
@@ -462,6 +479,7 @@ impl CausalChain {
             if let Some(states) = p.initial_filters {
                 s.filters = states;
             }
+            s.design_step_s = p.design_step_s;
             // `evaluate` designed the filter for this sample's step.
             if let Some((_, sos)) = &self.design {
                 for (f, &u) in s.filters.iter_mut().zip(&p.filter_inputs) {

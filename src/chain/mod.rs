@@ -32,6 +32,7 @@ use crate::stages::{
     converter, converter_inertia, engine_inertia, final_drive, gearbox_inertia, gearbox_loss,
     oil_pump, residual,
 };
+use crate::table::csv::CsvError;
 use crate::table::{Curve, LossMap};
 
 /// The four lookup tables of the chain (SI axes, see [`crate::table`]).
@@ -45,6 +46,24 @@ pub struct Tables {
     pub converter: Curve,
     /// `Δ(ω_e)`: residual loss [N·m] over engine speed [rad/s].
     pub residual: Curve,
+}
+
+impl Tables {
+    /// The four tables from their CSV texts, each given as `(source name, text)`; the first
+    /// bad one is refused with its name, line and column.
+    pub fn from_csv(
+        gearbox_loss: (&str, &str),
+        oil_pump_loss: (&str, &str),
+        converter: (&str, &str),
+        residual: (&str, &str),
+    ) -> Result<Self, CsvError> {
+        Ok(Self {
+            gearbox_loss: LossMap::from_csv(gearbox_loss.0, gearbox_loss.1)?,
+            oil_pump_loss: LossMap::from_csv(oil_pump_loss.0, oil_pump_loss.1)?,
+            converter: Curve::converter_from_csv(converter.0, converter.1)?,
+            residual: Curve::residual_from_csv(residual.0, residual.1)?,
+        })
+    }
 }
 
 /// One sample as the FMU receives it: the raw inputs of spec §5.

@@ -422,6 +422,17 @@ impl LossMap {
     pub(crate) fn entries(&self) -> &[(i32, GridTable)] {
         &self.gears
     }
+
+    /// Parses the CSV text of a loss map ([`csv::parse_loss_map`]); `source` names the text
+    /// in errors (normally the file name).
+    pub fn from_csv(source: &str, text: &str) -> Result<Self, csv::CsvError> {
+        csv::parse_loss_map(source, text)
+    }
+
+    /// The map as CSV text ([`csv::write_loss_map`]).
+    pub fn to_csv(&self) -> String {
+        csv::write_loss_map(self)
+    }
 }
 
 /// A 1-D table `y(x)` (converter factor over speed ratio; residual loss [N·m] over engine
@@ -459,6 +470,26 @@ impl Curve {
     /// The values at the break points.
     pub fn y(&self) -> &[f64] {
         self.table.values()
+    }
+
+    /// Parses a converter factor table (`speed_ratio,factor`, [`csv::parse_converter`]).
+    pub fn converter_from_csv(source: &str, text: &str) -> Result<Self, csv::CsvError> {
+        csv::parse_converter(source, text)
+    }
+
+    /// Parses a residual loss table (`speed_rpm,residual_Nm`, [`csv::parse_residual`]).
+    pub fn residual_from_csv(source: &str, text: &str) -> Result<Self, csv::CsvError> {
+        csv::parse_residual(source, text)
+    }
+
+    /// This curve as a converter factor table ([`csv::write_converter`]).
+    pub fn to_converter_csv(&self) -> String {
+        csv::write_converter(self)
+    }
+
+    /// This curve (over rad/s) as a residual loss table ([`csv::write_residual`]).
+    pub fn to_residual_csv(&self) -> String {
+        csv::write_residual(self)
     }
 
     /// Linear interpolation at `x`, clamped at the ends.

@@ -1,0 +1,447 @@
+//! The causal chain (what `CrankshaftTorqueDVM.fmu` computes): timing, state, robustness.
+
+use crankcheck::chain::{
+    CausalChain, CausalState, ChainError, ChainOutputs, FilterMode, RawSample, StageInputs,
+    StateError, Tables, compute_stages, run_causal, run_offline,
+};
+use crankcheck::params::{ChainParameters, FilterSpec};
+use crankcheck::table::{Axis, Curve, LossMap};
+
+const RPM: f64 = std::f64::consts::PI / 30.0;
+
+fn tables() -> Tables {
+    let ax = |p: Vec<f64>| Axis::new(p).unwrap();
+    let temps = ax(vec![293.15, 353.15]);
+    let speeds = ax(vec![0.0, 3000.0 * RPM, 7000.0 * RPM]);
+    let torques = ax(vec![-500.0, 0.0, 500.0, 1000.0]);
+    let gears = [1, 2, 3, 4, 5, 6, 7, 8];
+    Tables {
+        gearbox_loss: LossMap::from_fn(
+            &gears,
+            temps.clone(),
+            speeds.clone(),
+            torques.clone(),
+            |_, th, w, t| (4.0 + 0.005 * w) * (1.0 + (353.15 - th) / 60.0) + 0.03 * t.abs(),
+        )
+        .unwrap(),
+        oil_pump_loss: LossMap::from_fn(&gears, temps, speeds, torques, |_, _, w, t| {
+            1.0 + 0.004 * w + 0.004 * t.abs()
+        })
+        .unwrap(),
+        converter: Curve::new(vec![0.0, 0.5, 0.86, 1.2], vec![0.45, 0.64, 1.0, 1.0]).unwrap(),
+        residual: Curve::new(vec![80.0, 320.0, 580.0], vec![-4.0, 3.0, -2.0]).unwrap(),
+    }
+}
+
+/// A deterministic drive: engine speed ramps with a wobble, torque steps, a 3→4 shift at
+/// 3 s, lock-up opening between 1 and 1.5 s.
+fn signal(n: usize, h: f64) -> Vec<RawSample> {
+    (0..n)
+        .map(|k| {
+            let t = k as f64 * h;
+            let gear = if t < 3.0 { 3 } else { 4 };
+            let we = 150.0 + 30.0 * t + 5.0 * (7.0 * t).sin();
+            let wheel = 700.0 + 200.0 * (t > 2.0) as i32 as f64 + 40.0 * (13.0 * t).sin();
+            RawSample {
+                time_s: t,
+                wheel_torque_left_nm: 0.5 * wheel + 3.0,
+                wheel_torque_right_nm: -0.5 * wheel + 1.0 * (29.0 * t).cos(),
+                engine_speed_rad_s: we,
+                turbine_speed_rad_s: 0.97 * we,
+                gearbox_output_speed_rad_s: 0.97 * we / if gear == 3 { 1.95 } else { 1.457 },
+                gear,
+                oil_temperature_k: 350.0 + t,
+                lockup_closed: !(1.0..1.5).contains(&t),
+                reference_torque_nm: 210.0 + 50.0 * (t > 2.0) as i32 as f64 + 3.0 * (5.0 * t).sin(),
+            }
+        })
+        .collect()
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a.is_nan() && b.is_nan()) || (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
+}
+
+fn assert_outputs_close(a: &ChainOutputs, b: &ChainOutputs, tol: f64, k: usize) {
+    let fa = [
+        a.stages.wheel_sum_nm,
+        a.stages.gearbox_output_nm,
+        a.stages.gearbox_input_nm,
+        a.stages.converter_efficiency_nm,
+        a.stages.oil_pump_nm,
+        a.stages.converter_nm,
+        a.stages.variants_nm[0],
+        a.stages.variants_nm[1],
+        a.stages.variants_nm[2],
+        a.stages.variants_nm[3],
+        a.stages.crankshaft_torque_nm,
+        a.reference_filtered_nm,
+        a.deviation_nm,
+        a.relative_deviation,
+        a.inputs.engine_acceleration_rad_s2,
+    ];
+    let fb = [
+        b.stages.wheel_sum_nm,
+        b.stages.gearbox_output_nm,
+        b.stages.gearbox_input_nm,
+        b.stages.converter_efficiency_nm,
+        b.stages.oil_pump_nm,
+        b.stages.converter_nm,
+        b.stages.variants_nm[0],
+        b.stages.variants_nm[1],
+        b.stages.variants_nm[2],
+        b.stages.variants_nm[3],
+        b.stages.crankshaft_torque_nm,
+        b.reference_filtered_nm,
+        b.deviation_nm,
+        b.relative_deviation,
+        b.inputs.engine_acceleration_rad_s2,
+    ];
+    for (i, (x, y)) in fa.iter().zip(&fb).enumerate() {
+        assert!(close(*x, *y, tol), "sample {k}, field {i}: {x} vs {y}");
+    }
+    assert_eq!(a.evaluation_valid, b.evaluation_valid, "sample {k}");
+    assert_eq!(a.input_valid, b.input_valid, "sample {k}");
+    assert_eq!(
+        a.stages.gearbox_loss_iterations, b.stages.gearbox_loss_iterations,
+        "sample {k}"
+    );
+}
+
+#[test]
+fn online_equals_offline_causal_filtering() {
+    // Spec §5: over a whole signal the online outputs equal the offline chain run with
+    // causal filtering (sosfilt) and backward differences.
+    let p = ChainParameters {
+        reference_delay_s: 0.03,
+        ..Default::default()
+    };
+    let s = signal(500, 0.01);
+    let online = run_causal(&p, &tables(), &s).unwrap();
+    let offline = run_offline(&p, &tables(), &s, FilterMode::Causal).unwrap();
+    assert_eq!(online.len(), 500);
+    for (k, (a, b)) in online.iter().zip(&offline).enumerate() {
+        assert_outputs_close(a, b, 1e-9, k);
+    }
+    // The shift at 3 s closes the gate (gear 4 is not the evaluated gear anyway) and the
+    // open lock-up between 1 and 1.5 s does too.
+    assert!(online[50].evaluation_valid);
+    assert!(!online[120].evaluation_valid);
+    assert!(!online[320].evaluation_valid);
+}
+
+#[test]
+fn constant_input_gives_constant_output_from_the_first_sample() {
+    let p = ChainParameters::default();
+    let mut s = signal(1, 0.01)[0];
+    let mut chain = CausalChain::new(p.clone(), tables()).unwrap();
+    let first = chain.step(&s).unwrap();
+    for k in 1..50 {
+        s.time_s = k as f64 * 0.01;
+        let o = chain.step(&s).unwrap();
+        assert!(
+            close(
+                o.stages.crankshaft_torque_nm,
+                first.stages.crankshaft_torque_nm,
+                1e-12
+            ),
+            "{k}"
+        );
+        assert!(o.inputs.engine_acceleration_rad_s2.abs() < 1e-9);
+    }
+    // And that constant is the chain on the unfiltered inputs with zero accelerations.
+    let x = StageInputs {
+        time_s: 0.0,
+        wheel_torque_nm: s.wheel_torque_left_nm - s.wheel_torque_right_nm,
+        engine_speed_rad_s: s.engine_speed_rad_s,
+        turbine_speed_rad_s: s.turbine_speed_rad_s,
+        output_speed_rad_s: s.gearbox_output_speed_rad_s,
+        engine_acceleration_rad_s2: 0.0,
+        turbine_acceleration_rad_s2: 0.0,
+        output_acceleration_rad_s2: 0.0,
+        gear: s.gear,
+        oil_temperature_k: s.oil_temperature_k,
+        lockup_closed: s.lockup_closed,
+    };
+    let direct = compute_stages(&p, &tables(), &x);
+    assert_eq!(
+        first.stages.crankshaft_torque_nm,
+        direct.crankshaft_torque_nm
+    );
+    assert_eq!(first.reference_filtered_nm, s.reference_torque_nm);
+}
+
+#[test]
+fn evaluate_does_not_commit() {
+    let p = ChainParameters::default();
+    let s = signal(40, 0.01);
+    let mut a = CausalChain::new(p.clone(), tables()).unwrap();
+    let mut b = CausalChain::new(p, tables()).unwrap();
+    for (k, x) in s.iter().enumerate() {
+        // `b` evaluates other inputs first, several times, then the real ones.
+        let mut other = *x;
+        other.wheel_torque_left_nm += 500.0;
+        other.engine_speed_rad_s *= 1.3;
+        b.evaluate(&other).unwrap();
+        b.evaluate(&other).unwrap();
+        let ob = b.evaluate(x).unwrap();
+        let ob2 = b.evaluate(x).unwrap();
+        assert_eq!(ob, ob2);
+        b.commit().unwrap();
+        let oa = a.step(x).unwrap();
+        assert_eq!(oa, ob, "sample {k}");
+    }
+    assert_eq!(a.state(), b.state());
+    assert_eq!(b.commit(), Err(ChainError::NothingToCommit));
+}
+
+#[test]
+fn state_bytes_round_trip_continues_identically() {
+    let p = ChainParameters {
+        reference_delay_s: 0.045,
+        ..Default::default()
+    };
+    let s = signal(300, 0.01);
+    let mut whole = CausalChain::new(p.clone(), tables()).unwrap();
+    let reference: Vec<_> = s.iter().map(|x| whole.step(x).unwrap()).collect();
+
+    for split in [0, 1, 2, 150] {
+        let mut first = CausalChain::new(p.clone(), tables()).unwrap();
+        for x in &s[..split] {
+            first.step(x).unwrap();
+        }
+        let bytes = first.state_bytes();
+        let mut second = CausalChain::new(p.clone(), tables()).unwrap();
+        second.set_state_bytes(&bytes).unwrap();
+        assert_eq!(second.state(), first.state());
+        for (k, x) in s.iter().enumerate().skip(split) {
+            assert_eq!(
+                second.step(x).unwrap(),
+                reference[k],
+                "split {split}, sample {k}"
+            );
+        }
+    }
+    // A clone of the state restores too (fmi2GetFMUstate / fmi2SetFMUstate).
+    let mut c = CausalChain::new(p.clone(), tables()).unwrap();
+    for x in &s[..100] {
+        c.step(x).unwrap();
+    }
+    let saved: CausalState = c.state().clone();
+    let ahead = c.step(&s[100]).unwrap();
+    c.step(&s[101]).unwrap();
+    c.set_state(saved).unwrap();
+    assert_eq!(c.step(&s[100]).unwrap(), ahead);
+}
+
+#[test]
+fn bad_state_bytes_are_refused() {
+    let p = ChainParameters::default();
+    let mut c = CausalChain::new(p.clone(), tables()).unwrap();
+    for x in &signal(10, 0.01) {
+        c.step(x).unwrap();
+    }
+    let good = c.state_bytes();
+    assert!(matches!(
+        CausalState::from_bytes(&good[..10]),
+        Err(StateError::Length { .. })
+    ));
+    assert!(matches!(
+        CausalState::from_bytes(&good[..good.len() - 8]),
+        Err(StateError::Length { .. })
+    ));
+    let mut bad = good.clone();
+    bad[0] = b'X';
+    assert_eq!(CausalState::from_bytes(&bad), Err(StateError::Magic));
+    let mut bad = good.clone();
+    bad[8] = 9;
+    assert!(matches!(
+        CausalState::from_bytes(&bad),
+        Err(StateError::Version { found: 9, .. })
+    ));
+    let mut longer = good.clone();
+    longer.push(0);
+    assert!(CausalState::from_bytes(&longer).is_err());
+    // Every truncation with a consistent length field is refused without a panic.
+    for cut in 20..good.len() {
+        let mut t = good[..cut].to_vec();
+        t[12..20].copy_from_slice(&((cut - 20) as u64).to_le_bytes());
+        assert!(CausalState::from_bytes(&t).is_err(), "cut {cut}");
+    }
+    // A state of an order-4 chain does not fit an order-2 chain.
+    let p4 = ChainParameters {
+        filter: FilterSpec {
+            order: 4,
+            cutoff_hz: 1.0,
+        },
+        ..p
+    };
+    let mut c4 = CausalChain::new(p4, tables()).unwrap();
+    for x in &signal(5, 0.01) {
+        c4.step(x).unwrap();
+    }
+    assert_eq!(
+        c.set_state_bytes(&c4.state_bytes()),
+        Err(StateError::Incompatible {
+            found: 2,
+            expected: 1
+        })
+    );
+}
+
+#[test]
+fn non_finite_inputs_hold_the_last_value() {
+    let p = ChainParameters::default();
+    let s = signal(60, 0.01);
+    let mut poisoned = s.clone();
+    let mut held = s.clone();
+    for k in [20, 21, 40] {
+        poisoned[k].engine_speed_rad_s = f64::NAN;
+        poisoned[k].wheel_torque_right_nm = f64::INFINITY;
+        poisoned[k].reference_torque_nm = f64::NEG_INFINITY;
+        // What the chain must use instead: the last finite values.
+        let last = if k == 21 { 19 } else { k - 1 };
+        held[k].engine_speed_rad_s = s[last].engine_speed_rad_s;
+        held[k].wheel_torque_right_nm = s[last].wheel_torque_right_nm;
+        held[k].reference_torque_nm = s[last].reference_torque_nm;
+    }
+    let a = run_causal(&p, &tables(), &poisoned).unwrap();
+    let b = run_causal(&p, &tables(), &held).unwrap();
+    for k in 0..60 {
+        assert_eq!(a[k].input_valid, ![20, 21, 40].contains(&k), "sample {k}");
+        assert_eq!(a[k].stages, b[k].stages, "sample {k}");
+        assert!(a[k].stages.crankshaft_torque_nm.is_finite());
+    }
+}
+
+#[test]
+fn reference_delay_shifts_by_whole_steps() {
+    // D = 0.03 s at h = 0.01 s: the delayed reference is the filtered one three samples back.
+    let s = signal(100, 0.01);
+    let plain = run_causal(&ChainParameters::default(), &tables(), &s).unwrap();
+    let p = ChainParameters {
+        reference_delay_s: 0.03,
+        ..Default::default()
+    };
+    let delayed = run_causal(&p, &tables(), &s).unwrap();
+    for k in 3..100 {
+        let want = plain[k - 3].reference_filtered_nm;
+        assert!(
+            (delayed[k].reference_filtered_nm - want).abs() < 1e-9,
+            "{k}"
+        );
+    }
+    // Before the first sample the first value is held.
+    assert_eq!(
+        delayed[1].reference_filtered_nm,
+        plain[0].reference_filtered_nm
+    );
+}
+
+#[test]
+fn gear_change_closes_the_gate_for_the_settling_time() {
+    // Oil warm, lock-up closed; gear 2 → 3 at 1.0 s: valid again from 1.5 s.
+    let s: Vec<RawSample> = (0..300)
+        .map(|k| {
+            let t = k as f64 * 0.01;
+            RawSample {
+                time_s: t,
+                wheel_torque_left_nm: 400.0,
+                wheel_torque_right_nm: -400.0,
+                engine_speed_rad_s: 250.0,
+                turbine_speed_rad_s: 250.0,
+                gearbox_output_speed_rad_s: 128.0,
+                gear: if t < 0.995 { 2 } else { 3 },
+                oil_temperature_k: 353.15,
+                lockup_closed: true,
+                reference_torque_nm: 150.0,
+            }
+        })
+        .collect();
+    let mut gp = ChainParameters::default();
+    gp.gate.gear = 3;
+    let o = run_causal(&gp, &tables(), &s).unwrap();
+    assert!(!o[99].evaluation_valid); // gear 2
+    assert!(!o[100].evaluation_valid); // the change
+    assert!(!o[149].evaluation_valid); // 0.49 s after
+    assert!(o[150].evaluation_valid); // 0.50 s after
+    let off = run_offline(&gp, &tables(), &s, FilterMode::Causal).unwrap();
+    assert!(
+        o.iter()
+            .zip(&off)
+            .all(|(a, b)| a.evaluation_valid == b.evaluation_valid)
+    );
+}
+
+#[test]
+fn filter_is_designed_for_the_actual_step() {
+    // The same signal sampled at 50 Hz: online with h = 0.02 equals offline at 50 Hz.
+    let p = ChainParameters::default();
+    let s = signal(200, 0.02);
+    let online = run_causal(&p, &tables(), &s).unwrap();
+    let offline = run_offline(&p, &tables(), &s, FilterMode::Causal).unwrap();
+    for (k, (a, b)) in online.iter().zip(&offline).enumerate() {
+        assert_outputs_close(a, b, 1e-9, k);
+    }
+    // Variable steps run, and a step whose Nyquist frequency is below the cutoff is refused
+    // naming the parameter.
+    let p = ChainParameters {
+        filter: FilterSpec {
+            order: 2,
+            cutoff_hz: 30.0,
+        },
+        ..Default::default()
+    };
+    let mut c = CausalChain::new(p, tables()).unwrap();
+    let mut x = s[0];
+    c.step(&x).unwrap();
+    x.time_s = 0.01;
+    c.step(&x).unwrap();
+    x.time_s = 0.015;
+    c.step(&x).unwrap();
+    x.time_s = 0.035; // h = 0.02 s: Nyquist 25 Hz < 30 Hz
+    let e = c.evaluate(&x).unwrap_err();
+    assert!(e.to_string().contains("filter.cutoffFrequency"), "{e}");
+    // Nothing was committed: the chain continues with a valid step.
+    x.time_s = 0.025;
+    c.step(&x).unwrap();
+}
+
+#[test]
+fn time_must_advance() {
+    let mut c = CausalChain::new(ChainParameters::default(), tables()).unwrap();
+    let mut x = signal(1, 0.01)[0];
+    c.step(&x).unwrap();
+    assert!(matches!(
+        c.evaluate(&x),
+        Err(ChainError::TimeNotAdvancing { index: 1, .. })
+    ));
+    x.time_s = f64::NAN;
+    assert!(matches!(
+        c.evaluate(&x),
+        Err(ChainError::TimeNotFinite { .. })
+    ));
+}
+
+#[test]
+fn bad_parameters_fail_construction_naming_the_parameter() {
+    let p = ChainParameters {
+        final_drive_ratio: -3.0,
+        ..Default::default()
+    };
+    let e = CausalChain::new(p, tables()).unwrap_err();
+    assert!(e.to_string().contains("finalDriveRatio"), "{e}");
+    let p = ChainParameters {
+        filter: FilterSpec {
+            order: 0,
+            cutoff_hz: 1.0,
+        },
+        ..Default::default()
+    };
+    assert!(
+        CausalChain::new(p, tables())
+            .unwrap_err()
+            .to_string()
+            .contains("filter.order")
+    );
+}
