@@ -1,4 +1,5 @@
-//! The filters and the gradient against vectors computed by scipy 1.16.3 / numpy 2.3.5
+//! The filters, the gradient and the amplitude spectrum against vectors computed by
+//! scipy 1.16.3 / numpy 2.3.5
 //! (`tests/vectors/generate_filter_vectors.py` writes them).
 //!
 //! Agreement criteria (all must hold to 1e-9):
@@ -11,6 +12,7 @@
 
 use crankcheck::signal::derivative::gradient;
 use crankcheck::signal::filter::{Sos, butter_lowpass};
+use crankcheck::signal::spectrum::{Window, amplitude_spectrum};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -199,5 +201,21 @@ fn gradient_matches_numpy_uniform_and_non_uniform() {
         let err = scaled_error(&g, &c[&format!("gradient_{kind}")]);
         println!("gradient {kind}: scaled error {err:e}");
         assert!(err <= TOLERANCE, "gradient {kind}: error {err:e}");
+    }
+}
+
+#[test]
+fn amplitude_spectrum_matches_numpy_rfft() {
+    let x = &read_columns("signal.csv")["x"];
+    let c = read_columns("spectrum.csv");
+    for (window, label) in [(Window::Rectangular, "rectangular"), (Window::Hann, "hann")] {
+        let s = amplitude_spectrum(x, 100.0, window).unwrap();
+        let f_err = scaled_error(&s.frequency_hz, &c["frequency_hz"]);
+        let a_err = scaled_error(&s.amplitude, &c[&format!("amplitude_{label}")]);
+        println!("spectrum {label}: frequency error {f_err:e}, amplitude error {a_err:e}");
+        assert!(
+            f_err <= TOLERANCE && a_err <= TOLERANCE,
+            "{label}: {f_err:e} {a_err:e}"
+        );
     }
 }

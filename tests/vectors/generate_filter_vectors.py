@@ -17,6 +17,10 @@ It writes, beside this script:
 * ``sosfilt.csv``     -- ``sosfilt(sos, x, zi=sosfilt_zi(sos) * x[0])[0]``, one column per case.
 * ``sosfiltfilt.csv`` -- ``sosfiltfilt(sos, x)`` (default arguments), one column per case.
 * ``gradient.csv``    -- ``numpy.gradient(y, t)`` for a uniform and a non-uniform ``t``.
+* ``spectrum.csv``    -- single-sided amplitude spectrum of ``x`` at 100 Hz with numpy's
+                         ``rfft``: ``c_k * |rfft((x - mean(x)) * w)| / sum(w)``, ``c_k = 2``
+                         except at 0 Hz and the Nyquist bin, for the rectangular window and
+                         the periodic Hann window ``scipy.signal.get_window('hann', N)``.
 
 Cases: orders 1..6 x cutoffs 0.5, 1, 5, 20 Hz at 100 Hz, and orders 1..6 x cutoffs
 2, 150 Hz at 1000 Hz. A case is named ``o{order}_fs{fs}_fc{cutoff}``.
@@ -110,6 +114,17 @@ def main():
         "y_nonuniform": y_nonuniform,
         "gradient_nonuniform": np.gradient(y_nonuniform, t_nonuniform),
     })
+
+    # Amplitude spectra of the test signal.
+    freq = np.fft.rfftfreq(N, d=1.0 / FS_MAIN)
+    spectra = {"frequency_hz": freq}
+    for label, w in (("rectangular", np.ones(N)), ("hann", signal.get_window("hann", N))):
+        c = np.full(freq.size, 2.0)
+        c[0] = 1.0
+        if N % 2 == 0:
+            c[-1] = 1.0
+        spectra[f"amplitude_{label}"] = c * np.abs(np.fft.rfft((x - x.mean()) * w)) / w.sum()
+    write_columns(os.path.join(HERE, "spectrum.csv"), spectra)
 
 
 if __name__ == "__main__":
