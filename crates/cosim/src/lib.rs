@@ -1,3 +1,14 @@
-//! The co-simulation master: SSP system descriptions, stepping, CSV recording.
+//! The co-simulation master of `crankcheck cosim`.
+//!
+//! - [`ssp`]: SSP 1.0 system descriptions (`.ssd`, `.ssp`);
+//! - [`input`]: CSV input files that drive component inputs;
+//! - [`master`]: initialization, Jacobi / Gauss–Seidel stepping, CSV recording (its module
+//!   documentation states the exact timing, ordering and output conventions);
+//! - [`cli`]: the `cosim` subcommand's arguments and entry point.
+//!
+//! The FMUs themselves are loaded by `crankcheck_fmi2_import`.
 
 pub mod cli;
+pub mod input;
+pub mod master;
+pub mod ssp;

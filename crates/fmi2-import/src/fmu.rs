@@ -41,6 +41,39 @@ pub fn file_uri(path: &Path) -> String {
     }
 }
 
+/// Reads only the `modelDescription.xml` of an `.fmu` archive or unpacked FMU folder, without
+/// unpacking or loading anything.
+pub fn read_model_description(path: &Path) -> Result<ModelDescription, ImportError> {
+    let shown = path.join("modelDescription.xml");
+    let text = if path.is_dir() {
+        std::fs::read_to_string(&shown).map_err(|e| ImportError::Io {
+            path: shown.clone(),
+            source: e,
+        })?
+    } else {
+        let file = std::fs::File::open(path).map_err(|e| ImportError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        let zip_err = |e: zip::result::ZipError| ImportError::Archive {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let mut zip = zip::ZipArchive::new(file).map_err(zip_err)?;
+        let mut entry = zip.by_name("modelDescription.xml").map_err(zip_err)?;
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut entry, &mut text).map_err(|e| ImportError::Io {
+            path: shown.clone(),
+            source: e,
+        })?;
+        text
+    };
+    ModelDescription::parse(&text).map_err(|e| ImportError::ModelDescription {
+        path: shown,
+        source: e,
+    })
+}
+
 enum Folder {
     Temporary(tempfile::TempDir),
     Given(PathBuf),

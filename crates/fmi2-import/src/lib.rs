@@ -25,6 +25,6 @@ pub mod xml;
 
 pub use error::{CallError, ImportError};
 pub use ffi::REQUIRED_SYMBOLS;
-pub use fmu::{Fmu, PLATFORM, file_uri};
+pub use fmu::{Fmu, PLATFORM, file_uri, read_model_description};
 pub use instance::{Instance, LogRecord, Logger, Status, StatusKind, stderr_logger};
 pub use model_description::ModelDescription;

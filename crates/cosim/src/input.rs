@@ -1,0 +1,255 @@
+//! CSV input files that drive component inputs.
+//!
+//! Format: a header row; the first column is the time in s (any name, values non-decreasing);
+//! each further column is named `component.variable` (for a single FMU, the plain variable name
+//! also works). Cells are numbers; `true`/`false` are read as 1/0.
+//!
+//! Sampling at a communication point `t` follows `fmpy.simulate_fmu`'s `Input` class, so the
+//! same file gives the same inputs in both tools:
+//! - Real variables with variability `continuous`: linear interpolation
+//!   `v = w0·v0 + w1·v1`, `w0 = (t1 − t)/(t1 − t0)`, `w1 = 1 − w0`; at a repeated time stamp
+//!   (a step in the signal) the value *after* the step is used;
+//! - all others (Integer, Boolean, Enumeration, discrete or tunable Real): sample-and-hold of the
+//!   last sample at or before `t` (the last of repeated time stamps);
+//! - before the first sample the first value, after the last sample the last value is held.
+//!
+//! Times are compared with `math.isclose` semantics (relative tolerance 1e-9).
+
+use std::path::{Path, PathBuf};
+
+/// Errors reading an input file.
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    /// The file could not be read or is not CSV.
+    #[error("{path}: {message}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        message: String,
+    },
+    /// A cell is not a number.
+    #[error(
+        "{path}: line {line}, column {column} (\"{name}\"): cannot read \"{text}\" as a number"
+    )]
+    Cell {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: u64,
+        /// 1-based column.
+        column: usize,
+        /// Column name.
+        name: String,
+        /// The cell.
+        text: String,
+    },
+    /// The time column goes backwards or is not finite.
+    #[error(
+        "{path}: line {line}: time {time} is not finite or smaller than the previous time {previous}"
+    )]
+    Time {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: u64,
+        /// The offending time.
+        time: f64,
+        /// The time before.
+        previous: f64,
+    },
+}
+
+/// A table read from an input file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputTable {
+    /// The file.
+    pub path: PathBuf,
+    /// Time column.
+    pub time: Vec<f64>,
+    /// `(column name, values)` for every other column, in file order.
+    pub columns: Vec<(String, Vec<f64>)>,
+}
+
+fn parse_cell(text: &str) -> Option<f64> {
+    let t = text.trim();
+    match t {
+        "true" | "True" | "TRUE" => Some(1.0),
+        "false" | "False" | "FALSE" => Some(0.0),
+        _ => t.parse::<f64>().ok(),
+    }
+}
+
+impl InputTable {
+    /// Reads an input CSV file.
+    pub fn read(path: &Path) -> Result<Self, InputError> {
+        let read_err = |message: String| InputError::Read {
+            path: path.to_path_buf(),
+            message,
+        };
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .trim(csv::Trim::All)
+            .from_path(path)
+            .map_err(|e| read_err(e.to_string()))?;
+        let headers: Vec<String> = reader
+            .headers()
+            .map_err(|e| read_err(e.to_string()))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        if headers.len() < 2 {
+            return Err(read_err(
+                "expected a time column and at least one input column in the header".into(),
+            ));
+        }
+        let mut time = Vec::new();
+        let mut columns: Vec<(String, Vec<f64>)> = headers[1..]
+            .iter()
+            .map(|h| (h.clone(), Vec::new()))
+            .collect();
+        for record in reader.records() {
+            let record = record.map_err(|e| read_err(e.to_string()))?;
+            let line = record.position().map_or(0, |p| p.line());
+            for (i, cell) in record.iter().enumerate() {
+                let value = parse_cell(cell).ok_or_else(|| InputError::Cell {
+                    path: path.to_path_buf(),
+                    line,
+                    column: i + 1,
+                    name: headers[i].clone(),
+                    text: cell.to_string(),
+                })?;
+                if i == 0 {
+                    let previous = time.last().copied().unwrap_or(f64::NEG_INFINITY);
+                    if !value.is_finite() || value < previous {
+                        return Err(InputError::Time {
+                            path: path.to_path_buf(),
+                            line,
+                            time: value,
+                            previous,
+                        });
+                    }
+                    time.push(value);
+                } else {
+                    columns[i - 1].1.push(value);
+                }
+            }
+        }
+        if time.is_empty() {
+            return Err(read_err("the file has no data rows".into()));
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            time,
+            columns,
+        })
+    }
+}
+
+/// How a column is sampled between its time stamps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Linear (continuous Real inputs).
+    Linear,
+    /// Sample-and-hold (everything else).
+    Hold,
+}
+
+/// `math.isclose(a, b)` with the default relative tolerance 1e-9.
+pub fn isclose(a: f64, b: f64) -> bool {
+    a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
+}
+
+/// Samples `values` (over `time`) at `t`; `cursor` remembers the position between calls with
+/// non-decreasing `t` (it is reset when `t` goes back).
+pub fn sample(time: &[f64], values: &[f64], t: f64, how: Interpolation, cursor: &mut usize) -> f64 {
+    let n = time.len();
+    if n < 2 {
+        return values.first().copied().unwrap_or(f64::NAN);
+    }
+    // i0 = first index with time[i0] >= t (numpy.searchsorted, side='left').
+    if *cursor > n || (*cursor > 0 && time[*cursor - 1] >= t) {
+        *cursor = 0;
+    }
+    while *cursor < n && time[*cursor] < t {
+        *cursor += 1;
+    }
+    let mut i0 = *cursor;
+    if i0 == 0 {
+        return values[0];
+    }
+    if i0 == n {
+        return values[n - 1];
+    }
+    match how {
+        Interpolation::Hold => {
+            let mut i = i0 - 1;
+            while i + 1 < n && (time[i + 1] < t || isclose(t, time[i + 1])) {
+                i += 1;
+            }
+            values[i]
+        }
+        Interpolation::Linear => {
+            if isclose(t, time[i0]) && i0 < n - 1 && isclose(time[i0], time[i0 + 1]) {
+                while i0 < n - 1 && isclose(time[i0], time[i0 + 1]) {
+                    i0 += 1;
+                }
+                return values[i0];
+            }
+            let (t0, t1) = (time[i0 - 1], time[i0]);
+            let w0 = (t1 - t) / (t1 - t0);
+            let w1 = 1.0 - w0;
+            w0 * values[i0 - 1] + w1 * values[i0]
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_and_hold_follow_fmpy() {
+        // A ramp 0 → 1 over [0, 1], a step to 5 at t = 2 (repeated time stamp), then 5 held.
+        let time = [0.0, 1.0, 2.0, 2.0, 3.0];
+        let v = [0.0, 1.0, 1.0, 5.0, 5.0];
+        let mut c = 0;
+        let lin = |t: f64, c: &mut usize| sample(&time, &v, t, Interpolation::Linear, c);
+        assert_eq!(lin(-1.0, &mut c), 0.0); // before the first sample: first value
+        assert_eq!(lin(0.25, &mut c), 0.25); // w0 = 0.75, w1 = 0.25
+        assert_eq!(lin(1.0, &mut c), 1.0);
+        assert_eq!(lin(1.5, &mut c), 1.0);
+        assert_eq!(lin(2.0, &mut c), 5.0); // at the step: value after it
+        assert_eq!(lin(2.5, &mut c), 5.0);
+        assert_eq!(lin(9.0, &mut c), 5.0); // after the last sample: last value
+        let mut c = 0;
+        let hold = |t: f64, c: &mut usize| sample(&time, &v, t, Interpolation::Hold, c);
+        assert_eq!(hold(0.5, &mut c), 0.0);
+        assert_eq!(hold(0.999, &mut c), 0.0);
+        assert_eq!(hold(1.0, &mut c), 1.0);
+        assert_eq!(hold(2.0, &mut c), 5.0);
+        // Going back in time resets the cursor.
+        assert_eq!(hold(0.5, &mut c), 0.0);
+    }
+
+    #[test]
+    fn reads_and_checks_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("in.csv");
+        std::fs::write(&p, "time,a.u,a.flag\n0,1.5,true\n0.1,2,false\n").unwrap();
+        let t = InputTable::read(&p).unwrap();
+        assert_eq!(t.time, [0.0, 0.1]);
+        assert_eq!(t.columns[0], ("a.u".to_string(), vec![1.5, 2.0]));
+        assert_eq!(t.columns[1].1, [1.0, 0.0]);
+
+        std::fs::write(&p, "time,a.u\n0,1\n0.1,x\n").unwrap();
+        let msg = InputTable::read(&p).unwrap_err().to_string();
+        assert!(
+            msg.contains("line 3, column 2 (\"a.u\")") && msg.contains("\"x\""),
+            "{msg}"
+        );
+        std::fs::write(&p, "time,a.u\n0.2,1\n0.1,1\n").unwrap();
+        let msg = InputTable::read(&p).unwrap_err().to_string();
+        assert!(msg.contains("line 3") && msg.contains("0.2"), "{msg}");
+    }
+}
