@@ -362,7 +362,8 @@ fn zpk2sos_nearest(z: Vec<C64>, p: Vec<C64>, k: f64) -> Result<Vec<Section>, Fil
 }
 
 /// `lfilter_zi` of one section: the state `zi` with `zi = A·zi + B` for a unit step, solved by
-/// Gaussian elimination with partial pivoting (as LAPACK's `gesv`).
+/// Gaussian elimination with partial pivoting, in LAPACK `gesv`'s order of operations (for low
+/// cutoffs `1 + a1 + a2` is tiny and the state is sensitive to rounding).
 fn section_zi(s: &Section) -> [f64; 2] {
     let (b, a) = (s.b, s.a);
     // I − companion(a)ᵀ = [[1 + a1, −1], [a2, 1]]
@@ -373,7 +374,8 @@ fn section_zi(s: &Section) -> [f64; 2] {
     } else {
         (m[1], m[0], rhs[1], rhs[0])
     };
-    let l = r1[0] / r0[0];
+    // LAPACK's getf2 scales the column by the reciprocal of the pivot.
+    let l = r1[0] * (1.0 / r0[0]);
     let u11 = r1[1] - l * r0[1];
     let y1 = y1 - l * y0;
     let x1 = y1 / u11;
