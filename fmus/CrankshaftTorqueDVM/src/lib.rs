@@ -1,1 +1,498 @@
-//! The CrankshaftTorqueDVM FMU.
+//! `CrankshaftTorqueDVM.fmu`: the causal compensation chain
+//! ([`crankcheck::chain::CausalChain`]) as an FMI 2.0 Co-Simulation FMU (spec §5).
+//!
+//! A thin adapter: the variable table is in [`variables`], the FMI side in
+//! `crankcheck_fmi2_export`. Timing: after the inputs of communication point `t_k` are set,
+//! `fmi2GetReal` returns the chain's outputs for sample `k` (evaluated lazily, cached until
+//! an input changes); `fmi2DoStep(t_k, h)` commits sample `k`. Until new inputs are set
+//! after a step, the outputs are those of a sample at `t_k + h` with the inputs held.
+//!
+//! Parameters are fixed: they are set before `fmi2ExitInitializationMode`, which validates
+//! them (a bad one is named in the error) and reads the four tables from `resources/`.
+
+pub mod variables;
+
+use crankcheck::chain::{CausalChain, ChainError, ChainOutputs, RawSample, Tables};
+use crankcheck::params::ChainParameters;
+use crankcheck::table::csv::{parse_converter, parse_loss_map, parse_residual};
+use crankcheck_fmi2_export::{
+    InstantiateContext, Logger, Model, ModelError, Reader, StepOutcome, Variable, Warnings, Writer,
+    export_fmi2,
+};
+use std::path::{Path, PathBuf};
+use variables as v;
+
+/// The GUID of modelDescription/CrankshaftTorqueDVM.xml.
+pub const GUID: &str = "{8c4e8f3e-5b7a-4d2f-9a61-3c2d7e1f0b41}";
+
+/// The integer and boolean parameters as set (validated only on exit from initialization).
+#[derive(Debug, Clone, PartialEq)]
+struct Settings {
+    params: ChainParameters,
+    filter_order: i32,
+    max_iterations: i32,
+    tables: [String; 4],
+}
+
+impl Settings {
+    fn new() -> Self {
+        let params = ChainParameters::default();
+        Self {
+            filter_order: params.filter.order as i32,
+            max_iterations: params.loss_iteration.max_iterations as i32,
+            params,
+            tables: v::TABLE_FILES.map(str::to_owned),
+        }
+    }
+
+    /// The parameter set the chain runs with; integer parameters out of range are named.
+    fn chain_parameters(&self) -> Result<ChainParameters, ModelError> {
+        let mut params = self.params.clone();
+        params.filter.order = usize::try_from(self.filter_order)
+            .ok()
+            .filter(|o| *o >= 1)
+            .ok_or_else(|| {
+                ModelError::parameter(
+                    "filter.order",
+                    format!("expected an integer >= 1, was {}", self.filter_order),
+                )
+            })?;
+        params.loss_iteration.max_iterations = u32::try_from(self.max_iterations)
+            .ok()
+            .filter(|n| *n >= 1)
+            .ok_or_else(|| {
+                ModelError::parameter(
+                    "lossIteration.maxIterations",
+                    format!("expected an integer >= 1, was {}", self.max_iterations),
+                )
+            })?;
+        params
+            .validate()
+            .map_err(|e| ModelError::parameter(e.name.clone(), e.to_string()))?;
+        Ok(params)
+    }
+}
+
+/// The current input values (as set; non-finite values are passed to the chain, which
+/// holds the last valid one).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Inputs {
+    reals: [f64; 7],
+    gear: i32,
+    lockup_closed: bool,
+}
+
+impl Inputs {
+    fn start() -> Self {
+        Self {
+            reals: v::REAL_INPUT_STARTS,
+            gear: v::GEAR_START,
+            lockup_closed: v::LOCKUP_START,
+        }
+    }
+
+    fn sample(&self, time_s: f64) -> RawSample {
+        let r = self.reals;
+        RawSample {
+            time_s,
+            wheel_torque_left_nm: r[0],
+            wheel_torque_right_nm: r[1],
+            engine_speed_rad_s: r[2],
+            turbine_speed_rad_s: r[3],
+            gearbox_output_speed_rad_s: r[4],
+            gear: self.gear,
+            oil_temperature_k: r[5],
+            lockup_closed: self.lockup_closed,
+            reference_torque_nm: r[6],
+        }
+    }
+}
+
+/// One instance of the FMU.
+pub struct Dvm {
+    resources: Option<PathBuf>,
+    settings: Settings,
+    inputs: Inputs,
+    /// Time of the pending sample [s].
+    time_s: f64,
+    /// Built on first use in initialization mode or at its exit, from `settings`.
+    chain: Option<CausalChain>,
+    /// Outputs of the pending sample, while no input changed.
+    cached: Option<ChainOutputs>,
+    /// A non-finite input has been reported to the log.
+    non_finite_logged: bool,
+}
+
+fn read_table(resources: Option<&Path>, parameter: &str, file: &str) -> Result<String, ModelError> {
+    let Some(dir) = resources else {
+        return Err(ModelError::parameter(
+            parameter,
+            format!("cannot read \"{file}\": the importer passed no resource location"),
+        ));
+    };
+    let path = dir.join(file);
+    std::fs::read_to_string(&path).map_err(|e| {
+        ModelError::parameter(parameter, format!("cannot read {}: {e}", path.display()))
+    })
+}
+
+fn load_tables(resources: Option<&Path>, files: &[String; 4]) -> Result<Tables, ModelError> {
+    let texts: Vec<(String, String)> = files
+        .iter()
+        .zip(v::TABLE_NAMES)
+        .map(|(file, name)| read_table(resources, name, file).map(|t| (file.clone(), t)))
+        .collect::<Result<_, _>>()?;
+    let named = |i: usize, e: &dyn std::fmt::Display| {
+        ModelError::parameter(v::TABLE_NAMES[i], e.to_string())
+    };
+    Ok(Tables {
+        gearbox_loss: parse_loss_map(&texts[0].0, &texts[0].1).map_err(|e| named(0, &e))?,
+        oil_pump_loss: parse_loss_map(&texts[1].0, &texts[1].1).map_err(|e| named(1, &e))?,
+        converter: parse_converter(&texts[2].0, &texts[2].1).map_err(|e| named(2, &e))?,
+        residual: parse_residual(&texts[3].0, &texts[3].1).map_err(|e| named(3, &e))?,
+    })
+}
+
+fn chain_error(error: ChainError) -> ModelError {
+    match error {
+        ChainError::Parameter(p) => ModelError::parameter(p.name.clone(), p.to_string()),
+        other => ModelError::other(other.to_string()),
+    }
+}
+
+impl Dvm {
+    fn fresh(resources: Option<PathBuf>) -> Self {
+        Self {
+            resources,
+            settings: Settings::new(),
+            inputs: Inputs::start(),
+            time_s: 0.0,
+            chain: None,
+            cached: None,
+            non_finite_logged: false,
+        }
+    }
+
+    fn build_chain(&self) -> Result<CausalChain, ModelError> {
+        let params = self.settings.chain_parameters()?;
+        let tables = load_tables(self.resources.as_deref(), &self.settings.tables)?;
+        CausalChain::new(params, tables).map_err(chain_error)
+    }
+
+    fn chain(&mut self) -> Result<&mut CausalChain, ModelError> {
+        if self.chain.is_none() {
+            self.chain = Some(self.build_chain()?);
+        }
+        self.chain
+            .as_mut()
+            .ok_or_else(|| ModelError::other("the chain is not built"))
+    }
+
+    /// The outputs of the pending sample.
+    fn outputs(&mut self) -> Result<ChainOutputs, ModelError> {
+        if let Some(outputs) = self.cached {
+            return Ok(outputs);
+        }
+        let sample = self.inputs.sample(self.time_s);
+        let outputs = self.chain()?.evaluate(&sample).map_err(chain_error)?;
+        self.cached = Some(outputs);
+        Ok(outputs)
+    }
+
+    fn parameter_changed(&mut self) {
+        self.chain = None;
+        self.cached = None;
+    }
+}
+
+impl Model for Dvm {
+    const MODEL_IDENTIFIER: &'static str = "CrankshaftTorqueDVM";
+    const GUID: &'static str = GUID;
+
+    fn variables() -> Vec<Variable> {
+        v::table()
+    }
+
+    fn instantiate(context: &InstantiateContext<'_>, _log: &Logger) -> Result<Self, ModelError> {
+        Ok(Self::fresh(context.resources.map(Path::to_path_buf)))
+    }
+
+    fn setup_experiment(
+        &mut self,
+        start: f64,
+        _stop: Option<f64>,
+        _tol: Option<f64>,
+    ) -> Result<(), ModelError> {
+        self.time_s = start;
+        self.cached = None;
+        Ok(())
+    }
+
+    fn exit_initialization_mode(&mut self, log: &Logger) -> Result<Warnings, ModelError> {
+        // Rebuild from the final parameter values; the tables are read here.
+        self.chain = Some(self.build_chain()?);
+        self.cached = None;
+        log.info(&format!(
+            "chain ready: filter order {}, cutoff {} Hz",
+            self.settings.filter_order, self.settings.params.filter.cutoff_hz
+        ));
+        Ok(Vec::new())
+    }
+
+    fn get_real(&mut self, vr: u32) -> Result<f64, ModelError> {
+        if (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(&vr) {
+            return Ok(self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize]);
+        }
+        if let Some(value) = v::real_parameter(&mut self.settings.params, vr) {
+            return Ok(*value);
+        }
+        let o = self.outputs()?;
+        let s = &o.stages;
+        Ok(match vr {
+            v::CRANKSHAFT_TORQUE => s.crankshaft_torque_nm,
+            v::TORQUE_WHEEL_SUM => s.wheel_sum_nm,
+            v::TORQUE_GEARBOX_OUTPUT => s.gearbox_output_nm,
+            v::TORQUE_GEARBOX_INPUT => s.gearbox_input_nm,
+            v::TORQUE_CONVERTER_EFFICIENCY => s.converter_efficiency_nm,
+            v::TORQUE_OIL_PUMP => s.oil_pump_nm,
+            v::TORQUE_CONVERTER => s.converter_nm,
+            vr if (v::VARIANT_1..v::VARIANT_1 + 4).contains(&vr) => {
+                s.variants_nm[(vr - v::VARIANT_1) as usize]
+            }
+            v::REFERENCE_TORQUE_FILTERED => o.reference_filtered_nm,
+            v::DEVIATION => o.deviation_nm,
+            v::RELATIVE_DEVIATION => o.relative_deviation,
+            _ => return Err(ModelError::UnknownValueReference(vr)),
+        })
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64, log: &Logger) -> Result<(), ModelError> {
+        if (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(&vr) {
+            if !value.is_finite() && !self.non_finite_logged {
+                self.non_finite_logged = true;
+                log.warning(&format!(
+                    "input value reference {vr} = {value} is not finite: the last valid value is \
+                     held and inputValid is false (reported once per instance)"
+                ));
+            }
+            let slot = &mut self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize];
+            if slot.to_bits() != value.to_bits() {
+                *slot = value;
+                self.cached = None;
+            }
+            return Ok(());
+        }
+        match v::real_parameter(&mut self.settings.params, vr) {
+            Some(slot) => {
+                *slot = value;
+                self.parameter_changed();
+                Ok(())
+            }
+            None => Err(ModelError::UnknownValueReference(vr)),
+        }
+    }
+
+    fn get_integer(&mut self, vr: u32) -> Result<i32, ModelError> {
+        match vr {
+            v::GEAR => Ok(self.inputs.gear),
+            v::FILTER_ORDER => Ok(self.settings.filter_order),
+            v::LOSS_MAX_ITERATIONS => Ok(self.settings.max_iterations),
+            v::GATE_GEAR => Ok(self.settings.params.gate.gear),
+            v::GEARBOX_LOSS_ITERATIONS => {
+                let n = self.outputs()?.stages.gearbox_loss_iterations;
+                Ok(i32::try_from(n).unwrap_or(i32::MAX))
+            }
+            _ => Err(ModelError::UnknownValueReference(vr)),
+        }
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32, _log: &Logger) -> Result<(), ModelError> {
+        match vr {
+            v::GEAR => {
+                if self.inputs.gear != value {
+                    self.inputs.gear = value;
+                    self.cached = None;
+                }
+                return Ok(());
+            }
+            v::FILTER_ORDER => self.settings.filter_order = value,
+            v::LOSS_MAX_ITERATIONS => self.settings.max_iterations = value,
+            v::GATE_GEAR => self.settings.params.gate.gear = value,
+            _ => return Err(ModelError::UnknownValueReference(vr)),
+        }
+        self.parameter_changed();
+        Ok(())
+    }
+
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, ModelError> {
+        let p = &self.settings.params;
+        match vr {
+            v::LOCKUP_CLOSED => return Ok(self.inputs.lockup_closed),
+            v::COMPENSATE_ENGINE_INERTIA => return Ok(p.compensate_engine_inertia),
+            v::COMPENSATE_RESIDUAL_LOSS => return Ok(p.compensate_residual_loss),
+            _ => {}
+        }
+        let o = self.outputs()?;
+        match vr {
+            v::WITHIN_TOLERANCE => Ok(o.within_tolerance),
+            v::EVALUATION_VALID => Ok(o.evaluation_valid),
+            v::TABLE_CLAMPED => Ok(o.stages.table_clamped),
+            v::INPUT_VALID => Ok(o.input_valid),
+            _ => Err(ModelError::UnknownValueReference(vr)),
+        }
+    }
+
+    fn set_boolean(&mut self, vr: u32, value: bool, _log: &Logger) -> Result<(), ModelError> {
+        let p = &mut self.settings.params;
+        match vr {
+            v::LOCKUP_CLOSED => {
+                if self.inputs.lockup_closed != value {
+                    self.inputs.lockup_closed = value;
+                    self.cached = None;
+                }
+                return Ok(());
+            }
+            v::COMPENSATE_ENGINE_INERTIA => p.compensate_engine_inertia = value,
+            v::COMPENSATE_RESIDUAL_LOSS => p.compensate_residual_loss = value,
+            _ => return Err(ModelError::UnknownValueReference(vr)),
+        }
+        self.parameter_changed();
+        Ok(())
+    }
+
+    fn get_string(&mut self, vr: u32) -> Result<String, ModelError> {
+        table_index(vr)
+            .map(|i| self.settings.tables[i].clone())
+            .ok_or(ModelError::UnknownValueReference(vr))
+    }
+
+    fn set_string(&mut self, vr: u32, value: &str, _log: &Logger) -> Result<(), ModelError> {
+        let i = table_index(vr).ok_or(ModelError::UnknownValueReference(vr))?;
+        self.settings.tables[i] = value.to_owned();
+        self.parameter_changed();
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        current_time: f64,
+        step: f64,
+        _log: &Logger,
+    ) -> Result<StepOutcome, ModelError> {
+        // The layer checked `current_time` against the time reached (equal up to rounding);
+        // the sample is committed at the importer's time, so the memories see its exact grid.
+        if self.time_s.to_bits() != current_time.to_bits() {
+            self.time_s = current_time;
+            self.cached = None;
+        }
+        self.outputs()?;
+        self.chain()?.commit().map_err(chain_error)?;
+        self.cached = None;
+        self.time_s = current_time + step;
+        Ok(StepOutcome::Complete)
+    }
+
+    fn reset(&mut self) -> Result<(), ModelError> {
+        *self = Self::fresh(self.resources.take());
+        Ok(())
+    }
+
+    fn state(&self) -> Vec<u8> {
+        let mut w = Writer::new();
+        let mut params = self.settings.params.clone();
+        for vr in v::real_parameter_references() {
+            w.f64(v::real_parameter(&mut params, vr).map_or(f64::NAN, |x| *x));
+        }
+        let p = &self.settings.params;
+        w.u32(self.settings.filter_order as u32)
+            .u32(self.settings.max_iterations as u32)
+            .u32(p.gate.gear as u32)
+            .bool(p.compensate_engine_inertia)
+            .bool(p.compensate_residual_loss);
+        for table in &self.settings.tables {
+            w.bytes(table.as_bytes());
+        }
+        for x in self.inputs.reals {
+            w.f64(x);
+        }
+        w.u32(self.inputs.gear as u32)
+            .bool(self.inputs.lockup_closed);
+        w.f64(self.time_s).bool(self.non_finite_logged);
+        match &self.chain {
+            Some(chain) => {
+                w.bool(true);
+                w.bytes(&chain.state_bytes());
+            }
+            None => {
+                w.bool(false);
+            }
+        }
+        w.finish()
+    }
+
+    fn set_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        let bad = ModelError::Other;
+        let mut r = Reader::new(bytes);
+        let mut settings = Settings::new();
+        for vr in v::real_parameter_references() {
+            let value = r.f64("a real parameter").map_err(bad)?;
+            if let Some(slot) = v::real_parameter(&mut settings.params, vr) {
+                *slot = value;
+            }
+        }
+        settings.filter_order = r.u32("filter.order").map_err(bad)? as i32;
+        settings.max_iterations = r.u32("lossIteration.maxIterations").map_err(bad)? as i32;
+        settings.params.gate.gear = r.u32("gate.gear").map_err(bad)? as i32;
+        settings.params.compensate_engine_inertia =
+            r.bool("compensateEngineInertia").map_err(bad)?;
+        settings.params.compensate_residual_loss = r.bool("compensateResidualLoss").map_err(bad)?;
+        for table in &mut settings.tables {
+            let len = r.u64("a table name length").map_err(bad)? as usize;
+            let text = r.take(len, "a table name").map_err(bad)?;
+            *table = String::from_utf8(text.to_vec())
+                .map_err(|_| bad("a table name is not UTF-8".into()))?;
+        }
+        let mut inputs = Inputs::start();
+        for x in &mut inputs.reals {
+            *x = r.f64("an input").map_err(bad)?;
+        }
+        inputs.gear = r.u32("gear").map_err(bad)? as i32;
+        inputs.lockup_closed = r.bool("lockupClosed").map_err(bad)?;
+        let time_s = r.f64("the time").map_err(bad)?;
+        let non_finite_logged = r.bool("the log flag").map_err(bad)?;
+        let chain_bytes = if r.bool("the chain flag").map_err(bad)? {
+            let len = r.u64("the chain state length").map_err(bad)? as usize;
+            Some(r.take(len, "the chain state").map_err(bad)?)
+        } else {
+            None
+        };
+        r.finish().map_err(bad)?;
+        // Rebuild the chain only when the parameters differ from the running one.
+        let same_settings = settings == self.settings && self.chain.is_some();
+        self.settings = settings;
+        self.inputs = inputs;
+        self.time_s = time_s;
+        self.non_finite_logged = non_finite_logged;
+        self.cached = None;
+        match chain_bytes {
+            Some(bytes) => {
+                if !same_settings {
+                    self.chain = Some(self.build_chain()?);
+                }
+                self.chain()?
+                    .set_state_bytes(bytes)
+                    .map_err(|e| ModelError::other(e.to_string()))?;
+            }
+            None => self.chain = None,
+        }
+        Ok(())
+    }
+}
+
+fn table_index(vr: u32) -> Option<usize> {
+    (v::TABLE_GEARBOX_LOSS..v::TABLE_GEARBOX_LOSS + 4)
+        .contains(&vr)
+        .then(|| (vr - v::TABLE_GEARBOX_LOSS) as usize)
+}
+
+export_fmi2!(Dvm);

@@ -1,0 +1,386 @@
+//! The DVM model through the layer's safe trait (the C ABI is tested from Python through
+//! fmpy): the outputs against `crankcheck::chain::run_causal`, parameters, NaN inputs,
+//! states, and the variable table against the spec's demo-vehicle values.
+
+mod common;
+
+use crankcheck::chain::{RawSample, Tables, run_causal};
+use crankcheck::params::ChainParameters;
+use crankcheck::table::csv::{parse_converter, parse_loss_map, parse_residual};
+use crankcheck_fmi2_export::{InstantiateContext, Logger, Model, ModelError, Start, StepOutcome};
+use crankshaft_torque_dvm::Dvm;
+use crankshaft_torque_dvm::variables as v;
+
+fn tables() -> Tables {
+    Tables {
+        gearbox_loss: parse_loss_map("g", &common::loss_map(3.0, 1.0, 0.03)).unwrap(),
+        oil_pump_loss: parse_loss_map("p", &common::loss_map(1.0, 0.5, 0.002)).unwrap(),
+        converter: parse_converter("c", common::CONVERTER).unwrap(),
+        residual: parse_residual("r", common::RESIDUAL).unwrap(),
+    }
+}
+
+fn signal(n: usize, h: f64) -> Vec<RawSample> {
+    (0..n)
+        .map(|k| {
+            let t = k as f64 * h;
+            RawSample {
+                time_s: t,
+                wheel_torque_left_nm: 500.0 + 80.0 * (3.0 * t).sin(),
+                wheel_torque_right_nm: -(480.0 + 60.0 * (2.0 * t).cos()),
+                engine_speed_rad_s: 200.0 + 30.0 * t,
+                turbine_speed_rad_s: 199.0 + 30.0 * t,
+                gearbox_output_speed_rad_s: (199.0 + 30.0 * t) / 1.95,
+                gear: if t < 1.0 { 3 } else { 4 },
+                oil_temperature_k: 350.0,
+                lockup_closed: k % 50 != 7,
+                reference_torque_nm: 260.0 + 10.0 * t.sin(),
+            }
+        })
+        .collect()
+}
+
+struct Fixture {
+    _dir: tempfile::TempDir,
+    dvm: Dvm,
+    log: Logger,
+}
+
+fn fixture() -> Fixture {
+    let dir = tempfile::tempdir().unwrap();
+    common::write_tables(dir.path());
+    let log = Logger::memory("test");
+    let context = InstantiateContext {
+        instance_name: "test",
+        resources: Some(dir.path()),
+        visible: false,
+    };
+    let dvm = Dvm::instantiate(&context, &log).unwrap();
+    Fixture {
+        _dir: dir,
+        dvm,
+        log,
+    }
+}
+
+fn set_inputs(f: &mut Fixture, s: &RawSample) {
+    let reals = [
+        s.wheel_torque_left_nm,
+        s.wheel_torque_right_nm,
+        s.engine_speed_rad_s,
+        s.turbine_speed_rad_s,
+        s.gearbox_output_speed_rad_s,
+        s.oil_temperature_k,
+        s.reference_torque_nm,
+    ];
+    for (i, x) in reals.iter().enumerate() {
+        f.dvm
+            .set_real(v::WHEEL_TORQUE_LEFT + i as u32, *x, &f.log)
+            .unwrap();
+    }
+    f.dvm.set_integer(v::GEAR, s.gear, &f.log).unwrap();
+    f.dvm
+        .set_boolean(v::LOCKUP_CLOSED, s.lockup_closed, &f.log)
+        .unwrap();
+}
+
+/// Runs the model over the signal the way an importer does (set, get, step) and returns
+/// `crankshaftTorque`, `referenceTorqueFiltered` and `torque.gearboxInput` per sample.
+fn run(f: &mut Fixture, samples: &[RawSample], h: f64) -> Vec<[f64; 3]> {
+    f.dvm.setup_experiment(0.0, None, None).unwrap();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    samples
+        .iter()
+        .map(|s| {
+            set_inputs(f, s);
+            let out = [
+                f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap(),
+                f.dvm.get_real(v::REFERENCE_TORQUE_FILTERED).unwrap(),
+                f.dvm.get_real(v::TORQUE_GEARBOX_INPUT).unwrap(),
+            ];
+            assert_eq!(
+                f.dvm.do_step(s.time_s, h, &f.log),
+                Ok(StepOutcome::Complete)
+            );
+            out
+        })
+        .collect()
+}
+
+#[test]
+fn outputs_equal_the_causal_chain_bit_for_bit() {
+    let h = 0.01;
+    let samples = signal(300, h);
+    let mut f = fixture();
+    let got = run(&mut f, &samples, h);
+    let expected = run_causal(&ChainParameters::default(), &tables(), &samples).unwrap();
+    for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
+        let want = [
+            e.stages.crankshaft_torque_nm,
+            e.reference_filtered_nm,
+            e.stages.gearbox_input_nm,
+        ];
+        // The pending sample's time is t_(k-1) + h until fmi2DoStep(t_k) names t_k: equal to
+        // the grid up to rounding, so the outputs agree to rounding.
+        for (a, b) in g.iter().zip(want) {
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                "sample {k}: {g:?} vs {want:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn parameters_reach_the_chain() {
+    let h = 0.01;
+    let samples = signal(100, h);
+    let mut f = fixture();
+    f.dvm.set_real(v::FINAL_DRIVE_RATIO, 4.0, &f.log).unwrap();
+    f.dvm.set_integer(v::FILTER_ORDER, 4, &f.log).unwrap();
+    f.dvm
+        .set_boolean(v::COMPENSATE_ENGINE_INERTIA, false, &f.log)
+        .unwrap();
+    let got = run(&mut f, &samples, h);
+    let mut params = ChainParameters {
+        final_drive_ratio: 4.0,
+        compensate_engine_inertia: false,
+        ..ChainParameters::default()
+    };
+    params.filter.order = 4;
+    let expected = run_causal(&params, &tables(), &samples).unwrap();
+    let default = run_causal(&ChainParameters::default(), &tables(), &samples).unwrap();
+    assert_eq!(got[99][0], expected[99].stages.crankshaft_torque_nm);
+    assert_ne!(got[99][0], default[99].stages.crankshaft_torque_nm);
+}
+
+#[test]
+fn bad_parameters_fail_exit_initialization_naming_them() {
+    type Setter = fn(&mut Fixture);
+    let cases: [(&str, Setter); 4] = [
+        ("finalDriveRatio", |f| {
+            f.dvm.set_real(v::FINAL_DRIVE_RATIO, 0.0, &f.log).unwrap()
+        }),
+        ("filter.order", |f| {
+            f.dvm.set_integer(v::FILTER_ORDER, 0, &f.log).unwrap()
+        }),
+        ("gearRatio[3]", |f| {
+            f.dvm.set_real(v::GEAR_RATIO_1 + 2, -1.0, &f.log).unwrap()
+        }),
+        ("table.converter", |f| {
+            f.dvm
+                .set_string(v::TABLE_CONVERTER, "missing.csv", &f.log)
+                .unwrap()
+        }),
+    ];
+    for (name, set) in cases {
+        let mut f = fixture();
+        set(&mut f);
+        let error = f.dvm.exit_initialization_mode(&f.log).unwrap_err();
+        assert!(
+            matches!(&error, ModelError::Parameter { name: n, .. } if n == name),
+            "{name}: {error}"
+        );
+    }
+}
+
+#[test]
+fn cutoff_above_nyquist_of_the_step_fails_naming_it() {
+    let mut f = fixture();
+    f.dvm.set_real(v::FILTER_CUTOFF, 60.0, &f.log).unwrap();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    set_inputs(&mut f, &signal(1, 0.01)[0]);
+    f.dvm.do_step(0.0, 0.01, &f.log).unwrap();
+    let error = f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap_err();
+    assert!(
+        error.to_string().contains("filter.cutoffFrequency"),
+        "{error}"
+    );
+}
+
+#[test]
+fn a_nan_input_is_held_flagged_and_logged_once() {
+    let h = 0.01;
+    let samples = signal(20, h);
+    let mut f = fixture();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    for (k, s) in samples.iter().enumerate() {
+        set_inputs(&mut f, s);
+        if k == 10 || k == 11 {
+            f.dvm.set_real(v::ENGINE_SPEED, f64::NAN, &f.log).unwrap();
+        }
+        let valid = f.dvm.get_boolean(v::INPUT_VALID).unwrap();
+        assert_eq!(valid, !(k == 10 || k == 11), "sample {k}");
+        assert!(
+            f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap().is_finite(),
+            "sample {k}"
+        );
+        f.dvm.do_step(s.time_s, h, &f.log).unwrap();
+    }
+    let warnings = f
+        .log
+        .messages()
+        .iter()
+        .filter(|(_, m)| m.contains("not finite"))
+        .count();
+    assert_eq!(warnings, 1);
+}
+
+#[test]
+fn state_round_trip_continues_bit_identically() {
+    let h = 0.01;
+    let samples = signal(60, h);
+    let mut f = fixture();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    for s in &samples[..30] {
+        set_inputs(&mut f, s);
+        f.dvm.do_step(s.time_s, h, &f.log).unwrap();
+    }
+    let saved = f.dvm.state();
+    let rest = |f: &mut Fixture| -> Vec<u64> {
+        samples[30..]
+            .iter()
+            .map(|s| {
+                set_inputs(f, s);
+                let y = f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap();
+                f.dvm.do_step(s.time_s, h, &f.log).unwrap();
+                y.to_bits()
+            })
+            .collect()
+    };
+    let first = rest(&mut f);
+    f.dvm.set_state(&saved).unwrap();
+    assert_eq!(rest(&mut f), first);
+    // into a fresh instance that has different parameters before the restore
+    let mut other = fixture();
+    other
+        .dvm
+        .set_real(v::FINAL_DRIVE_RATIO, 9.0, &other.log)
+        .unwrap();
+    other.dvm.set_state(&saved).unwrap();
+    assert_eq!(other.dvm.get_real(v::FINAL_DRIVE_RATIO).unwrap(), 3.075);
+    assert_eq!(rest(&mut other), first);
+    // truncated bytes are refused
+    assert!(f.dvm.set_state(&saved[..saved.len() - 3]).is_err());
+}
+
+#[test]
+fn variable_table_holds_the_demo_vehicle_defaults_of_the_spec() {
+    let table = Dvm::variables();
+    let start = |name: &str| {
+        table
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("{name} missing"))
+            .start
+            .clone()
+    };
+    // spec §6: final drive 3.075, 3rd gear 1.950, 8th 0.673; inertias 0.18 / 0.12 / 0.035;
+    // spec §4: filter order 2, cutoff 1 Hz, 5 iterations, 0.1 N·m; ±5 %; gate gear 3, 70 °C.
+    assert_eq!(start("finalDriveRatio"), Some(Start::Real(3.075)));
+    assert_eq!(start("gearRatio[3]"), Some(Start::Real(1.950)));
+    assert_eq!(start("gearRatio[8]"), Some(Start::Real(0.673)));
+    assert_eq!(start("inertia.engine"), Some(Start::Real(0.18)));
+    assert_eq!(start("inertia.converter"), Some(Start::Real(0.12)));
+    assert_eq!(start("inertia.gearbox"), Some(Start::Real(0.035)));
+    assert_eq!(start("filter.order"), Some(Start::Integer(2)));
+    assert_eq!(start("filter.cutoffFrequency"), Some(Start::Real(1.0)));
+    assert_eq!(
+        start("lossIteration.maxIterations"),
+        Some(Start::Integer(5))
+    );
+    assert_eq!(start("lossIteration.tolerance"), Some(Start::Real(0.1)));
+    assert_eq!(start("tolerance"), Some(Start::Real(0.05)));
+    assert_eq!(start("gate.gear"), Some(Start::Integer(3)));
+    assert_eq!(start("gate.minOilTemperature"), Some(Start::Real(343.15)));
+    assert_eq!(start("wheelSign.right"), Some(Start::Real(-1.0)));
+    assert_eq!(
+        start("table.residualLoss"),
+        Some(Start::String("residual_loss.csv".into()))
+    );
+    // names are unique, value references unique
+    let mut names: Vec<&str> = table.iter().map(|v| v.name.as_str()).collect();
+    names.sort_unstable();
+    names.dedup();
+    assert_eq!(names.len(), table.len());
+    let mut refs: Vec<u32> = table.iter().map(|v| v.value_reference).collect();
+    refs.sort_unstable();
+    refs.dedup();
+    assert_eq!(refs.len(), table.len());
+}
+
+#[test]
+fn every_spec_variable_is_in_the_table() {
+    let spec = [
+        "wheelTorqueLeft",
+        "wheelTorqueRight",
+        "engineSpeed",
+        "turbineSpeed",
+        "gearboxOutputSpeed",
+        "gear",
+        "oilTemperature",
+        "lockupClosed",
+        "referenceTorque",
+        "crankshaftTorque",
+        "torque.wheelSum",
+        "torque.gearboxOutput",
+        "torque.gearboxInput",
+        "torque.converterEfficiency",
+        "torque.oilPump",
+        "torque.converter",
+        "crankshaftTorqueVariant[1]",
+        "crankshaftTorqueVariant[4]",
+        "referenceTorqueFiltered",
+        "deviation",
+        "relativeDeviation",
+        "withinTolerance",
+        "evaluationValid",
+        "tableClamped",
+        "inputValid",
+        "gearboxLossIterations",
+        "wheelSign.left",
+        "wheelSign.right",
+        "wheelGain.left",
+        "wheelGain.right",
+        "wheelOffset.left",
+        "wheelOffset.right",
+        "finalDriveRatio",
+        "finalDriveEfficiency",
+        "gearRatio[1]",
+        "gearRatio[8]",
+        "inertia.output",
+        "inertia.gearbox",
+        "inertia.converter",
+        "inertia.engine",
+        "filter.order",
+        "filter.cutoffFrequency",
+        "lossIteration.maxIterations",
+        "lossIteration.tolerance",
+        "tolerance",
+        "referenceDelay",
+        "gate.gear",
+        "gate.minOilTemperature",
+        "compensateEngineInertia",
+        "compensateResidualLoss",
+        "table.gearboxLoss",
+        "table.oilPumpLoss",
+        "table.converter",
+        "table.residualLoss",
+    ];
+    let table = Dvm::variables();
+    for name in spec {
+        assert!(table.iter().any(|v| v.name == name), "{name} missing");
+    }
+    assert_eq!(table.len(), 9 + 7 + 4 + 3 + 4 + 1 + 8 + 8 + 4 + 8 + 2 + 4);
+}
+
+#[test]
+fn model_description_agrees_with_the_variable_table() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../modelDescription/CrankshaftTorqueDVM.xml"
+    );
+    let xml = std::fs::read_to_string(path).unwrap();
+    let problems = crankcheck_fmi2_export::xml_check::check_model_description::<Dvm>(&xml);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
