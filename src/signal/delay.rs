@@ -5,15 +5,19 @@
 //! torque, `τ_ref[n] ≈ τ_crank[n − D]` (the CAN transport delay of the ECM signal gives a
 //! positive delay).
 //!
-//! With both signals' means removed (`a = τ_ref − mean`, `b = τ_crank − mean`) the normalized
-//! cross-correlation at integer lag `L` is taken over the overlap of the two signals:
+//! With `a = τ_ref`, `b = τ_crank` (N samples each) and `M = L_max` the largest lag searched,
+//! the correlation at integer lag `L` is the Pearson coefficient of the shifted reference
+//! against one fixed central window of the processed torque, both means removed per window:
 //!
 //! ```text
-//! r(L) = Σ_n a[n+L]·b[n] / √(Σ_n a[n+L]² · Σ_n b[n]²),   n over 0 ≤ n, n+L < N,
-//! L = −L_max … L_max
+//! r(L) = Σ_n (a[n+L] − ā_L)(b[n] − b̄) / √(Σ_n (a[n+L] − ā_L)² · Σ_n (b[n] − b̄)²),
+//! n = M … N−M−1,   L = −M … M
 //! ```
 //!
-//! (a correlation coefficient in [−1, 1]; direct O(N·L_max) sums, deterministic). The integer
+//! Every lag sums the same number of products over the same processed samples, so the curve
+//! `r(L)` carries no bias from a changing overlap (a plain overlap-normalized correlation of a
+//! non-stationary torque trace was found skewed by about 0.01 sample per sample of delay).
+//! Direct O(N·M) sums, deterministic; `r` lies in [−1, 1]. The integer
 //! peak `L*` is refined by the vertex of the parabola through `r(L*−1), r(L*), r(L*+1)`:
 //! `δ = ½·(r₋ − r₊)/(r₋ − 2r₀ + r₊)`, `D = L* + δ` samples, `D/f_s` seconds. At the ends of
 //! the lag range no refinement is made and the estimate is flagged.
@@ -83,14 +87,19 @@ fn demeaned(signal: &'static str, x: &[f64]) -> Result<Vec<f64>, DelayError> {
     Ok(out)
 }
 
-/// `r(L)` of the module documentation for mean-removed `a` (reference) and `b` (processed).
-fn correlation_at(a: &[f64], b: &[f64], lag: i64) -> f64 {
-    let n = a.len() as i64;
-    let (start, end) = (0.max(-lag), n.min(n - lag));
+/// `r(L)` of the module documentation: the Pearson correlation of `a[n+L]` with `b[n]` for
+/// `n` in `[m, N − m)`, `m` the maximum lag.
+fn correlation_at(a: &[f64], b: &[f64], lag: i64, max_lag: usize) -> f64 {
+    let n = a.len();
+    let range = max_lag..n - max_lag;
+    let len = range.len() as f64;
+    let shifted = |i: usize| a[(i as i64 + lag) as usize];
+    let mean_a = range.clone().map(shifted).sum::<f64>() / len;
+    let mean_b = range.clone().map(|i| b[i]).sum::<f64>() / len;
     let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
-    for i in start..end {
-        let x = a[(i + lag) as usize];
-        let y = b[i as usize];
+    for i in range {
+        let x = shifted(i) - mean_a;
+        let y = b[i] - mean_b;
         ab += x * y;
         aa += x * x;
         bb += y * y;
@@ -131,8 +140,8 @@ pub fn estimate_delay(
     }
     let max_lag = ((max_lag_s * sample_rate_hz).round() as usize).max(1);
     let n = reference.len();
-    // Each lag keeps at least as many overlapping samples as it shifts.
-    let min_len = 2 * max_lag + 1;
+    // The central window (N − 2M samples) is at least 2M + 1 samples long.
+    let min_len = 4 * max_lag + 1;
     if n < min_len {
         return Err(DelayError::TooShort {
             len: n,
@@ -144,9 +153,13 @@ pub fn estimate_delay(
     check_finite("processed", processed)?;
     let a = demeaned("reference", reference)?;
     let b = demeaned("processed", processed)?;
+    let (a, b) = (a.as_slice(), b.as_slice());
 
     let lags: Vec<i64> = (-(max_lag as i64)..=max_lag as i64).collect();
-    let r: Vec<f64> = lags.iter().map(|&l| correlation_at(&a, &b, l)).collect();
+    let r: Vec<f64> = lags
+        .iter()
+        .map(|&l| correlation_at(a, b, l, max_lag))
+        .collect();
     let mut peak = 0;
     for (i, &v) in r.iter().enumerate() {
         if v > r[peak] {
@@ -218,12 +231,32 @@ mod tests {
         let reference: Vec<f64> = (0..1000).map(|i| torque((i as f64 - d) / fs)).collect();
         let e = estimate_delay(&reference, &processed, fs, 0.2).unwrap();
         assert_eq!(e.peak_lag_samples, 3);
-        assert!((e.delay_samples - d).abs() < 0.1, "{e:?}");
+        // Wanted: within 0.1 sample; the parabola on this smooth trace does far better.
+        assert!((e.delay_samples - d).abs() < 0.01, "{e:?}");
         assert!((e.delay_s - 0.034).abs() < 0.001);
         assert!(e.correlation > 0.99 && !e.at_lag_limit);
         // Swapped roles: the reference leads, negative delay.
         let e = estimate_delay(&processed, &reference, fs, 0.2).unwrap();
-        assert!((e.delay_samples + d).abs() < 0.1, "{e:?}");
+        assert!((e.delay_samples + d).abs() < 0.01, "{e:?}");
+    }
+
+    #[test]
+    fn recovers_delays_under_measurement_noise() {
+        // Independent deterministic noise of ±3 N·m on both signals (two incommensurate
+        // sequences), a 30 ms CAN-like delay and a 7.25-sample one.
+        let noise = |i: usize, k: f64| 3.0 * ((i as f64 * k).sin() * 43758.5453).fract();
+        let fs = 100.0;
+        for d in [3.0, 7.25] {
+            let processed: Vec<f64> = (0..2000)
+                .map(|i| torque(i as f64 / fs) + noise(i, 12.9898))
+                .collect();
+            let reference: Vec<f64> = (0..2000)
+                .map(|i| torque((i as f64 - d) / fs) + noise(i, 78.233))
+                .collect();
+            let e = estimate_delay(&reference, &processed, fs, 0.5).unwrap();
+            assert!((e.delay_samples - d).abs() < 0.1, "{d}: {e:?}");
+            assert!(e.correlation > 0.98, "{e:?}");
+        }
     }
 
     #[test]
@@ -248,6 +281,7 @@ mod tests {
         let fs = 100.0;
         let processed: Vec<f64> = (0..800).map(|i| torque(i as f64 / fs)).collect();
         let reference: Vec<f64> = (0..800).map(|i| torque((i as f64 - 20.0) / fs)).collect();
+        // Searching only ±5 samples for a 20-sample delay: the peak sits at the limit.
         let e = estimate_delay(&reference, &processed, fs, 0.05).unwrap();
         assert!(e.at_lag_limit);
         assert_eq!(e.peak_lag_samples, 5);
@@ -262,7 +296,7 @@ mod tests {
         ));
         assert!(matches!(
             estimate_delay(&x, &x, 100.0, 0.1),
-            Err(DelayError::TooShort { min_len: 21, .. })
+            Err(DelayError::TooShort { min_len: 41, .. })
         ));
         assert!(matches!(
             estimate_delay(&x, &[4.0; 5], 100.0, 0.01),
