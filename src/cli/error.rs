@@ -46,6 +46,9 @@ pub enum InputError {
     },
     #[error("{path}: {message}")]
     File { path: PathBuf, message: String },
+    /// A table file the library's parser refused (its message names file, line and column).
+    #[error(transparent)]
+    Table(#[from] crate::table::csv::CsvError),
 }
 
 /// Line and column (both 1-based) of a byte offset in a text.

@@ -45,6 +45,8 @@ pub struct NominatedLog {
     columns: Vec<Vec<f64>>,
     /// Problems that do not stop the run (non-uniform sampling).
     pub warnings: Vec<String>,
+    /// The log's line of the first sample.
+    pub first_data_line: u64,
 }
 
 impl NominatedLog {
@@ -91,6 +93,7 @@ pub fn read_nominated(path: &Path, vehicle: &Vehicle) -> Result<NominatedLog, In
         path: columns.path,
         columns: columns.values,
         warnings,
+        first_data_line: columns.first_data_line,
     })
 }
 
@@ -113,7 +116,7 @@ pub fn check_time(columns: &Columns, index: usize) -> Result<Vec<String>, InputE
         });
     }
     for (k, pair) in time.windows(2).enumerate() {
-        if !(pair[1] > pair[0]) {
+        if pair[1].partial_cmp(&pair[0]) != Some(std::cmp::Ordering::Greater) {
             return Err(InputError::Line {
                 path: columns.path.clone(),
                 line: columns.first_data_line + k as u64 + 1,

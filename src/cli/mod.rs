@@ -9,11 +9,16 @@
 //! current folder is used, else the demo vehicle `examples/vehicle/vehicle.toml` under the
 //! current folder (so the demo runs from the repository root); otherwise it is an error.
 
+pub mod calibrate;
 pub mod error;
 pub mod log;
+pub mod output;
 pub mod plot;
+pub mod spectrum;
+pub mod tables;
 pub mod units;
 pub mod vehicle;
+pub mod verify;
 
 use clap::{Args, Parser, Subcommand};
 use std::ffi::OsString;
@@ -65,8 +70,8 @@ struct VerifyArgs {
     log: PathBuf,
     #[command(flatten)]
     vehicle: VehicleArg,
-    /// Output folder (default: `<log name>.dvm` beside the current folder). For a folder of
-    /// logs, one subfolder per log.
+    /// Output folder (default: `<log name>.dvm` in the current folder). For a folder of
+    /// logs, one subfolder per log (default base: `<folder name>.dvm`).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Do not draw plots (processed.csv and report.md only).
@@ -84,6 +89,12 @@ struct CalibrateArgs {
     /// The residual-loss table to write (`speed_rpm,residual_Nm`).
     #[arg(long, value_name = "residual.csv")]
     out: PathBuf,
+    /// The model written to the table.
+    #[arg(long, value_enum, default_value = "piecewise")]
+    model: calibrate::Model,
+    /// Break speed of the piecewise model [rpm] (default: detected between 1500 and 5000 rpm).
+    #[arg(long, value_name = "RPM")]
+    break_rpm: Option<f64>,
     /// Also draw the fit as an SVG beside the table.
     #[arg(long)]
     plot: bool,
@@ -164,16 +175,130 @@ fn resolve_vehicle(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
         })
 }
 
-fn verify_command(_args: VerifyArgs) -> anyhow::Result<i32> {
-    anyhow::bail!("verify is not available yet")
+fn load_vehicle(
+    given: Option<PathBuf>,
+) -> anyhow::Result<(vehicle::Vehicle, crate::chain::Tables)> {
+    let path = resolve_vehicle(given)?;
+    let vehicle = vehicle::Vehicle::load(&path)?;
+    let tables = tables::load(&vehicle.tables)?;
+    Ok((vehicle, tables))
 }
 
-fn calibrate_command(_args: CalibrateArgs) -> anyhow::Result<i32> {
-    anyhow::bail!("calibrate is not available yet")
+/// The logs of a `verify` argument: the file itself, or a folder's `*.csv` files (sorted).
+fn verify_jobs(log: &Path, out: Option<PathBuf>) -> anyhow::Result<Vec<verify::Job>> {
+    use anyhow::Context;
+    let default_out = |p: &Path| -> PathBuf {
+        let stem = p
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        PathBuf::from(format!("{stem}.dvm"))
+    };
+    if log.is_dir() {
+        let mut logs: Vec<PathBuf> = std::fs::read_dir(log)
+            .with_context(|| format!("{}: cannot list the folder", log.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file() && p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")))
+            .collect();
+        logs.sort();
+        if logs.is_empty() {
+            anyhow::bail!("{}: no *.csv log in the folder", log.display());
+        }
+        let base = out.unwrap_or_else(|| default_out(log));
+        Ok(logs
+            .into_iter()
+            .map(|p| {
+                let stem = p.file_stem().map(|s| s.to_os_string()).unwrap_or_default();
+                verify::Job {
+                    out: base.join(stem),
+                    log: p,
+                }
+            })
+            .collect())
+    } else if log.is_file() {
+        Ok(vec![verify::Job {
+            out: out.unwrap_or_else(|| default_out(log)),
+            log: log.to_path_buf(),
+        }])
+    } else {
+        anyhow::bail!("{}: no such log file or folder", log.display())
+    }
 }
 
-fn spectrum_command(_args: SpectrumArgs) -> anyhow::Result<i32> {
-    anyhow::bail!("spectrum is not available yet")
+fn verify_command(args: VerifyArgs) -> anyhow::Result<i32> {
+    let jobs = verify_jobs(&args.log, args.out)?;
+    let (vehicle, tables) = load_vehicle(args.vehicle.vehicle)?;
+    let config = verify::VerifyConfig {
+        jobs,
+        vehicle,
+        tables,
+        plots: !args.no_plots,
+    };
+    let results = verify::run(&config);
+    let mut code = EXIT_PASS;
+    for result in &results {
+        print!("{}", result.text);
+        for warning in &result.warnings {
+            if result.exit_code == EXIT_ERROR {
+                eprintln!("crankcheck: error: {warning}");
+            } else {
+                eprintln!("crankcheck: warning: {warning}");
+            }
+        }
+        code = code.max(result.exit_code);
+    }
+    if results.len() > 1 {
+        let count = |c: i32| results.iter().filter(|r| r.exit_code == c).count();
+        println!(
+            "{} logs: {} pass, {} fail, {} error",
+            results.len(),
+            count(EXIT_PASS),
+            count(EXIT_FAIL),
+            count(EXIT_ERROR)
+        );
+    }
+    Ok(code)
+}
+
+fn calibrate_command(args: CalibrateArgs) -> anyhow::Result<i32> {
+    if let Some(b) = args.break_rpm
+        && !(b.is_finite() && b > 0.0)
+    {
+        anyhow::bail!("--break-rpm: expected a speed > 0 rpm, found {b}");
+    }
+    if !args.log.is_file() {
+        anyhow::bail!("{}: no such log file", args.log.display());
+    }
+    let (vehicle, tables) = load_vehicle(args.vehicle.vehicle)?;
+    calibrate::run(&calibrate::CalibrateConfig {
+        log: args.log,
+        vehicle,
+        tables,
+        out: args.out,
+        model: args.model,
+        break_rpm: args.break_rpm,
+        plot: args.plot,
+    })
+}
+
+fn spectrum_command(args: SpectrumArgs) -> anyhow::Result<i32> {
+    if !args.log.is_file() {
+        anyhow::bail!("{}: no such log file", args.log.display());
+    }
+    // The vehicle is optional here: without one, only raw columns and a `time` column in s.
+    let vehicle = match args.vehicle.vehicle {
+        Some(path) => Some(vehicle::Vehicle::load(&path)?),
+        None => match resolve_vehicle(None) {
+            Ok(path) => Some(vehicle::Vehicle::load(&path)?),
+            Err(_) => None,
+        },
+    };
+    spectrum::run(&spectrum::SpectrumConfig {
+        log: args.log,
+        signal: args.signal,
+        vehicle,
+        out: args.out.unwrap_or_else(|| PathBuf::from(".")),
+    })
 }
 
 fn cosim_command(args: &crankcheck_cosim::cli::CosimArgs) -> anyhow::Result<i32> {

@@ -1,0 +1,211 @@
+//! `crankcheck calibrate`: the residual loss Δ(ω_e) from a coasting log (stage 9).
+//!
+//! The chain runs offline over the log; the coasting samples are those that pass the gate and
+//! whose filtered reference torque is negative (fuel cut, the ECM's drag torque is trusted).
+//! For them `Δ_i = τ_ref,i − τ_conv,i` (`referenceTorqueFiltered − torque.converter`) over the
+//! filtered engine speed is fitted by the library's [`crate::calibrate`]: a line and a two-segment
+//! line with a break at the variable-valve-timing point (detected, or `--break-rpm`). The chosen
+//! model is written as `speed_rpm,residual_Nm` in the chain's table format.
+
+use super::EXIT_PASS;
+use super::log::read_nominated;
+use super::plot::{self, Panel, Series, Style, colors};
+use super::units::rad_s_to_rpm;
+use super::vehicle::Vehicle;
+use crate::calibrate::{
+    BreakChoice, Continuity, ResidualFit, ResidualModel, fit_line, fit_piecewise,
+};
+use crate::chain::{FilterMode, Tables, run_offline};
+use crate::table::Curve;
+use crate::table::csv::write_residual;
+use anyhow::{Context, Result};
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+/// The residual model written to the table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Model {
+    /// One straight line over the speed range.
+    Line,
+    /// Two lines with a step at the break (the VVT point).
+    Piecewise,
+}
+
+/// Width of the ramp that represents the step of a piecewise fit in the table [rpm].
+pub const JUMP_WIDTH_RPM: f64 = 10.0;
+
+/// A validated `calibrate` configuration.
+#[derive(Debug, Clone)]
+pub struct CalibrateConfig {
+    pub log: PathBuf,
+    pub vehicle: Vehicle,
+    pub tables: Tables,
+    pub out: PathBuf,
+    pub model: Model,
+    /// `None`: detect the break.
+    pub break_rpm: Option<f64>,
+    pub plot: bool,
+}
+
+pub fn run(config: &CalibrateConfig) -> Result<i32> {
+    let params = &config.vehicle.parameters;
+    let log = read_nominated(&config.log, &config.vehicle)?;
+    for warning in &log.warnings {
+        eprintln!("crankcheck: warning: {warning}");
+    }
+    let samples = super::verify::raw_samples(&log)?;
+    let outputs = run_offline(params, &config.tables, &samples, FilterMode::ZeroPhase)
+        .with_context(|| format!("{}: the chain cannot run", config.log.display()))?;
+
+    let mut speeds = Vec::new();
+    let mut residuals = Vec::new();
+    for o in &outputs {
+        let delta = o.reference_filtered_nm - o.stages.converter_nm;
+        if o.evaluation_valid
+            && o.reference_filtered_nm < 0.0
+            && delta.is_finite()
+            && o.inputs.engine_speed_rad_s.is_finite()
+        {
+            speeds.push(o.inputs.engine_speed_rad_s);
+            residuals.push(delta);
+        }
+    }
+    if speeds.is_empty() {
+        anyhow::bail!(
+            "{}: no coasting samples (evaluated, reference torque < 0) to fit",
+            config.log.display()
+        );
+    }
+    let line = fit_line(&speeds, &residuals)
+        .with_context(|| format!("{}: line fit", config.log.display()))?;
+    let break_choice = match config.break_rpm {
+        Some(break_rpm) => BreakChoice::Fixed { break_rpm },
+        None => BreakChoice::detect_default(),
+    };
+    let piecewise = fit_piecewise(&speeds, &residuals, break_choice, Continuity::Jump);
+
+    let mut text = String::new();
+    writeln!(
+        text,
+        "{}: {} coasting samples from {:.0} to {:.0} rpm",
+        config.log.display(),
+        speeds.len(),
+        rad_s_to_rpm(line.speed_range_rad_s.0),
+        rad_s_to_rpm(line.speed_range_rad_s.1)
+    )?;
+    writeln!(text, "line:      {}", describe(&line))?;
+    match &piecewise {
+        Ok(fit) => writeln!(text, "piecewise: {}", describe(fit))?,
+        Err(error) => writeln!(text, "piecewise: not fitted: {error}")?,
+    }
+    let chosen = match config.model {
+        Model::Line => &line,
+        Model::Piecewise => piecewise
+            .as_ref()
+            .map_err(|e| anyhow::anyhow!("{}: piecewise fit: {e}", config.log.display()))?,
+    };
+    let points = chosen.curve_points(JUMP_WIDTH_RPM);
+    let curve = Curve::new(
+        points
+            .iter()
+            .map(|p| p.0 * std::f64::consts::PI / 30.0)
+            .collect(),
+        points.iter().map(|p| p.1).collect(),
+    )
+    .with_context(|| {
+        format!(
+            "{}: the fitted curve is not a valid table",
+            config.log.display()
+        )
+    })?;
+    if let Some(dir) = config.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
+    }
+    std::fs::write(&config.out, write_residual(&curve))
+        .with_context(|| format!("{}: cannot write", config.out.display()))?;
+    writeln!(
+        text,
+        "wrote the {} model to {}",
+        match config.model {
+            Model::Line => "line",
+            Model::Piecewise => "piecewise",
+        },
+        config.out.display()
+    )?;
+    print!("{text}");
+
+    if config.plot {
+        let path = config.out.with_extension("svg");
+        let rpm: Vec<f64> = speeds.iter().map(|&w| rad_s_to_rpm(w)).collect();
+        let mut order: Vec<usize> = (0..speeds.len()).collect();
+        order.sort_by(|&a, &b| speeds[a].total_cmp(&speeds[b]));
+        let sorted_rpm: Vec<f64> = order.iter().map(|&k| rpm[k]).collect();
+        let mut series = vec![
+            Series::line("Δ = τ_ref − τ_conv", &rpm, residuals.clone(), colors::GREY)
+                .with_style(Style::Points),
+            Series::line(
+                "line fit",
+                &sorted_rpm,
+                order.iter().map(|&k| line.model.at(speeds[k])).collect(),
+                colors::BLUE,
+            ),
+        ];
+        if let Ok(fit) = &piecewise {
+            series.push(Series::line(
+                "two-segment fit",
+                &sorted_rpm,
+                order.iter().map(|&k| fit.model.at(speeds[k])).collect(),
+                colors::RED,
+            ));
+        }
+        let drawn = plot::figure(
+            &path,
+            "engine speed [rpm]",
+            &[Panel {
+                title: "Residual loss from the coast-down".to_string(),
+                y_label: "Δ [N·m]".to_string(),
+                series,
+            }],
+        );
+        match drawn {
+            Ok(()) => println!("plot: {}", path.display()),
+            Err(error) => eprintln!("crankcheck: warning: {error}"),
+        }
+    }
+    Ok(EXIT_PASS)
+}
+
+fn describe(fit: &ResidualFit) -> String {
+    let per_1000 =
+        |slope_nm_per_rad_s: f64| slope_nm_per_rad_s * 1000.0 * std::f64::consts::PI / 30.0;
+    let at = |rpm: f64| fit.model.at(rpm * std::f64::consts::PI / 30.0);
+    match fit.model {
+        ResidualModel::Line(l) => format!(
+            "Δ = {:+.3} N·m {:+.3} N·m per 1000 rpm; Δ(800 rpm) = {:+.2} N·m; RMS {:.3} N·m",
+            l.intercept_nm,
+            per_1000(l.slope_nm_per_rad_s),
+            at(800.0),
+            fit.rms_residual_nm
+        ),
+        ResidualModel::Piecewise {
+            break_rad_s,
+            below,
+            above,
+            ..
+        } => {
+            let b = rad_s_to_rpm(break_rad_s);
+            format!(
+                "break at {b:.0} rpm: below {:+.3} {:+.3}/1000 rpm, above {:+.3} {:+.3}/1000 rpm; \
+                 Δ just below / above the break {:+.2} / {:+.2} N·m; RMS {:.3} N·m",
+                below.intercept_nm,
+                per_1000(below.slope_nm_per_rad_s),
+                above.intercept_nm,
+                per_1000(above.slope_nm_per_rad_s),
+                below.at(break_rad_s),
+                above.at(break_rad_s),
+                fit.rms_residual_nm
+            )
+        }
+    }
+}

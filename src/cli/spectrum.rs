@@ -1,0 +1,188 @@
+//! `crankcheck spectrum`: the amplitude spectrum of one signal, to choose the filter cutoff
+//! (the thesis's Fig. 12).
+//!
+//! The signal is a nominated chain input (`engineSpeed`, …: read from its column, converted to
+//! SI) or any raw column of the log (kept as recorded). The time base is the nominated `time`
+//! column when a vehicle is known, else a column named `time` in seconds. The spectrum is the
+//! library's [`crate::signal::spectrum::amplitude_spectrum`] with a Hann window; it is written
+//! as `frequency_Hz,amplitude` and drawn up to 10 Hz with the configured cutoff marked.
+
+use super::EXIT_PASS;
+use super::log::{ColumnRequest, check_time, headers, mean_step, read_columns};
+use super::plot::{self, Panel, Series, Style, colors};
+use super::units::Unit;
+use super::vehicle::{Input, Vehicle};
+use crate::signal::spectrum::{Window, amplitude_spectrum};
+use anyhow::{Context, Result};
+use std::path::PathBuf;
+
+/// Highest frequency drawn [Hz].
+pub const PLOT_MAX_HZ: f64 = 10.0;
+
+/// A validated `spectrum` configuration.
+#[derive(Debug, Clone)]
+pub struct SpectrumConfig {
+    pub log: PathBuf,
+    pub signal: String,
+    pub vehicle: Option<Vehicle>,
+    pub out: PathBuf,
+}
+
+pub fn run(config: &SpectrumConfig) -> Result<i32> {
+    let time_request = match &config.vehicle {
+        Some(v) => {
+            let n = v.signal(Input::Time);
+            ColumnRequest {
+                column: n.column.clone(),
+                unit: Some(n.unit),
+                flag: false,
+                nominated_as: format!("time in {}", v.path.display()),
+            }
+        }
+        None => ColumnRequest {
+            column: "time".to_string(),
+            unit: Some(Unit::Second),
+            flag: false,
+            nominated_as: "the time base (no vehicle.toml)".to_string(),
+        },
+    };
+    let nominated = Input::from_name(&config.signal)
+        .filter(|i| *i != Input::Time)
+        .and_then(|input| config.vehicle.as_ref().map(|v| (input, v.signal(input))));
+    let (signal_request, unit_label) = match nominated {
+        Some((input, n)) => (
+            ColumnRequest {
+                column: n.column.clone(),
+                unit: Some(n.unit),
+                flag: input.is_flag(),
+                nominated_as: format!("{} in {}", input.name(), n.column),
+            },
+            si_unit(n.unit).to_string(),
+        ),
+        None => {
+            let columns = headers(&config.log)?;
+            if !columns.contains(&config.signal) {
+                anyhow::bail!(
+                    "{}: `{}` is neither a nominated signal{} nor a column of the log{}",
+                    config.log.display(),
+                    config.signal,
+                    if config.vehicle.is_some() {
+                        ""
+                    } else {
+                        " (no vehicle.toml)"
+                    },
+                    super::log::close_matches_hint(&config.signal, &columns)
+                );
+            }
+            (
+                ColumnRequest {
+                    column: config.signal.clone(),
+                    unit: None,
+                    flag: false,
+                    nominated_as: "--signal".to_string(),
+                },
+                "as recorded".to_string(),
+            )
+        }
+    };
+    let columns = read_columns(&config.log, &[time_request, signal_request])?;
+    for warning in check_time(&columns, 0)? {
+        eprintln!("crankcheck: warning: {warning}");
+    }
+    let step = mean_step(&columns.values[0]);
+    let spectrum = amplitude_spectrum(&columns.values[1], 1.0 / step, Window::Hann)
+        .with_context(|| format!("{}: spectrum of `{}`", config.log.display(), config.signal))?;
+
+    std::fs::create_dir_all(&config.out)
+        .with_context(|| format!("{}: cannot create the folder", config.out.display()))?;
+    let stem: String = config
+        .signal
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let csv_path = config.out.join(format!("spectrum_{stem}.csv"));
+    let mut writer = csv::Writer::from_path(&csv_path)
+        .with_context(|| format!("{}: cannot create", csv_path.display()))?;
+    writer
+        .write_record(["frequency_Hz", "amplitude"])
+        .with_context(|| format!("{}: cannot write", csv_path.display()))?;
+    for (f, a) in spectrum.frequency_hz.iter().zip(&spectrum.amplitude) {
+        writer
+            .write_record([f.to_string(), a.to_string()])
+            .with_context(|| format!("{}: cannot write", csv_path.display()))?;
+    }
+    writer
+        .flush()
+        .with_context(|| format!("{}: cannot write", csv_path.display()))?;
+
+    println!(
+        "{}: `{}`, {} samples at {:.2} Hz, resolution {:.4} Hz; amplitude unit: {unit_label}",
+        config.log.display(),
+        config.signal,
+        columns.values[1].len(),
+        1.0 / step,
+        spectrum.frequency_hz.get(1).copied().unwrap_or(0.0)
+    );
+    if let Some((f, a)) = spectrum.peak_above(0.1) {
+        println!("largest component above 0.1 Hz: {a:.4} at {f:.3} Hz");
+    }
+    println!("table: {}", csv_path.display());
+
+    let svg_path = config.out.join(format!("spectrum_{stem}.svg"));
+    let keep: Vec<usize> = (0..spectrum.frequency_hz.len())
+        .filter(|&k| spectrum.frequency_hz[k] <= PLOT_MAX_HZ)
+        .collect();
+    let freq: Vec<f64> = keep.iter().map(|&k| spectrum.frequency_hz[k]).collect();
+    let amp: Vec<f64> = keep.iter().map(|&k| spectrum.amplitude[k]).collect();
+    let mut series = vec![Series::line(
+        &format!("amplitude of {}", config.signal),
+        &freq,
+        amp.clone(),
+        colors::BLUE,
+    )];
+    let cutoff = config
+        .vehicle
+        .as_ref()
+        .map(|v| v.parameters.filter.cutoff_hz);
+    let cutoff_x;
+    if let Some(fc) = cutoff {
+        let top = amp.iter().copied().fold(0.0, f64::max);
+        cutoff_x = [fc, fc];
+        series.push(Series {
+            name: format!("filter cutoff {fc} Hz"),
+            x: &cutoff_x,
+            y: vec![0.0, top],
+            color: colors::RED,
+            style: Style::Limit,
+        });
+    }
+    match plot::figure(
+        &svg_path,
+        "frequency [Hz]",
+        &[Panel {
+            title: format!("Amplitude spectrum of {} (Hann window)", config.signal),
+            y_label: format!("amplitude [{unit_label}]"),
+            series,
+        }],
+    ) {
+        Ok(()) => println!("plot: {}", svg_path.display()),
+        Err(error) => eprintln!("crankcheck: warning: {error}"),
+    }
+    Ok(EXIT_PASS)
+}
+
+fn si_unit(unit: Unit) -> &'static str {
+    match unit {
+        Unit::Rpm | Unit::RadPerS => "rad/s",
+        Unit::DegC | Unit::Kelvin => "K",
+        Unit::NewtonMetre => "N·m",
+        Unit::Second | Unit::Millisecond => "s",
+        Unit::One => "1",
+    }
+}

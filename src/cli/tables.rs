@@ -1,0 +1,32 @@
+//! Loading the vehicle's four table files into the chain's [`Tables`].
+//!
+//! The files are read here; parsing and validation (header, numbers, increasing axes, full
+//! grid) are the library's [`crate::table::csv`], whose errors name the file, line and column.
+
+use super::error::InputError;
+use super::vehicle::TablePaths;
+use crate::chain::Tables;
+use crate::table::csv::{CsvError, parse_converter, parse_loss_map, parse_residual};
+use std::path::Path;
+
+/// Reads and parses the four tables named in `vehicle.toml`.
+pub fn load(paths: &TablePaths) -> Result<Tables, InputError> {
+    Ok(Tables {
+        gearbox_loss: parse_file(&paths.gearbox_loss, parse_loss_map)?,
+        oil_pump_loss: parse_file(&paths.oil_pump_loss, parse_loss_map)?,
+        converter: parse_file(&paths.converter, parse_converter)?,
+        residual: parse_file(&paths.residual_loss, parse_residual)?,
+    })
+}
+
+/// Reads `path` and parses it with `parse` (the source name in messages is the path).
+pub fn parse_file<T>(
+    path: &Path,
+    parse: impl Fn(&str, &str) -> Result<T, CsvError>,
+) -> Result<T, InputError> {
+    let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse(&path.display().to_string(), &text).map_err(InputError::Table)
+}

@@ -1,0 +1,713 @@
+//! `crankcheck verify`: the offline DVM on one log (or a folder of logs).
+//!
+//! Order of work, so that no error loses a result already computed: read and check the log;
+//! run the chain (zero-phase filtering, central differences); write `processed.csv`; estimate
+//! the delay of the reference; evaluate the plateaus unaligned and aligned; print the plateau
+//! table; draw the figures (a failed figure is reported, not fatal); write `report.md`.
+//!
+//! The verdict (exit code) is taken on the *unaligned* comparison — the reference as the
+//! gearbox control receives it; the aligned comparison (reference advanced by the estimated
+//! delay) is reported beside it to show how much of the deviation is delay.
+
+use super::log::{NominatedLog, read_nominated};
+use super::output::{format_table, write_processed};
+use super::plot::{self, Panel, Series, Style, colors};
+use super::units::{k_to_degc, rad_s_to_rpm};
+use super::vehicle::{Input, Vehicle};
+use super::{EXIT_ERROR, EXIT_FAIL, EXIT_PASS};
+use crate::chain::{ChainOutputs, FilterMode, RawSample, Tables, run_offline};
+use crate::compare::{self as cmp, CompareSettings, Comparison, PlateauReport, Verdict};
+use crate::signal::delay::{advance, estimate_delay};
+use crate::stages::conditioning;
+use anyhow::{Context, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The largest delay searched for between reference and processed torque [s].
+pub const MAX_DELAY_S: f64 = 0.5;
+
+/// One log to verify: where it is and where its results go.
+#[derive(Debug, Clone)]
+pub struct Job {
+    pub log: PathBuf,
+    pub out: PathBuf,
+}
+
+/// A validated `verify` configuration.
+#[derive(Debug, Clone)]
+pub struct VerifyConfig {
+    pub jobs: Vec<Job>,
+    pub vehicle: Vehicle,
+    pub tables: Tables,
+    pub plots: bool,
+}
+
+/// The result of one log: the text to print and the exit code it earns.
+#[derive(Debug)]
+pub struct JobResult {
+    pub log: PathBuf,
+    pub text: String,
+    pub warnings: Vec<String>,
+    pub exit_code: i32,
+}
+
+/// Runs every job (in parallel when there are several) and returns their results in order.
+pub fn run(config: &VerifyConfig) -> Vec<JobResult> {
+    use rayon::prelude::*;
+    config
+        .jobs
+        .par_iter()
+        .map(|job| match verify_one(config, job) {
+            Ok(result) => result,
+            Err(error) => JobResult {
+                log: job.log.clone(),
+                text: String::new(),
+                warnings: vec![format!("{error:#}")],
+                exit_code: EXIT_ERROR,
+            },
+        })
+        .collect()
+}
+
+fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
+    let vehicle = &config.vehicle;
+    let params = &vehicle.parameters;
+    let log = read_nominated(&job.log, vehicle)?;
+    let mut warnings = log.warnings.clone();
+    let samples = raw_samples(&log)?;
+    let outputs = run_offline(params, &config.tables, &samples, FilterMode::ZeroPhase)
+        .with_context(|| format!("{}: the chain cannot run", job.log.display()))?;
+
+    std::fs::create_dir_all(&job.out)
+        .with_context(|| format!("{}: cannot create the folder", job.out.display()))?;
+    let processed = job.out.join("processed.csv");
+    write_processed(&processed, log.time_s(), &outputs)?;
+
+    let time = log.time_s();
+    let step = log.mean_step_s();
+    let crank: Vec<f64> = outputs
+        .iter()
+        .map(|o| o.stages.crankshaft_torque_nm)
+        .collect();
+    let reference: Vec<f64> = outputs.iter().map(|o| o.reference_filtered_nm).collect();
+    let valid: Vec<bool> = outputs.iter().map(|o| o.evaluation_valid).collect();
+
+    // Delay of the reference, on the longest evaluated stretch with finite values.
+    let stretch = longest_run(&valid, &crank, &reference);
+    let delay = match &stretch {
+        Some(range) => estimate_delay(
+            &reference[range.clone()],
+            &crank[range.clone()],
+            1.0 / step,
+            MAX_DELAY_S,
+        )
+        .map_err(|e| format!("delay not estimated: {e}")),
+        None => Err("delay not estimated: no evaluated samples".to_string()),
+    };
+    let aligned_reference = match &delay {
+        Ok(d) => advance(&reference, d.delay_samples),
+        Err(message) => {
+            warnings.push(format!("{}: {message}", job.log.display()));
+            reference.clone()
+        }
+    };
+    let settings = CompareSettings {
+        tolerance: params.tolerance,
+        ..CompareSettings::default()
+    };
+    let unaligned = cmp::compare(time, &crank, &reference, &valid, &settings)
+        .with_context(|| format!("{}: comparison", job.log.display()))?;
+    let aligned = cmp::compare(time, &crank, &aligned_reference, &valid, &settings)
+        .with_context(|| format!("{}: aligned comparison", job.log.display()))?;
+
+    let failed = unaligned.plateaus.iter().filter(|r| !r.passed).count();
+    let exit_code = match unaligned.verdict {
+        Verdict::Pass => EXIT_PASS,
+        Verdict::Fail | Verdict::NothingEvaluated => EXIT_FAIL,
+    };
+    if unaligned.verdict == Verdict::NothingEvaluated {
+        warnings.push(format!(
+            "{}: no plateau was evaluated, nothing is verified (gate: gear {}, lock-up closed, \
+             oil ≥ {:.1} °C; plateau: reference within ±{:.0} % for ≥ {} s)",
+            job.log.display(),
+            params.gate.gear,
+            k_to_degc(params.gate.min_oil_temperature_k),
+            100.0 * settings.plateau.level_tolerance,
+            settings.plateau.min_duration_s
+        ));
+    }
+
+    // The text printed to the terminal.
+    let mut text = String::new();
+    let evaluated = valid.iter().filter(|v| **v).count();
+    writeln!(
+        text,
+        "{}: {} samples, {:.1} s at {:.1} Hz, {} evaluated",
+        job.log.display(),
+        log.len(),
+        time[time.len() - 1] - time[0],
+        1.0 / step,
+        evaluated
+    )?;
+    match &delay {
+        Ok(d) => writeln!(
+            text,
+            "delay of the reference: {:.1} ms ({:.2} samples, correlation {:.4}{})",
+            1000.0 * d.delay_s,
+            d.delay_samples,
+            d.correlation,
+            if d.at_lag_limit {
+                ", at the search limit"
+            } else {
+                ""
+            }
+        )?,
+        Err(message) => writeln!(text, "{message}")?,
+    }
+    writeln!(text, "\nplateaus, unaligned (verdict):")?;
+    text.push_str(&plateau_table(&unaligned.plateaus, false));
+    writeln!(
+        text,
+        "\nplateaus, reference advanced by the estimated delay:"
+    )?;
+    text.push_str(&plateau_table(&aligned.plateaus, false));
+    writeln!(
+        text,
+        "\n{}: {} of {} plateaus outside ±{:.1} %; results in {}",
+        verdict_word(unaligned.verdict),
+        failed,
+        unaligned.plateaus.len(),
+        100.0 * params.tolerance,
+        job.out.display()
+    )?;
+
+    // Figures: a failure is reported and the rest goes on.
+    let mut figures: Vec<(String, String)> = Vec::new();
+    if config.plots {
+        let raw_sum: Vec<f64> = log
+            .get(Input::WheelTorqueLeft)
+            .iter()
+            .zip(log.get(Input::WheelTorqueRight))
+            .map(|(&l, &r)| conditioning::wheel_sum(&params.wheel, l, r))
+            .collect();
+        let aligned_deviation: Vec<f64> = aligned.samples.iter().map(|a| a.deviation_nm).collect();
+        let figure_list = [
+            (
+                "torques.svg",
+                "Processed crankshaft torque and its variants against the reference",
+            ),
+            (
+                "deviation.svg",
+                "Deviation from the reference with the tolerance band",
+            ),
+            (
+                "signals.svg",
+                "Speeds, engine acceleration and oil temperature",
+            ),
+            ("residual.svg", "Residual loss Δ over engine speed"),
+        ];
+        for (file, caption) in figure_list {
+            let path = job.out.join(file);
+            let drawn = match file {
+                "torques.svg" => torques_figure(&path, time, &outputs, &raw_sum, &log),
+                "deviation.svg" => {
+                    deviation_figure(&path, time, &outputs, &aligned_deviation, params.tolerance)
+                }
+                "signals.svg" => signals_figure(&path, time, &outputs, &log),
+                _ => residual_figure(&path, &config.tables),
+            };
+            match drawn {
+                Ok(()) => figures.push((file.to_string(), caption.to_string())),
+                Err(error) => warnings.push(error.to_string()),
+            }
+        }
+    }
+
+    let report = report_markdown(
+        vehicle, job, &log, &delay, &unaligned, &aligned, &figures, &warnings,
+    );
+    let report_path = job.out.join("report.md");
+    std::fs::write(&report_path, report)
+        .with_context(|| format!("{}: cannot write", report_path.display()))?;
+
+    Ok(JobResult {
+        log: job.log.clone(),
+        text,
+        warnings,
+        exit_code,
+    })
+}
+
+/// The chain's raw samples from a nominated log (gear must be an integer).
+pub(crate) fn raw_samples(log: &NominatedLog) -> Result<Vec<RawSample>> {
+    let gear = log.get(Input::Gear);
+    let mut samples = Vec::with_capacity(log.len());
+    for (k, &g) in gear.iter().enumerate() {
+        if !(g.is_finite() && g.fract() == 0.0 && g.abs() <= 100.0) {
+            anyhow::bail!(
+                "{}:{}: gear `{g}` is not an integer gear number",
+                log.path.display(),
+                log.first_data_line + k as u64
+            );
+        }
+        samples.push(RawSample {
+            time_s: log.time_s()[k],
+            wheel_torque_left_nm: log.get(Input::WheelTorqueLeft)[k],
+            wheel_torque_right_nm: log.get(Input::WheelTorqueRight)[k],
+            engine_speed_rad_s: log.get(Input::EngineSpeed)[k],
+            turbine_speed_rad_s: log.get(Input::TurbineSpeed)[k],
+            gearbox_output_speed_rad_s: log.get(Input::GearboxOutputSpeed)[k],
+            gear: g as i32,
+            oil_temperature_k: log.get(Input::OilTemperature)[k],
+            lockup_closed: log.get(Input::LockupClosed)[k] != 0.0,
+            reference_torque_nm: log.get(Input::ReferenceTorque)[k],
+        });
+    }
+    Ok(samples)
+}
+
+/// The longest run of samples that are evaluated and finite in both signals.
+fn longest_run(valid: &[bool], a: &[f64], b: &[f64]) -> Option<std::ops::Range<usize>> {
+    let mut best: Option<std::ops::Range<usize>> = None;
+    let mut start = None;
+    for k in 0..=valid.len() {
+        let ok = k < valid.len() && valid[k] && a[k].is_finite() && b[k].is_finite();
+        match (ok, start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                if best.as_ref().is_none_or(|r| k - s > r.len()) {
+                    best = Some(s..k);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    best
+}
+
+const PLATEAU_HEADER: [&str; 9] = [
+    "#",
+    "level N·m",
+    "start s",
+    "duration s",
+    "mean dev N·m",
+    "RMS dev N·m",
+    "max |dev| N·m",
+    "inside band",
+    "result",
+];
+
+fn verdict_word(verdict: Verdict) -> &'static str {
+    match verdict {
+        Verdict::Pass => "PASS",
+        Verdict::Fail => "FAIL",
+        Verdict::NothingEvaluated => "NO PLATEAU",
+    }
+}
+
+fn plateau_table(rows: &[PlateauReport], markdown: bool) -> String {
+    if rows.is_empty() {
+        return "(no plateau)\n".to_string();
+    }
+    let cells: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let (p, s) = (&r.plateau, &r.stats);
+            vec![
+                format!("{}", k + 1),
+                format!("{:.1}", p.level_nm),
+                format!("{:.2}", p.start_s),
+                format!("{:.2}", p.duration_s()),
+                format!("{:+.2}", s.mean_deviation_nm),
+                format!("{:.2}", s.rms_deviation_nm),
+                format!("{:.2}", s.max_abs_deviation_nm),
+                format!("{:.1} %", 100.0 * s.share_within_tolerance),
+                if r.passed { "pass" } else { "FAIL" }.to_string(),
+            ]
+        })
+        .collect();
+    format_table(&PLATEAU_HEADER, &cells, markdown)
+}
+
+fn column<'a>(outputs: &'a [ChainOutputs], f: impl Fn(&'a ChainOutputs) -> f64 + 'a) -> Vec<f64> {
+    outputs.iter().map(f).collect()
+}
+
+const VARIANT_NAMES: [&str; 4] = [
+    "[1] no engine inertia, no residual",
+    "[2] no engine inertia, residual",
+    "[3] engine inertia, no residual",
+    "[4] engine inertia and residual",
+];
+
+/// The thesis's colours for the variants: [1] yellow, [2] cyan, [3] blue, [4] green.
+const VARIANT_COLORS: [plotters::style::RGBColor; 4] =
+    [colors::YELLOW, colors::CYAN, colors::BLUE, colors::GREEN];
+
+fn torques_figure(
+    path: &Path,
+    time: &[f64],
+    outputs: &[ChainOutputs],
+    raw_sum: &[f64],
+    log: &NominatedLog,
+) -> Result<(), plot::PlotError> {
+    let mut top = Vec::new();
+    for k in 0..4 {
+        top.push(Series::line(
+            VARIANT_NAMES[k],
+            time,
+            column(outputs, move |o| o.stages.variants_nm[k]),
+            VARIANT_COLORS[k],
+        ));
+    }
+    top.push(Series::line(
+        "reference (filtered)",
+        time,
+        column(outputs, |o| o.reference_filtered_nm),
+        colors::BLACK,
+    ));
+    top.push(
+        Series::line(
+            "gear × 100",
+            time,
+            log.get(Input::Gear).iter().map(|g| 100.0 * g).collect(),
+            colors::GREY,
+        )
+        .with_style(Style::Limit),
+    );
+    let bottom = vec![
+        Series::line("wheel torque sum, raw", time, raw_sum.to_vec(), colors::RED)
+            .with_style(Style::Limit),
+        Series::line(
+            "torque.wheelSum (filtered)",
+            time,
+            column(outputs, |o| o.stages.wheel_sum_nm),
+            colors::BLACK,
+        ),
+    ];
+    plot::figure(
+        path,
+        "time [s]",
+        &[
+            Panel {
+                title: "Crankshaft torque: processed variants and ECM reference".to_string(),
+                y_label: "torque [N·m]".to_string(),
+                series: top,
+            },
+            Panel {
+                title: "Wheel torque sum τ_w = s_L·τ_L + s_R·τ_R".to_string(),
+                y_label: "torque [N·m]".to_string(),
+                series: bottom,
+            },
+        ],
+    )
+}
+
+fn deviation_figure(
+    path: &Path,
+    time: &[f64],
+    outputs: &[ChainOutputs],
+    aligned_deviation: &[f64],
+    tolerance: f64,
+) -> Result<(), plot::PlotError> {
+    // Only evaluated samples are drawn (the rest is NaN, which breaks the lines).
+    let gated = |o: &ChainOutputs, v: f64| if o.evaluation_valid { v } else { f64::NAN };
+    let mut series = vec![
+        Series::line(
+            &format!("+{:.0} % of reference", 100.0 * tolerance),
+            time,
+            column(outputs, move |o| {
+                gated(o, tolerance * o.reference_filtered_nm.abs())
+            }),
+            colors::RED,
+        ),
+        Series::line(
+            &format!("−{:.0} % of reference", 100.0 * tolerance),
+            time,
+            column(outputs, move |o| {
+                gated(o, -tolerance * o.reference_filtered_nm.abs())
+            }),
+            colors::RED,
+        ),
+    ];
+    for k in 0..4 {
+        series.push(Series::line(
+            VARIANT_NAMES[k],
+            time,
+            column(outputs, move |o| {
+                gated(o, o.stages.variants_nm[k] - o.reference_filtered_nm)
+            }),
+            VARIANT_COLORS[k],
+        ));
+    }
+    let aligned: Vec<f64> = outputs
+        .iter()
+        .zip(aligned_deviation)
+        .map(|(o, &d)| gated(o, d))
+        .collect();
+    let second = vec![
+        Series::line(
+            "crankshaftTorque − reference",
+            time,
+            column(outputs, move |o| gated(o, o.deviation_nm)),
+            colors::BLUE,
+        ),
+        Series::line(
+            "crankshaftTorque − reference advanced by the delay",
+            time,
+            aligned,
+            colors::MAGENTA,
+        ),
+    ];
+    plot::figure(
+        path,
+        "time [s]",
+        &[
+            Panel {
+                title: "Deviation of the variants from the reference (evaluated samples)"
+                    .to_string(),
+                y_label: "deviation [N·m]".to_string(),
+                series,
+            },
+            Panel {
+                title: "Deviation, unaligned and aligned".to_string(),
+                y_label: "deviation [N·m]".to_string(),
+                series: second,
+            },
+        ],
+    )
+}
+
+fn signals_figure(
+    path: &Path,
+    time: &[f64],
+    outputs: &[ChainOutputs],
+    log: &NominatedLog,
+) -> Result<(), plot::PlotError> {
+    let speeds = vec![
+        Series::line(
+            "engine speed",
+            time,
+            column(outputs, |o| rad_s_to_rpm(o.inputs.engine_speed_rad_s)),
+            colors::RED,
+        ),
+        Series::line(
+            "turbine speed",
+            time,
+            column(outputs, |o| rad_s_to_rpm(o.inputs.turbine_speed_rad_s)),
+            colors::BLUE,
+        ),
+        Series::line(
+            "gearbox output speed",
+            time,
+            column(outputs, |o| rad_s_to_rpm(o.inputs.output_speed_rad_s)),
+            colors::GREEN,
+        ),
+    ];
+    let accelerations = vec![
+        Series::line(
+            "engine acceleration α_e",
+            time,
+            column(outputs, |o| o.inputs.engine_acceleration_rad_s2),
+            colors::BLUE,
+        ),
+        Series::line(
+            "turbine acceleration α_t",
+            time,
+            column(outputs, |o| o.inputs.turbine_acceleration_rad_s2),
+            colors::CYAN,
+        ),
+    ];
+    let oil = vec![Series::line(
+        "oil temperature",
+        time,
+        log.get(Input::OilTemperature)
+            .iter()
+            .map(|&t| k_to_degc(t))
+            .collect(),
+        colors::BLACK,
+    )];
+    plot::figure(
+        path,
+        "time [s]",
+        &[
+            Panel {
+                title: "Speeds (filtered)".to_string(),
+                y_label: "speed [rpm]".to_string(),
+                series: speeds,
+            },
+            Panel {
+                title: "Accelerations of the filtered speeds".to_string(),
+                y_label: "acceleration [rad/s²]".to_string(),
+                series: accelerations,
+            },
+            Panel {
+                title: "Transmission oil temperature".to_string(),
+                y_label: "temperature [°C]".to_string(),
+                series: oil,
+            },
+        ],
+    )
+}
+
+fn residual_figure(path: &Path, tables: &Tables) -> Result<(), plot::PlotError> {
+    let speeds_rpm: Vec<f64> = tables
+        .residual
+        .x()
+        .iter()
+        .map(|&w| rad_s_to_rpm(w))
+        .collect();
+    let values = tables.residual.y().to_vec();
+    plot::figure(
+        path,
+        "engine speed [rpm]",
+        &[Panel {
+            title: "Residual (measurement uncertainty) loss Δ(ω_e) of the vehicle".to_string(),
+            y_label: "Δ [N·m]".to_string(),
+            series: vec![
+                Series::line("residual table", &speeds_rpm, values.clone(), colors::BLUE),
+                Series::line("table points", &speeds_rpm, values, colors::BLUE)
+                    .with_style(Style::Points),
+            ],
+        }],
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn report_markdown(
+    vehicle: &Vehicle,
+    job: &Job,
+    log: &NominatedLog,
+    delay: &Result<crate::signal::delay::DelayEstimate, String>,
+    unaligned: &Comparison,
+    aligned: &Comparison,
+    figures: &[(String, String)],
+    warnings: &[String],
+) -> String {
+    let failed = unaligned.plateaus.iter().filter(|r| !r.passed).count();
+    let p = &vehicle.parameters;
+    let time = log.time_s();
+    let mut md = String::new();
+    let _ = writeln!(md, "# Crankshaft torque verification\n");
+    let _ = writeln!(
+        md,
+        "**{}**: {} of {} evaluated plateaus outside ±{:.1} % of the reference.\n",
+        verdict_word(unaligned.verdict),
+        failed,
+        unaligned.plateaus.len(),
+        100.0 * p.tolerance
+    );
+    let _ = writeln!(md, "| | |\n|:--|:--|");
+    let _ = writeln!(md, "| log | `{}` |", job.log.display());
+    let _ = writeln!(
+        md,
+        "| vehicle | {} (`{}`) |",
+        vehicle.name,
+        vehicle.path.display()
+    );
+    let _ = writeln!(
+        md,
+        "| samples | {} over {:.2} s, mean rate {:.2} Hz |",
+        log.len(),
+        time[time.len() - 1] - time[0],
+        1.0 / log.mean_step_s()
+    );
+    let _ = writeln!(
+        md,
+        "| filter | Butterworth order {}, cutoff {} Hz, zero-phase |",
+        p.filter.order, p.filter.cutoff_hz
+    );
+    let _ = writeln!(
+        md,
+        "| gate | gear {}, lock-up closed: {}, oil ≥ {:.1} °C, {} s after a shift |",
+        p.gate.gear,
+        p.gate.require_lockup_closed,
+        k_to_degc(p.gate.min_oil_temperature_k),
+        p.gate.settle_after_shift_s
+    );
+    let _ = writeln!(
+        md,
+        "| crankshaftTorque | engine inertia {}, residual loss {} |",
+        if p.compensate_engine_inertia {
+            "on"
+        } else {
+            "off"
+        },
+        if p.compensate_residual_loss {
+            "on"
+        } else {
+            "off"
+        }
+    );
+    match delay {
+        Ok(d) => {
+            let _ = writeln!(
+                md,
+                "| reference delay | {:.1} ms ({:.2} samples, correlation {:.4}){} |",
+                1000.0 * d.delay_s,
+                d.delay_samples,
+                d.correlation,
+                if d.at_lag_limit {
+                    ", at the search limit"
+                } else {
+                    ""
+                }
+            );
+        }
+        Err(message) => {
+            let _ = writeln!(md, "| reference delay | {message} |");
+        }
+    }
+    let _ = writeln!(md, "\nPer-sample results: `processed.csv`.\n");
+    let _ = writeln!(md, "## Plateaus (verdict: reference as received)\n");
+    md.push_str(&plateau_table(&unaligned.plateaus, true));
+    let _ = writeln!(
+        md,
+        "\n## Plateaus, reference advanced by the estimated delay\n"
+    );
+    md.push_str(&plateau_table(&aligned.plateaus, true));
+    if let Some(o) = &unaligned.overall {
+        let _ = writeln!(
+            md,
+            "\nOver all {} evaluated samples: mean deviation {:+.2} N·m, RMS {:.2} N·m, \
+             max |deviation| {:.2} N·m, {:.1} % within the band.",
+            o.samples,
+            o.mean_deviation_nm,
+            o.rms_deviation_nm,
+            o.max_abs_deviation_nm,
+            100.0 * o.share_within_tolerance
+        );
+    }
+    if !figures.is_empty() {
+        let _ = writeln!(md, "\n## Figures\n");
+        for (file, caption) in figures {
+            let _ = writeln!(md, "### {caption}\n\n![{caption}]({file})\n");
+        }
+    }
+    if !warnings.is_empty() {
+        let _ = writeln!(md, "\n## Warnings\n");
+        for w in warnings {
+            let _ = writeln!(md, "- {w}");
+        }
+    }
+    md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn longest_run_skips_invalid_and_non_finite() {
+        let valid = [true, true, false, true, true, true, true];
+        let a = [1.0, 1.0, 1.0, 1.0, f64::NAN, 1.0, 1.0];
+        let b = [1.0; 7];
+        // Runs: 0..2 (length 2), 3..4 (1), 5..7 (2): the first of the longest wins.
+        assert_eq!(longest_run(&valid, &a, &b), Some(0..2));
+        let valid = [false, true, true, true];
+        assert_eq!(longest_run(&valid, &[1.0; 4], &[1.0; 4]), Some(1..4));
+        assert_eq!(longest_run(&[false; 3], &[1.0; 3], &[1.0; 3]), None);
+    }
+}
