@@ -697,21 +697,21 @@ pub fn run(
     let mut columns = Vec::new();
     let mut header = vec!["time".to_string()];
     if options.record.is_empty() {
-        for k in 0..comps.len() {
-            let outs: Vec<(Kind, u32, String)> = comps[k]
+        for (k, comp) in comps.iter_mut().enumerate() {
+            let outs: Vec<(Kind, u32, String)> = comp
                 .fmu
                 .model_description()
                 .outputs()
                 .filter_map(|v| kind_of(v).map(|kind| (kind, v.value_reference, v.name.clone())))
                 .collect();
             for (kind, vr, name) in outs {
-                let slot = comps[k].outputs.slot(kind, vr);
+                let slot = comp.outputs.slot(kind, vr);
                 columns.push(Column {
                     comp: k,
                     kind,
                     slot,
                 });
-                header.push(format!("{}.{name}", comps[k].name));
+                header.push(format!("{}.{name}", comp.name));
             }
         }
     } else {
