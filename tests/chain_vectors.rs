@@ -7,8 +7,7 @@
 //! agree to ~1e-12, the Python loss inversion is exact and the Rust one iterates to 1e-11 N·m);
 //! the online form outputs sample 0 unfiltered, where `sosfilt` returns it to rounding, so its
 //! accelerations differ by ~1e-10 relative at sample 1. The booleans must agree exactly, except
-//! where the relative deviation lies within 1e-9 of
-//! the band edge.
+//! where the relative deviation lies within 1e-9 of the band edge.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -91,10 +90,13 @@ fn setup() -> (ChainParameters, Tables, Vec<RawSample>) {
     (p, tables, samples)
 }
 
+/// Reads one output of a sample.
+type Getter = fn(&ChainOutputs) -> f64;
+
 fn compare(rust: &[ChainOutputs], file: &str) {
     let py = columns(file);
     assert_eq!(rust.len(), py["time"].len());
-    let fields: [(&str, fn(&ChainOutputs) -> f64); 16] = [
+    let fields: [(&str, Getter); 16] = [
         ("torque.wheelSum", |o| o.stages.wheel_sum_nm),
         ("torque.gearboxOutput", |o| o.stages.gearbox_output_nm),
         ("torque.gearboxInput", |o| o.stages.gearbox_input_nm),
