@@ -83,7 +83,7 @@ pub struct SensorParams {
 impl Default for SensorParams {
     fn default() -> Self {
         Self {
-            noise_std_dev_nm: 0.0,
+            noise_std_dev_nm: 0.5,
             gain_left: 1.0,
             gain_right: 1.0,
             offset_left_nm: 0.0,
@@ -1019,7 +1019,14 @@ mod tests {
     #[test]
     fn truth_through_the_nominal_tables_gives_the_internal_torques() {
         let tables = DrivelineTables::nominal().unwrap();
-        let mut d = plant(DrivelineParams::default(), 250.0, 3);
+        let quiet = DrivelineParams {
+            sensor: SensorParams {
+                noise_std_dev_nm: 0.0,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut d = plant(quiet, 250.0, 3);
         for step in 0..300 {
             // A varying torque so that α and the shaft torque move.
             let tau_c = 250.0 + 80.0 * (step as f64 * 0.05).sin();
@@ -1115,6 +1122,7 @@ mod tests {
                 gain_right: 0.98,
                 offset_left_nm: 3.0,
                 offset_right_nm: -2.0,
+                noise_std_dev_nm: 0.0,
                 ..Default::default()
             },
             ..Default::default()

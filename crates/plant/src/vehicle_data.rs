@@ -352,4 +352,29 @@ mod tests {
         assert_eq!(converter_csv().lines().count(), 14);
         assert_eq!(residual_loss_csv().lines().last(), Some("7000,0"));
     }
+
+    #[test]
+    fn committed_tables_equal_the_formulas() {
+        // `cargo xtask gen vehicle` writes these; a stale file fails here.
+        let committed = [
+            include_str!("../../../examples/vehicle/gearbox_loss.csv"),
+            include_str!("../../../examples/vehicle/oil_pump_loss.csv"),
+            include_str!("../../../examples/vehicle/converter.csv"),
+            include_str!("../../../examples/vehicle/residual_loss.csv"),
+        ];
+        for ((name, generated), file) in nominal_tables().iter().zip(committed) {
+            assert!(
+                generated == file,
+                "examples/vehicle/{name} is stale: run `cargo xtask gen vehicle`"
+            );
+        }
+        assert!(
+            gearbox_loss_csv()
+                == include_str!("../../../fmus/Driveline/resources/gearbox_loss.csv")
+        );
+        assert!(
+            oil_pump_loss_csv()
+                == include_str!("../../../fmus/Driveline/resources/oil_pump_loss.csv")
+        );
+    }
 }
