@@ -170,4 +170,23 @@ mod tests {
         assert_eq!(restored, d);
         assert!((restored.rate(0.04, 10.2) - 10.0).abs() < 1e-9);
     }
+
+    proptest::proptest! {
+        /// For a line `y = a + b·t` every point of the gradient is `b`, whatever the spacing.
+        #[test]
+        fn gradient_of_a_line_is_its_slope(
+            a in -1e3f64..1e3,
+            b in -1e3f64..1e3,
+            steps in proptest::collection::vec(0.001f64..0.1, 1..40),
+        ) {
+            let mut t = vec![0.0];
+            for h in &steps {
+                t.push(t[t.len() - 1] + h);
+            }
+            let y: Vec<f64> = t.iter().map(|t| a + b * t).collect();
+            for (i, g) in gradient(&y, &t).iter().enumerate() {
+                proptest::prop_assert!((g - b).abs() < 1e-7 * (1.0 + b.abs() + a.abs()), "{}: {}", i, g);
+            }
+        }
+    }
 }

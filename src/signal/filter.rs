@@ -642,4 +642,63 @@ mod tests {
         assert!(SosState::from_slice(&[1.0, 2.0, 3.0]).is_err());
         assert!(SosState::from_slice(&[1.0, f64::NAN]).is_err());
     }
+
+    /// `|H(e^{jω})|` of the cascade at frequency `f_hz`.
+    fn magnitude(sos: &Sos, f_hz: f64, fs_hz: f64) -> f64 {
+        let w = 2.0 * std::f64::consts::PI * f_hz / fs_hz;
+        let z1 = C64::new(w.cos(), -w.sin()); // z⁻¹
+        let z2 = z1 * z1;
+        sos.sections()
+            .iter()
+            .map(|s| {
+                let num = C64::new(s.b[0], 0.0) + z1 * s.b[1] + z2 * s.b[2];
+                let den = C64::new(s.a[0], 0.0) + z1 * s.a[1] + z2 * s.a[2];
+                (num / den).norm()
+            })
+            .product()
+    }
+
+    proptest::proptest! {
+        /// The defining properties of a digital Butterworth low-pass designed by the bilinear
+        /// transform with pre-warping, for any order and cutoff: unit gain at 0 Hz, −3 dB
+        /// (1/√2) exactly at the cutoff, and a zero at the Nyquist frequency.
+        #[test]
+        fn butterworth_magnitude_at_dc_cutoff_and_nyquist(
+            order in 1usize..=10,
+            cutoff_fraction in 0.002f64..0.98,
+            fs_hz in 10.0f64..2000.0,
+        ) {
+            let fc = cutoff_fraction * fs_hz / 2.0;
+            let sos = butter_lowpass(order, fc, fs_hz).unwrap();
+            proptest::prop_assert_eq!(sos.len(), order.div_ceil(2));
+            let dc = magnitude(&sos, 0.0, fs_hz);
+            let at_cutoff = magnitude(&sos, fc, fs_hz);
+            let nyquist = magnitude(&sos, fs_hz / 2.0, fs_hz);
+            proptest::prop_assert!((dc - 1.0).abs() < 1e-9, "dc {}", dc);
+            proptest::prop_assert!((at_cutoff - 0.5f64.sqrt()).abs() < 1e-9, "cutoff {}", at_cutoff);
+            proptest::prop_assert!(nyquist < 1e-6, "nyquist {}", nyquist);
+        }
+
+        /// Causal filtering is linear: filter(α·x + β·y) = α·filter(x) + β·filter(y).
+        #[test]
+        fn causal_filter_is_linear(
+            order in 1usize..=6,
+            alpha in -10.0f64..10.0,
+            beta in -10.0f64..10.0,
+            x in proptest::collection::vec(-100.0f64..100.0, 30),
+            y in proptest::collection::vec(-100.0f64..100.0, 30),
+        ) {
+            let sos = butter_lowpass(order, 7.0, 100.0).unwrap();
+            let mixed: Vec<f64> = x.iter().zip(&y).map(|(a, b)| alpha * a + beta * b).collect();
+            let fx = sos.filter_causal(&x);
+            let fy = sos.filter_causal(&y);
+            let fm = sos.filter_causal(&mixed);
+            // Inputs are at most 100 in size: allow 1e-9 of the largest possible mixed input.
+            let scale = 1.0 + 100.0 * (alpha.abs() + beta.abs());
+            for i in 0..30 {
+                let expected = alpha * fx[i] + beta * fy[i];
+                proptest::prop_assert!((fm[i] - expected).abs() < 1e-9 * scale);
+            }
+        }
+    }
 }
