@@ -63,6 +63,16 @@ pub enum FilterError {
         padlen: usize,
         min_len: usize,
     },
+    /// The design overflowed (a very high order): the coefficients are not finite.
+    #[error(
+        "a Butterworth filter of filter.order {order} at {cutoff_hz} Hz for {sample_rate_hz} Hz \
+         samples has non-finite coefficients; use a lower filter.order"
+    )]
+    DesignOverflow {
+        order: usize,
+        cutoff_hz: f64,
+        sample_rate_hz: f64,
+    },
     /// A section given by coefficients is not normalized or not finite.
     #[error("section {index}: {reason}")]
     InvalidSection { index: usize, reason: String },
@@ -153,7 +163,18 @@ pub fn butter_lowpass(
         .unwrap_or(C64::new(1.0, 0.0));
     let k_digital = k_analog * cdiv(C64::new(1.0, 0.0), denominator).re;
 
-    zpk2sos_nearest(zeros, poles, k_digital).map(|sections| Sos { sections })
+    let sections = zpk2sos_nearest(zeros, poles, k_digital)?;
+    if sections
+        .iter()
+        .any(|s| s.b.iter().chain(&s.a).any(|c| !c.is_finite()))
+    {
+        return Err(FilterError::DesignOverflow {
+            order,
+            cutoff_hz,
+            sample_rate_hz,
+        });
+    }
+    Ok(Sos { sections })
 }
 
 /// Complex product as numpy computes it.
@@ -609,6 +630,11 @@ mod tests {
         assert!(butter_lowpass(2, f64::NAN, 100.0).is_err());
         assert!(butter_lowpass(2, 1.0, f64::INFINITY).is_err());
         assert!(butter_lowpass(2, 1.0, -100.0).is_err());
+        // ω_a^N overflows: 4·tan(0.49π)^400 > f64::MAX.
+        assert!(matches!(
+            butter_lowpass(400, 49.0, 100.0),
+            Err(FilterError::DesignOverflow { order: 400, .. })
+        ));
     }
 
     #[test]
