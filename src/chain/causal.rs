@@ -8,12 +8,15 @@
 //!
 //! * Filters: the Butterworth low-pass of `filter.order` / `filter.cutoffFrequency`
 //!   designed for the actual interval `h_k = t_k − t_{k−1}` (variable steps allowed). The
-//!   design is cached and reused while later steps agree with the designed one to
-//!   [`STEP_REUSE_TOLERANCE`] (relative); a different step redesigns and keeps the section
-//!   states as they are. Each filter starts in the steady state of its first sample
+//!   design is kept while later steps agree with the designed step to
+//!   [`STEP_REUSE_TOLERANCE`] (relative: `t_k = k·h` computed in floating point jitters in
+//!   the last bits); a different step redesigns and keeps the section states as they are.
+//!   The designed step is part of the state, so a restored state filters exactly as the
+//!   original would. Each filter starts in the steady state of its first sample
 //!   (`sosfilt_zi · x_0`), so a constant input gives a constant output from the first step;
-//!   sample 0 outputs its inputs unfiltered and the states are set up on sample 1, when the
-//!   first step is known, exactly as `sosfilt` from `zi·x_0` would have them after `x_0`.
+//!   sample 0 outputs its inputs unchanged (`sosfilt` returns them to rounding) and the
+//!   states are set up on sample 1, when the first step is known, exactly as `sosfilt` from
+//!   `zi·x_0` has them after `x_0`.
 //! * Accelerations: backward differences of the filtered speeds,
 //!   `α_k = (ω_k − ω_{k−1})/h_k`, `α_0 = 0`.
 //! * Reference: the same filter, then `referenceDelay` ([`super::DelayLine`]), then the
@@ -275,6 +278,24 @@ impl CausalState {
                 r.bytes.len()
             )));
         }
+        let delay = DelayLine::from_entries(entries).ok_or_else(|| {
+            StateError::Invalid("delay buffer times are not finite and increasing".into())
+        })?;
+        if (committed >= 2) != (n_filters == FILTERS) {
+            return Err(StateError::Invalid(format!(
+                "{committed} samples committed but {n_filters} filter states"
+            )));
+        }
+        if !(previous_time_s.is_finite() && design_step_s.is_finite() && design_step_s >= 0.0) {
+            return Err(StateError::Invalid("times are not finite".into()));
+        }
+        if let Some(i) = held
+            .iter()
+            .chain(&first_inputs)
+            .position(|v| !v.is_finite())
+        {
+            return Err(StateError::Invalid(format!("held input {i} is not finite")));
+        }
         Ok(Self {
             committed,
             previous_time_s,
@@ -285,7 +306,7 @@ impl CausalState {
             derivatives,
             last_gear,
             last_gear_change_s,
-            delay: DelayLine::from_entries(entries),
+            delay,
         })
     }
 }

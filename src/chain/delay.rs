@@ -42,7 +42,9 @@ impl DelayLine {
         }
         // First committed entry strictly after the target; the one before it is ≤ target.
         let after = self.entries.partition_point(|&(t, _)| t <= target);
-        let (t0, y0) = self.entries[after - 1];
+        let Some(&(t0, y0)) = self.entries.get(after.saturating_sub(1)) else {
+            return value;
+        };
         let (t1, y1) = self.entries.get(after).copied().unwrap_or((time_s, value));
         if t1 <= t0 {
             return y1;
@@ -68,11 +70,16 @@ impl DelayLine {
         self.entries.iter().copied()
     }
 
-    /// A line restored from [`DelayLine::entries`].
-    pub fn from_entries(entries: impl IntoIterator<Item = (f64, f64)>) -> Self {
-        Self {
-            entries: entries.into_iter().collect(),
-        }
+    /// A line restored from [`DelayLine::entries`]; `None` unless the times are finite and
+    /// strictly increasing.
+    pub fn from_entries(entries: impl IntoIterator<Item = (f64, f64)>) -> Option<Self> {
+        let entries: VecDeque<(f64, f64)> = entries.into_iter().collect();
+        let ordered = entries.iter().all(|(t, _)| t.is_finite())
+            && entries
+                .iter()
+                .zip(entries.iter().skip(1))
+                .all(|(a, b)| a.0 < b.0);
+        ordered.then_some(Self { entries })
     }
 }
 

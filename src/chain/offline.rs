@@ -3,7 +3,8 @@
 //! 1. Non-finite real inputs are replaced by the last finite value (`inputValid` false).
 //! 2. Stage 0 conditions the wheel torques into `τ_w` per sample.
 //! 3. Stage 1 filters `τ_w`, the three speeds and the reference with a Butterworth low-pass
-//!    designed for the mean sample rate `(n − 1)/(t_last − t_0)`:
+//!    designed for the mean sample rate `(n − 1)/(t_last − t_0)` (the filters assume uniform
+//!    sampling, as logs at a fixed rate have; the differences use the actual times):
 //!    [`FilterMode::ZeroPhase`] = `scipy.signal.sosfiltfilt` (the offline method),
 //!    [`FilterMode::Causal`] = `sosfilt` from the steady state of the first sample.
 //! 4. Stage 2: accelerations of the filtered speeds, central differences with
