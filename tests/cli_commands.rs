@@ -1,0 +1,627 @@
+//! The `crankcheck` binary end to end: exit codes, error messages, output files.
+//!
+//! Two kinds of fixtures:
+//! - a small *hand-calculated* vehicle in a temporary folder: constant loss tables (gearbox
+//!   5 N·m, oil pump 2 N·m), converter factor 1, zero residual, and logs at constant or
+//!   uniformly changing speed whose wheel torques are pushed forward by hand below;
+//! - the demo vehicle and example log of the repository (`examples/`).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_crankcheck");
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn run(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    let Output {
+        status,
+        stdout,
+        stderr,
+    } = Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs");
+    let stdout = String::from_utf8_lossy(&stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&stderr).into_owned();
+    assert!(
+        !stderr.contains("panicked"),
+        "the binary panicked:\n{stderr}"
+    );
+    (status.code().expect("exited normally"), stdout, stderr)
+}
+
+// The hand-calculated vehicle: the demo vehicle's ratios and inertias.
+const I_G3: f64 = 1.95;
+const I_FD: f64 = 3.075;
+const ETA_FD: f64 = 0.97;
+const J_OUTPUT: f64 = 0.05;
+const J_GEARBOX: f64 = 0.035;
+const J_CONVERTER: f64 = 0.12;
+const J_ENGINE: f64 = 0.18;
+const GEARBOX_LOSS: f64 = 5.0;
+const PUMP_LOSS: f64 = 2.0;
+
+const VEHICLE_TOML: &str = r#"
+[driveline]
+final_drive_ratio = 3.075
+final_drive_efficiency = 0.97
+gear_ratios = [5.250, 3.029, 1.950, 1.457, 1.221, 1.000, 0.809, 0.673]
+
+[inertia]
+output_kgm2 = 0.05
+gearbox_kgm2 = 0.035
+converter_kgm2 = 0.12
+engine_kgm2 = 0.18
+
+[tables]
+gearbox_loss = "gb.csv"
+oil_pump_loss = "pump.csv"
+converter = "tc.csv"
+residual_loss = "res.csv"
+
+[signals]
+time = { column = "t", unit = "s" }
+wheelTorqueLeft = { column = "TqL", unit = "N.m" }
+wheelTorqueRight = { column = "TqR", unit = "N.m" }
+engineSpeed = { column = "nEng", unit = "rpm" }
+turbineSpeed = { column = "nTurb", unit = "rpm" }
+gearboxOutputSpeed = { column = "nOut", unit = "rpm" }
+gear = { column = "gear", unit = "1" }
+oilTemperature = { column = "Toil", unit = "degC" }
+lockupClosed = { column = "lu", unit = "1" }
+referenceTorque = { column = "TqRef", unit = "N.m" }
+"#;
+
+fn constant_loss_map(loss: f64) -> String {
+    let mut text = String::from("gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm\n");
+    for t in [20, 120] {
+        for n in [0, 7000] {
+            for q in [-500, 800] {
+                text.push_str(&format!("3,{t},{n},{q},{loss}\n"));
+            }
+        }
+    }
+    text
+}
+
+/// A temporary folder with the hand-calculated vehicle.
+fn vehicle_dir() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let p = dir.path();
+    std::fs::write(p.join("vehicle.toml"), VEHICLE_TOML).unwrap();
+    std::fs::write(p.join("gb.csv"), constant_loss_map(GEARBOX_LOSS)).unwrap();
+    std::fs::write(p.join("pump.csv"), constant_loss_map(PUMP_LOSS)).unwrap();
+    std::fs::write(p.join("tc.csv"), "speed_ratio,factor\n0,1\n1,1\n").unwrap();
+    std::fs::write(p.join("res.csv"), "speed_rpm,residual_Nm\n600,0\n7000,0\n").unwrap();
+    dir
+}
+
+/// Wheel torque sum for a converter-side torque `tau_conv` (after the residual, before the
+/// engine inertia) at engine acceleration `alpha_e`, 3rd gear, lock-up closed, pushed forward
+/// by hand through the chain's stages (spec §4, stages 8 → 3).
+fn wheel_sum_from_converter(tau_conv: f64, alpha_e: f64) -> f64 {
+    let tau_oil = tau_conv - J_CONVERTER * alpha_e; // stage 8
+    let tau_eff = tau_oil - PUMP_LOSS; // stage 7, constant loss
+    let tau_in = tau_eff; // stage 6, F = 1
+    let tau_mesh = tau_in - J_GEARBOX * alpha_e; // stage 5 (turbine = engine speed)
+    let tau_o = I_G3 * (tau_mesh - GEARBOX_LOSS); // stage 4
+    let tau_o = tau_o - J_OUTPUT * alpha_e / I_G3; // stage 3, output inertia
+    if tau_o >= 0.0 {
+        tau_o * I_FD * ETA_FD
+    } else {
+        tau_o * I_FD / ETA_FD
+    }
+}
+
+/// A log: `n` samples at 100 Hz, engine speed `n0 + rate·t` [rpm, rpm/s], the crankshaft
+/// torque `crank(t)` (engine inertia excluded) and the reference `reference(t)`.
+fn write_log(
+    path: &Path,
+    samples: usize,
+    n0_rpm: f64,
+    rate_rpm_s: f64,
+    crank: impl Fn(f64) -> f64,
+    reference: impl Fn(f64) -> f64,
+) {
+    let alpha_e = rate_rpm_s * std::f64::consts::PI / 30.0;
+    let mut text = String::from("t,TqL,TqR,nEng,nTurb,nOut,gear,Toil,lu,TqRef\n");
+    for k in 0..samples {
+        let t = k as f64 * 0.01;
+        let n = n0_rpm + rate_rpm_s * t;
+        // Stage 10 backwards: τ_unc = τ_crank − J_e·α_e; the residual is zero.
+        let w = wheel_sum_from_converter(crank(t) - J_ENGINE * alpha_e, alpha_e);
+        // Right sensor inverted: τ_w = τ_L − τ_R with τ_L = τ_w/2, τ_R = −τ_w/2.
+        text.push_str(&format!(
+            "{t},{},{},{n},{n},{},3,85,1,{}\n",
+            w / 2.0,
+            -w / 2.0,
+            n / I_G3,
+            reference(t)
+        ));
+    }
+    std::fs::write(path, text).unwrap();
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("written");
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|c| c.parse().expect("number")).collect())
+        .collect();
+    (header, rows)
+}
+
+const SPEC_COLUMNS: [&str; 20] = [
+    "time",
+    "crankshaftTorque",
+    "torque.wheelSum",
+    "torque.gearboxOutput",
+    "torque.gearboxInput",
+    "torque.converterEfficiency",
+    "torque.oilPump",
+    "torque.converter",
+    "crankshaftTorqueVariant[1]",
+    "crankshaftTorqueVariant[2]",
+    "crankshaftTorqueVariant[3]",
+    "crankshaftTorqueVariant[4]",
+    "referenceTorqueFiltered",
+    "deviation",
+    "relativeDeviation",
+    "withinTolerance",
+    "evaluationValid",
+    "tableClamped",
+    "inputValid",
+    "gearboxLossIterations",
+];
+
+#[test]
+fn constant_plateau_recovers_the_hand_calculated_torque_and_passes() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("plateau.csv");
+    // 250 N·m at a constant 2500 rpm: no inertia terms. By hand:
+    // τ_eff = 250 − 2 = 248, τ_o = 1.95·(248 − 5) = 473.85, τ_w = 473.85·3.075·0.97 = 1413.36...
+    let expected_wheel = 473.85 * 3.075 * 0.97;
+    assert!((wheel_sum_from_converter(250.0, 0.0) - expected_wheel).abs() < 1e-9);
+    write_log(&log, 400, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    let (code, stdout, stderr) = run(
+        &[
+            "verify",
+            "plateau.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "out",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "stdout:\n{stdout}\nstderr:\n{stderr}");
+    assert!(stdout.contains("PASS"), "{stdout}");
+    let (header, rows) = read_csv(&dir.path().join("out").join("processed.csv"));
+    assert_eq!(header, SPEC_COLUMNS);
+    assert_eq!(rows.len(), 400);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for row in &rows {
+        assert!(
+            (row[col("crankshaftTorque")] - 250.0).abs() < 1e-6,
+            "{row:?}"
+        );
+        assert!((row[col("torque.wheelSum")] - expected_wheel).abs() < 1e-6);
+        assert!((row[col("torque.gearboxOutput")] - 473.85).abs() < 1e-6);
+        assert!((row[col("torque.oilPump")] - 250.0).abs() < 1e-6);
+        assert!(row[col("deviation")].abs() < 1e-6);
+    }
+    assert!(rows.iter().all(|r| r[col("evaluationValid")] == 1.0));
+    for file in [
+        "report.md",
+        "torques.svg",
+        "deviation.svg",
+        "signals.svg",
+        "residual.svg",
+    ] {
+        assert!(
+            dir.path().join("out").join(file).is_file(),
+            "{file} missing"
+        );
+    }
+}
+
+#[test]
+fn reference_eight_percent_high_fails_with_exit_1() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("high.csv");
+    // Truth 250 N·m, ECM says 270 N·m: deviation −20 N·m = −7.4 % of 270, outside ±5 %.
+    write_log(&log, 400, 2500.0, 0.0, |_| 250.0, |_| 270.0);
+    let (code, stdout, _) = run(
+        &[
+            "verify",
+            "high.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "out",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 1, "{stdout}");
+    assert!(stdout.contains("FAIL"), "{stdout}");
+    assert!(
+        stdout.contains("-20.00"),
+        "mean deviation −20 N·m expected:\n{stdout}"
+    );
+}
+
+#[test]
+fn accelerating_plateau_compensates_the_inertias() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("ramp.csv");
+    // 300 N·m while the engine accelerates by 500 rpm/s (α_e = 52.36 rad/s²); the wheel
+    // torque carries the inertia terms computed by hand in `wheel_sum_from_converter`.
+    write_log(&log, 600, 1500.0, 500.0, |_| 300.0, |_| 300.0);
+    let (code, stdout, stderr) = run(
+        &[
+            "verify",
+            "ramp.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "out",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    let (header, rows) = read_csv(&dir.path().join("out").join("processed.csv"));
+    let crank = header.iter().position(|h| h == "crankshaftTorque").unwrap();
+    let no_inertia = header
+        .iter()
+        .position(|h| h == "crankshaftTorqueVariant[2]")
+        .unwrap();
+    // Away from the ends, the zero-phase filter passes the ramp unchanged.
+    let mid = &rows[300];
+    assert!((mid[crank] - 300.0).abs() < 0.05, "{}", mid[crank]);
+    // Without engine inertia the processed torque lacks J_e·α_e = 0.18·52.36 = 9.42 N·m.
+    let j_alpha = 0.18 * 500.0 * std::f64::consts::PI / 30.0;
+    assert!(
+        (mid[no_inertia] - (300.0 - j_alpha)).abs() < 0.05,
+        "{}",
+        mid[no_inertia]
+    );
+}
+
+#[test]
+fn wrong_column_name_is_an_error_naming_file_and_close_match() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("plateau.csv");
+    write_log(&log, 200, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    let text = std::fs::read_to_string(&log)
+        .unwrap()
+        .replacen("nEng", "nEngine", 1);
+    std::fs::write(&log, text).unwrap();
+    let (code, _, stderr) = run(
+        &[
+            "verify",
+            "plateau.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "out",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(stderr.contains("plateau.csv"), "{stderr}");
+    assert!(stderr.contains("no column `nEng`"), "{stderr}");
+    assert!(stderr.contains("engineSpeed"), "{stderr}");
+    assert!(stderr.contains("close matches: `nEngine`"), "{stderr}");
+    assert!(!dir.path().join("out").join("processed.csv").exists());
+}
+
+#[test]
+fn non_numeric_cell_is_an_error_naming_line_and_column() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("plateau.csv");
+    write_log(&log, 200, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    let mut lines: Vec<String> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect();
+    // Line 7 of the file (the header is line 1), column 10 (TqRef).
+    let mut cells: Vec<&str> = lines[6].split(',').collect();
+    cells[9] = "n/a";
+    lines[6] = cells.join(",");
+    std::fs::write(&log, lines.join("\n") + "\n").unwrap();
+    let (code, _, stderr) = run(
+        &["verify", "plateau.csv", "--vehicle", "vehicle.toml"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("plateau.csv:7: column 10 `TqRef`: expected a number, found `n/a`"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn missing_table_file_is_an_error_naming_it() {
+    let dir = vehicle_dir();
+    std::fs::remove_file(dir.path().join("pump.csv")).unwrap();
+    let log = dir.path().join("plateau.csv");
+    write_log(&log, 200, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    let (code, _, stderr) = run(
+        &["verify", "plateau.csv", "--vehicle", "vehicle.toml"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(stderr.contains("pump.csv: cannot read"), "{stderr}");
+}
+
+#[test]
+fn bad_table_content_is_refused_with_line_and_column() {
+    let dir = vehicle_dir();
+    std::fs::write(
+        dir.path().join("tc.csv"),
+        "speed_ratio,factor\n0,1\n0.5,one\n1,1\n",
+    )
+    .unwrap();
+    let log = dir.path().join("plateau.csv");
+    write_log(&log, 200, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    let (code, _, stderr) = run(
+        &["verify", "plateau.csv", "--vehicle", "vehicle.toml"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(stderr.contains("tc.csv:3"), "{stderr}");
+    assert!(stderr.contains("factor"), "{stderr}");
+}
+
+#[test]
+fn bad_vehicle_toml_is_an_error_naming_line_and_column() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("plateau.csv");
+    write_log(&log, 200, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+
+    // An unknown key (a misspelt inertia) on line 12 (the text starts with an empty line).
+    let text = VEHICLE_TOML.replace(
+        "engine_kgm2 = 0.18",
+        "engine_kgm2 = 0.18\nengine_kg_m2 = 0.2",
+    );
+    std::fs::write(dir.path().join("vehicle.toml"), text).unwrap();
+    let (code, _, stderr) = run(
+        &["verify", "plateau.csv", "--vehicle", "vehicle.toml"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(stderr.contains("vehicle.toml"), "{stderr}");
+    assert!(stderr.contains("engine_kg_m2"), "{stderr}");
+    assert!(stderr.contains("line 12"), "{stderr}");
+
+    // A speed nominated in degC: `engineSpeed = ` is line 23; `engineSpeed = { ` (16),
+    // `column = "nEng", ` (17) and `unit = ` (7) put the unit's value at column 41.
+    let text = VEHICLE_TOML.replace(
+        r#"engineSpeed = { column = "nEng", unit = "rpm" }"#,
+        r#"engineSpeed = { column = "nEng", unit = "degC" }"#,
+    );
+    std::fs::write(dir.path().join("vehicle.toml"), text).unwrap();
+    let (code, _, stderr) = run(
+        &["verify", "plateau.csv", "--vehicle", "vehicle.toml"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("vehicle.toml:23:41: `signals.engineSpeed.unit`"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn missing_log_and_bad_arguments_exit_2() {
+    let dir = vehicle_dir();
+    let (code, _, stderr) = run(
+        &["verify", "nowhere.csv", "--vehicle", "vehicle.toml"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(stderr.contains("nowhere.csv"), "{stderr}");
+    let (code, _, _) = run(&["verify"], dir.path());
+    assert_eq!(code, 2);
+    let (code, stdout, _) = run(&["--help"], dir.path());
+    assert_eq!(code, 0);
+    assert!(stdout.contains("verify") && stdout.contains("calibrate"));
+}
+
+#[test]
+fn a_folder_of_logs_is_verified_log_by_log() {
+    let dir = vehicle_dir();
+    let logs = dir.path().join("logs");
+    std::fs::create_dir(&logs).unwrap();
+    write_log(&logs.join("a.csv"), 300, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    write_log(&logs.join("b.csv"), 300, 2500.0, 0.0, |_| 250.0, |_| 270.0);
+    let (code, stdout, _) = run(
+        &[
+            "verify",
+            "logs",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "out",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    // b fails, so the batch exits 1; each log has its own folder.
+    assert_eq!(code, 1, "{stdout}");
+    assert!(dir.path().join("out/a/processed.csv").is_file());
+    assert!(dir.path().join("out/b/processed.csv").is_file());
+    assert!(
+        stdout.contains("2 logs: 1 pass, 1 fail, 0 error"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn calibrate_recovers_a_constant_residual_and_writes_a_valid_table() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("coast.csv");
+    // Coast-down from 4500 rpm at −150 rpm/s; the engine side delivers τ_conv = −35 N·m to the
+    // converter while the ECM reports −30 N·m, so Δ = τ_ref − τ_conv = +5 N·m at every speed.
+    // The crankshaft torque handed to `write_log` is τ_conv + J_e·α_e (residual zero).
+    let alpha = -150.0 * std::f64::consts::PI / 30.0;
+    write_log(
+        &log,
+        1800,
+        4500.0,
+        -150.0,
+        |_| -35.0 + J_ENGINE * alpha,
+        |_| -30.0,
+    );
+    let (code, stdout, stderr) = run(
+        &[
+            "calibrate",
+            "coast.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "fit/residual.csv",
+            "--model",
+            "line",
+            "--plot",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    let text = std::fs::read_to_string(dir.path().join("fit/residual.csv")).unwrap();
+    let curve = crankcheck::table::csv::parse_residual("residual.csv", &text)
+        .expect("the chain's parser accepts the written table");
+    assert!(curve.x().len() >= 2);
+    for &y in curve.y() {
+        // The zero-phase filter's start-up at the log's ends bends the filtered speed ramp, so
+        // the accelerations (and with them the inertia terms) are off in the first and last
+        // second; the fit over all samples carries a little of that.
+        assert!((y - 5.0).abs() < 0.2, "residual {y} N·m, expected 5 N·m");
+    }
+    // The speeds lie inside the coast-down's range 1800–4500 rpm (rad/s inside).
+    let rpm = |w: f64| w * 30.0 / std::f64::consts::PI;
+    assert!(rpm(curve.x()[0]) >= 1790.0 && rpm(*curve.x().last().unwrap()) <= 4510.0);
+    assert!(dir.path().join("fit/residual.svg").is_file());
+
+    // The piecewise model also writes a table the parser accepts.
+    let (code, stdout, stderr) = run(
+        &[
+            "calibrate",
+            "coast.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "pw.csv",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    let text = std::fs::read_to_string(dir.path().join("pw.csv")).unwrap();
+    crankcheck::table::csv::parse_residual("pw.csv", &text).expect("valid table");
+    assert!(stdout.contains("piecewise: break at"), "{stdout}");
+}
+
+#[test]
+fn spectrum_finds_a_sine_in_a_raw_column() {
+    let dir = tempfile::tempdir().unwrap();
+    // 2 N·m at 3 Hz on 100 N·m, 100 Hz for 10 s: the bin at 3 Hz holds amplitude 2.
+    let mut text = String::from("time,sig\n");
+    for k in 0..1000 {
+        let t = k as f64 * 0.01;
+        text.push_str(&format!(
+            "{t},{}\n",
+            100.0 + 2.0 * (2.0 * std::f64::consts::PI * 3.0 * t).sin()
+        ));
+    }
+    std::fs::write(dir.path().join("log.csv"), text).unwrap();
+    let (code, stdout, stderr) = run(
+        &["spectrum", "log.csv", "--signal", "sig", "--out", "s"],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    assert!(stdout.contains("at 3.000 Hz"), "{stdout}");
+    let (header, rows) = read_csv(&dir.path().join("s/spectrum_sig.csv"));
+    assert_eq!(header, ["frequency_Hz", "amplitude"]);
+    let bin = rows
+        .iter()
+        .find(|r| (r[0] - 3.0).abs() < 1e-9)
+        .expect("3 Hz bin");
+    assert!((bin[1] - 2.0).abs() < 1e-6, "{}", bin[1]);
+    assert!(dir.path().join("s/spectrum_sig.svg").is_file());
+
+    let (code, _, stderr) = run(&["spectrum", "log.csv", "--signal", "sgi"], dir.path());
+    assert_eq!(code, 2);
+    assert!(stderr.contains("`sgi` is neither"), "{stderr}");
+    assert!(stderr.contains("`sig`"), "{stderr}");
+}
+
+#[test]
+fn example_log_passes_and_its_reference_eight_percent_high_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let vehicle = repo().join("examples/vehicle/vehicle.toml");
+    let log = repo().join("examples/logs/thesis_3rd_gear.csv");
+    let out = dir.path().join("out");
+    let (code, stdout, stderr) = run(
+        &[
+            "verify",
+            log.to_str().unwrap(),
+            "--vehicle",
+            vehicle.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    let (header, rows) = read_csv(&out.join("processed.csv"));
+    assert_eq!(header, SPEC_COLUMNS);
+    assert!(rows.len() > 5000);
+    // The log's ECM reference lags 30 ms (documented in xtask/src/example_log.rs).
+    assert!(stdout.contains("delay of the reference: 30."), "{stdout}");
+
+    // The same log with the ECM torque 8 % high.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let mut lines = text.lines();
+    let header_line = lines.next().unwrap();
+    let reference = header_line
+        .split(',')
+        .position(|h| h == "sVcDtcAtf_Tq_CrShPtCAN")
+        .unwrap();
+    let mut scaled = String::from(header_line);
+    scaled.push('\n');
+    for line in lines {
+        let mut cells: Vec<String> = line.split(',').map(str::to_string).collect();
+        let value: f64 = cells[reference].parse().unwrap();
+        cells[reference] = format!("{}", value * 1.08);
+        scaled.push_str(&cells.join(","));
+        scaled.push('\n');
+    }
+    let high = dir.path().join("high.csv");
+    std::fs::write(&high, scaled).unwrap();
+    let (code, stdout, _) = run(
+        &[
+            "verify",
+            high.to_str().unwrap(),
+            "--vehicle",
+            vehicle.to_str().unwrap(),
+            "--out",
+            dir.path().join("out_high").to_str().unwrap(),
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 1, "{stdout}");
+}
