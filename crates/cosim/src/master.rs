@@ -6,7 +6,8 @@
 //!    description's GUID, resource URI `file:///…/resources`), then `fmi2SetupExperiment(t0, stop)`;
 //! 2. parameter bindings set (`fmi2Set*`, in binding order, so a later binding of a name wins);
 //! 3. every component: `fmi2EnterInitializationMode`;
-//! 4. in Gauss–Seidel order (below), per component: its CSV inputs sampled at `t0` and its
+//! 4. every component's outputs are read once; then in Gauss–Seidel order (below), per
+//!    component: its CSV inputs sampled at `t0` and its
 //!    connected inputs taken from the (already propagated) outputs of their sources, set, then its
 //!    outputs read — so along an acyclic connection graph every input sees its source's initial
 //!    value;
@@ -788,6 +789,11 @@ pub fn run(
     }
     for c in comps.iter_mut() {
         c.instance.enter_initialization_mode().map_err(init)?;
+    }
+    // Every output is read once first, so that a source not yet visited (in a cycle) offers
+    // its initial value rather than zero.
+    for c in comps.iter_mut() {
+        c.get_outputs().map_err(init)?;
     }
     for &k in &order {
         apply_feeds(&mut comps, &options.inputs, k, t0);
