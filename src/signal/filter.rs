@@ -32,6 +32,9 @@
 //!   arguments: odd extension of `padlen = 3·(2·n_sections + 1 − min(#{b2 = 0}, #{a2 = 0}))`
 //!   samples at both ends, forward pass from `zi·ext[0]`, backward pass from `zi·y[last]`, then
 //!   the padding is cut off. The signal must be longer than `padlen`.
+//!
+//! A non-finite input sample propagates into the state and every later output (as in scipy);
+//! callers hold the last valid value instead of feeding NaN.
 
 use nalgebra::Complex;
 use thiserror::Error;
