@@ -897,7 +897,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
     }
 }
 
-/// `fmi2DeSerializeFMUstate`: always allocates a new state.
+/// `fmi2DeSerializeFMUstate`: a new state, or the one `*state` points to re-used.
 ///
 /// # Safety
 /// As [`get_fmu_state`]; `bytes` holds `size` bytes; `state` writable.
@@ -915,7 +915,12 @@ pub unsafe fn de_serialize_fmu_state<M: Model>(
             }
             let encoded = slice(bytes.cast::<u8>(), size, "serializedState")?;
             let saved = serialize::deserialize::<M>(encoded).map_err(Failure::Error)?;
-            *state = Box::into_raw(Box::new(saved)).cast();
+            if (*state).is_null() {
+                *state = Box::into_raw(Box::new(saved)).cast();
+            } else {
+                // SAFETY: a non-null state is one this FMU allocated (contract): re-used.
+                *(*state).cast::<SavedState>() = saved;
+            }
             Ok(fmi2Status::fmi2OK)
         })
     }

@@ -1,0 +1,244 @@
+//! The expected outputs of `CrankshaftTorqueDVM.fmu` on a recorded input signal, computed
+//! with the chain library's causal form (`crankcheck::chain::run_causal`), for the Python
+//! tests that run the packaged FMU through fmpy.
+//!
+//! ```text
+//! cargo run --release -p crankshaft_torque_dvm --example causal_reference -- \
+//!     --input in.csv --output expected.csv --resources DIR [--hold] [name=value …]
+//! ```
+//!
+//! `in.csv`: a `time` column and one column per FMU input (spec §5 names; `gear` an integer,
+//! `lockupClosed` 0/1). `name=value` sets an FMU parameter by its name. The output has
+//! `time` and one column per FMU output, every real printed so that it reads back exactly.
+//!
+//! `--hold` gives what an importer sees that reads the outputs right *after*
+//! `fmi2DoStep(t_k, h)`, before setting the inputs of `t_(k+1)` (as `fmpy.simulate_fmu`
+//! records): row 0 is sample 0; row `k ≥ 1` is the sample at `t_k` with the inputs of
+//! `t_(k-1)` held, evaluated on the memories of samples `0…k−1`.
+
+use crankcheck::chain::{CausalChain, ChainOutputs, RawSample, Tables, run_causal};
+use crankcheck::params::ChainParameters;
+use crankcheck::table::csv::{parse_converter, parse_loss_map, parse_residual};
+use crankshaft_torque_dvm::variables as v;
+use std::error::Error;
+use std::path::{Path, PathBuf};
+
+type Result<T> = std::result::Result<T, Box<dyn Error>>;
+
+const INPUTS: [&str; 9] = [
+    "wheelTorqueLeft",
+    "wheelTorqueRight",
+    "engineSpeed",
+    "turbineSpeed",
+    "gearboxOutputSpeed",
+    "gear",
+    "oilTemperature",
+    "lockupClosed",
+    "referenceTorque",
+];
+
+struct Options {
+    input: PathBuf,
+    output: PathBuf,
+    resources: PathBuf,
+    hold: bool,
+    params: ChainParameters,
+    tables: [String; 4],
+}
+
+fn parse_args() -> Result<Options> {
+    let mut args = std::env::args().skip(1);
+    let (mut input, mut output, mut resources, mut hold) = (None, None, None, false);
+    let mut params = ChainParameters::default();
+    let mut tables = v::TABLE_FILES.map(str::to_owned);
+    while let Some(arg) = args.next() {
+        match arg.as_str() {
+            "--input" => input = args.next().map(PathBuf::from),
+            "--output" => output = args.next().map(PathBuf::from),
+            "--resources" => resources = args.next().map(PathBuf::from),
+            "--hold" => hold = true,
+            setting => {
+                let (name, value) = setting
+                    .split_once('=')
+                    .ok_or_else(|| format!("expected name=value, got {setting}"))?;
+                set_parameter(&mut params, &mut tables, name, value)?;
+            }
+        }
+    }
+    Ok(Options {
+        input: input.ok_or("--input missing")?,
+        output: output.ok_or("--output missing")?,
+        resources: resources.ok_or("--resources missing")?,
+        hold,
+        params,
+        tables,
+    })
+}
+
+fn set_parameter(p: &mut ChainParameters, tables: &mut [String; 4], name: &str, value: &str) -> Result<()> {
+    let variable = v::table()
+        .into_iter()
+        .find(|x| x.name == name)
+        .ok_or_else(|| format!("no parameter {name}"))?;
+    let vr = variable.value_reference;
+    if let Some(slot) = v::real_parameter(p, vr) {
+        *slot = value.parse()?;
+        return Ok(());
+    }
+    let flag = || -> Result<bool> {
+        match value {
+            "1" | "true" => Ok(true),
+            "0" | "false" => Ok(false),
+            _ => Err(format!("{name}: expected a boolean, got {value}").into()),
+        }
+    };
+    match vr {
+        v::FILTER_ORDER => p.filter.order = value.parse()?,
+        v::LOSS_MAX_ITERATIONS => p.loss_iteration.max_iterations = value.parse()?,
+        v::GATE_GEAR => p.gate.gear = value.parse()?,
+        v::COMPENSATE_ENGINE_INERTIA => p.compensate_engine_inertia = flag()?,
+        v::COMPENSATE_RESIDUAL_LOSS => p.compensate_residual_loss = flag()?,
+        vr if (v::TABLE_GEARBOX_LOSS..v::TABLE_GEARBOX_LOSS + 4).contains(&vr) => {
+            tables[(vr - v::TABLE_GEARBOX_LOSS) as usize] = value.to_owned();
+        }
+        _ => return Err(format!("{name} is not a parameter").into()),
+    }
+    Ok(())
+}
+
+fn read_tables(dir: &Path, files: &[String; 4]) -> Result<Tables> {
+    let read = |i: usize| -> Result<(String, String)> {
+        let path = dir.join(&files[i]);
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok((path.display().to_string(), text))
+    };
+    let (g, p, c, r) = (read(0)?, read(1)?, read(2)?, read(3)?);
+    Ok(Tables {
+        gearbox_loss: parse_loss_map(&g.0, &g.1)?,
+        oil_pump_loss: parse_loss_map(&p.0, &p.1)?,
+        converter: parse_converter(&c.0, &c.1)?,
+        residual: parse_residual(&r.0, &r.1)?,
+    })
+}
+
+fn read_samples(path: &Path) -> Result<Vec<RawSample>> {
+    let mut reader = csv::Reader::from_path(path)?;
+    let headers = reader.headers()?.clone();
+    let column = |name: &str| {
+        headers
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("{}: no column {name}", path.display()))
+    };
+    let time = column("time")?;
+    let c: Vec<usize> = INPUTS.iter().map(|n| column(n)).collect::<std::result::Result<_, _>>()?;
+    let mut samples = Vec::new();
+    for (line, record) in reader.records().enumerate() {
+        let record = record?;
+        let real = |i: usize| -> Result<f64> {
+            record[i]
+                .trim()
+                .parse::<f64>()
+                .map_err(|e| format!("{} line {}: {e}", path.display(), line + 2).into())
+        };
+        samples.push(RawSample {
+            time_s: real(time)?,
+            wheel_torque_left_nm: real(c[0])?,
+            wheel_torque_right_nm: real(c[1])?,
+            engine_speed_rad_s: real(c[2])?,
+            turbine_speed_rad_s: real(c[3])?,
+            gearbox_output_speed_rad_s: real(c[4])?,
+            gear: real(c[5])? as i32,
+            oil_temperature_k: real(c[6])?,
+            lockup_closed: real(c[7])? != 0.0,
+            reference_torque_nm: real(c[8])?,
+        });
+    }
+    Ok(samples)
+}
+
+const OUTPUTS: [&str; 19] = [
+    "crankshaftTorque",
+    "torque.wheelSum",
+    "torque.gearboxOutput",
+    "torque.gearboxInput",
+    "torque.converterEfficiency",
+    "torque.oilPump",
+    "torque.converter",
+    "crankshaftTorqueVariant[1]",
+    "crankshaftTorqueVariant[2]",
+    "crankshaftTorqueVariant[3]",
+    "crankshaftTorqueVariant[4]",
+    "referenceTorqueFiltered",
+    "deviation",
+    "relativeDeviation",
+    "withinTolerance",
+    "evaluationValid",
+    "tableClamped",
+    "inputValid",
+    "gearboxLossIterations",
+];
+
+fn row(time: f64, o: &ChainOutputs) -> Vec<String> {
+    let s = &o.stages;
+    let reals = [
+        time,
+        s.crankshaft_torque_nm,
+        s.wheel_sum_nm,
+        s.gearbox_output_nm,
+        s.gearbox_input_nm,
+        s.converter_efficiency_nm,
+        s.oil_pump_nm,
+        s.converter_nm,
+        s.variants_nm[0],
+        s.variants_nm[1],
+        s.variants_nm[2],
+        s.variants_nm[3],
+        o.reference_filtered_nm,
+        o.deviation_nm,
+        o.relative_deviation,
+    ];
+    let mut fields: Vec<String> = reals.iter().map(|x| format!("{x:e}")).collect();
+    for flag in [o.within_tolerance, o.evaluation_valid, s.table_clamped, o.input_valid] {
+        fields.push(u8::from(flag).to_string());
+    }
+    fields.push(s.gearbox_loss_iterations.to_string());
+    fields
+}
+
+fn main() -> Result<()> {
+    let options = parse_args()?;
+    let tables = read_tables(&options.resources, &options.tables)?;
+    let samples = read_samples(&options.input)?;
+    let rows: Vec<(f64, ChainOutputs)> = if options.hold {
+        let mut chain = CausalChain::new(options.params.clone(), tables)?;
+        let mut rows = Vec::with_capacity(samples.len());
+        for (k, sample) in samples.iter().enumerate() {
+            if k == 0 {
+                rows.push((sample.time_s, chain.evaluate(sample)?));
+            } else {
+                let held = RawSample {
+                    time_s: sample.time_s,
+                    ..samples[k - 1]
+                };
+                rows.push((sample.time_s, chain.evaluate(&held)?));
+            }
+            // commit sample k as fmi2DoStep(t_k) does, with the inputs of t_k
+            chain.evaluate(sample)?;
+            chain.commit()?;
+        }
+        rows
+    } else {
+        let outputs = run_causal(&options.params, &tables, &samples)?;
+        samples.iter().map(|s| s.time_s).zip(outputs).collect()
+    };
+    let mut writer = csv::Writer::from_path(&options.output)?;
+    let mut header = vec!["time"];
+    header.extend(OUTPUTS);
+    writer.write_record(&header)?;
+    for (time, outputs) in &rows {
+        writer.write_record(row(*time, outputs))?;
+    }
+    writer.flush()?;
+    Ok(())
+}

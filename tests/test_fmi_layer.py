@@ -1,0 +1,118 @@
+"""The shared FMI 2.0 export layer, through every packaged FMU: fmpy's validation, the GUID
+check, the state machine, and the FMU state functions, from Python with fmpy's low-level
+`FMU2Slave` (a C importer's view: ctypes calls and a native logger proxy)."""
+
+import subprocess
+import sys
+
+import pytest
+from fmpy import extract
+from fmpy.validation import validate_fmu
+from fmpy.fmi1 import FMICallException
+
+from conftest import DVM, ROOT, Slave, packaged_fmu
+
+
+def test_every_fmu_validates(fmu_name):
+    assert validate_fmu(str(packaged_fmu(fmu_name))) == []
+
+
+def test_fmpy_command_line_validation_prints_no_problems(dvm_fmu):
+    result = subprocess.run(
+        [sys.executable, "-m", "fmpy", "validate", str(dvm_fmu)], capture_output=True, text=True, cwd=ROOT
+    )
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert result.stdout.strip() == "No problems found.", result.stdout
+
+
+@pytest.fixture
+def unzipped(fmu_name, tmp_path):
+    return extract(str(packaged_fmu(fmu_name)), unzipdir=str(tmp_path / "fmu"))
+
+
+def test_wrong_guid_fails_to_instantiate_with_both_guids_logged(fmu_name, unzipped):
+    slave = Slave(unzipped, guid="{00000000-0000-0000-0000-000000000000}")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        slave.instantiate()
+    text = slave.text()
+    assert "GUID" in text and slave.md.guid in text and "{00000000-0000-0000-0000-000000000000}" in text, text
+
+
+def test_do_step_before_initialization_is_an_error(fmu_name, unzipped):
+    slave = Slave(unzipped).instantiate()
+    with pytest.raises(FMICallException):
+        slave.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    assert "fmi2DoStep: expected state stepComplete, was instantiated" in slave.text()
+    # after fmi2Error only what the standard allows: no initialization, but fmi2Reset
+    with pytest.raises(FMICallException):
+        slave.fmu.enterInitializationMode()
+    assert "expected state instantiated, was error" in slave.text()
+    slave.fmu.reset()
+    slave.fmu.setupExperiment(startTime=0.0)
+    slave.fmu.enterInitializationMode()
+    slave.fmu.exitInitializationMode()
+    slave.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    slave.fmu.terminate()
+    slave.free()
+
+
+def test_exit_initialization_twice_and_set_after_terminate_are_refused(fmu_name, unzipped):
+    slave = Slave(unzipped).instantiate()
+    slave.initialize()
+    with pytest.raises(FMICallException):
+        slave.fmu.exitInitializationMode()
+    assert "fmi2ExitInitializationMode: expected state initializationMode, was stepComplete" in slave.text()
+    slave.fmu.reset()
+    slave.initialize()
+    slave.fmu.terminate()
+    inputs = [v for v in slave.md.modelVariables if v.causality == "input" and v.type == "Real"]
+    if inputs:
+        with pytest.raises(FMICallException):
+            slave.fmu.setReal([inputs[0].valueReference], [1.0])
+        assert "fmi2SetReal: expected state" in slave.text()
+    slave.free()
+
+
+def test_fixed_parameter_cannot_be_set_after_initialization(fmu_name, unzipped):
+    slave = Slave(unzipped).instantiate()
+    fixed = [
+        v for v in slave.md.modelVariables if v.causality == "parameter" and v.variability == "fixed" and v.type == "Real"
+    ]
+    if not fixed:
+        pytest.fail(f"{fmu_name} has no fixed Real parameter to test with")
+    slave.initialize()
+    with pytest.raises(FMICallException):
+        slave.fmu.setReal([fixed[0].valueReference], [1.0])
+    assert f'"{fixed[0].name}"' in slave.text() and "stepComplete" in slave.text()
+    slave.free()
+
+
+def test_unsupported_function_logs_and_returns_error(fmu_name, unzipped):
+    slave = Slave(unzipped).instantiate()
+    slave.initialize()
+    with pytest.raises(FMICallException):
+        slave.fmu.cancelStep()
+    assert "fmi2CancelStep: not supported" in slave.text()
+    slave.free()
+
+
+def test_serialized_state_of_another_fmu_is_refused(fmu_name, unzipped):
+    slave = Slave(unzipped).instantiate()
+    slave.initialize()
+    state = slave.fmu.getFMUstate()
+    data = bytearray(slave.fmu.serializeFMUstate(state))
+    data[20] ^= 0x55  # inside the GUID
+    with pytest.raises(FMICallException):
+        slave.fmu.deSerializeFMUstate(bytes(data))
+    assert "GUID" in slave.text()
+    slave.free()
+
+
+def test_version_and_types_platform(fmu_name, unzipped):
+    slave = Slave(unzipped)
+    assert slave.fmu.getVersion() == "2.0"
+    assert slave.fmu.getTypesPlatform() == "default"
+
+
+def test_dvm_is_among_the_packaged_fmus():
+    assert packaged_fmu(DVM).is_file()
