@@ -1,7 +1,9 @@
 //! `crankcheck calibrate`: the residual loss Δ(ω_e) from a coasting log (stage 9).
 //!
-//! The chain runs offline over the log; the coasting samples are those that pass the gate and
-//! whose filtered reference torque is negative (fuel cut, the ECM's drag torque is trusted).
+//! The chain runs offline over the log; the coasting samples are those that pass the gate, whose
+//! filtered reference torque is negative (fuel cut, the ECM's drag torque is trusted) and that
+//! lie in a plateau of the reference (the comparison's rule: ±2 % for ≥ 1 s), so the torque
+//! transitions into and out of fuel cut are left out.
 //! For them `Δ_i = τ_ref,i − τ_conv,i` (`referenceTorqueFiltered − torque.converter`) over the
 //! filtered engine speed is fitted by the library's [`crate::calibrate`]: a line and a two-segment
 //! line with a break at the variable-valve-timing point (detected, or `--break-rpm`). The chosen
@@ -16,6 +18,7 @@ use crate::calibrate::{
     BreakChoice, Continuity, ResidualFit, ResidualModel, fit_line, fit_piecewise,
 };
 use crate::chain::{FilterMode, Tables, run_offline};
+use crate::compare::{PlateauSettings, find_plateaus};
 use crate::table::Curve;
 use crate::table::csv::write_residual;
 use anyhow::{Context, Result};
@@ -57,22 +60,34 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
     let outputs = run_offline(params, &config.tables, &samples, FilterMode::ZeroPhase)
         .with_context(|| format!("{}: the chain cannot run", config.log.display()))?;
 
+    // Coasting samples: evaluated, finite, negative filtered reference, and inside a plateau
+    // of the reference (±2 % for ≥ 1 s, the comparison's plateau rule), which leaves out the
+    // torque transitions into and out of fuel cut.
+    let time = log.time_s();
+    let reference: Vec<f64> = outputs.iter().map(|o| o.reference_filtered_nm).collect();
+    let coasting: Vec<bool> = outputs
+        .iter()
+        .map(|o| {
+            o.evaluation_valid
+                && o.reference_filtered_nm < 0.0
+                && o.stages.converter_nm.is_finite()
+                && o.inputs.engine_speed_rad_s.is_finite()
+        })
+        .collect();
+    let plateaus = find_plateaus(time, &reference, &coasting, &PlateauSettings::default())
+        .with_context(|| format!("{}: plateau detection", config.log.display()))?;
     let mut speeds = Vec::new();
     let mut residuals = Vec::new();
-    for o in &outputs {
-        let delta = o.reference_filtered_nm - o.stages.converter_nm;
-        if o.evaluation_valid
-            && o.reference_filtered_nm < 0.0
-            && delta.is_finite()
-            && o.inputs.engine_speed_rad_s.is_finite()
-        {
+    for plateau in &plateaus {
+        for o in &outputs[plateau.start_index..=plateau.end_index] {
             speeds.push(o.inputs.engine_speed_rad_s);
-            residuals.push(delta);
+            residuals.push(o.reference_filtered_nm - o.stages.converter_nm);
         }
     }
     if speeds.is_empty() {
         anyhow::bail!(
-            "{}: no coasting samples (evaluated, reference torque < 0) to fit",
+            "{}: no coasting samples to fit (evaluated, reference torque < 0 and steady \
+             within ±2 % for ≥ 1 s)",
             config.log.display()
         );
     }
@@ -87,9 +102,10 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
     let mut text = String::new();
     writeln!(
         text,
-        "{}: {} coasting samples from {:.0} to {:.0} rpm",
+        "{}: {} coasting samples in {} stretches, from {:.0} to {:.0} rpm",
         config.log.display(),
         speeds.len(),
+        plateaus.len(),
         rad_s_to_rpm(line.speed_range_rad_s.0),
         rad_s_to_rpm(line.speed_range_rad_s.1)
     )?;
