@@ -283,49 +283,44 @@ impl GridTable {
                 clamped: true,
             };
         }
-        let mut pos = [Position {
-            lower: 0,
-            fraction: 0.0,
-            clamped: false,
-        }; MAX_DIMENSIONS];
+        // Per axis: the cell's lower corner and the weight of its upper neighbour. An axis
+        // with one point has no upper neighbour: its step is 0 (both corners coincide).
+        let mut fraction = [0.0; MAX_DIMENSIONS];
+        let mut step = [0usize; MAX_DIMENSIONS];
         let mut clamped = false;
         let mut base = 0;
         for d in 0..dims {
-            pos[d] = self.axes[d].locate(x[d]);
-            clamped |= pos[d].clamped;
-            base += pos[d].lower * self.strides[d];
+            let p = self.axes[d].locate(x[d]);
+            clamped |= p.clamped;
+            base += p.lower * self.strides[d];
+            fraction[d] = p.fraction;
+            step[d] = if self.axes[d].len() > 1 {
+                self.strides[d]
+            } else {
+                0
+            };
         }
-        // Sum over the 2^dims corners of the cell; an axis with one point has one corner.
-        let mut value = 0.0;
-        for corner in 0..(1usize << dims) {
-            let mut weight = 1.0;
+        // Gather the 2^dims corners (bit d of the index = upper along axis d), then
+        // interpolate away one axis after the other: `(1 − t)·a + t·b`, exact at t = 0 and 1.
+        let corners = 1usize << dims;
+        let mut buf = [0.0; 1 << MAX_DIMENSIONS];
+        for (c, slot) in buf[..corners].iter_mut().enumerate() {
             let mut offset = base;
-            let mut skip = false;
-            for (d, (axis, p)) in self.axes.iter().zip(&pos).enumerate() {
-                let upper = (corner >> d) & 1 == 1;
-                if axis.len() == 1 {
-                    if upper {
-                        skip = true;
-                        break;
-                    }
-                    continue;
-                }
-                let t = p.fraction;
-                if upper {
-                    weight *= t;
-                    offset += self.strides[d];
-                } else {
-                    weight *= 1.0 - t;
+            for (d, &s) in step[..dims].iter().enumerate() {
+                if (c >> d) & 1 == 1 {
+                    offset += s;
                 }
             }
-            if skip || weight == 0.0 {
-                continue;
+            *slot = self.values[offset];
+        }
+        let mut len = corners;
+        for &t in &fraction[..dims] {
+            len /= 2;
+            for i in 0..len {
+                buf[i] = (1.0 - t) * buf[2 * i] + t * buf[2 * i + 1];
             }
-            value += weight * self.values[offset];
         }
-        if pos[..dims].iter().any(|p| p.fraction.is_nan()) {
-            value = f64::NAN;
-        }
+        let value = buf[0];
         Lookup { value, clamped }
     }
 }
