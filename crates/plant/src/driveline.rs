@@ -495,6 +495,18 @@ pub struct IgnoredCommands {
     pub lockup_open: bool,
 }
 
+/// The time-varying part of a [`Driveline`] (for FMU states).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DrivelineSnapshot {
+    pub time_s: f64,
+    pub gear: i32,
+    pub state: DrivelineState,
+    pub noise: GaussianNoise,
+    pub noise_left_nm: f64,
+    pub noise_right_nm: f64,
+    pub ignored: IgnoredCommands,
+}
+
 /// The driveline plant.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Driveline {
@@ -607,6 +619,37 @@ impl Driveline {
     }
     pub fn ignored_commands(&self) -> IgnoredCommands {
         self.ignored
+    }
+
+    /// Everything that evolves in time.
+    pub fn snapshot(&self) -> DrivelineSnapshot {
+        DrivelineSnapshot {
+            time_s: self.time_s,
+            gear: self.gear,
+            state: self.state,
+            noise: self.noise,
+            noise_left_nm: self.noise_left_nm,
+            noise_right_nm: self.noise_right_nm,
+            ignored: self.ignored,
+        }
+    }
+
+    /// Restores a snapshot taken from a plant with the same parameters and gear.
+    pub fn restore(&mut self, snapshot: &DrivelineSnapshot) -> Result<(), PlantError> {
+        if snapshot.gear != self.gear {
+            return Err(PlantError::Parameter {
+                name: "FMU state",
+                expected: "a state of the same engaged gear",
+                actual: format!("gear {} (running in {})", snapshot.gear, self.gear),
+            });
+        }
+        self.time_s = snapshot.time_s;
+        self.state = snapshot.state;
+        self.noise = snapshot.noise;
+        self.noise_left_nm = snapshot.noise_left_nm;
+        self.noise_right_nm = snapshot.noise_right_nm;
+        self.ignored = snapshot.ignored;
+        Ok(())
     }
 
     /// The shaft twist for which, under crankshaft torque `tau_c`, the engine side and the road

@@ -93,6 +93,15 @@ pub struct EngineEcmInputs {
     pub engine_speed_rad_s: f64,
 }
 
+/// The time-varying part of an [`EngineEcm`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct EngineEcmSnapshot {
+    pub time_s: f64,
+    pub torque_nm: f64,
+    /// Delay-line samples `(t_j, r_j)`, oldest first.
+    pub history: Vec<(f64, f64)>,
+}
+
 /// The engine + ECM model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EngineEcm {
@@ -175,6 +184,36 @@ impl EngineEcm {
             previous = (t, r);
         }
         previous.1
+    }
+
+    /// Everything that evolves in time, for saving and restoring (FMU states).
+    pub fn snapshot(&self) -> EngineEcmSnapshot {
+        EngineEcmSnapshot {
+            time_s: self.time_s,
+            torque_nm: self.torque_nm,
+            history: self.history.iter().copied().collect(),
+        }
+    }
+
+    /// A model with `params` in the state of `snapshot`.
+    pub fn from_snapshot(
+        params: EngineEcmParams,
+        snapshot: &EngineEcmSnapshot,
+    ) -> Result<Self, PlantError> {
+        params.validate()?;
+        if snapshot.history.is_empty() {
+            return Err(PlantError::Parameter {
+                name: "FMU state",
+                expected: "a delay line with at least one sample",
+                actual: "an empty one".into(),
+            });
+        }
+        Ok(Self {
+            params,
+            time_s: snapshot.time_s,
+            torque_nm: snapshot.torque_nm,
+            history: snapshot.history.iter().copied().collect(),
+        })
     }
 
     /// Advances by `step_s` with the inputs held; appends the new sample to the delay line.
@@ -306,6 +345,21 @@ mod tests {
         // t = 0.04: query 0.025, halfway between samples 2 and 3.
         let expected = 0.5 * (truth[2] + truth[3]);
         assert!((e.reference_torque_nm() - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn snapshot_restores_the_future() {
+        let mut a = EngineEcm::new(EngineEcmParams::default(), 0.0, fired(100.0, 2000.0)).unwrap();
+        for _ in 0..7 {
+            a.do_step(fired(300.0, 2500.0), 0.01).unwrap();
+        }
+        let mut b = EngineEcm::from_snapshot(a.params().clone(), &a.snapshot()).unwrap();
+        for _ in 0..7 {
+            a.do_step(fired(0.0, 2600.0), 0.01).unwrap();
+            b.do_step(fired(0.0, 2600.0), 0.01).unwrap();
+            assert_eq!(a.reference_torque_nm(), b.reference_torque_nm());
+        }
+        assert_eq!(a, b);
     }
 
     #[test]

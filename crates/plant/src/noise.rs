@@ -9,7 +9,7 @@
 //!   `n₂ = r·sin(2π u₂)`.
 
 /// A standard-normal generator.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GaussianNoise {
     state: u64,
     spare: Option<f64>,
@@ -21,6 +21,16 @@ impl GaussianNoise {
             state: seed,
             spare: None,
         }
+    }
+
+    /// The generator's state `(splitmix state, spare normal)`, for saving and restoring.
+    pub fn to_parts(&self) -> (u64, Option<f64>) {
+        (self.state, self.spare)
+    }
+
+    /// A generator in the state given by [`GaussianNoise::to_parts`].
+    pub fn from_parts(state: u64, spare: Option<f64>) -> Self {
+        Self { state, spare }
     }
 
     fn next_u64(&mut self) -> u64 {

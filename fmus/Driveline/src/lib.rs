@@ -1,1 +1,437 @@
-//! The Driveline FMU.
+//! `Driveline.fmu`: the driveline, vehicle and wheel torque sensors of
+//! [`crankcheck_plant::driveline`] as an FMI 2.0 Co-Simulation FMU (spec §6).
+//!
+//! A thin adapter: the variable table is in [`variables`], the FMI side in
+//! `crankcheck_fmi2_export`. Parameters are fixed; `fmi2ExitInitializationMode` validates them
+//! (a bad one is named), reads the two true loss tables from `resources/` and builds the plant
+//! from the inputs set during initialization (gear, lock-up, crankshaft torque: the half-shaft
+//! starts pre-twisted so that nothing shuffles at the start).
+//!
+//! Timing: `fmi2DoStep(t_k, h)` integrates with the inputs held (RK4 sub-steps of at most
+//! `solver.maxStepSize`) and samples the sensors at `t_k + h`. The speeds, the oil temperature,
+//! the sensor signals and `trueWheelTorque` are functions of the state; the other `true…`
+//! torques (and `trueEngineAcceleration`) depend directly on `trueCrankshaftTorque` as last
+//! set (declared in ModelStructure).
+
+pub mod variables;
+
+use crankcheck_fmi2_export::{
+    InstantiateContext, Logger, Model, ModelError, Reader, StepOutcome, Variable, Warnings, Writer,
+    export_fmi2,
+};
+use crankcheck_plant::PlantError;
+use crankcheck_plant::driveline::{
+    Driveline, DrivelineInputs, DrivelineParams, DrivelineSnapshot, DrivelineState,
+    DrivelineTables, IgnoredCommands,
+};
+use crankcheck_plant::noise::GaussianNoise;
+use std::path::{Path, PathBuf};
+use variables as v;
+
+/// The GUID of modelDescription/Driveline.xml.
+pub const GUID: &str = "{5d0f3a52-8e61-4b7c-a9d2-2f4c6b8e1a07}";
+
+/// The Driveline FMU instance.
+#[derive(Debug)]
+pub struct DrivelineFmu {
+    resources: Option<PathBuf>,
+    params: DrivelineParams,
+    seed: i32,
+    tables: [String; 2],
+    inputs: DrivelineInputs,
+    plant: Option<Driveline>,
+    /// Parsed tables and the file names they came from.
+    loaded: Option<([String; 2], DrivelineTables)>,
+    start_time_s: f64,
+    warned: IgnoredCommands,
+}
+
+fn plant_error(error: PlantError) -> ModelError {
+    match error {
+        PlantError::Parameter { name, .. } => ModelError::parameter(name, error.to_string()),
+        other => ModelError::other(other.to_string()),
+    }
+}
+
+fn read_table(resources: Option<&Path>, parameter: &str, file: &str) -> Result<String, ModelError> {
+    let Some(dir) = resources else {
+        return Err(ModelError::parameter(
+            parameter,
+            format!("cannot read \"{file}\": the importer gave no resource location"),
+        ));
+    };
+    let path = dir.join(file);
+    std::fs::read_to_string(&path).map_err(|e| ModelError::Resource {
+        path: path.display().to_string(),
+        message: format!("{e} (parameter {parameter})"),
+    })
+}
+
+impl DrivelineFmu {
+    fn fresh(resources: Option<PathBuf>) -> Self {
+        let params = DrivelineParams::default();
+        Self {
+            resources,
+            seed: params.sensor.seed as i32,
+            params,
+            tables: v::TABLE_FILES.map(str::to_owned),
+            inputs: DrivelineInputs {
+                true_crankshaft_torque_nm: v::START_CRANKSHAFT_TORQUE_NM,
+                gear_request: v::START_GEAR,
+                lockup_command: true,
+            },
+            plant: None,
+            loaded: None,
+            start_time_s: 0.0,
+            warned: IgnoredCommands::default(),
+        }
+    }
+
+    fn parameters(&self) -> DrivelineParams {
+        let mut params = self.params.clone();
+        params.sensor.seed = u64::from(self.seed as u32);
+        params
+    }
+
+    fn tables(&mut self) -> Result<DrivelineTables, ModelError> {
+        if let Some((names, tables)) = &self.loaded
+            && *names == self.tables
+        {
+            return Ok(tables.clone());
+        }
+        let resources = self.resources.as_deref();
+        let gearbox = read_table(resources, "table.gearboxLoss", &self.tables[0])?;
+        let pump = read_table(resources, "table.oilPumpLoss", &self.tables[1])?;
+        let tables = DrivelineTables::parse(&gearbox, &self.tables[0], &pump, &self.tables[1])
+            .map_err(|e| ModelError::Resource {
+                path: e.to_string(),
+                message: "bad table".into(),
+            })?;
+        self.loaded = Some((self.tables.clone(), tables.clone()));
+        Ok(tables)
+    }
+
+    fn build(&mut self) -> Result<Driveline, ModelError> {
+        let tables = self.tables()?;
+        Driveline::new(self.parameters(), tables, self.start_time_s, self.inputs)
+            .map_err(plant_error)
+    }
+
+    /// The plant, or (during initialization) one built from the current values.
+    fn current(&mut self) -> Result<std::borrow::Cow<'_, Driveline>, ModelError> {
+        if self.plant.is_some() {
+            return Ok(std::borrow::Cow::Borrowed(
+                self.plant
+                    .as_ref()
+                    .ok_or_else(|| ModelError::other("no plant"))?,
+            ));
+        }
+        Ok(std::borrow::Cow::Owned(self.build()?))
+    }
+}
+
+impl Model for DrivelineFmu {
+    const MODEL_IDENTIFIER: &'static str = "Driveline";
+    const GUID: &'static str = GUID;
+
+    fn variables() -> Vec<Variable> {
+        v::table()
+    }
+
+    fn instantiate(context: &InstantiateContext<'_>, _log: &Logger) -> Result<Self, ModelError> {
+        Ok(Self::fresh(context.resources.map(Path::to_path_buf)))
+    }
+
+    fn setup_experiment(
+        &mut self,
+        start_time: f64,
+        _stop_time: Option<f64>,
+        _tolerance: Option<f64>,
+    ) -> Result<(), ModelError> {
+        self.start_time_s = start_time;
+        Ok(())
+    }
+
+    fn exit_initialization_mode(&mut self, log: &Logger) -> Result<Warnings, ModelError> {
+        let plant = self.build()?;
+        log.info(&format!(
+            "Driveline: gear {}, engine speed {:.3} rad/s at t = {}",
+            plant.gear(),
+            plant.state().engine_speed_rad_s,
+            self.start_time_s
+        ));
+        self.plant = Some(plant);
+        Ok(Vec::new())
+    }
+
+    fn get_real(&mut self, vr: u32) -> Result<f64, ModelError> {
+        if vr == v::TRUE_CRANKSHAFT_TORQUE {
+            return Ok(self.inputs.true_crankshaft_torque_nm);
+        }
+        if let Some(x) = v::real_parameter(&mut self.params, vr) {
+            return Ok(*x);
+        }
+        let tau_c = self.inputs.true_crankshaft_torque_nm;
+        let o = self.current()?.outputs(tau_c);
+        let i = o.internals;
+        Ok(match vr {
+            v::WHEEL_TORQUE_LEFT => o.wheel_torque_left_nm,
+            v::WHEEL_TORQUE_RIGHT => o.wheel_torque_right_nm,
+            v::ENGINE_SPEED => o.engine_speed_rad_s,
+            v::TURBINE_SPEED => o.turbine_speed_rad_s,
+            v::GEARBOX_OUTPUT_SPEED => o.gearbox_output_speed_rad_s,
+            v::OIL_TEMPERATURE => o.oil_temperature_k,
+            v::VEHICLE_SPEED => o.vehicle_speed_m_s,
+            v::TRUE_ENGINE_ACCELERATION => i.engine_acceleration_rad_s2,
+            v::TRUE_OIL_PUMP_INPUT_TORQUE => i.oil_pump_input_torque_nm,
+            v::TRUE_OIL_PUMP_LOSS => i.oil_pump_loss_nm,
+            v::TRUE_GEARBOX_INPUT_TORQUE => i.gearbox_input_torque_nm,
+            v::TRUE_GEARBOX_LOSS => i.gearbox_loss_nm,
+            v::TRUE_GEARBOX_OUTPUT_TORQUE => i.gearbox_output_torque_nm,
+            v::TRUE_WHEEL_TORQUE => i.wheel_torque_nm,
+            other => return Err(ModelError::UnknownValueReference(other)),
+        })
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64, _log: &Logger) -> Result<(), ModelError> {
+        if vr == v::TRUE_CRANKSHAFT_TORQUE {
+            if !value.is_finite() {
+                return Err(ModelError::other(format!(
+                    "trueCrankshaftTorque must be finite, was {value}"
+                )));
+            }
+            self.inputs.true_crankshaft_torque_nm = value;
+            return Ok(());
+        }
+        match v::real_parameter(&mut self.params, vr) {
+            Some(slot) => {
+                *slot = value;
+                Ok(())
+            }
+            None => Err(ModelError::UnknownValueReference(vr)),
+        }
+    }
+
+    fn get_integer(&mut self, vr: u32) -> Result<i32, ModelError> {
+        match vr {
+            v::GEAR_REQUEST => Ok(self.inputs.gear_request),
+            v::SEED => Ok(self.seed),
+            v::GEAR => Ok(self.current()?.gear()),
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32, _log: &Logger) -> Result<(), ModelError> {
+        match vr {
+            v::GEAR_REQUEST => self.inputs.gear_request = value,
+            v::SEED => self.seed = value,
+            other => return Err(ModelError::UnknownValueReference(other)),
+        }
+        Ok(())
+    }
+
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, ModelError> {
+        match vr {
+            v::LOCKUP_COMMAND => Ok(self.inputs.lockup_command),
+            v::LOCKUP_CLOSED => Ok(self.current()?.outputs(0.0).lockup_closed),
+            v::TRUE_TABLE_CLAMPED => {
+                let tau_c = self.inputs.true_crankshaft_torque_nm;
+                Ok(self.current()?.internals(tau_c).table_clamped)
+            }
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn set_boolean(&mut self, vr: u32, value: bool, _log: &Logger) -> Result<(), ModelError> {
+        match vr {
+            v::LOCKUP_COMMAND => {
+                self.inputs.lockup_command = value;
+                Ok(())
+            }
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn get_string(&mut self, vr: u32) -> Result<String, ModelError> {
+        match vr {
+            v::TABLE_GEARBOX_LOSS => Ok(self.tables[0].clone()),
+            v::TABLE_OIL_PUMP_LOSS => Ok(self.tables[1].clone()),
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn set_string(&mut self, vr: u32, value: &str, _log: &Logger) -> Result<(), ModelError> {
+        match vr {
+            v::TABLE_GEARBOX_LOSS => self.tables[0] = value.to_owned(),
+            v::TABLE_OIL_PUMP_LOSS => self.tables[1] = value.to_owned(),
+            other => return Err(ModelError::UnknownValueReference(other)),
+        }
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        _current_time: f64,
+        step: f64,
+        log: &Logger,
+    ) -> Result<StepOutcome, ModelError> {
+        let inputs = self.inputs;
+        let plant = self
+            .plant
+            .as_mut()
+            .ok_or_else(|| ModelError::other("fmi2DoStep before initialization"))?;
+        plant.do_step(inputs, step).map_err(plant_error)?;
+        let ignored = plant.ignored_commands();
+        let mut warnings = Vec::new();
+        if ignored.gear_change && !self.warned.gear_change {
+            warnings.push(format!(
+                "gearRequest changed to {}: shifts are not modeled, gear {} stays engaged",
+                inputs.gear_request,
+                plant.gear()
+            ));
+        }
+        if ignored.lockup_open && !self.warned.lockup_open {
+            warnings.push(
+                "lockupCommand false: an open converter is not modeled, the lock-up stays closed"
+                    .to_owned(),
+            );
+        }
+        self.warned = ignored;
+        if warnings.is_empty() {
+            Ok(StepOutcome::Complete)
+        } else {
+            for w in &warnings {
+                log.warning(w);
+            }
+            Ok(StepOutcome::Complete)
+        }
+    }
+
+    fn reset(&mut self) -> Result<(), ModelError> {
+        let loaded = self.loaded.take();
+        *self = Self::fresh(self.resources.take());
+        self.loaded = loaded;
+        Ok(())
+    }
+
+    fn state(&self) -> Vec<u8> {
+        let mut w = Writer::new();
+        let mut params = self.params.clone();
+        for (vr, ..) in v::real_parameters() {
+            w.f64(v::real_parameter(&mut params, vr).map_or(f64::NAN, |x| *x));
+        }
+        w.u32(self.seed as u32);
+        for table in &self.tables {
+            w.bytes(table.as_bytes());
+        }
+        w.f64(self.inputs.true_crankshaft_torque_nm)
+            .u32(self.inputs.gear_request as u32)
+            .bool(self.inputs.lockup_command)
+            .f64(self.start_time_s)
+            .bool(self.warned.gear_change)
+            .bool(self.warned.lockup_open);
+        match &self.plant {
+            Some(plant) => {
+                let s = plant.snapshot();
+                let (noise_state, spare) = s.noise.to_parts();
+                w.bool(true)
+                    .f64(s.time_s)
+                    .u32(s.gear as u32)
+                    .f64(s.state.engine_speed_rad_s)
+                    .f64(s.state.twist_rad)
+                    .f64(s.state.wheel_speed_rad_s)
+                    .f64(s.state.oil_temperature_k)
+                    .u64(noise_state)
+                    .bool(spare.is_some())
+                    .f64(spare.unwrap_or(0.0))
+                    .f64(s.noise_left_nm)
+                    .f64(s.noise_right_nm)
+                    .bool(s.ignored.gear_change)
+                    .bool(s.ignored.lockup_open);
+            }
+            None => {
+                w.bool(false);
+            }
+        }
+        w.finish()
+    }
+
+    fn set_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        let bad = ModelError::Other;
+        let mut r = Reader::new(bytes);
+        let mut params = DrivelineParams::default();
+        for (vr, ..) in v::real_parameters() {
+            let value = r.f64("a real parameter").map_err(bad)?;
+            if let Some(slot) = v::real_parameter(&mut params, vr) {
+                *slot = value;
+            }
+        }
+        let seed = r.u32("seed").map_err(bad)? as i32;
+        let mut tables: [String; 2] = Default::default();
+        for table in &mut tables {
+            let len = r.u64("a table name length").map_err(bad)? as usize;
+            let text = r.take(len, "a table name").map_err(bad)?;
+            *table = String::from_utf8(text.to_vec())
+                .map_err(|_| bad("a table name is not UTF-8".into()))?;
+        }
+        let inputs = DrivelineInputs {
+            true_crankshaft_torque_nm: r.f64("trueCrankshaftTorque").map_err(bad)?,
+            gear_request: r.u32("gearRequest").map_err(bad)? as i32,
+            lockup_command: r.bool("lockupCommand").map_err(bad)?,
+        };
+        let start_time_s = r.f64("the start time").map_err(bad)?;
+        let warned = IgnoredCommands {
+            gear_change: r.bool("a warning flag").map_err(bad)?,
+            lockup_open: r.bool("a warning flag").map_err(bad)?,
+        };
+        let snapshot = if r.bool("the plant flag").map_err(bad)? {
+            let time_s = r.f64("the time").map_err(bad)?;
+            let gear = r.u32("the gear").map_err(bad)? as i32;
+            let state = DrivelineState {
+                engine_speed_rad_s: r.f64("the engine speed").map_err(bad)?,
+                twist_rad: r.f64("the twist").map_err(bad)?,
+                wheel_speed_rad_s: r.f64("the wheel speed").map_err(bad)?,
+                oil_temperature_k: r.f64("the oil temperature").map_err(bad)?,
+            };
+            let noise_state = r.u64("the noise state").map_err(bad)?;
+            let has_spare = r.bool("the noise flag").map_err(bad)?;
+            let spare = r.f64("the spare normal").map_err(bad)?;
+            Some(DrivelineSnapshot {
+                time_s,
+                gear,
+                state,
+                noise: GaussianNoise::from_parts(noise_state, has_spare.then_some(spare)),
+                noise_left_nm: r.f64("the left noise").map_err(bad)?,
+                noise_right_nm: r.f64("the right noise").map_err(bad)?,
+                ignored: IgnoredCommands {
+                    gear_change: r.bool("a flag").map_err(bad)?,
+                    lockup_open: r.bool("a flag").map_err(bad)?,
+                },
+            })
+        } else {
+            None
+        };
+        r.finish().map_err(bad)?;
+        self.params = params;
+        self.seed = seed;
+        self.tables = tables;
+        self.start_time_s = start_time_s;
+        self.warned = warned;
+        self.plant = None;
+        if let Some(snapshot) = snapshot {
+            // Rebuild with the saved parameters in the saved gear, then restore the state.
+            self.inputs = DrivelineInputs {
+                gear_request: snapshot.gear,
+                lockup_command: true,
+                ..inputs
+            };
+            let mut plant = self.build()?;
+            plant.restore(&snapshot).map_err(plant_error)?;
+            self.plant = Some(plant);
+        }
+        self.inputs = inputs;
+        Ok(())
+    }
+}
+
+export_fmi2!(DrivelineFmu);

@@ -1,1 +1,182 @@
-//! The DriverScenario FMU.
+//! `DriverScenario.fmu`: the built-in driver scenarios of [`crankcheck_plant::driver`] as an
+//! FMI 2.0 Co-Simulation FMU (spec §6).
+//!
+//! Integer parameter `scenario` (1: the thesis test, 2: coast-down only; see the module docs
+//! of `crankcheck_plant::driver` for the timelines); outputs `torqueRequest`, `gearRequest`,
+//! `lockupCommand` at the current time, measured from the experiment's start time. No inputs.
+
+use crankcheck_fmi2_export::{
+    Causality, InstantiateContext, Logger, Model, ModelError, Reader, StepOutcome, VarType,
+    Variability, Variable, Warnings, Writer, export_fmi2,
+};
+use crankcheck_plant::PlantError;
+use crankcheck_plant::driver::Scenario;
+
+/// The GUID of modelDescription/DriverScenario.xml.
+pub const GUID: &str = "{e7a4b2c9-6d13-4f80-b5e2-9c3a1f7d0e58}";
+
+pub const SCENARIO: u32 = 0;
+pub const TORQUE_REQUEST: u32 = 1;
+pub const GEAR_REQUEST: u32 = 2;
+pub const LOCKUP_COMMAND: u32 = 3;
+
+/// The DriverScenario FMU instance.
+#[derive(Debug)]
+pub struct DriverScenarioFmu {
+    number: i32,
+    start_time_s: f64,
+    time_s: f64,
+}
+
+fn scenario(number: i32) -> Result<Scenario, ModelError> {
+    Scenario::new(number).map_err(|e| match e {
+        PlantError::Parameter { name, .. } => ModelError::parameter(name, e.to_string()),
+        other => ModelError::other(other.to_string()),
+    })
+}
+
+impl DriverScenarioFmu {
+    fn commands(&self) -> Result<crankcheck_plant::driver::DriverCommands, ModelError> {
+        Ok(scenario(self.number)?.commands(self.time_s - self.start_time_s))
+    }
+}
+
+impl Model for DriverScenarioFmu {
+    const MODEL_IDENTIFIER: &'static str = "DriverScenario";
+    const GUID: &'static str = GUID;
+
+    fn variables() -> Vec<Variable> {
+        vec![
+            Variable::integer_parameter(
+                "scenario",
+                SCENARIO,
+                1,
+                "Built-in scenario: 1 = thesis test (3rd gear, lock-up closed; 250/300/350 N.m plateaus 1200-4000 rpm, full load to 5500 rpm, fuel-cut coast-down to 800 rpm; 196.3 s), 2 = fuel-cut coast-down in 3rd",
+            ),
+            Variable::new(
+                "torqueRequest",
+                TORQUE_REQUEST,
+                VarType::Real,
+                Causality::Output,
+                Variability::Continuous,
+                "Requested crankshaft torque (<= 0: fuel cut)",
+            )
+            .with_unit(Some("N.m")),
+            Variable::new(
+                "gearRequest",
+                GEAR_REQUEST,
+                VarType::Integer,
+                Causality::Output,
+                Variability::Discrete,
+                "Requested gear",
+            ),
+            Variable::new(
+                "lockupCommand",
+                LOCKUP_COMMAND,
+                VarType::Boolean,
+                Causality::Output,
+                Variability::Discrete,
+                "Lock-up clutch command (true = closed)",
+            ),
+        ]
+    }
+
+    fn instantiate(_context: &InstantiateContext<'_>, _log: &Logger) -> Result<Self, ModelError> {
+        Ok(Self {
+            number: 1,
+            start_time_s: 0.0,
+            time_s: 0.0,
+        })
+    }
+
+    fn setup_experiment(
+        &mut self,
+        start_time: f64,
+        _stop_time: Option<f64>,
+        _tolerance: Option<f64>,
+    ) -> Result<(), ModelError> {
+        self.start_time_s = start_time;
+        self.time_s = start_time;
+        Ok(())
+    }
+
+    fn exit_initialization_mode(&mut self, _log: &Logger) -> Result<Warnings, ModelError> {
+        scenario(self.number)?;
+        Ok(Vec::new())
+    }
+
+    fn get_real(&mut self, vr: u32) -> Result<f64, ModelError> {
+        match vr {
+            TORQUE_REQUEST => Ok(self.commands()?.torque_request_nm),
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn get_integer(&mut self, vr: u32) -> Result<i32, ModelError> {
+        match vr {
+            SCENARIO => Ok(self.number),
+            GEAR_REQUEST => Ok(self.commands()?.gear_request),
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32, _log: &Logger) -> Result<(), ModelError> {
+        match vr {
+            SCENARIO => {
+                self.number = value;
+                Ok(())
+            }
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn get_boolean(&mut self, vr: u32) -> Result<bool, ModelError> {
+        match vr {
+            LOCKUP_COMMAND => Ok(self.commands()?.lockup_command),
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn do_step(
+        &mut self,
+        current_time: f64,
+        step: f64,
+        _log: &Logger,
+    ) -> Result<StepOutcome, ModelError> {
+        self.time_s = current_time + step;
+        Ok(StepOutcome::Complete)
+    }
+
+    fn reset(&mut self) -> Result<(), ModelError> {
+        *self = Self {
+            number: 1,
+            start_time_s: 0.0,
+            time_s: 0.0,
+        };
+        Ok(())
+    }
+
+    fn state(&self) -> Vec<u8> {
+        let mut w = Writer::new();
+        w.u32(self.number as u32)
+            .f64(self.start_time_s)
+            .f64(self.time_s);
+        w.finish()
+    }
+
+    fn set_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        let mut r = Reader::new(bytes);
+        let number = r.u32("scenario").map_err(ModelError::Other)? as i32;
+        let start_time_s = r.f64("the start time").map_err(ModelError::Other)?;
+        let time_s = r.f64("the time").map_err(ModelError::Other)?;
+        r.finish().map_err(ModelError::Other)?;
+        *self = Self {
+            number,
+            start_time_s,
+            time_s,
+        };
+        Ok(())
+    }
+}
+
+export_fmi2!(DriverScenarioFmu);

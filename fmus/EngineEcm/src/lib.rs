@@ -1,1 +1,327 @@
-//! The EngineEcm FMU.
+//! `EngineEcm.fmu`: the engine and ECM of [`crankcheck_plant::engine_ecm`] as an FMI 2.0
+//! Co-Simulation FMU (spec §6).
+//!
+//! Inputs `torqueRequest` (≤ 0 N·m: fuel cut) and `engineSpeed`; outputs
+//! `trueCrankshaftTorque` (first-order lag to min(request, full load), or minus the fuel-cut
+//! drag) and `referenceTorque` (the ECM's modeled torque with gain error, offset and a VVT
+//! step when fired, exact in fuel cut, delayed by `ecm.canDelay`: with a fixed step `h` and
+//! `ecm.canDelay = m·h`, `referenceTorque` at `t_k` is the undelayed model at `t_{k−m}`).
+//! Both outputs are functions of the state only (no direct feedthrough), so a loop through
+//! the Driveline's `engineSpeed` is not algebraic. The inputs are held over each step.
+
+use crankcheck_fmi2_export::{
+    Causality, InstantiateContext, Logger, Model, ModelError, Reader, StepOutcome, Variability,
+    Variable, Warnings, Writer, export_fmi2,
+};
+use crankcheck_plant::PlantError;
+use crankcheck_plant::engine_ecm::{
+    EngineEcm, EngineEcmInputs, EngineEcmParams, EngineEcmSnapshot, target_torque_nm,
+};
+
+/// The GUID of modelDescription/EngineEcm.xml.
+pub const GUID: &str = "{b3e1c7d4-2a9f-4e58-8c06-7f1d2e9a4b63}";
+
+pub const TORQUE_REQUEST: u32 = 0;
+pub const ENGINE_SPEED: u32 = 1;
+pub const TRUE_CRANKSHAFT_TORQUE: u32 = 2;
+pub const REFERENCE_TORQUE: u32 = 3;
+
+/// Start value of `engineSpeed` [rad/s]: 1200 rpm.
+pub const START_ENGINE_SPEED_RAD_S: f64 = 125.66370614359172;
+/// Start value of `torqueRequest` [N·m].
+pub const START_TORQUE_REQUEST_NM: f64 = 20.0;
+
+/// The Real parameters: (value reference, name, unit, description).
+pub const PARAMETERS: [(u32, &str, &str, &str); 6] = [
+    (
+        4,
+        "ecm.gainError",
+        "1",
+        "Relative gain error of the ECM's modeled torque (fired)",
+    ),
+    (
+        5,
+        "ecm.offset",
+        "N.m",
+        "Offset of the ECM's modeled torque (fired)",
+    ),
+    (
+        6,
+        "ecm.vvtStep",
+        "N.m",
+        "Model error +vvtStep below ecm.vvtSpeed and -vvtStep at or above it (fired)",
+    ),
+    (
+        7,
+        "ecm.vvtSpeed",
+        "rad/s",
+        "Engine speed of the variable valve timing switch",
+    ),
+    (
+        8,
+        "ecm.canDelay",
+        "s",
+        "CAN transport delay of referenceTorque",
+    ),
+    (
+        9,
+        "engine.timeConstant",
+        "s",
+        "Time constant of the engine torque's first-order lag",
+    ),
+];
+
+fn parameter(params: &mut EngineEcmParams, vr: u32) -> Option<&mut f64> {
+    Some(match vr {
+        4 => &mut params.gain_error,
+        5 => &mut params.offset_nm,
+        6 => &mut params.vvt_step_nm,
+        7 => &mut params.vvt_speed_rad_s,
+        8 => &mut params.can_delay_s,
+        9 => &mut params.time_constant_s,
+        _ => return None,
+    })
+}
+
+/// The EngineEcm FMU instance.
+#[derive(Debug)]
+pub struct EngineEcmFmu {
+    params: EngineEcmParams,
+    inputs: EngineEcmInputs,
+    model: Option<EngineEcm>,
+    start_time_s: f64,
+}
+
+fn plant_error(error: PlantError) -> ModelError {
+    match error {
+        PlantError::Parameter { name, .. } => ModelError::parameter(name, error.to_string()),
+        other => ModelError::other(other.to_string()),
+    }
+}
+
+impl EngineEcmFmu {
+    fn fresh() -> Self {
+        Self {
+            params: EngineEcmParams::default(),
+            inputs: EngineEcmInputs {
+                torque_request_nm: START_TORQUE_REQUEST_NM,
+                engine_speed_rad_s: START_ENGINE_SPEED_RAD_S,
+            },
+            model: None,
+            start_time_s: 0.0,
+        }
+    }
+
+    fn current(&self) -> Result<std::borrow::Cow<'_, EngineEcm>, ModelError> {
+        match &self.model {
+            Some(model) => Ok(std::borrow::Cow::Borrowed(model)),
+            None => EngineEcm::new(self.params.clone(), self.start_time_s, self.inputs)
+                .map(std::borrow::Cow::Owned)
+                .map_err(plant_error),
+        }
+    }
+}
+
+impl Model for EngineEcmFmu {
+    const MODEL_IDENTIFIER: &'static str = "EngineEcm";
+    const GUID: &'static str = GUID;
+
+    fn variables() -> Vec<Variable> {
+        let mut defaults = EngineEcmParams::default();
+        let mut rows = vec![
+            Variable::real_input(
+                "torqueRequest",
+                TORQUE_REQUEST,
+                START_TORQUE_REQUEST_NM,
+                Some("N.m"),
+                "Requested crankshaft torque; <= 0 means fuel cut",
+            ),
+            Variable::real_input(
+                "engineSpeed",
+                ENGINE_SPEED,
+                START_ENGINE_SPEED_RAD_S,
+                Some("rad/s"),
+                "Engine speed",
+            ),
+            Variable::new(
+                "trueCrankshaftTorque",
+                TRUE_CRANKSHAFT_TORQUE,
+                crankcheck_fmi2_export::VarType::Real,
+                Causality::Output,
+                Variability::Continuous,
+                "Torque produced at the crankshaft, engine inertia excluded (the truth)",
+            )
+            .with_unit(Some("N.m")),
+            Variable::new(
+                "referenceTorque",
+                REFERENCE_TORQUE,
+                crankcheck_fmi2_export::VarType::Real,
+                Causality::Output,
+                Variability::Continuous,
+                "ECM modeled actual crankshaft torque, after the CAN delay",
+            )
+            .with_unit(Some("N.m")),
+        ];
+        for (vr, name, unit, description) in PARAMETERS {
+            let start = parameter(&mut defaults, vr).map_or(f64::NAN, |x| *x);
+            rows.push(Variable::real_parameter(
+                name,
+                vr,
+                start,
+                Some(unit),
+                description,
+            ));
+        }
+        rows
+    }
+
+    fn instantiate(_context: &InstantiateContext<'_>, _log: &Logger) -> Result<Self, ModelError> {
+        Ok(Self::fresh())
+    }
+
+    fn setup_experiment(
+        &mut self,
+        start_time: f64,
+        _stop_time: Option<f64>,
+        _tolerance: Option<f64>,
+    ) -> Result<(), ModelError> {
+        self.start_time_s = start_time;
+        Ok(())
+    }
+
+    fn exit_initialization_mode(&mut self, _log: &Logger) -> Result<Warnings, ModelError> {
+        self.model = Some(
+            EngineEcm::new(self.params.clone(), self.start_time_s, self.inputs)
+                .map_err(plant_error)?,
+        );
+        Ok(Vec::new())
+    }
+
+    fn get_real(&mut self, vr: u32) -> Result<f64, ModelError> {
+        match vr {
+            TORQUE_REQUEST => Ok(self.inputs.torque_request_nm),
+            ENGINE_SPEED => Ok(self.inputs.engine_speed_rad_s),
+            TRUE_CRANKSHAFT_TORQUE => Ok(match &self.model {
+                Some(model) => model.true_crankshaft_torque_nm(),
+                None => target_torque_nm(self.inputs),
+            }),
+            REFERENCE_TORQUE => Ok(self.current()?.reference_torque_nm()),
+            other => parameter(&mut self.params, other)
+                .map(|x| *x)
+                .ok_or(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64, _log: &Logger) -> Result<(), ModelError> {
+        let slot = match vr {
+            TORQUE_REQUEST => &mut self.inputs.torque_request_nm,
+            ENGINE_SPEED => &mut self.inputs.engine_speed_rad_s,
+            other => parameter(&mut self.params, other)
+                .ok_or(ModelError::UnknownValueReference(other))?,
+        };
+        if matches!(vr, TORQUE_REQUEST | ENGINE_SPEED) && !value.is_finite() {
+            return Err(ModelError::other(format!(
+                "input {vr} must be finite, was {value}"
+            )));
+        }
+        *slot = value;
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        _current_time: f64,
+        step: f64,
+        _log: &Logger,
+    ) -> Result<StepOutcome, ModelError> {
+        let inputs = self.inputs;
+        self.model
+            .as_mut()
+            .ok_or_else(|| ModelError::other("fmi2DoStep before initialization"))?
+            .do_step(inputs, step)
+            .map_err(plant_error)?;
+        Ok(StepOutcome::Complete)
+    }
+
+    fn reset(&mut self) -> Result<(), ModelError> {
+        *self = Self::fresh();
+        Ok(())
+    }
+
+    fn state(&self) -> Vec<u8> {
+        let mut w = Writer::new();
+        let mut params = self.params.clone();
+        for (vr, ..) in PARAMETERS {
+            w.f64(parameter(&mut params, vr).map_or(f64::NAN, |x| *x));
+        }
+        w.f64(self.inputs.torque_request_nm)
+            .f64(self.inputs.engine_speed_rad_s)
+            .f64(self.start_time_s);
+        match &self.model {
+            Some(model) => {
+                let s = model.snapshot();
+                w.bool(true)
+                    .f64(s.time_s)
+                    .f64(s.torque_nm)
+                    .u64(s.history.len() as u64);
+                for (t, r) in s.history {
+                    w.f64(t).f64(r);
+                }
+            }
+            None => {
+                w.bool(false);
+            }
+        }
+        w.finish()
+    }
+
+    fn set_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        let bad = ModelError::Other;
+        let mut r = Reader::new(bytes);
+        let mut params = EngineEcmParams::default();
+        for (vr, ..) in PARAMETERS {
+            let value = r.f64("a parameter").map_err(bad)?;
+            if let Some(slot) = parameter(&mut params, vr) {
+                *slot = value;
+            }
+        }
+        let inputs = EngineEcmInputs {
+            torque_request_nm: r.f64("torqueRequest").map_err(bad)?,
+            engine_speed_rad_s: r.f64("engineSpeed").map_err(bad)?,
+        };
+        let start_time_s = r.f64("the start time").map_err(bad)?;
+        let model = if r.bool("the model flag").map_err(bad)? {
+            let time_s = r.f64("the time").map_err(bad)?;
+            let torque_nm = r.f64("the torque").map_err(bad)?;
+            let count = r.u64("the delay line length").map_err(bad)? as usize;
+            if count > r.remaining() / 16 {
+                return Err(bad(format!(
+                    "delay line of {count} samples does not fit the state"
+                )));
+            }
+            let mut history = Vec::with_capacity(count);
+            for _ in 0..count {
+                history.push((
+                    r.f64("a delay line time").map_err(bad)?,
+                    r.f64("a delay line value").map_err(bad)?,
+                ));
+            }
+            let snapshot = EngineEcmSnapshot {
+                time_s,
+                torque_nm,
+                history,
+            };
+            Some(EngineEcm::from_snapshot(params.clone(), &snapshot).map_err(plant_error)?)
+        } else {
+            None
+        };
+        r.finish().map_err(bad)?;
+        self.params = params;
+        self.inputs = inputs;
+        self.start_time_s = start_time_s;
+        self.model = model;
+        Ok(())
+    }
+}
+
+export_fmi2!(EngineEcmFmu);

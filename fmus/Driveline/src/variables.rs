@@ -1,0 +1,446 @@
+//! The Driveline FMU's variable table: value references, names, units, start values.
+
+use crankcheck_fmi2_export::{Causality, Start, VarType, Variability, Variable};
+use crankcheck_plant::driveline::DrivelineParams;
+
+// Inputs.
+pub const TRUE_CRANKSHAFT_TORQUE: u32 = 0;
+pub const GEAR_REQUEST: u32 = 1;
+pub const LOCKUP_COMMAND: u32 = 2;
+// Outputs.
+pub const WHEEL_TORQUE_LEFT: u32 = 3;
+pub const WHEEL_TORQUE_RIGHT: u32 = 4;
+pub const ENGINE_SPEED: u32 = 5;
+pub const TURBINE_SPEED: u32 = 6;
+pub const GEARBOX_OUTPUT_SPEED: u32 = 7;
+pub const GEAR: u32 = 8;
+pub const OIL_TEMPERATURE: u32 = 9;
+pub const LOCKUP_CLOSED: u32 = 10;
+pub const VEHICLE_SPEED: u32 = 11;
+pub const TRUE_ENGINE_ACCELERATION: u32 = 12;
+pub const TRUE_OIL_PUMP_INPUT_TORQUE: u32 = 13;
+pub const TRUE_OIL_PUMP_LOSS: u32 = 14;
+pub const TRUE_GEARBOX_INPUT_TORQUE: u32 = 15;
+pub const TRUE_GEARBOX_LOSS: u32 = 16;
+pub const TRUE_GEARBOX_OUTPUT_TORQUE: u32 = 17;
+pub const TRUE_WHEEL_TORQUE: u32 = 18;
+pub const TRUE_TABLE_CLAMPED: u32 = 19;
+// Parameters.
+pub const SEED: u32 = 29;
+pub const TABLE_GEARBOX_LOSS: u32 = 37;
+pub const TABLE_OIL_PUMP_LOSS: u32 = 38;
+
+/// Start value of `trueCrankshaftTorque` [N·m] (scenario 1 starts with 20 N·m).
+pub const START_CRANKSHAFT_TORQUE_NM: f64 = 20.0;
+/// Start value of `gearRequest`.
+pub const START_GEAR: i32 = 3;
+/// Default table files under `resources/`.
+pub const TABLE_FILES: [&str; 2] = ["gearbox_loss.csv", "oil_pump_loss.csv"];
+
+/// The Real parameters: (value reference, name, unit, description).
+pub const REAL_PARAMETERS: [(u32, &str, Option<&str>, &str); 37] = [
+    (
+        20,
+        "truth.gearboxLossScale",
+        Some("1"),
+        "True gearbox loss = this x the table (the real car against the nominal data)",
+    ),
+    (
+        21,
+        "truth.oilPumpLossScale",
+        Some("1"),
+        "True oil pump loss = this x the table",
+    ),
+    (
+        22,
+        "truth.inertiaScale",
+        Some("1"),
+        "Multiplies the engine, converter, gearbox and output inertias",
+    ),
+    (
+        23,
+        "accessoryTorque",
+        Some("N.m"),
+        "Unmodeled accessory load at the crankshaft (positive brakes the engine)",
+    ),
+    (
+        24,
+        "sensor.noiseStdDev",
+        Some("N.m"),
+        "Standard deviation of the Gaussian noise of each wheel torque sensor",
+    ),
+    (
+        25,
+        "sensor.gainLeft",
+        Some("1"),
+        "Left sensor sensitivity: signal = gain x torque + offset + noise",
+    ),
+    (
+        26,
+        "sensor.gainRight",
+        Some("1"),
+        "Right sensor sensitivity (mounted inverted: signal = -gain x torque + offset + noise)",
+    ),
+    (27, "sensor.offsetLeft", Some("N.m"), "Left sensor offset"),
+    (28, "sensor.offsetRight", Some("N.m"), "Right sensor offset"),
+    (
+        30,
+        "initialVehicleSpeed",
+        Some("m/s"),
+        "Vehicle speed at the start (6.7 m/s = 1200 rpm in 3rd)",
+    ),
+    (
+        31,
+        "road.grade",
+        Some("1"),
+        "Road grade, rise over run (0.05 = 5 % uphill)",
+    ),
+    (32, "vehicleMass", Some("kg"), "Vehicle mass as tested"),
+    (
+        33,
+        "initialOilTemperature",
+        Some("K"),
+        "Transmission oil temperature at the start",
+    ),
+    (
+        34,
+        "halfShaft.stiffness",
+        Some("N.m/rad"),
+        "Torsional stiffness of both half-shafts together",
+    ),
+    (
+        35,
+        "halfShaft.damping",
+        Some("N.m.s/rad"),
+        "Torsional damping of both half-shafts together",
+    ),
+    (
+        36,
+        "solver.maxStepSize",
+        Some("s"),
+        "Largest internal RK4 step; each communication step is cut into equal sub-steps",
+    ),
+    (39, "finalDriveRatio", Some("1"), "Final drive ratio"),
+    (
+        40,
+        "finalDriveEfficiency",
+        Some("1"),
+        "Final drive efficiency (LossyGear rule)",
+    ),
+    (41, "gearRatio[1]", Some("1"), "Ratio of gear 1"),
+    (42, "gearRatio[2]", Some("1"), "Ratio of gear 2"),
+    (43, "gearRatio[3]", Some("1"), "Ratio of gear 3"),
+    (44, "gearRatio[4]", Some("1"), "Ratio of gear 4"),
+    (45, "gearRatio[5]", Some("1"), "Ratio of gear 5"),
+    (46, "gearRatio[6]", Some("1"), "Ratio of gear 6"),
+    (47, "gearRatio[7]", Some("1"), "Ratio of gear 7"),
+    (48, "gearRatio[8]", Some("1"), "Ratio of gear 8"),
+    (
+        49,
+        "inertia.engine",
+        Some("kg.m2"),
+        "Engine and flexplate inertia (nominal, before truth.inertiaScale)",
+    ),
+    (
+        50,
+        "inertia.converter",
+        Some("kg.m2"),
+        "Converter inertia (nominal)",
+    ),
+    (
+        51,
+        "inertia.gearbox",
+        Some("kg.m2"),
+        "Gearbox inertia referred to its input (nominal)",
+    ),
+    (
+        52,
+        "inertia.output",
+        Some("kg.m2"),
+        "Final drive, differential and half-shafts referred to the gearbox output (nominal)",
+    ),
+    (53, "inertia.wheel", Some("kg.m2"), "Each wheel and tyre"),
+    (54, "tyreRadius", Some("m"), "Tyre rolling radius"),
+    (
+        55,
+        "road.rollingCoefficient",
+        Some("1"),
+        "Rolling resistance coefficient",
+    ),
+    (
+        56,
+        "road.dragArea",
+        Some("m2"),
+        "Aerodynamic drag area Cd x A",
+    ),
+    (57, "road.airDensity", Some("kg/m3"), "Air density"),
+    (
+        58,
+        "oil.ambientTemperature",
+        Some("K"),
+        "Temperature the oil cools towards",
+    ),
+    (
+        59,
+        "oil.heatCapacity",
+        Some("J/K"),
+        "Heat capacity of the oil and the transmission",
+    ),
+];
+
+/// `oil.heatConductance` is the 38th Real parameter (kept apart to keep the table above short).
+pub const HEAT_CONDUCTANCE: (u32, &str, Option<&str>, &str) = (
+    60,
+    "oil.heatConductance",
+    Some("W/K"),
+    "Heat conductance from the oil to ambient",
+);
+
+/// Every Real parameter in value-reference order.
+pub fn real_parameters()
+-> impl Iterator<Item = (u32, &'static str, Option<&'static str>, &'static str)> {
+    REAL_PARAMETERS
+        .into_iter()
+        .chain(std::iter::once(HEAT_CONDUCTANCE))
+}
+
+/// The field of `params` behind a Real parameter's value reference.
+pub fn real_parameter(params: &mut DrivelineParams, vr: u32) -> Option<&mut f64> {
+    Some(match vr {
+        20 => &mut params.gearbox_loss_scale,
+        21 => &mut params.oil_pump_loss_scale,
+        22 => &mut params.inertia_scale,
+        23 => &mut params.accessory_torque_nm,
+        24 => &mut params.sensor.noise_std_dev_nm,
+        25 => &mut params.sensor.gain_left,
+        26 => &mut params.sensor.gain_right,
+        27 => &mut params.sensor.offset_left_nm,
+        28 => &mut params.sensor.offset_right_nm,
+        30 => &mut params.initial_vehicle_speed_m_s,
+        31 => &mut params.road_grade,
+        32 => &mut params.vehicle_mass_kg,
+        33 => &mut params.initial_oil_temperature_k,
+        34 => &mut params.halfshaft_stiffness_nm_per_rad,
+        35 => &mut params.halfshaft_damping_nms_per_rad,
+        36 => &mut params.max_sub_step_s,
+        39 => &mut params.final_drive_ratio,
+        40 => &mut params.final_drive_efficiency,
+        41..=48 => &mut params.gear_ratios[(vr - 41) as usize],
+        49 => &mut params.engine_inertia_kgm2,
+        50 => &mut params.converter_inertia_kgm2,
+        51 => &mut params.gearbox_inertia_kgm2,
+        52 => &mut params.output_inertia_kgm2,
+        53 => &mut params.wheel_inertia_kgm2,
+        54 => &mut params.tyre_radius_m,
+        55 => &mut params.rolling_coefficient,
+        56 => &mut params.drag_area_m2,
+        57 => &mut params.air_density_kg_m3,
+        58 => &mut params.ambient_temperature_k,
+        59 => &mut params.oil_heat_capacity_j_per_k,
+        60 => &mut params.oil_heat_conductance_w_per_k,
+        _ => return None,
+    })
+}
+
+fn output(name: &str, vr: u32, ty: VarType, unit: Option<&str>, description: &str) -> Variable {
+    Variable::new(
+        name,
+        vr,
+        ty,
+        Causality::Output,
+        Variability::Continuous,
+        description,
+    )
+    .with_unit(unit)
+}
+
+fn discrete_output(name: &str, vr: u32, ty: VarType, description: &str) -> Variable {
+    Variable::new(
+        name,
+        vr,
+        ty,
+        Causality::Output,
+        Variability::Discrete,
+        description,
+    )
+}
+
+/// The table, in modelDescription.xml order.
+pub fn table() -> Vec<Variable> {
+    let mut defaults = DrivelineParams::default();
+    let mut rows = vec![
+        Variable::real_input(
+            "trueCrankshaftTorque",
+            TRUE_CRANKSHAFT_TORQUE,
+            START_CRANKSHAFT_TORQUE_NM,
+            Some("N.m"),
+            "True crankshaft torque produced by the engine, engine inertia excluded",
+        ),
+        Variable::new(
+            "gearRequest",
+            GEAR_REQUEST,
+            VarType::Integer,
+            Causality::Input,
+            Variability::Discrete,
+            "Requested gear (the gear at initialization is engaged; shifts are not modeled)",
+        )
+        .with_start(Start::Integer(START_GEAR)),
+        Variable::new(
+            "lockupCommand",
+            LOCKUP_COMMAND,
+            VarType::Boolean,
+            Causality::Input,
+            Variability::Discrete,
+            "Lock-up clutch command (must be true: only a closed lock-up clutch is modeled)",
+        )
+        .with_start(Start::Boolean(true)),
+        output(
+            "wheelTorqueLeft",
+            WHEEL_TORQUE_LEFT,
+            VarType::Real,
+            Some("N.m"),
+            "Left wheel torque sensor signal (raw)",
+        ),
+        output(
+            "wheelTorqueRight",
+            WHEEL_TORQUE_RIGHT,
+            VarType::Real,
+            Some("N.m"),
+            "Right wheel torque sensor signal (raw, mounted inverted)",
+        ),
+        output(
+            "engineSpeed",
+            ENGINE_SPEED,
+            VarType::Real,
+            Some("rad/s"),
+            "Crankshaft = converter pump speed",
+        ),
+        output(
+            "turbineSpeed",
+            TURBINE_SPEED,
+            VarType::Real,
+            Some("rad/s"),
+            "Converter turbine = gearbox input speed",
+        ),
+        output(
+            "gearboxOutputSpeed",
+            GEARBOX_OUTPUT_SPEED,
+            VarType::Real,
+            Some("rad/s"),
+            "Gearbox output speed",
+        ),
+        discrete_output("gear", GEAR, VarType::Integer, "Engaged gear"),
+        output(
+            "oilTemperature",
+            OIL_TEMPERATURE,
+            VarType::Real,
+            Some("K"),
+            "Transmission oil temperature",
+        ),
+        discrete_output(
+            "lockupClosed",
+            LOCKUP_CLOSED,
+            VarType::Boolean,
+            "Lock-up clutch closed",
+        ),
+        output(
+            "vehicleSpeed",
+            VEHICLE_SPEED,
+            VarType::Real,
+            Some("m/s"),
+            "Vehicle speed",
+        ),
+        output(
+            "trueEngineAcceleration",
+            TRUE_ENGINE_ACCELERATION,
+            VarType::Real,
+            Some("rad/s2"),
+            "True engine angular acceleration",
+        ),
+        output(
+            "trueOilPumpInputTorque",
+            TRUE_OIL_PUMP_INPUT_TORQUE,
+            VarType::Real,
+            Some("N.m"),
+            "True oil pump input-side torque (crankshaft torque minus accessory load and engine + converter inertia)",
+        ),
+        output(
+            "trueOilPumpLoss",
+            TRUE_OIL_PUMP_LOSS,
+            VarType::Real,
+            Some("N.m"),
+            "True oil pump loss",
+        ),
+        output(
+            "trueGearboxInputTorque",
+            TRUE_GEARBOX_INPUT_TORQUE,
+            VarType::Real,
+            Some("N.m"),
+            "True gearbox input torque (converter output, lock-up closed)",
+        ),
+        output(
+            "trueGearboxLoss",
+            TRUE_GEARBOX_LOSS,
+            VarType::Real,
+            Some("N.m"),
+            "True gearbox loss, input-referred",
+        ),
+        output(
+            "trueGearboxOutputTorque",
+            TRUE_GEARBOX_OUTPUT_TORQUE,
+            VarType::Real,
+            Some("N.m"),
+            "True gearbox output torque",
+        ),
+        output(
+            "trueWheelTorque",
+            TRUE_WHEEL_TORQUE,
+            VarType::Real,
+            Some("N.m"),
+            "True sum of both half-shaft torques",
+        ),
+        discrete_output(
+            "trueTableClamped",
+            TRUE_TABLE_CLAMPED,
+            VarType::Boolean,
+            "A true loss table was evaluated outside its axes",
+        ),
+    ];
+    for (vr, name, unit, description) in real_parameters().take(9) {
+        let start = real_parameter(&mut defaults, vr).map_or(f64::NAN, |x| *x);
+        rows.push(Variable::real_parameter(name, vr, start, unit, description));
+    }
+    rows.push(Variable::integer_parameter(
+        "seed",
+        SEED,
+        defaults.sensor.seed as i32,
+        "Seed of the sensor noise (its 32-bit pattern seeds SplitMix64)",
+    ));
+    for (vr, name, unit, description) in real_parameters().skip(9).take(7) {
+        let start = real_parameter(&mut defaults, vr).map_or(f64::NAN, |x| *x);
+        rows.push(Variable::real_parameter(name, vr, start, unit, description));
+    }
+    rows.push(Variable::string_parameter(
+        "table.gearboxLoss",
+        TABLE_GEARBOX_LOSS,
+        TABLE_FILES[0],
+        "True gearbox loss table under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)",
+    ));
+    rows.push(Variable::string_parameter(
+        "table.oilPumpLoss",
+        TABLE_OIL_PUMP_LOSS,
+        TABLE_FILES[1],
+        "True oil pump loss table under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)",
+    ));
+    for (vr, name, unit, description) in real_parameters().skip(16) {
+        let start = real_parameter(&mut defaults, vr).map_or(f64::NAN, |x| *x);
+        rows.push(Variable::real_parameter(name, vr, start, unit, description));
+    }
+    rows
+}
+
+/// Outputs whose value depends directly on `trueCrankshaftTorque` at the same instant.
+pub fn has_direct_feedthrough(vr: u32) -> bool {
+    (TRUE_ENGINE_ACCELERATION..=TRUE_GEARBOX_OUTPUT_TORQUE).contains(&vr)
+        || vr == TRUE_TABLE_CLAMPED
+}
