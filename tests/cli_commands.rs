@@ -227,6 +227,8 @@ fn constant_plateau_recovers_the_hand_calculated_torque_and_passes() {
         "deviation.svg",
         "signals.svg",
         "residual.svg",
+        // The one traction plateau's zoom.
+        "plateau_1.svg",
     ] {
         assert!(
             dir.path().join("out").join(file).is_file(),

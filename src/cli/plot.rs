@@ -42,7 +42,7 @@ pub enum Style {
     Points,
 }
 
-/// One named series of a panel.
+/// One named series of a panel (an empty name keeps it out of the legend).
 #[derive(Debug, Clone)]
 pub struct Series<'a> {
     pub name: String,
@@ -124,15 +124,18 @@ fn draw_panel<DB: DrawingBackend>(
         match series.style {
             Style::Points => {
                 let points = finite_points(series.x, &series.y);
-                chart
+                let drawn = chart
                     .draw_series(
                         points
                             .into_iter()
                             .map(|p| Circle::new(p, 2, color.mix(0.5).filled())),
                     )
-                    .map_err(|e| e.to_string())?
-                    .label(&series.name)
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, legend_color.filled()));
+                    .map_err(|e| e.to_string())?;
+                if !series.name.is_empty() {
+                    drawn
+                        .label(&series.name)
+                        .legend(move |(x, y)| Circle::new((x + 10, y), 3, legend_color.filled()));
+                }
             }
             Style::Line | Style::Limit => {
                 let style = if series.style == Style::Limit {
@@ -146,7 +149,7 @@ fn draw_panel<DB: DrawingBackend>(
                     let drawn = chart
                         .draw_series(LineSeries::new(thin(&segment), style))
                         .map_err(|e| e.to_string())?;
-                    if first {
+                    if first && !series.name.is_empty() {
                         drawn.label(&series.name).legend(move |(x, y)| {
                             PathElement::new(vec![(x, y), (x + 20, y)], style)
                         });

@@ -26,6 +26,12 @@ use std::path::{Path, PathBuf};
 /// The largest delay searched for between reference and processed torque [s].
 pub const MAX_DELAY_S: f64 = 0.5;
 
+/// Zoom figures are drawn for at most this many traction plateaus.
+pub const MAX_PLATEAU_FIGURES: usize = 8;
+
+/// Time shown before and after a plateau in its zoom figure [s].
+pub const PLATEAU_MARGIN_S: f64 = 2.0;
+
 /// One log to verify: where it is and where its results go.
 #[derive(Debug, Clone)]
 pub struct Job {
@@ -218,6 +224,39 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             };
             match drawn {
                 Ok(()) => figures.push((file.to_string(), caption.to_string())),
+                Err(error) => warnings.push(error.to_string()),
+            }
+        }
+    }
+
+    if config.plots {
+        // One zoom per traction plateau, like the thesis's Figures 21–26.
+        let traction = unaligned
+            .plateaus
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.plateau.level_nm > 0.0)
+            .take(MAX_PLATEAU_FIGURES);
+        for (k, r) in traction {
+            let p = &r.plateau;
+            let first = time.partition_point(|&t| t < p.start_s - PLATEAU_MARGIN_S);
+            let last = time.partition_point(|&t| t <= p.end_s + PLATEAU_MARGIN_S);
+            let file = format!("plateau_{}.svg", k + 1);
+            let caption = format!(
+                "Plateau {} at {:.0} N·m ({:.1}–{:.1} s)",
+                k + 1,
+                p.level_nm,
+                p.start_s,
+                p.end_s
+            );
+            match plateau_figure(
+                &job.out.join(&file),
+                &time[first..last],
+                &outputs[first..last],
+                params.tolerance,
+                &caption,
+            ) {
+                Ok(()) => figures.push((file, caption)),
                 Err(error) => warnings.push(error.to_string()),
             }
         }
@@ -475,6 +514,68 @@ fn deviation_figure(
                 title: "Deviation, unaligned and aligned".to_string(),
                 y_label: "deviation [N·m]".to_string(),
                 series: second,
+            },
+        ],
+    )
+}
+
+fn plateau_figure(
+    path: &Path,
+    time: &[f64],
+    outputs: &[ChainOutputs],
+    tolerance: f64,
+    caption: &str,
+) -> Result<(), plot::PlotError> {
+    let mut torques = Vec::new();
+    let mut deviations = vec![
+        Series::line(
+            &format!("±{:.0} % of reference", 100.0 * tolerance),
+            time,
+            column(outputs, move |o| tolerance * o.reference_filtered_nm.abs()),
+            colors::RED,
+        ),
+        Series::line(
+            "",
+            time,
+            column(outputs, move |o| -tolerance * o.reference_filtered_nm.abs()),
+            colors::RED,
+        ),
+    ];
+    for k in 0..4 {
+        torques.push(Series::line(
+            VARIANT_NAMES[k],
+            time,
+            column(outputs, move |o| o.stages.variants_nm[k]),
+            VARIANT_COLORS[k],
+        ));
+        deviations.push(Series::line(
+            VARIANT_NAMES[k],
+            time,
+            column(outputs, move |o| {
+                o.stages.variants_nm[k] - o.reference_filtered_nm
+            }),
+            VARIANT_COLORS[k],
+        ));
+    }
+    torques.push(Series::line(
+        "reference (filtered)",
+        time,
+        column(outputs, |o| o.reference_filtered_nm),
+        colors::BLACK,
+    ));
+    plot::figure(
+        path,
+        "time [s]",
+        &[
+            Panel {
+                title: caption.to_string(),
+                y_label: "torque [N·m]".to_string(),
+                series: torques,
+            },
+            Panel {
+                title: "Deviation from the reference".to_string(),
+                y_label: "deviation [N·m]".to_string(),
+                series: deviations,
             },
         ],
     )
