@@ -1,0 +1,193 @@
+"""The plant FMUs (DriverScenario, EngineEcm, Driveline) through fmpy.
+
+* `fmpy.validate_fmu` finds no problem in any of them;
+* `fmpy.simulate_fmu` with the inputs of `fmus/<Name>/<Name>_in.csv` reproduces
+  `fmus/<Name>/<Name>_ref.csv` (written by `cargo xtask gen plant-refs` from the Rust plant models,
+  so this compares the FMU binaries driven by fmpy with the models run directly);
+* determinism: the same `seed` gives bit-identical results, another seed changes only the sensor
+  noise;
+* the Driveline's true internal torques equal the true crankshaft torque pushed forward through the
+  nominal tables `examples/vehicle/*.csv` here, with scipy's interpolation (an implementation
+  independent of the plant's);
+* the EngineEcm's CAN delay is a pure shift of whole samples when it is a multiple of the step.
+
+Run from the repository root: `.venv/bin/python -m pytest tests/test_plant_fmus.py`.
+The FMUs come from `cargo xtask fmus` (`$CARGO_TARGET_DIR/fmus` or `target/fmus`).
+"""
+
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.util import read_csv
+from fmpy.validation import validate_fmu
+from scipy.interpolate import RegularGridInterpolator
+
+ROOT = Path(__file__).resolve().parents[1]
+PLANTS = ["DriverScenario", "EngineEcm", "Driveline"]
+# Reference step and stop time of `cargo xtask gen plant-refs`.
+EXPERIMENT = {"DriverScenario": (0.1, 196.3), "EngineEcm": (0.01, 20.0), "Driveline": (0.01, 20.0)}
+
+
+def target_dir() -> Path:
+    env = os.environ.get("CARGO_TARGET_DIR")
+    if env:
+        path = Path(env)
+        return path if path.is_absolute() else ROOT / path
+    return ROOT / "target"
+
+
+def fmu_path(name: str) -> Path:
+    path = target_dir() / "fmus" / f"{name}.fmu"
+    if not path.is_file():
+        subprocess.run(["cargo", "xtask", "fmus"], cwd=ROOT, check=True)
+    assert path.is_file(), f"{path} is missing after `cargo xtask fmus`"
+    return path
+
+
+def reference(name: str) -> np.ndarray:
+    return np.genfromtxt(ROOT / "fmus" / name / f"{name}_ref.csv", delimiter=",", names=True)
+
+
+def run(name: str, **kwargs) -> np.ndarray:
+    step, stop = EXPERIMENT[name]
+    inputs = ROOT / "fmus" / name / f"{name}_in.csv"
+    return simulate_fmu(
+        str(fmu_path(name)),
+        start_time=0.0,
+        stop_time=stop,
+        output_interval=step,
+        input=read_csv(str(inputs)) if inputs.is_file() else None,
+        **kwargs,
+    )
+
+
+@pytest.mark.parametrize("name", PLANTS)
+def test_validate_fmu_finds_no_problem(name):
+    assert validate_fmu(str(fmu_path(name))) == []
+
+
+@pytest.mark.parametrize("name", PLANTS)
+def test_simulation_reproduces_the_reference(name):
+    result = run(name)
+    ref = reference(name)
+    assert len(result) == len(ref)
+    for column in ref.dtype.names:
+        actual = result[column].astype(float)
+        expected = ref[column]
+        scale = max(1.0, float(np.max(np.abs(expected))))
+        np.testing.assert_allclose(actual, expected, rtol=0, atol=1e-9 * scale, err_msg=column)
+
+
+def test_reference_covers_the_scenario():
+    """The references are not trivial: the plateau, full load and the coast-down are in them."""
+    ecm = reference("EngineEcm")
+    assert np.any(np.isclose(ecm["trueCrankshaftTorque"], 250.0))
+    assert ecm["trueCrankshaftTorque"].min() < -20.0  # fuel-cut drag
+    line = reference("Driveline")
+    assert line["engineSpeed"].max() * 30 / np.pi > 5400.0
+    driver = reference("DriverScenario")
+    assert set(np.unique(driver["torqueRequest"])) >= {0.0, 20.0, 60.0, 250.0, 300.0, 350.0, 400.0}
+
+
+NOISE_COLUMNS = {"wheelTorqueLeft", "wheelTorqueRight"}
+
+
+def test_same_seed_is_bit_identical_and_another_seed_changes_only_the_noise():
+    a = run("Driveline", start_values={"seed": 5, "sensor.noiseStdDev": 2.0})
+    b = run("Driveline", start_values={"seed": 5, "sensor.noiseStdDev": 2.0})
+    c = run("Driveline", start_values={"seed": 6, "sensor.noiseStdDev": 2.0})
+    assert a.tobytes() == b.tobytes()
+    for column in a.dtype.names:
+        if column in NOISE_COLUMNS:
+            assert not np.array_equal(a[column], c[column]), column
+            # The difference is noise of σ = 2 N·m per sensor: σ of the difference ≈ 2√2.
+            spread = np.std(a[column] - c[column])
+            assert 2.2 < spread < 3.4, (column, spread)
+        else:
+            assert np.array_equal(a[column], c[column]), column
+
+
+def loss_interpolator(path: Path, gear: int) -> RegularGridInterpolator:
+    table = np.genfromtxt(path, delimiter=",", names=True)
+    rows = table[table["gear"] == gear]
+    axes = [np.unique(rows[c]) for c in ("oil_temperature_degC", "speed_rpm", "torque_Nm")]
+    values = np.full([len(a) for a in axes], np.nan)
+    for row in rows:
+        index = tuple(
+            int(np.searchsorted(axis, row[c]))
+            for axis, c in zip(axes, ("oil_temperature_degC", "speed_rpm", "torque_Nm"))
+        )
+        values[index] = row["loss_Nm"]
+    assert not np.isnan(values).any(), f"{path} gear {gear}: incomplete grid"
+    interpolator = RegularGridInterpolator(axes, values, method="linear")
+
+    def lookup(temperature_k, speed_rad_s, torque_nm):
+        points = np.column_stack(
+            [temperature_k - 273.15, speed_rad_s * 30.0 / np.pi, torque_nm]
+        )
+        for k, axis in enumerate(axes):
+            points[:, k] = np.clip(points[:, k], axis[0], axis[-1])
+        return interpolator(points)
+
+    return lookup
+
+
+def test_true_torques_equal_the_truth_through_the_nominal_tables():
+    """Scales 1, no noise, no accessory load: DVM's nominal data forwards = the plant's truth."""
+    result = run("Driveline", start_values={"sensor.noiseStdDev": 0.0})
+    tau_in = read_csv(str(ROOT / "fmus/Driveline/Driveline_in.csv"))["trueCrankshaftTorque"]
+    # fmpy records the outputs after each step with the inputs of that step still set.
+    tau_c = np.concatenate([[tau_in[0]], tau_in[:-1]])
+    gearbox = loss_interpolator(ROOT / "examples/vehicle/gearbox_loss.csv", 3)
+    pump = loss_interpolator(ROOT / "examples/vehicle/oil_pump_loss.csv", 3)
+    alpha = result["trueEngineAcceleration"]
+    omega = result["engineSpeed"]
+    theta = result["oilTemperature"]
+    # Demo vehicle (spec §6): J_e 0.18, J_conv 0.12, J_gb 0.035, J_o 0.05 kg·m², i_3 1.95,
+    # i_fd 3.075, η_fd 0.97 (LossyGear).
+    tau_oil = tau_c - (0.18 + 0.12) * alpha
+    pump_loss = pump(theta, omega, tau_oil)
+    tau_input = tau_oil - pump_loss
+    tau_mesh = tau_input - 0.035 * alpha
+    gear_loss = gearbox(theta, omega, tau_mesh)
+    tau_output = (tau_mesh - gear_loss) * 1.95
+    net = tau_output - 0.05 * alpha / 1.95
+    tau_wheel = np.where(net >= 0, net * 3.075 * 0.97, net * 3.075 / 0.97)
+    checks = {
+        "trueOilPumpInputTorque": tau_oil,
+        "trueOilPumpLoss": pump_loss,
+        "trueGearboxInputTorque": tau_input,
+        "trueGearboxLoss": gear_loss,
+        "trueGearboxOutputTorque": tau_output,
+        "trueWheelTorque": tau_wheel,
+    }
+    for column, expected in checks.items():
+        np.testing.assert_allclose(result[column], expected, rtol=1e-9, atol=1e-9, err_msg=column)
+    # The sensors carry the wheel torque: left − right (inverted mount) = τ_w.
+    np.testing.assert_allclose(
+        result["wheelTorqueLeft"] - result["wheelTorqueRight"], tau_wheel, rtol=1e-9, atol=1e-9
+    )
+    # Both driving and coasting were exercised.
+    assert tau_wheel.max() > 1000.0 and tau_wheel.min() < -100.0
+
+
+def test_can_delay_is_a_shift_of_whole_samples():
+    """ecm.canDelay = 5 steps: referenceTorque(t_k) = undelayed referenceTorque(t_{k−5})."""
+    delayed = run("EngineEcm", start_values={"ecm.canDelay": 0.05})
+    undelayed = run("EngineEcm", start_values={"ecm.canDelay": 0.0})
+    assert np.array_equal(delayed["trueCrankshaftTorque"], undelayed["trueCrankshaftTorque"])
+    ref_d = delayed["referenceTorque"]
+    ref_u = undelayed["referenceTorque"]
+    np.testing.assert_array_equal(ref_d[5:], ref_u[:-5])
+    np.testing.assert_array_equal(ref_d[:5], np.full(5, ref_u[0]))
+    # Fired: the gain error (2 %) and the VVT step (3 N·m) show; in fuel cut the ECM is exact.
+    truth = undelayed["trueCrankshaftTorque"]
+    fired = read_csv(str(ROOT / "fmus/EngineEcm/EngineEcm_in.csv"))["torqueRequest"] > 0
+    held = np.concatenate([[fired[0]], fired[:-1]])
+    assert np.array_equal(ref_u[~held], truth[~held])
+    np.testing.assert_allclose(np.abs(ref_u[held] - 1.02 * truth[held]), 3.0, rtol=0, atol=1e-9)
+    assert held.sum() > 100 and (~held).sum() > 100
