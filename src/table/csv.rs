@@ -47,8 +47,15 @@ const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 pub enum CsvErrorKind {
     /// The text has no header row.
     Empty,
-    /// The header has the wrong number of columns or a wrong name.
-    Header { expected: String, found: String },
+    /// A header cell differs from the expected header (`found` is `None` when the header
+    /// is too short); the error's column is the expected name (or the unexpected one).
+    Header {
+        /// The whole expected header row.
+        expected: String,
+        /// 1-based position of the cell.
+        position: usize,
+        found: Option<String>,
+    },
     /// A row has the wrong number of fields.
     FieldCount { expected: usize, found: usize },
     /// A cell that should hold a number holds something else.
@@ -73,9 +80,22 @@ impl fmt::Display for CsvErrorKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Empty => write!(f, "empty file, expected a header row"),
-            Self::Header { expected, found } => {
-                write!(f, "expected header {expected:?}, found {found:?}")
-            }
+            Self::Header {
+                expected,
+                position,
+                found: Some(found),
+            } => write!(
+                f,
+                "header cell {position} is {found:?}, expected the header {expected:?}"
+            ),
+            Self::Header {
+                expected,
+                found: None,
+                ..
+            } => write!(
+                f,
+                "missing from the header, expected the header {expected:?}"
+            ),
             Self::FieldCount { expected, found } => {
                 write!(f, "expected {expected} fields, found {found}")
             }
@@ -165,35 +185,39 @@ fn read_rows(
         }
         if !saw_header {
             saw_header = true;
+            let expected = header.join(",");
             for (i, name) in header.iter().enumerate() {
-                let found = fields.get(i).map_or("", String::as_str);
-                if found != *name {
+                let found = fields.get(i);
+                if found.map(String::as_str) != Some(*name) {
                     return Err(ctx.err(
                         Some(line),
-                        None,
+                        Some(name),
                         CsvErrorKind::Header {
-                            expected: header.join(","),
-                            found: fields.join(","),
+                            expected,
+                            position: i + 1,
+                            found: found.cloned(),
                         },
                     ));
                 }
             }
-            if fields.len() != header.len() {
+            if let Some(extra) = fields.get(header.len()) {
                 return Err(ctx.err(
                     Some(line),
-                    None,
+                    Some(extra),
                     CsvErrorKind::Header {
-                        expected: header.join(","),
-                        found: fields.join(","),
+                        expected,
+                        position: header.len() + 1,
+                        found: Some(extra.clone()),
                     },
                 ));
             }
             continue;
         }
         if fields.len() != header.len() {
+            // A short row names its first missing column.
             return Err(ctx.err(
                 Some(line),
-                None,
+                header.get(fields.len()).copied(),
                 CsvErrorKind::FieldCount {
                     expected: header.len(),
                     found: fields.len(),
@@ -575,24 +599,23 @@ mod tests {
     #[test]
     fn refuses_wrong_or_missing_header() {
         let text = GOOD.replace("speed_rpm", "speed");
-        let e = parse_loss_map("gearbox_loss.csv", &text).unwrap_err();
-        assert_eq!(e.line, Some(1));
-        assert!(
-            e.to_string()
-                .starts_with("gearbox_loss.csv:1: expected header"),
-            "{e}"
+        assert_eq!(
+            refuse(&text),
+            "gearbox_loss.csv:1: column \"speed_rpm\": header cell 3 is \"speed\", expected the \
+             header \"gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm\""
         );
-        assert!(
-            e.to_string()
-                .contains("found \"gear,oil_temperature_degC,speed,"),
-            "{e}"
-        );
+        // No header at all: the first data row is read as the header.
         let text = GOOD.lines().skip(1).collect::<Vec<_>>().join("\n");
+        let e = refuse(&text);
         assert!(
-            parse_loss_map("gearbox_loss.csv", &text)
-                .unwrap_err()
-                .to_string()
-                .contains(":1: expected header")
+            e.starts_with("gearbox_loss.csv:1: column \"gear\": header cell 1 is \"3\""),
+            "{e}"
+        );
+        let text = GOOD.replace(",loss_Nm\n", "\n");
+        let e = refuse(&text);
+        assert!(
+            e.starts_with("gearbox_loss.csv:1: column \"loss_Nm\": missing from the header"),
+            "{e}"
         );
         let e = parse_loss_map("gearbox_loss.csv", "").unwrap_err();
         assert_eq!(
@@ -600,7 +623,11 @@ mod tests {
             "gearbox_loss.csv: empty file, expected a header row"
         );
         let e = parse_converter("converter.csv", "speed_ratio,factor,extra\n0,1,2\n").unwrap_err();
-        assert_eq!(e.line, Some(1));
+        assert_eq!(
+            e.to_string(),
+            "converter.csv:1: column \"extra\": header cell 3 is \"extra\", expected the header \
+             \"speed_ratio,factor\""
+        );
     }
 
     #[test]
@@ -608,7 +635,12 @@ mod tests {
         let text = GOOD.replace("3,80,1000,100,5", "3,80,1000,100");
         assert_eq!(
             refuse(&text),
-            "gearbox_loss.csv:5: expected 5 fields, found 4"
+            "gearbox_loss.csv:5: column \"loss_Nm\": expected 5 fields, found 4"
+        );
+        let text = GOOD.replace("3,80,1000,100,5", "3,80,1000,100,5,7");
+        assert_eq!(
+            refuse(&text),
+            "gearbox_loss.csv:5: expected 5 fields, found 6"
         );
     }
 
