@@ -52,7 +52,7 @@ use crankcheck_fmi2_import::model_description::{
 use crankcheck_fmi2_import::{CallError, Fmu, ImportError, Instance, LogRecord, Logger, Status};
 
 use crate::input::{InputTable, Interpolation, isclose, sample};
-use crate::ssp::{Parameter, ParameterValue, SystemDescription};
+use crate::ssp::{Connector, ConnectorType, Origin, Parameter, ParameterValue, SystemDescription};
 
 /// Coupling algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -107,6 +107,10 @@ pub struct ComponentSpec {
     pub fmu: PathBuf,
     /// Parameter bindings.
     pub parameters: Vec<Parameter>,
+    /// Connectors declared in the system description (checked against the FMU).
+    pub connectors: Vec<Connector>,
+    /// Where the component was declared (for errors).
+    pub origin: Origin,
 }
 
 /// A connection `end = factor · start + offset`.
@@ -150,6 +154,8 @@ impl SystemSpec {
                     name: c.name.clone(),
                     fmu: c.source.clone(),
                     parameters: c.parameters.clone(),
+                    connectors: c.connectors.clone(),
+                    origin: c.origin.clone(),
                 })
                 .collect(),
             connections: ssd
@@ -176,6 +182,11 @@ impl SystemSpec {
                 name: name.to_string(),
                 fmu: fmu.to_path_buf(),
                 parameters: Vec::new(),
+                connectors: Vec::new(),
+                origin: Origin {
+                    file: fmu.to_path_buf(),
+                    line: 0,
+                },
             }],
             connections: Vec::new(),
             single_fmu: true,
@@ -553,6 +564,42 @@ pub fn run(
             links: Vec::new(),
             feeds: Vec::new(),
         });
+    }
+
+    // --- Check the declared connectors ----------------------------------------------------
+    for (spec, comp) in system.components.iter().zip(&comps) {
+        for connector in &spec.connectors {
+            let origin = format!(
+                "{}: line {}: connector \"{}\" of component \"{}\"",
+                spec.origin.file.display(),
+                connector.line,
+                connector.name,
+                spec.name
+            );
+            let var = comp.variable(&connector.name, &origin)?;
+            let Some(declared) = connector.kind_type else {
+                continue;
+            };
+            let matches = match declared {
+                ConnectorType::Real => var.kind == VariableType::Real,
+                ConnectorType::Integer => {
+                    matches!(var.kind, VariableType::Integer | VariableType::Enumeration)
+                }
+                ConnectorType::Enumeration => var.kind == VariableType::Enumeration,
+                ConnectorType::Boolean => var.kind == VariableType::Boolean,
+                ConnectorType::String => var.kind == VariableType::String,
+                ConnectorType::Binary => false,
+            };
+            if !matches {
+                return Err(MasterError::Variable {
+                    origin,
+                    message: format!(
+                        "declared as {declared:?} but variable \"{}\" of \"{}\" is {:?}",
+                        var.name, spec.name, var.kind
+                    ),
+                });
+            }
+        }
     }
 
     // --- Resolve connections -------------------------------------------------------------

@@ -312,6 +312,21 @@ fn bad_systems_are_refused_with_names() {
         "{msg}"
     );
 
+    // A connector declared with another type than the FMU's variable.
+    let text = ssd(&component("a", "Fixture.fmu", &[]), "", "").replace(
+        "<ssd:Connector name=\"u\" kind=\"input\"><ssc:Real/>",
+        "<ssd:Connector name=\"u\" kind=\"input\"><ssc:Integer/>",
+    );
+    let system = dir.path().join("types.ssd");
+    std::fs::write(&system, text).unwrap();
+    let msg = run(&args(&system, &out)).unwrap_err().to_string();
+    assert!(
+        msg.contains("types.ssd: line 9: connector \"u\" of component \"a\"")
+            && msg.contains("declared as Integer")
+            && msg.contains("is Real"),
+        "{msg}"
+    );
+
     // Input column naming an output.
     let fmu = dir.path().join("Fixture.fmu");
     let input = dir.path().join("in.csv");
