@@ -14,9 +14,9 @@ pub struct WheelSensors {
     pub sign_left: f64,
     /// `wheelSign.right` (−1 by default: the thesis's Eq. 8, `T_l − T_r`).
     pub sign_right: f64,
-    /// `wheelGain.left` [1].
+    /// `wheelGain.left` \[1\].
     pub gain_left: f64,
-    /// `wheelGain.right` [1].
+    /// `wheelGain.right` \[1\].
     pub gain_right: f64,
     /// `wheelOffset.left` [N·m], subtracted from the raw signal before the gain.
     pub offset_left_nm: f64,
@@ -43,7 +43,7 @@ impl Default for WheelSensors {
 pub struct FilterSpec {
     /// `filter.order` (default 2).
     pub order: usize,
-    /// `filter.cutoffFrequency` [Hz] (default 1 Hz: the thesis's normalized 0.02 at 100 Hz).
+    /// `filter.cutoffFrequency` \[Hz\] (default 1 Hz: the thesis's normalized 0.02 at 100 Hz).
     pub cutoff_hz: f64,
 }
 
@@ -79,9 +79,9 @@ impl Default for LossIteration {
 pub struct Gate {
     /// `gate.gear`: the evaluated gear (default 3).
     pub gear: i32,
-    /// `gate.minOilTemperature` [K] (default 343.15 K = 70 °C).
+    /// `gate.minOilTemperature` \[K\] (default 343.15 K = 70 °C).
     pub min_oil_temperature_k: f64,
-    /// Samples within this time after a gear change are not evaluated [s] (default 0.5).
+    /// Samples within this time after a gear change are not evaluated \[s\] (default 0.5).
     pub settle_after_shift_s: f64,
     /// Lock-up clutch must be closed (default true).
     pub require_lockup_closed: bool,
@@ -132,18 +132,18 @@ impl Default for Inertias {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainParameters {
     pub wheel: WheelSensors,
-    /// `finalDriveRatio` [1] (> 0).
+    /// `finalDriveRatio` \[1\] (> 0).
     pub final_drive_ratio: f64,
-    /// `finalDriveEfficiency` [1] (0 < η ≤ 1).
+    /// `finalDriveEfficiency` \[1\] (0 < η ≤ 1).
     pub final_drive_efficiency: f64,
-    /// `gearRatio[1..8]` [1] (> 0); index 0 is 1st gear.
+    /// `gearRatio[1..8]` \[1\] (> 0); index 0 is 1st gear.
     pub gear_ratios: [f64; GEAR_COUNT],
     pub inertia: Inertias,
     pub filter: FilterSpec,
     pub loss_iteration: LossIteration,
-    /// `tolerance` [1]: the relative band (default 0.05 = ±5 %).
+    /// `tolerance` \[1\]: the relative band (default 0.05 = ±5 %).
     pub tolerance: f64,
-    /// `referenceDelay` [s]: delay applied to the filtered reference before comparison
+    /// `referenceDelay` \[s\]: delay applied to the filtered reference before comparison
     /// (online only; offline the delay is estimated).
     pub reference_delay_s: f64,
     pub gate: Gate,

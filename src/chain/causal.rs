@@ -55,9 +55,9 @@ const FILTERS: usize = 5;
 pub struct CausalState {
     /// Samples committed so far.
     committed: u64,
-    /// Time of the last committed sample [s].
+    /// Time of the last committed sample \[s\].
     previous_time_s: f64,
-    /// The step [s] the filters were last designed for (0 before the first step).
+    /// The step \[s\] the filters were last designed for (0 before the first step).
     design_step_s: f64,
     /// Last finite value of each guarded real input.
     held: [f64; HELD_INPUTS],
@@ -69,7 +69,7 @@ pub struct CausalState {
     derivatives: [BackwardDifference; 3],
     /// Gear of the last committed sample.
     last_gear: i32,
-    /// Time of the last gear change [s], −∞ when none was seen.
+    /// Time of the last gear change \[s\], −∞ when none was seen.
     last_gear_change_s: f64,
     /// The filtered reference, for `referenceDelay`.
     delay: DelayLine,

@@ -38,9 +38,9 @@ use crate::table::{Curve, LossMap};
 /// The four lookup tables of the chain (SI axes, see [`crate::table`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Tables {
-    /// `L_g`: per gear over (oil temperature [K], turbine speed [rad/s], gearbox input torque [N·m]).
+    /// `L_g`: per gear over (oil temperature \[K\], turbine speed [rad/s], gearbox input torque [N·m]).
     pub gearbox_loss: LossMap,
-    /// `L_p`: per gear over (oil temperature [K], engine speed [rad/s], converter input torque [N·m]).
+    /// `L_p`: per gear over (oil temperature \[K\], engine speed [rad/s], converter input torque [N·m]).
     pub oil_pump_loss: LossMap,
     /// `F(SR)`: converter factor over speed ratio (open converter).
     pub converter: Curve,
@@ -69,7 +69,7 @@ impl Tables {
 /// One sample as the FMU receives it: the raw inputs of spec §5.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RawSample {
-    /// Time [s] of the sample (the communication point `t_k`).
+    /// Time \[s\] of the sample (the communication point `t_k`).
     pub time_s: f64,
     /// `wheelTorqueLeft` [N·m], raw.
     pub wheel_torque_left_nm: f64,
@@ -83,7 +83,7 @@ pub struct RawSample {
     pub gearbox_output_speed_rad_s: f64,
     /// `gear`: engaged gear, 0 neutral, −1 reverse.
     pub gear: i32,
-    /// `oilTemperature` [K].
+    /// `oilTemperature` \[K\].
     pub oil_temperature_k: f64,
     /// `lockupClosed`.
     pub lockup_closed: bool,
@@ -141,8 +141,8 @@ pub struct StageOutputs {
     pub residual_nm: f64,
     /// Engine inertia term `J_e·α_e` [N·m] (stage 10, whether or not it is switched on).
     pub engine_inertia_nm: f64,
-    /// `crankshaftTorqueVariant[1..4]` [N·m]: [1] no engine inertia, no residual;
-    /// [2] residual only; [3] engine inertia only; [4] both.
+    /// `crankshaftTorqueVariant[1..4]` [N·m]: \[1\] no engine inertia, no residual;
+    /// \[2\] residual only; \[3\] engine inertia only; \[4\] both.
     pub variants_nm: [f64; 4],
     /// `crankshaftTorque` [N·m]: the variant chosen by `compensateEngineInertia` and
     /// `compensateResidualLoss`.
@@ -179,7 +179,7 @@ pub struct ChainOutputs {
     pub reference_filtered_nm: f64,
     /// `deviation` [N·m]: `crankshaftTorque − referenceTorqueFiltered`.
     pub deviation_nm: f64,
-    /// `relativeDeviation` [1]: `deviation / max(|referenceTorqueFiltered|,`
+    /// `relativeDeviation` \[1\]: `deviation / max(|referenceTorqueFiltered|,`
     /// [`MIN_REFERENCE_TORQUE_NM`]`)`.
     pub relative_deviation: f64,
     /// `withinTolerance`: `|relativeDeviation| ≤ tolerance`.

@@ -5,7 +5,7 @@
 //!   interpolation. Outside an axis the query is **clamped** to the axis end and the lookup
 //!   says so: every lookup returns a [`Lookup`] `{ value, clamped }`.
 //!   An axis with a single point means "independent of this variable": it never clamps.
-//! * [`LossMap`]: one 3-D grid per gear over (oil temperature [K], speed [rad/s], input-side
+//! * [`LossMap`]: one 3-D grid per gear over (oil temperature \[K\], speed [rad/s], input-side
 //!   torque [N·m]), the gear matched exactly (gearbox loss and oil pump loss).
 //! * [`Curve`]: a 1-D table (converter factor over speed ratio, residual loss over engine
 //!   speed [rad/s]).
@@ -333,7 +333,7 @@ pub struct UnknownGear {
 }
 
 /// A loss map: per gear (matched exactly) a 3-D grid over
-/// (oil temperature [K], speed [rad/s], input-side torque [N·m]) of the loss [N·m].
+/// (oil temperature \[K\], speed [rad/s], input-side torque [N·m]) of the loss [N·m].
 ///
 /// Losses are positive numbers the engine side must supply, when driving and when coasting.
 /// Gears are kept in increasing order, so iteration and CSV output are deterministic.
@@ -401,7 +401,7 @@ impl LossMap {
             .map_err(|_| UnknownGear { gear })
     }
 
-    /// The loss of `gear` at (oil temperature [K], speed [rad/s], input-side torque [N·m]).
+    /// The loss of `gear` at (oil temperature \[K\], speed [rad/s], input-side torque [N·m]).
     pub fn lookup(
         &self,
         gear: i32,
