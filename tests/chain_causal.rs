@@ -450,3 +450,60 @@ fn bad_parameters_fail_construction_naming_the_parameter() {
             .contains("filter.order")
     );
 }
+
+#[test]
+fn chain_can_move_between_threads() {
+    fn assert_send_sync_clone<T: Send + Sync + Clone>() {}
+    assert_send_sync_clone::<CausalChain>();
+    assert_send_sync_clone::<CausalState>();
+    // Two instances side by side on two threads give the same result as one alone.
+    let s = signal(200, 0.01);
+    let p = ChainParameters::default();
+    let alone = run_causal(&p, &tables(), &s).unwrap();
+    let handles: Vec<_> = (0..2)
+        .map(|_| {
+            let (p, s) = (p.clone(), s.clone());
+            std::thread::spawn(move || run_causal(&p, &tables(), &s).unwrap())
+        })
+        .collect();
+    for h in handles {
+        assert_eq!(h.join().unwrap(), alone);
+    }
+}
+
+#[test]
+fn neutral_does_not_poison_the_memories() {
+    // Gear 0 (no ratio) for 0.2 s: the torques are NaN there, and finite again afterwards,
+    // equal to a run that never saw neutral (the memories hold inputs, not results).
+    let s = signal(100, 0.01);
+    let mut neutral = s.clone();
+    for x in &mut neutral[30..50] {
+        x.gear = 0;
+    }
+    let a = run_causal(&ChainParameters::default(), &tables(), &neutral).unwrap();
+    let b = run_causal(&ChainParameters::default(), &tables(), &s).unwrap();
+    assert!(a[40].stages.crankshaft_torque_nm.is_nan() && !a[40].stages.gear_supported);
+    assert!(!a[40].evaluation_valid && !a[40].within_tolerance);
+    for k in 50..100 {
+        assert_eq!(a[k].stages, b[k].stages, "{k}");
+    }
+}
+
+#[test]
+fn offline_refuses_bad_signals() {
+    let p = ChainParameters::default();
+    let s = signal(5, 0.01);
+    // Zero-phase filtering needs more samples than its pad length (9 for order 2).
+    let e = run_offline(&p, &tables(), &s, FilterMode::ZeroPhase).unwrap_err();
+    assert!(e.to_string().contains("too short"), "{e}");
+    let mut s = signal(50, 0.01);
+    s[20].time_s = s[19].time_s;
+    assert!(matches!(
+        run_offline(&p, &tables(), &s, FilterMode::ZeroPhase),
+        Err(ChainError::TimeNotAdvancing { index: 20, .. })
+    ));
+    assert_eq!(
+        run_offline(&p, &tables(), &[], FilterMode::Causal),
+        Err(ChainError::EmptySignal)
+    );
+}
