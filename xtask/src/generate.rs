@@ -1,16 +1,212 @@
 //! `cargo xtask gen …`: regenerates committed data files from their formulas.
+//!
+//! - `gen vehicle`: the demo vehicle's nominal tables `examples/vehicle/{gearbox_loss,
+//!   oil_pump_loss,converter,residual_loss}.csv` from `crankcheck_plant::vehicle_data`, and
+//!   the Driveline FMU's true tables `fmus/Driveline/resources/{gearbox_loss,oil_pump_loss}.csv`
+//!   (the same files: the plant scales them by its `truth.*Scale` parameters).
+//! - `gen plant-refs`: the plant FMUs' reference results, computed with the plant models in
+//!   Rust the way `fmpy.simulate_fmu` drives the FMUs (inputs set at `t_k` from `<Name>_in.csv`,
+//!   then `doStep(t_k, h)`, outputs recorded at `t_{k+1}` before the next inputs are set):
+//!   `fmus/DriverScenario/DriverScenario_ref.csv` (scenario 1, 0–196.3 s, h = 0.1 s);
+//!   `fmus/EngineEcm/EngineEcm_{in,ref}.csv` and `fmus/Driveline/Driveline_{in,ref}.csv`
+//!   (0–20 s, h = 0.01 s; the inputs are those of the coupled run of all three plants in
+//!   scenario 1, default parameters).
+//! - `gen example-log`: the example measurement log (see `example_log.rs`).
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Subcommand;
+use crankcheck_plant::coupled;
+use crankcheck_plant::driveline::{
+    Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams, DrivelineTables,
+};
+use crankcheck_plant::driver::Scenario;
+use crankcheck_plant::engine_ecm::{EngineEcm, EngineEcmInputs, EngineEcmParams};
+use crankcheck_plant::vehicle_data;
+use std::fmt::Write as _;
+use std::path::Path;
 
 #[derive(Subcommand)]
 pub enum What {
+    /// examples/vehicle/*.csv (and the Driveline FMU's resources/), from the demo vehicle's formulas.
+    Vehicle,
+    /// fmus/<Name>/<Name>_ref.csv and <Name>_in.csv of the plant FMUs, from the plant models.
+    PlantRefs,
     /// examples/logs/thesis_3rd_gear.csv, by the quasi-static forward calculation of xtask/src/example_log.rs.
     ExampleLog,
 }
 
 pub fn run(what: What) -> Result<()> {
     match what {
+        What::Vehicle => vehicle(),
+        What::PlantRefs => plant_refs(),
         What::ExampleLog => crate::example_log::run(),
     }
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("creating {}", parent.display()))?;
+    }
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))?;
+    eprintln!("xtask: wrote {}", path.display());
+    Ok(())
+}
+
+fn vehicle() -> Result<()> {
+    let root = crate::util::root();
+    for (name, text) in vehicle_data::nominal_tables() {
+        write(&root.join("examples/vehicle").join(name), &text)?;
+        if matches!(name, "gearbox_loss.csv" | "oil_pump_loss.csv") {
+            write(&root.join("fmus/Driveline/resources").join(name), &text)?;
+        }
+    }
+    Ok(())
+}
+
+/// Reference step and duration of the EngineEcm and Driveline references.
+const PLANT_STEP_S: f64 = 0.01;
+const PLANT_STOP_S: f64 = 20.0;
+/// Reference step of the DriverScenario reference.
+const DRIVER_STEP_S: f64 = 0.1;
+
+fn time_at(k: u64, step_s: f64) -> f64 {
+    k as f64 * step_s
+}
+
+fn bit(value: bool) -> u8 {
+    u8::from(value)
+}
+
+fn plant_refs() -> Result<()> {
+    let root = crate::util::root();
+    let fmus = root.join("fmus");
+
+    // DriverScenario: no inputs; outputs at t_k are the schedule at t_k.
+    let scenario = Scenario::new(1)?;
+    let steps = (scenario.duration_s() / DRIVER_STEP_S).round() as u64;
+    let mut text = String::from("time,torqueRequest,gearRequest,lockupCommand\n");
+    for k in 0..=steps {
+        let t = time_at(k, DRIVER_STEP_S);
+        let c = scenario.commands(t);
+        writeln!(
+            text,
+            "{t},{},{},{}",
+            c.torque_request_nm,
+            c.gear_request,
+            bit(c.lockup_command)
+        )?;
+    }
+    write(&fmus.join("DriverScenario/DriverScenario_ref.csv"), &text)?;
+
+    // The inputs of the other two: the coupled run of scenario 1.
+    let tables = DrivelineTables::nominal()?;
+    let samples = coupled::run(
+        1,
+        EngineEcmParams::default(),
+        DrivelineParams::default(),
+        tables.clone(),
+        PLANT_STEP_S,
+        PLANT_STOP_S,
+    )?;
+    let mut ecm_in = String::from("time,torqueRequest,engineSpeed\n");
+    let mut driveline_in = String::from("time,trueCrankshaftTorque,gearRequest,lockupCommand\n");
+    for (k, s) in samples.iter().enumerate() {
+        let t = time_at(k as u64, PLANT_STEP_S);
+        writeln!(
+            ecm_in,
+            "{t},{},{}",
+            s.torque_request_nm, s.outputs.engine_speed_rad_s
+        )?;
+        writeln!(
+            driveline_in,
+            "{t},{},{},{}",
+            s.true_crankshaft_torque_nm,
+            s.gear_request,
+            bit(s.lockup_command)
+        )?;
+    }
+    write(&fmus.join("EngineEcm/EngineEcm_in.csv"), &ecm_in)?;
+    write(&fmus.join("Driveline/Driveline_in.csv"), &driveline_in)?;
+
+    // EngineEcm replayed from its inputs.
+    let ecm_inputs: Vec<EngineEcmInputs> = samples
+        .iter()
+        .map(|s| EngineEcmInputs {
+            torque_request_nm: s.torque_request_nm,
+            engine_speed_rad_s: s.outputs.engine_speed_rad_s,
+        })
+        .collect();
+    let mut ecm = EngineEcm::new(EngineEcmParams::default(), 0.0, ecm_inputs[0])?;
+    let mut text = String::from("time,trueCrankshaftTorque,referenceTorque\n");
+    for (k, inputs) in ecm_inputs.iter().enumerate() {
+        let t = time_at(k as u64, PLANT_STEP_S);
+        writeln!(
+            text,
+            "{t},{},{}",
+            ecm.true_crankshaft_torque_nm(),
+            ecm.reference_torque_nm()
+        )?;
+        if k + 1 < ecm_inputs.len() {
+            ecm.do_step(*inputs, time_at(k as u64 + 1, PLANT_STEP_S) - t)?;
+        }
+    }
+    write(&fmus.join("EngineEcm/EngineEcm_ref.csv"), &text)?;
+
+    // Driveline replayed from its inputs; the direct-feedthrough outputs are recorded with the
+    // inputs last set (those of the step that just ended), as fmpy records them.
+    let driveline_inputs: Vec<DrivelineInputs> = samples
+        .iter()
+        .map(|s| DrivelineInputs {
+            true_crankshaft_torque_nm: s.true_crankshaft_torque_nm,
+            gear_request: s.gear_request,
+            lockup_command: s.lockup_command,
+        })
+        .collect();
+    let mut plant = Driveline::new(DrivelineParams::default(), tables, 0.0, driveline_inputs[0])?;
+    let mut text = String::from(DRIVELINE_HEADER);
+    text.push('\n');
+    let mut held = driveline_inputs[0];
+    for (k, inputs) in driveline_inputs.iter().enumerate() {
+        let t = time_at(k as u64, PLANT_STEP_S);
+        driveline_row(&mut text, t, &plant.outputs(held.true_crankshaft_torque_nm))?;
+        if k + 1 < driveline_inputs.len() {
+            plant.do_step(*inputs, time_at(k as u64 + 1, PLANT_STEP_S) - t)?;
+            held = *inputs;
+        }
+    }
+    write(&fmus.join("Driveline/Driveline_ref.csv"), &text)?;
+    Ok(())
+}
+
+/// The Driveline's outputs in the order of its variable table.
+const DRIVELINE_HEADER: &str = "time,wheelTorqueLeft,wheelTorqueRight,engineSpeed,turbineSpeed,\
+gearboxOutputSpeed,gear,oilTemperature,lockupClosed,vehicleSpeed,trueEngineAcceleration,\
+trueOilPumpInputTorque,trueOilPumpLoss,trueGearboxInputTorque,trueGearboxLoss,\
+trueGearboxOutputTorque,trueWheelTorque,trueTableClamped";
+
+fn driveline_row(text: &mut String, t: f64, o: &DrivelineOutputs) -> Result<()> {
+    let i = &o.internals;
+    writeln!(
+        text,
+        "{t},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        o.wheel_torque_left_nm,
+        o.wheel_torque_right_nm,
+        o.engine_speed_rad_s,
+        o.turbine_speed_rad_s,
+        o.gearbox_output_speed_rad_s,
+        o.gear,
+        o.oil_temperature_k,
+        bit(o.lockup_closed),
+        o.vehicle_speed_m_s,
+        i.engine_acceleration_rad_s2,
+        i.oil_pump_input_torque_nm,
+        i.oil_pump_loss_nm,
+        i.gearbox_input_torque_nm,
+        i.gearbox_loss_nm,
+        i.gearbox_output_torque_nm,
+        i.wheel_torque_nm,
+        bit(i.table_clamped)
+    )?;
+    Ok(())
 }
