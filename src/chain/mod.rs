@@ -7,6 +7,45 @@
 //! * [`CausalChain`]: the online state machine the FMU wraps (`evaluate` / `commit`), and
 //!   [`run_causal`] stepping it over a whole signal.
 //!
+//! ```
+//! use crankcheck::chain::{CausalChain, RawSample, Tables};
+//! use crankcheck::params::ChainParameters;
+//! use crankcheck::table::{Axis, Curve, LossMap};
+//!
+//! let axis = |p: Vec<f64>| Axis::new(p).unwrap();
+//! let loss = |c: f64| {
+//!     LossMap::from_fn(&[1, 2, 3, 4, 5, 6, 7, 8], axis(vec![353.15]), axis(vec![0.0, 800.0]),
+//!         axis(vec![-500.0, 0.0, 500.0]), move |_, _, _, t| c + 0.02 * t.abs())
+//! };
+//! let tables = Tables {
+//!     gearbox_loss: loss(4.0)?,
+//!     oil_pump_loss: loss(2.0)?,
+//!     converter: Curve::constant(1.0)?,
+//!     residual: Curve::constant(0.0)?,
+//! };
+//! let mut chain = CausalChain::new(ChainParameters::default(), tables)?;
+//! for k in 0..3 {
+//!     let sample = RawSample {
+//!         time_s: 0.01 * k as f64,
+//!         wheel_torque_left_nm: 600.0,
+//!         wheel_torque_right_nm: -600.0,
+//!         engine_speed_rad_s: 250.0,
+//!         turbine_speed_rad_s: 250.0,
+//!         gearbox_output_speed_rad_s: 250.0 / 1.95,
+//!         gear: 3,
+//!         oil_temperature_k: 353.15,
+//!         lockup_closed: true,
+//!         reference_torque_nm: 210.0,
+//!     };
+//!     let out = chain.evaluate(&sample)?; // fmi2GetReal at t_k
+//!     assert!(out.stages.crankshaft_torque_nm > 200.0);
+//!     chain.commit()?; // fmi2DoStep(t_k, h)
+//! }
+//! let saved = chain.state_bytes(); // fmi2SerializeFMUstate
+//! chain.set_state_bytes(&saved)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! Output names: every field of [`StageOutputs`] and [`ChainOutputs`] that is an FMU output
 //! names it in its doc comment (spec §5).
 //!
