@@ -707,6 +707,41 @@ mod tests {
         assert!(matches!(e.kind, CsvErrorKind::MissingPoint { .. }));
     }
 
+    proptest::proptest! {
+        #[test]
+        fn written_loss_map_parses_back(
+            gears in proptest::collection::btree_set(-1i32..9, 1..4),
+            temps in proptest::collection::btree_set(-30i32..150, 1..4),
+            speeds in proptest::collection::btree_set(0i32..8000, 1..4),
+            torques in proptest::collection::btree_set(-600i32..1500, 1..5),
+            seed in 0.0f64..10.0,
+        ) {
+            let axis = |s: &std::collections::BTreeSet<i32>, scale: f64, offset: f64| {
+                Axis::new(s.iter().map(|&v| f64::from(v) * scale + offset).collect()).unwrap()
+            };
+            let gears: Vec<i32> = gears.into_iter().collect();
+            let map = LossMap::from_fn(
+                &gears,
+                axis(&temps, 1.0, 273.15),
+                axis(&speeds, RAD_S_PER_RPM, 0.0),
+                axis(&torques, 1.0, 0.0),
+                |g, t, w, q| seed + 0.1 * f64::from(g) + 0.01 * t + 0.002 * w + 0.03 * q.abs(),
+            )
+            .unwrap();
+            let again = parse_loss_map("map.csv", &write_loss_map(&map)).unwrap();
+            proptest::prop_assert_eq!(again.gears().collect::<Vec<_>>(), gears.clone());
+            for &g in &gears {
+                let (a, b) = (map.table(g).unwrap(), again.table(g).unwrap());
+                proptest::prop_assert_eq!(a.values(), b.values());
+                for d in 0..3 {
+                    for (x, y) in a.axes()[d].points().iter().zip(b.axes()[d].points()) {
+                        proptest::prop_assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0));
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn refuses_table_without_rows() {
         let e = parse_converter("converter.csv", "speed_ratio,factor\n").unwrap_err();
