@@ -239,7 +239,7 @@ class Slave:
         elif variable.type == "Boolean":
             self.fmu.setBoolean(vr, [bool(value)])
         else:
-            self.fmu.setString(vr, [str(value).encode() if isinstance(value, str) else value])
+            self.fmu.setString(vr, [str(value)])
 
     def get(self, name):
         variable = next(v for v in self.md.modelVariables if v.name == name)
