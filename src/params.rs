@@ -106,6 +106,10 @@ pub struct Inertias {
     pub output_kgm2: f64,
     /// `inertia.gearbox` [kg·m²]: gearbox, referred to its input shaft.
     pub gearbox_kgm2: f64,
+    /// Gearbox inertia per forward gear [kg·m²] (index 0 = 1st), referred to the input shaft;
+    /// when set it replaces `gearbox_kgm2` for gears 1…8 (spec §4 stage 5, "optionally per
+    /// gear"). Not an FMU parameter.
+    pub gearbox_per_gear_kgm2: Option<[f64; GEAR_COUNT]>,
     /// `inertia.converter` [kg·m²].
     pub converter_kgm2: f64,
     /// `inertia.engine` [kg·m²]: engine and flexplate.
@@ -122,8 +126,22 @@ impl Default for Inertias {
         Self {
             output_kgm2: 0.05,
             gearbox_kgm2: 0.035,
+            gearbox_per_gear_kgm2: None,
             converter_kgm2: 0.12,
             engine_kgm2: 0.18,
+        }
+    }
+}
+
+impl Inertias {
+    /// The gearbox inertia for `gear`: the per-gear value when given (forward gears), else
+    /// `gearbox_kgm2`.
+    pub fn gearbox_for_gear(&self, gear: i32) -> f64 {
+        match self.gearbox_per_gear_kgm2 {
+            Some(per_gear) if gear >= 1 && (gear as usize) <= GEAR_COUNT => {
+                per_gear[gear as usize - 1]
+            }
+            _ => self.gearbox_kgm2,
         }
     }
 }
@@ -262,6 +280,12 @@ impl ChainParameters {
         ] {
             check(v.is_finite() && v >= 0.0, name, v, NON_NEGATIVE)?;
         }
+        if let Some(per_gear) = &j.gearbox_per_gear_kgm2 {
+            for (i, &v) in per_gear.iter().enumerate() {
+                let name = format!("inertia.gearbox[{}]", i + 1);
+                check(v.is_finite() && v >= 0.0, &name, v, NON_NEGATIVE)?;
+            }
+        }
         check(
             self.filter.order >= 1,
             "filter.order",
@@ -323,6 +347,16 @@ mod tests {
     }
 
     #[test]
+    fn gearbox_inertia_per_gear() {
+        let mut j = Inertias::default();
+        assert_eq!(j.gearbox_for_gear(3), 0.035);
+        j.gearbox_per_gear_kgm2 = Some([0.05, 0.045, 0.04, 0.038, 0.036, 0.035, 0.033, 0.031]);
+        assert_eq!(j.gearbox_for_gear(3), 0.04);
+        assert_eq!(j.gearbox_for_gear(-1), 0.035);
+        assert_eq!(j.gearbox_for_gear(0), 0.035);
+    }
+
+    #[test]
     fn bad_parameters_are_named() {
         let mut p = ChainParameters::default();
         p.gear_ratios[2] = -1.95;
@@ -359,6 +393,9 @@ mod tests {
         };
         assert_eq!(p.validate(), Ok(()));
         let e = p.validate_step(0.01).unwrap_err();
+        let mut q = ChainParameters::default();
+        q.inertia.gearbox_per_gear_kgm2 = Some([0.04, 0.04, -0.03, 0.03, 0.03, 0.03, 0.03, 0.03]);
+        assert_eq!(q.validate().unwrap_err().name, "inertia.gearbox[3]");
         assert_eq!(e.name, "filter.cutoffFrequency");
         assert!(e.to_string().contains("Nyquist frequency 50 Hz"), "{e}");
     }

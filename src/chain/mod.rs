@@ -314,7 +314,7 @@ pub fn compute_stages(params: &ChainParameters, tables: &Tables, x: &StageInputs
     // Stage 5.
     let gearbox_input_nm = gearbox_inertia::gearbox_input_torque(
         gearbox.torque_nm,
-        params.inertia.gearbox_kgm2,
+        params.inertia.gearbox_for_gear(x.gear),
         x.turbine_acceleration_rad_s2,
     );
     // Stage 6.

@@ -195,3 +195,15 @@ proptest! {
         prop_assert!(!o.table_clamped);
     }
 }
+
+#[test]
+fn gearbox_inertia_per_gear_is_used() {
+    // Same sample, gear 3 inertia 0.035 → 0.055: τ_in grows by 0.02·α_t = 0.02·40 = 0.8.
+    let t = linear_tables();
+    let x = inputs(900.0, 0.0, 40.0, 0.0, true);
+    let base = compute_stages(&exact_params(), &t, &x);
+    let mut p = exact_params();
+    p.inertia.gearbox_per_gear_kgm2 = Some([0.0, 0.0, 0.055, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let per_gear = compute_stages(&p, &t, &x);
+    assert!((per_gear.gearbox_input_nm - base.gearbox_input_nm - 0.8).abs() < 1e-12);
+}

@@ -2,7 +2,8 @@
 //!
 //! `τ_in ← τ_in + J_gb·α_in`: the torque at the gearbox input is the mesh torque (stage 4)
 //! plus what accelerates the gearbox inertia `J_gb`, referred to its input shaft, at the
-//! turbine (gearbox input) acceleration `α_in` [rad/s²].
+//! turbine (gearbox input) acceleration `α_in` [rad/s²]. `J_gb` may be given per gear
+//! ([`crate::params::Inertias::gearbox_for_gear`]).
 
 /// Gearbox input torque [N·m] from the mesh torque after loss compensation.
 pub fn gearbox_input_torque(
