@@ -154,7 +154,7 @@ def drive_and_coast_signal(h: float = 0.01, duration: float = 8.0, seed: int = 7
     ratio = 1.950 * 3.075
     plateau = np.where(t < 4.0, 250.0 + 50.0 * np.tanh(3.0 * (t - 1.0)), -30.0)
     engine = 140.0 + 45.0 * t - 60.0 * np.clip(t - 4.0, 0.0, None)
-    slip = 0.0 if lockup else 8.0 + 3.0 * np.sin(1.3 * t)
+    slip = 0.0 if lockup else engine * (0.25 + 0.05 * np.sin(1.3 * t))
     turbine = engine - slip
     output = turbine / 1.950
     wheel_sum = plateau * ratio * 0.93 + 40.0 * rng.standard_normal(n)
