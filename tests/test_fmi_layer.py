@@ -75,15 +75,15 @@ def test_exit_initialization_twice_and_set_after_terminate_are_refused(fmu_name,
 
 def test_fixed_parameter_cannot_be_set_after_initialization(fmu_name, unzipped):
     slave = Slave(unzipped).instantiate()
-    fixed = [
-        v for v in slave.md.modelVariables if v.causality == "parameter" and v.variability == "fixed" and v.type == "Real"
-    ]
+    fixed = [v for v in slave.md.modelVariables if v.causality == "parameter" and v.variability == "fixed"]
     if not fixed:
-        pytest.fail(f"{fmu_name} has no fixed Real parameter to test with")
+        pytest.fail(f"{fmu_name} has no fixed parameter to test with")
+    parameter = fixed[0]
     slave.initialize()
+    value = {"Real": 1.0, "Integer": 1, "Boolean": True, "String": "x"}[parameter.type]
     with pytest.raises(FMICallException):
-        slave.fmu.setReal([fixed[0].valueReference], [1.0])
-    assert f'"{fixed[0].name}"' in slave.text() and "stepComplete" in slave.text()
+        slave.set(parameter.name, value)
+    assert f'"{parameter.name}"' in slave.text() and "stepComplete" in slave.text()
     slave.free()
 
 
