@@ -135,10 +135,10 @@ fn collect_files(
             if !only_csv {
                 collect_files(&path, &format!("{archive_path}/"), only_csv, into)?;
             }
-        } else if !only_csv || path.extension().is_some_and(|e| e == "csv") {
-            if into.insert(archive_path.clone(), path.clone()).is_some() {
-                bail!("two resource files would be packaged as {archive_path}");
-            }
+        } else if (!only_csv || path.extension().is_some_and(|e| e == "csv"))
+            && into.insert(archive_path.clone(), path.clone()).is_some()
+        {
+            bail!("two resource files would be packaged as {archive_path}");
         }
     }
     Ok(())

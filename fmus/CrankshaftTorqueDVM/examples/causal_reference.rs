@@ -75,7 +75,12 @@ fn parse_args() -> Result<Options> {
     })
 }
 
-fn set_parameter(p: &mut ChainParameters, tables: &mut [String; 4], name: &str, value: &str) -> Result<()> {
+fn set_parameter(
+    p: &mut ChainParameters,
+    tables: &mut [String; 4],
+    name: &str,
+    value: &str,
+) -> Result<()> {
     let variable = v::table()
         .into_iter()
         .find(|x| x.name == name)
@@ -109,7 +114,8 @@ fn set_parameter(p: &mut ChainParameters, tables: &mut [String; 4], name: &str, 
 fn read_tables(dir: &Path, files: &[String; 4]) -> Result<Tables> {
     let read = |i: usize| -> Result<(String, String)> {
         let path = dir.join(&files[i]);
-        let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text =
+            std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
         Ok((path.display().to_string(), text))
     };
     let (g, p, c, r) = (read(0)?, read(1)?, read(2)?, read(3)?);
@@ -131,7 +137,10 @@ fn read_samples(path: &Path) -> Result<Vec<RawSample>> {
             .ok_or_else(|| format!("{}: no column {name}", path.display()))
     };
     let time = column("time")?;
-    let c: Vec<usize> = INPUTS.iter().map(|n| column(n)).collect::<std::result::Result<_, _>>()?;
+    let c: Vec<usize> = INPUTS
+        .iter()
+        .map(|n| column(n))
+        .collect::<std::result::Result<_, _>>()?;
     let mut samples = Vec::new();
     for (line, record) in reader.records().enumerate() {
         let record = record?;
@@ -199,7 +208,12 @@ fn row(time: f64, o: &ChainOutputs) -> Vec<String> {
         o.relative_deviation,
     ];
     let mut fields: Vec<String> = reals.iter().map(|x| format!("{x:e}")).collect();
-    for flag in [o.within_tolerance, o.evaluation_valid, s.table_clamped, o.input_valid] {
+    for flag in [
+        o.within_tolerance,
+        o.evaluation_valid,
+        s.table_clamped,
+        o.input_valid,
+    ] {
         fields.push(u8::from(flag).to_string());
     }
     fields.push(s.gearbox_loss_iterations.to_string());
