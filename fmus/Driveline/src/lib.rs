@@ -103,9 +103,16 @@ impl DrivelineFmu {
         let gearbox = read_table(resources, "table.gearboxLoss", &self.tables[0])?;
         let pump = read_table(resources, "table.oilPumpLoss", &self.tables[1])?;
         let tables = DrivelineTables::parse(&gearbox, &self.tables[0], &pump, &self.tables[1])
-            .map_err(|e| ModelError::Resource {
-                path: e.to_string(),
-                message: "bad table".into(),
+            .map_err(|e| {
+                let file = match &e {
+                    PlantError::Table { source_name, .. }
+                    | PlantError::TableGrid { source_name, .. } => source_name.clone(),
+                    PlantError::Parameter { .. } => self.tables[0].clone(),
+                };
+                ModelError::Resource {
+                    path: resources.map_or(file.clone(), |d| d.join(&file).display().to_string()),
+                    message: e.to_string(),
+                }
             })?;
         self.loaded = Some((self.tables.clone(), tables.clone()));
         Ok(tables)
