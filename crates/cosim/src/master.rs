@@ -462,15 +462,11 @@ fn csv_escape(name: &str) -> String {
     }
 }
 
-/// Writes a real so that it reads back to the same `f64`: plain decimals for ordinary
-/// magnitudes, exponent form for very large or small ones.
+/// Writes a real in the shortest form that reads back to the same `f64` (`ryu`; `NaN`, `inf`
+/// and `-inf` for non-finite values, which Python, numpy and pandas read).
 fn write_real(out: &mut impl Write, v: f64) -> std::io::Result<()> {
-    let a = v.abs();
-    if v == 0.0 || (1e-5..1e16).contains(&a) || !v.is_finite() {
-        write!(out, "{v}")
-    } else {
-        write!(out, "{v:e}")
-    }
+    let mut buffer = ryu::Buffer::new();
+    out.write_all(buffer.format(v).as_bytes())
 }
 
 /// Finds the component and variable a `component.variable` name means.
@@ -1002,7 +998,10 @@ fn write_row(
         let b = &comps[c.comp].outputs;
         match c.kind {
             Kind::Real => write_real(out, b.real[c.slot])?,
-            Kind::Integer => write!(out, "{}", b.int[c.slot])?,
+            Kind::Integer => {
+                let mut buffer = itoa::Buffer::new();
+                out.write_all(buffer.format(b.int[c.slot]).as_bytes())?;
+            }
             Kind::Boolean => out.write_all(if b.boolean[c.slot] { b"1" } else { b"0" })?,
         }
     }
