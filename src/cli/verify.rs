@@ -332,7 +332,7 @@ const PLATEAU_HEADER: [&str; 9] = [
     "duration s",
     "mean dev N·m",
     "RMS dev N·m",
-    "max |dev| N·m",
+    "max abs dev N·m",
     "inside band",
     "result",
 ];
