@@ -577,8 +577,29 @@ impl Driveline {
                 actual: "false".into(),
             });
         }
-        let wheel_speed = params.initial_vehicle_speed_m_s / params.tyre_radius_m;
         let overall = gear_ratio * params.final_drive_ratio;
+        // RK4 is accurate and stable only well below its limit ω·h ≈ 2.8: require ω·h ≤ 0.5
+        // for the shuffle mode and for the damping rate of the lumped two-inertia model.
+        let j_up = params.engine_side_inertia_kgm2(gear_ratio)
+            * overall
+            * overall
+            * params.final_drive_efficiency;
+        let compliance = 1.0 / j_up + 1.0 / params.road_side_inertia_kgm2();
+        let fastest = (params.halfshaft_stiffness_nm_per_rad * compliance)
+            .sqrt()
+            .max(params.halfshaft_damping_nms_per_rad * compliance);
+        if params.max_sub_step_s * fastest > 0.5 {
+            return Err(PlantError::Parameter {
+                name: "solver.maxStepSize",
+                expected: "at most 0.5/ω of the half-shaft mode (ω = the faster of √(k/J) and c/J)",
+                actual: format!(
+                    "{} s with ω = {fastest:.1} rad/s in gear {gear} (limit {:.2e} s)",
+                    params.max_sub_step_s,
+                    0.5 / fastest
+                ),
+            });
+        }
+        let wheel_speed = params.initial_vehicle_speed_m_s / params.tyre_radius_m;
         let mut plant = Self {
             gear,
             gear_ratio,
@@ -942,6 +963,9 @@ mod tests {
             "the car must really slow down: {lost} of {e0} J"
         );
         let error = (lost - balance).abs() / lost;
+        eprintln!(
+            "coast-down: lost {lost:.1} J, road {road_j:.1} J, losses {loss_j:.1} J, error {error:.2e}"
+        );
         assert!(
             error < 0.005,
             "lost {lost} J, road {road_j} J + losses {loss_j} J: {error}"
@@ -1050,6 +1074,7 @@ mod tests {
         let j_up = j_eq * overall * overall * 0.97;
         let j_v = 1700.0 * 0.32 * 0.32 + 2.0 * 0.78;
         let expected_hz = (9000.0 * (1.0 / j_up + 1.0 / j_v)).sqrt() / (2.0 * std::f64::consts::PI);
+        eprintln!("shuffle: measured {measured_hz:.4} Hz, lumped model {expected_hz:.4} Hz");
         assert!(
             (measured_hz - expected_hz).abs() / expected_hz < 0.05,
             "measured {measured_hz} Hz, lumped model {expected_hz} Hz"
