@@ -627,3 +627,42 @@ fn example_log_passes_and_its_reference_eight_percent_high_fails() {
     );
     assert_eq!(code, 1, "{stdout}");
 }
+
+#[test]
+fn spectrum_of_a_nominated_signal_is_in_si_units() {
+    let dir = vehicle_dir();
+    // Engine speed 3000 rpm with 60 rpm at 2 Hz; nominated in rpm, analysed in rad/s:
+    // 60 rpm = 60·2π/60 rad/s = 2π rad/s = 6.2832 rad/s.
+    let mut text = String::from("t,TqL,TqR,nEng,nTurb,nOut,gear,Toil,lu,TqRef\n");
+    for k in 0..1000 {
+        let t = k as f64 * 0.01;
+        let n = 3000.0 + 60.0 * (2.0 * std::f64::consts::PI * 2.0 * t).sin();
+        text.push_str(&format!("{t},0,0,{n},{n},0,3,85,1,0\n"));
+    }
+    std::fs::write(dir.path().join("log.csv"), text).unwrap();
+    let (code, stdout, stderr) = run(
+        &[
+            "spectrum",
+            "log.csv",
+            "--signal",
+            "engineSpeed",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "s",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    assert!(stdout.contains("amplitude unit: rad/s"), "{stdout}");
+    let (_, rows) = read_csv(&dir.path().join("s/spectrum_engineSpeed.csv"));
+    let bin = rows
+        .iter()
+        .find(|r| (r[0] - 2.0).abs() < 1e-9)
+        .expect("2 Hz bin");
+    assert!(
+        (bin[1] - 2.0 * std::f64::consts::PI).abs() < 1e-6,
+        "{}",
+        bin[1]
+    );
+}
