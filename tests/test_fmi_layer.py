@@ -4,6 +4,8 @@ check, the state machine, and the FMU state functions, from Python with fmpy's l
 
 import subprocess
 import sys
+import zipfile
+from pathlib import Path
 
 import pytest
 from fmpy import extract
@@ -116,3 +118,51 @@ def test_version_and_types_platform(fmu_name, unzipped):
 
 def test_dvm_is_among_the_packaged_fmus():
     assert packaged_fmu(DVM).is_file()
+
+
+def fmutool_check(path) -> str:
+    fmutool = Path(sys.executable).parent / "fmutool"
+    result = subprocess.run([str(fmutool), "-input", str(path), "-check"], capture_output=True, text=True)
+    return result.stdout + result.stderr
+
+
+def test_fmu_manipulation_toolbox_check_is_clean(fmu_name):
+    output = fmutool_check(packaged_fmu(fmu_name))
+    assert "compliant with FMI-2.0" in output and "No semantic error" in output, output
+    assert "ERROR" not in output, output
+
+
+def test_fmu_manipulation_toolbox_check_detects_a_broken_description(dvm_fmu, tmp_path):
+    # the check above can fail: the same tool on a copy with one wrong causality
+    with zipfile.ZipFile(dvm_fmu) as source, zipfile.ZipFile(tmp_path / "broken.fmu", "w") as target:
+        for item in source.infolist():
+            data = source.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'causality="output"', b'causality="outptu"', 1)
+            target.writestr(item, data)
+    output = fmutool_check(tmp_path / "broken.fmu")
+    assert "ERROR" in output and "outptu" in output, output
+
+
+LIBCOSIM_LOAD = """
+import sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimSlave import CosimLocalSlave
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+log_output_level(CosimLogLevel.DEBUG)
+execution = CosimExecution.from_step_size(10_000_000)
+execution.add_local_slave(CosimLocalSlave(fmu_path=sys.argv[1], instance_name="instance"))
+print("stepped", execution.step(20), flush=True)
+"""
+
+
+def test_libcosim_loads_and_steps_without_parser_messages(fmu_name):
+    """libcosim (Open Simulation Platform) reads the FMU with the FMI Library's strict parser."""
+    result = subprocess.run(
+        [sys.executable, "-c", LIBCOSIM_LOAD, str(packaged_fmu(fmu_name))], capture_output=True, text=True
+    )
+    log = result.stdout + result.stderr
+    assert result.returncode == 0 and "stepped True" in log, log
+    assert "Parsing finished successfully" in log, log
+    problems = [line for line in log.splitlines() if "[warning]" in line or "[error]" in line or "[fatal]" in line]
+    assert problems == [], "\n".join(problems)
