@@ -68,9 +68,9 @@ use crate::{PlantError, check};
 pub struct SensorParams {
     /// `sensor.noiseStdDev` [N·m].
     pub noise_std_dev_nm: f64,
-    /// `sensor.gainLeft` [1].
+    /// `sensor.gainLeft` \[1\].
     pub gain_left: f64,
-    /// `sensor.gainRight` [1].
+    /// `sensor.gainRight` \[1\].
     pub gain_right: f64,
     /// `sensor.offsetLeft` [N·m].
     pub offset_left_nm: f64,
@@ -105,11 +105,11 @@ pub struct DrivelineParams {
     pub output_inertia_kgm2: f64,
     /// Each wheel + tyre.
     pub wheel_inertia_kgm2: f64,
-    /// `truth.gearboxLossScale` [1].
+    /// `truth.gearboxLossScale` \[1\].
     pub gearbox_loss_scale: f64,
-    /// `truth.oilPumpLossScale` [1].
+    /// `truth.oilPumpLossScale` \[1\].
     pub oil_pump_loss_scale: f64,
-    /// `truth.inertiaScale` [1]: multiplies the engine, converter, gearbox and output inertias.
+    /// `truth.inertiaScale` \[1\]: multiplies the engine, converter, gearbox and output inertias.
     pub inertia_scale: f64,
     /// `accessoryTorque` [N·m]: unmodeled load at the crankshaft (≥ 0 brakes the engine).
     pub accessory_torque_nm: f64,
@@ -117,30 +117,30 @@ pub struct DrivelineParams {
     pub halfshaft_stiffness_nm_per_rad: f64,
     /// `halfShaft.damping` [N·m·s/rad], both shafts together.
     pub halfshaft_damping_nms_per_rad: f64,
-    /// `vehicleMass` [kg].
+    /// `vehicleMass` \[kg\].
     pub vehicle_mass_kg: f64,
-    /// `tyreRadius` [m].
+    /// `tyreRadius` \[m\].
     pub tyre_radius_m: f64,
-    /// `road.rollingCoefficient` [1].
+    /// `road.rollingCoefficient` \[1\].
     pub rolling_coefficient: f64,
-    /// `road.dragArea` [m²].
+    /// `road.dragArea` \[m²\].
     pub drag_area_m2: f64,
     /// `road.airDensity` [kg/m³].
     pub air_density_kg_m3: f64,
-    /// `road.grade` [1]: rise over run (0.05 = 5 % uphill).
+    /// `road.grade` \[1\]: rise over run (0.05 = 5 % uphill).
     pub road_grade: f64,
     /// `initialVehicleSpeed` [m/s].
     pub initial_vehicle_speed_m_s: f64,
-    /// `initialOilTemperature` [K].
+    /// `initialOilTemperature` \[K\].
     pub initial_oil_temperature_k: f64,
-    /// `oil.ambientTemperature` [K].
+    /// `oil.ambientTemperature` \[K\].
     pub ambient_temperature_k: f64,
     /// `oil.heatCapacity` [J/K].
     pub oil_heat_capacity_j_per_k: f64,
     /// `oil.heatConductance` [W/K].
     pub oil_heat_conductance_w_per_k: f64,
     pub sensor: SensorParams,
-    /// `solver.maxStepSize` [s]: the largest RK4 sub-step.
+    /// `solver.maxStepSize` \[s\]: the largest RK4 sub-step.
     pub max_sub_step_s: f64,
 }
 
@@ -364,7 +364,7 @@ impl DrivelineParams {
         j_front + j_gb + j_o / (gear_ratio * gear_ratio)
     }
 
-    /// Road-load force [N] at vehicle speed `v`.
+    /// Road-load force \[N\] at vehicle speed `v`.
     pub fn road_force_n(&self, speed_m_s: f64) -> f64 {
         let angle = self.road_grade.atan();
         let weight = self.vehicle_mass_kg * vd::GRAVITY_M_S2;
@@ -463,9 +463,9 @@ pub struct Internals {
     pub gearbox_output_torque_nm: f64,
     /// `trueWheelTorque` τ_s: the sum of both half-shaft torques [N·m].
     pub wheel_torque_nm: f64,
-    /// Final-drive loss power [W] (≥ 0).
+    /// Final-drive loss power \[W\] (≥ 0).
     pub final_drive_loss_power_w: f64,
-    /// Road-load force [N].
+    /// Road-load force \[N\].
     pub road_force_n: f64,
     /// Vehicle acceleration [m/s²].
     pub vehicle_acceleration_m_s2: f64,
@@ -916,7 +916,7 @@ mod tests {
             + 0.5 * p.halfshaft_stiffness_nm_per_rad * s.twist_rad.powi(2)
     }
 
-    /// Power [W] leaving the mechanical system: road load (incl. climbing), every loss, and
+    /// Power \[W\] leaving the mechanical system: road load (incl. climbing), every loss, and
     /// the engine's drag (its input power counted negative).
     fn dissipated_power_w(d: &Driveline, tau_c: f64) -> (f64, f64) {
         let p = d.params();

@@ -21,7 +21,7 @@
 //! The timeline (s) is in [`SCENARIO_1_TIMELINE`]; it starts with 2 s of steady cruise at
 //! 20 N·m and ends with the third coast-down at 196.3 s:
 //!
-//! | start [s] | request | what (nominal vehicle) |
+//! | start \[s\] | request | what (nominal vehicle) |
 //! |---|---|---|
 //! | 0 | 20 N·m | cruise at 1200 rpm |
 //! | 2.0 | → 250 N·m in 0.5 s | plateau, 1200 → 4000 rpm (7.5 s) |
@@ -132,7 +132,7 @@ impl Scenario {
         self.timeline
     }
 
-    /// The end of the timeline [s] (the last phase's start plus its ramp).
+    /// The end of the timeline \[s\] (the last phase's start plus its ramp).
     pub fn duration_s(&self) -> f64 {
         self.timeline.last().map_or(0.0, |p| p.start_s + p.ramp_s)
     }

@@ -42,7 +42,7 @@ use std::collections::VecDeque;
 /// Parameters of the engine and the ECM model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EngineEcmParams {
-    /// `ecm.gainError` [1].
+    /// `ecm.gainError` \[1\].
     pub gain_error: f64,
     /// `ecm.offset` [N·m].
     pub offset_nm: f64,
@@ -50,9 +50,9 @@ pub struct EngineEcmParams {
     pub vvt_step_nm: f64,
     /// `ecm.vvtSpeed` [rad/s].
     pub vvt_speed_rad_s: f64,
-    /// `ecm.canDelay` [s].
+    /// `ecm.canDelay` \[s\].
     pub can_delay_s: f64,
-    /// `engine.timeConstant` [s].
+    /// `engine.timeConstant` \[s\].
     pub time_constant_s: f64,
 }
 
@@ -137,7 +137,7 @@ impl EngineEcm {
         &self.params
     }
 
-    /// The current time [s].
+    /// The current time \[s\].
     pub fn time_s(&self) -> f64 {
         self.time_s
     }

@@ -59,9 +59,9 @@ pub const GEAR_RATIOS: [f64; 8] = [5.250, 3.029, 1.950, 1.457, 1.221, 1.000, 0.8
 pub const FINAL_DRIVE_RATIO: f64 = 3.075;
 /// Final drive efficiency (LossyGear rule: `τ_w = τ·i·η` driving, `τ·i/η` coasting).
 pub const FINAL_DRIVE_EFFICIENCY: f64 = 0.97;
-/// Vehicle mass as tested [kg].
+/// Vehicle mass as tested \[kg\].
 pub const VEHICLE_MASS_KG: f64 = 1700.0;
-/// Tyre rolling radius [m].
+/// Tyre rolling radius \[m\].
 pub const TYRE_RADIUS_M: f64 = 0.32;
 /// Engine + flexplate inertia [kg·m²].
 pub const ENGINE_INERTIA_KGM2: f64 = 0.18;
@@ -73,9 +73,9 @@ pub const GEARBOX_INERTIA_KGM2: f64 = 0.035;
 pub const OUTPUT_INERTIA_KGM2: f64 = 0.05;
 /// Each wheel + tyre [kg·m²] (Project Chrono sedan tyre order of magnitude).
 pub const WHEEL_INERTIA_KGM2: f64 = 0.78;
-/// Rolling resistance coefficient [1].
+/// Rolling resistance coefficient \[1\].
 pub const ROLLING_COEFFICIENT: f64 = 0.012;
-/// Aerodynamic drag area C_d·A [m²].
+/// Aerodynamic drag area C_d·A \[m²\].
 pub const DRAG_AREA_M2: f64 = 0.68;
 /// Air density [kg/m³].
 pub const AIR_DENSITY_KG_M3: f64 = 1.2;
@@ -203,7 +203,7 @@ pub fn fuel_cut_drag_nm(engine_speed_rad_s: f64) -> f64 {
 /// Oil temperature axis of the loss tables [°C].
 pub const TABLE_OIL_TEMPERATURES_DEGC: [f64; 6] = [20.0, 40.0, 60.0, 80.0, 100.0, 120.0];
 
-/// Speed axis of the loss tables [rpm]: 0 to 7000 in 500 rpm steps.
+/// Speed axis of the loss tables \[rpm\]: 0 to 7000 in 500 rpm steps.
 pub fn table_speeds_rpm() -> Vec<f64> {
     (0..=14).map(|i| f64::from(i) * 500.0).collect()
 }
