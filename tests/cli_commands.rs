@@ -666,3 +666,49 @@ fn spectrum_of_a_nominated_signal_is_in_si_units() {
         bin[1]
     );
 }
+
+#[test]
+fn auto_zero_removes_the_sensor_offsets() {
+    let dir = vehicle_dir();
+    let text = VEHICLE_TOML.replace(
+        "[tables]",
+        "[wheel_sensors]\nauto_zero_window_s = [0.0, 0.99]\n\n[tables]",
+    );
+    std::fs::write(dir.path().join("vehicle.toml"), text).unwrap();
+    // Offsets +10 N·m (left) and −6 N·m (right). Standstill (true torque 0) for the first
+    // second, then 250 N·m at 2500 rpm; the wheel torque for 250 N·m is the hand calculation
+    // of `wheel_sum_from_converter`.
+    let w = wheel_sum_from_converter(250.0, 0.0);
+    let mut log = String::from("t,TqL,TqR,nEng,nTurb,nOut,gear,Toil,lu,TqRef\n");
+    for k in 0..900 {
+        let t = k as f64 * 0.01;
+        let (left, right, reference) = if t < 1.0 {
+            (10.0, -6.0, 0.0)
+        } else {
+            (w / 2.0 + 10.0, -w / 2.0 - 6.0, 250.0)
+        };
+        let n = 2500.0;
+        log.push_str(&format!(
+            "{t},{left},{right},{n},{n},{},3,85,1,{reference}\n",
+            n / I_G3
+        ));
+    }
+    std::fs::write(dir.path().join("log.csv"), log).unwrap();
+    let (code, stdout, stderr) = run(
+        &["verify", "log.csv", "--out", "out", "--no-plots"],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("offsets +10.00 N·m (left), -6.00 N·m (right)"),
+        "{stdout}"
+    );
+    let (header, rows) = read_csv(&dir.path().join("out/processed.csv"));
+    let crank = header.iter().position(|h| h == "crankshaftTorque").unwrap();
+    // 5 s: four seconds after the step, the zero-phase filter has settled.
+    assert!(
+        (rows[500][crank] - 250.0).abs() < 0.01,
+        "{}",
+        rows[500][crank]
+    );
+}

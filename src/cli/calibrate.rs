@@ -51,8 +51,12 @@ pub struct CalibrateConfig {
 }
 
 pub fn run(config: &CalibrateConfig) -> Result<i32> {
-    let params = &config.vehicle.parameters;
     let log = read_nominated(&config.log, &config.vehicle)?;
+    let (params, offsets) = log.parameters(&config.vehicle)?;
+    let params = &params;
+    if let Some((left, right)) = offsets {
+        println!("auto-zero: wheel sensor offsets {left:+.2} N·m (left), {right:+.2} N·m (right)");
+    }
     for warning in &log.warnings {
         eprintln!("crankcheck: warning: {warning}");
     }

@@ -73,6 +73,40 @@ impl NominatedLog {
     }
 }
 
+impl NominatedLog {
+    /// The chain parameters for this log: `vehicle`'s, with the wheel sensor offsets taken
+    /// from the standstill window when `auto_zero_window_s` is set (the offsets found are
+    /// returned for reporting).
+    pub fn parameters(
+        &self,
+        vehicle: &Vehicle,
+    ) -> Result<(crate::params::ChainParameters, Option<(f64, f64)>), InputError> {
+        let mut params = vehicle.parameters.clone();
+        let Some((start_s, end_s)) = vehicle.auto_zero_window_s else {
+            return Ok((params, None));
+        };
+        let time = self.time_s();
+        let first = time.partition_point(|&t| t < start_s);
+        let end = time.partition_point(|&t| t <= end_s);
+        let wheel = crate::stages::conditioning::auto_zero(
+            &params.wheel,
+            self.get(Input::WheelTorqueLeft),
+            self.get(Input::WheelTorqueRight),
+            first..end,
+        )
+        .map_err(|error| InputError::File {
+            path: self.path.clone(),
+            message: format!(
+                "auto-zero over {start_s}..{end_s} s (wheel_sensors.auto_zero_window_s in {}): \
+                 {error}",
+                vehicle.path.display()
+            ),
+        })?;
+        params.wheel = wheel;
+        Ok((params, Some((wheel.offset_left_nm, wheel.offset_right_nm))))
+    }
+}
+
 /// Reads every nominated signal of `vehicle` from the log at `path`.
 pub fn read_nominated(path: &Path, vehicle: &Vehicle) -> Result<NominatedLog, InputError> {
     let requests: Vec<ColumnRequest> = Input::ALL

@@ -7,7 +7,9 @@
 //!   (eight values, 1st to 8th gear);
 //! - `[inertia]` (required): `output_kgm2`, `gearbox_kgm2`, `converter_kgm2`, `engine_kgm2`;
 //! - `[wheel_sensors]`, `[filter]`, `[loss_iteration]`, `[comparison]`, `[gate]` (optional;
-//!   a missing key takes the method's default, see [`ChainParameters::default`]);
+//!   a missing key takes the method's default, see [`ChainParameters::default`]); in
+//!   `[wheel_sensors]`, `auto_zero_window_s = [start, end]` takes both sensor offsets from the
+//!   mean raw torques of a standstill window of each log instead of `offset_*_Nm`;
 //! - `[tables]` (required): the four table files, relative to the toml file's folder;
 //! - `[signals]` (required): for `time` and each chain input (`wheelTorqueLeft`,
 //!   `wheelTorqueRight`, `engineSpeed`, `turbineSpeed`, `gearboxOutputSpeed`, `gear`,
@@ -127,6 +129,9 @@ pub struct Vehicle {
     pub tables: TablePaths,
     /// One nomination per [`Input`], in the order of [`Input::ALL`].
     pub signals: Vec<Nomination>,
+    /// `wheel_sensors.auto_zero_window_s`: a standstill window `[start, end]` [s] of each log
+    /// whose mean raw wheel torques become the sensor offsets.
+    pub auto_zero_window_s: Option<(f64, f64)>,
 }
 
 impl Vehicle {
@@ -189,7 +194,29 @@ impl Vehicle {
         parameters.inertia.engine_kgm2 =
             checker.non_negative(&i.engine_kgm2, "inertia.engine_kgm2")?;
 
+        let mut auto_zero_window_s = None;
         if let Some(w) = &file.wheel_sensors {
+            if let Some(window) = &w.auto_zero_window_s {
+                let key = "wheel_sensors.auto_zero_window_s";
+                let v = window.get_ref();
+                if v.len() != 2 || !v.iter().all(|x| x.is_finite()) || v[0] >= v[1] {
+                    return Err(checker.error(
+                        window,
+                        key,
+                        format!("expected [start_s, end_s] with start < end, found {v:?}"),
+                    ));
+                }
+                if w.offset_left_Nm.is_some() || w.offset_right_Nm.is_some() {
+                    return Err(checker.error(
+                        window,
+                        key,
+                        "the offsets come from the standstill window: remove offset_left_Nm and \
+                         offset_right_Nm, or the window"
+                            .to_string(),
+                    ));
+                }
+                auto_zero_window_s = Some((v[0], v[1]));
+            }
             let wheel = &mut parameters.wheel;
             for (value, slot, key) in [
                 (
@@ -411,6 +438,7 @@ impl Vehicle {
             parameters,
             tables,
             signals,
+            auto_zero_window_s,
         })
     }
 }
@@ -535,6 +563,7 @@ struct WheelSensorsSection {
     gain_right: Option<Spanned<f64>>,
     offset_left_Nm: Option<Spanned<f64>>,
     offset_right_Nm: Option<Spanned<f64>>,
+    auto_zero_window_s: Option<Spanned<Vec<f64>>>,
 }
 
 #[derive(Deserialize)]
@@ -729,6 +758,34 @@ referenceTorque = { column = "TqRef", unit = "N.m" }
         let text = GOOD.replace("gear = { column = \"gear\", unit = \"1\" }\n", "");
         let message = parse(&text).unwrap_err().to_string();
         assert!(message.contains("missing field `gear`"), "{message}");
+    }
+
+    #[test]
+    fn auto_zero_window() {
+        let text = GOOD.replace(
+            "[gate]",
+            "[wheel_sensors]\nauto_zero_window_s = [0.0, 1.5]\n\n[gate]",
+        );
+        assert_eq!(
+            parse(&text).expect("valid").auto_zero_window_s,
+            Some((0.0, 1.5))
+        );
+        let text = GOOD.replace(
+            "[gate]",
+            "[wheel_sensors]\nauto_zero_window_s = [2.0, 1.0]\n\n[gate]",
+        );
+        let message = parse(&text).unwrap_err().to_string();
+        assert!(
+            message.contains("`wheel_sensors.auto_zero_window_s`"),
+            "{message}"
+        );
+        assert!(message.contains("start < end"), "{message}");
+        let text = GOOD.replace(
+            "[gate]",
+            "[wheel_sensors]\noffset_left_Nm = 1.0\nauto_zero_window_s = [0, 1]\n\n[gate]",
+        );
+        let message = parse(&text).unwrap_err().to_string();
+        assert!(message.contains("remove offset_left_Nm"), "{message}");
     }
 
     #[test]

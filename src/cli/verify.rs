@@ -77,8 +77,9 @@ pub fn run(config: &VerifyConfig) -> Vec<JobResult> {
 
 fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     let vehicle = &config.vehicle;
-    let params = &vehicle.parameters;
     let log = read_nominated(&job.log, vehicle)?;
+    let (params, offsets) = log.parameters(vehicle)?;
+    let params = &params;
     let mut warnings = log.warnings.clone();
     let samples = raw_samples(&log)?;
     let outputs = run_offline(params, &config.tables, &samples, FilterMode::ZeroPhase)
@@ -155,6 +156,12 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
         1.0 / step,
         evaluated
     )?;
+    if let Some((left, right)) = offsets {
+        writeln!(
+            text,
+            "auto-zero: wheel sensor offsets {left:+.2} N·m (left), {right:+.2} N·m (right)"
+        )?;
+    }
     match &delay {
         Ok(d) => writeln!(
             text,
@@ -263,7 +270,7 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     }
 
     let report = report_markdown(
-        vehicle, job, &log, &delay, &unaligned, &aligned, &figures, &warnings,
+        vehicle, params, offsets, job, &log, &delay, &unaligned, &aligned, &figures, &warnings,
     );
     let report_path = job.out.join("report.md");
     std::fs::write(&report_path, report)
@@ -679,6 +686,8 @@ fn residual_figure(path: &Path, tables: &Tables) -> Result<(), plot::PlotError> 
 #[allow(clippy::too_many_arguments)]
 fn report_markdown(
     vehicle: &Vehicle,
+    p: &crate::params::ChainParameters,
+    offsets: Option<(f64, f64)>,
     job: &Job,
     log: &NominatedLog,
     delay: &Result<crate::signal::delay::DelayEstimate, String>,
@@ -688,7 +697,6 @@ fn report_markdown(
     warnings: &[String],
 ) -> String {
     let failed = unaligned.plateaus.iter().filter(|r| !r.passed).count();
-    let p = &vehicle.parameters;
     let time = log.time_s();
     let mut md = String::new();
     let _ = writeln!(md, "# Crankshaft torque verification\n");
@@ -742,6 +750,12 @@ fn report_markdown(
             "off"
         }
     );
+    if let Some((left, right)) = offsets {
+        let _ = writeln!(
+            md,
+            "| wheel sensor offsets | {left:+.2} N·m left, {right:+.2} N·m right (auto-zero) |"
+        );
+    }
     match delay {
         Ok(d) => {
             let _ = writeln!(
