@@ -191,3 +191,68 @@ def test_can_delay_is_a_shift_of_whole_samples():
     assert np.array_equal(ref_u[~held], truth[~held])
     np.testing.assert_allclose(np.abs(ref_u[held] - 1.02 * truth[held]), 3.0, rtol=0, atol=1e-9)
     assert held.sum() > 100 and (~held).sum() > 100
+
+
+def test_three_plants_coupled_without_algebraic_loop():
+    """DriverScenario → EngineEcm → Driveline → (engineSpeed) → EngineEcm, stepped by hand with
+    fmpy's FMU2Slave in Jacobi order (every output read before any input is set): the coupled run
+    reproduces the Rust coupled run that wrote the `_in.csv` files."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    slaves, refs = {}, {}
+    for name in PLANTS:
+        path = str(fmu_path(name))
+        description = read_model_description(path)
+        refs[name] = {v.name: v.valueReference for v in description.modelVariables}
+        slave = FMU2Slave(
+            guid=description.guid,
+            unzipDirectory=extract(path),
+            modelIdentifier=description.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        slave.instantiate()
+        slave.setupExperiment(startTime=0.0)
+        slave.enterInitializationMode()
+        slaves[name] = slave
+    driver, ecm, line = (slaves[n] for n in PLANTS)
+    d, e, l = (refs[n] for n in PLANTS)
+
+    def connect():
+        request = driver.getReal([d["torqueRequest"]])[0]
+        gear = driver.getInteger([d["gearRequest"]])[0]
+        lockup = driver.getBoolean([d["lockupCommand"]])[0]
+        torque = ecm.getReal([e["trueCrankshaftTorque"]])[0]
+        speed = line.getReal([l["engineSpeed"]])[0]
+        ecm.setReal([e["torqueRequest"], e["engineSpeed"]], [request, speed])
+        line.setReal([l["trueCrankshaftTorque"]], [torque])
+        line.setInteger([l["gearRequest"]], [gear])
+        line.setBoolean([l["lockupCommand"]], [lockup])
+        return torque, speed
+
+    # Initialization in dependency order, as the Rust run: the Driveline's engine speed follows
+    # from its parameters, the engine's initial torque from its inputs, and the Driveline's initial
+    # half-shaft twist from that torque.
+    connect()
+    driver.exitInitializationMode()
+    ecm.setReal([e["engineSpeed"]], [line.getReal([l["engineSpeed"]])[0]])
+    ecm.exitInitializationMode()
+    line.setReal([l["trueCrankshaftTorque"]], [ecm.getReal([e["trueCrankshaftTorque"]])[0]])
+    line.exitInitializationMode()
+    h, steps = 0.01, 2000
+    torques, speeds = [], []
+    for k in range(steps + 1):
+        torque, speed = connect()
+        torques.append(torque)
+        speeds.append(speed)
+        if k < steps:
+            t = k * h
+            for slave in slaves.values():
+                slave.doStep(currentCommunicationPoint=t, communicationStepSize=(k + 1) * h - t)
+    for slave in slaves.values():
+        slave.terminate()
+        slave.freeInstance()
+    expected_speed = read_csv(str(ROOT / "fmus/EngineEcm/EngineEcm_in.csv"))["engineSpeed"]
+    expected_torque = read_csv(str(ROOT / "fmus/Driveline/Driveline_in.csv"))["trueCrankshaftTorque"]
+    np.testing.assert_allclose(speeds, expected_speed, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(torques, expected_torque, rtol=1e-12, atol=1e-9)
