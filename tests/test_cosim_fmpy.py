@@ -11,11 +11,10 @@ a structured array for fmpy) and must give the same samples:
   Boolean inputs, so the FMU sees bit-identical inputs and the outputs agree exactly.
 
 Run from the repository root: `.venv/bin/python -m pytest tests/test_cosim_fmpy.py`.
-The FMUs come from `cargo xtask fmus` (`$CARGO_TARGET_DIR/fmus` or `target/fmus`), the
-`crankcheck` binary from `cargo build` (built here when missing).
+The FMUs come from `cargo xtask fmus` (`$CARGO_TARGET_DIR/fmus` or `target/fmus`; a missing one
+fails the test), the `crankcheck` binary from `cargo build` (run by the fixture).
 """
 
-import os
 import subprocess
 from pathlib import Path
 
@@ -24,32 +23,22 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def target_dir() -> Path:
-    env = os.environ.get("CARGO_TARGET_DIR")
-    if env:
-        path = Path(env)
-        return path if path.is_absolute() else ROOT / path
-    return ROOT / "target"
+from conftest import ROOT, drive_and_coast_signal, packaged_fmu, target_dir
 
 
 def fmu_path(name: str) -> Path:
-    path = target_dir() / "fmus" / f"{name}.fmu"
-    if not path.is_file():
-        subprocess.run(["cargo", "xtask", "fmus"], cwd=ROOT, check=True)
-    assert path.is_file(), f"{path} is missing after `cargo xtask fmus`"
-    return path
+    return packaged_fmu(name)
 
 
 @pytest.fixture(scope="module")
 def crankcheck() -> Path:
-    for profile in ("release", "debug"):
-        exe = target_dir() / profile / "crankcheck"
-        if exe.is_file():
-            return exe
-    subprocess.run(["cargo", "build", "--bin", "crankcheck"], cwd=ROOT, check=True)
+    """The debug `crankcheck` binary, built (or found up to date) by cargo right here, so the
+    tests never run a stale binary."""
+    build = subprocess.run(
+        ["cargo", "build", "--quiet", "--bin", "crankcheck"], cwd=ROOT, capture_output=True, text=True
+    )
+    if build.returncode != 0:
+        pytest.fail(f"building crankcheck failed:\n{build.stderr}")
     exe = target_dir() / "debug" / "crankcheck"
     assert exe.is_file()
     return exe
@@ -106,16 +95,25 @@ def run_cosim(exe: Path, fmu: Path, out: Path, *extra: str) -> subprocess.Comple
     )
 
 
-def test_dvm_single_fmu_matches_fmpy_sample_for_sample(crankcheck, tmp_path):
+def ramp_signal(stop: float, h: float) -> np.ndarray:
+    # Input samples at half the communication step, so linear interpolation is exercised.
+    return dvm_inputs(np.round(np.arange(0.0, stop + 1e-9, h / 2), 10))
+
+
+def noisy_open_converter_signal(stop: float, h: float) -> np.ndarray:
+    # A pull and coast-down with sensor noise and an open (slipping) converter, sampled at h.
+    return drive_and_coast_signal(h=h, duration=stop, seed=3, lockup=False)
+
+
+@pytest.mark.parametrize("make_signal", [ramp_signal, noisy_open_converter_signal])
+def test_dvm_single_fmu_matches_fmpy_sample_for_sample(crankcheck, tmp_path, make_signal):
     fmu = fmu_path("CrankshaftTorqueDVM")
     md = read_model_description(str(fmu))
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
     assert "crankshaftTorque" in outputs
 
     h, stop = 0.01, 2.0
-    # Input samples at half the communication step, so linear interpolation is exercised.
-    t_in = np.round(np.arange(0.0, stop + 1e-9, h / 2), 10)
-    signals = dvm_inputs(t_in)
+    signals = make_signal(stop, h)
     input_csv = tmp_path / "in.csv"
     write_input_csv(input_csv, signals)
 

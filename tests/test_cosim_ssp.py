@@ -1,4 +1,4 @@
-"""`crankcheck cosim` on an SSP archive against `fmpy.ssp.simulate_ssp`.
+"""`crankcheck cosim` on an SSP archive against `fmpy.ssp.simulate_ssp` and libcosim.
 
 The system: two DVM FMUs, `dvm1.crankshaftTorque → dvm2.referenceTorque`. The `.ssp` passes
 fmpy's schema validation, so the same file runs in both masters. Their semantics differ in
@@ -12,6 +12,11 @@ documented ways, each checked here:
    `fmi2ExitInitializationMode`. dvm2's filtered reference torque therefore starts from 0 in
    fmpy (a filter transient) and is constant from the start in crankcheck;
 3. parameter bindings: fmpy ignores the SSD's bindings, crankcheck applies them.
+
+libcosim (the Open Simulation Platform's master, via libcosimpy) loads the same `.ssp`, applies
+its bindings and propagates connected values during initialization like crankcheck, and steps
+Jacobi-style: the values it observes after its step k equal crankcheck's row t_k bit for bit
+(`--algorithm jacobi`), with and without bindings.
 
 Run from the repository root: `.venv/bin/python -m pytest tests/test_cosim_ssp.py`.
 """
@@ -121,3 +126,40 @@ def test_same_ssp_in_fmpy_and_crankcheck(crankcheck, tmp_path):  # noqa: F811
     #    changes), fmpy ignores it (its result equals the unbound system's).
     assert b["dvm1.crankshaftTorque"][0] != c
     np.testing.assert_array_equal(f_bound["dvm1.crankshaftTorque"], f_plain["dvm1.crankshaftTorque"])
+
+
+def libcosim_rows(ssp: Path, steps: int) -> dict:
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(H * 1e9)))
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    index = {s.name.decode(): s.index for s in execution.slave_infos()}
+    names = [n.split(".", 1) for n in RECORD.split(",")]
+    refs = {}
+    for component, variable in names:
+        vr = {v.name.decode(): v.reference for v in execution.slave_variables(index[component])}
+        refs[(component, variable)] = vr[variable]
+    rows = {f"{c}.{v}": [] for c, v in names}
+    for _ in range(steps):
+        assert execution.step(1)
+        for (component, variable), vr in refs.items():
+            rows[f"{component}.{variable}"].append(observer.last_real_values(index[component], [vr])[0])
+    return {k: np.array(v) for k, v in rows.items()}
+
+
+def test_same_ssp_in_libcosim_and_crankcheck(crankcheck, tmp_path):  # noqa: F811
+    fmu = fmu_path("CrankshaftTorqueDVM")
+    for binding in ("", BINDING):
+        ssp = make_ssp(tmp_path / f"sys{len(binding)}.ssp", fmu, binding)
+        a = ours(crankcheck, ssp, tmp_path / f"sys{len(binding)}.csv")
+        lc = libcosim_rows(ssp, 100)
+        for name, values in lc.items():
+            np.testing.assert_array_equal(a[name][1:], values, err_msg=f"{name} (binding: {bool(binding)})")
+    # The bound run is a different run (the binding is applied by both masters).
+    assert a["dvm1.crankshaftTorque"][1] != ours(crankcheck, make_ssp(tmp_path / "p.ssp", fmu), tmp_path / "p.csv")[
+        "dvm1.crankshaftTorque"
+    ][1]
