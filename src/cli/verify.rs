@@ -204,39 +204,38 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             .map(|(&l, &r)| conditioning::wheel_sum(&params.wheel, l, r))
             .collect();
         let aligned_deviation: Vec<f64> = aligned.samples.iter().map(|a| a.deviation_nm).collect();
-        let figure_list = [
+        type Draw<'a> = Box<dyn Fn(&Path) -> Result<(), plot::PlotError> + 'a>;
+        let figure_list: [(&str, &str, Draw); 4] = [
             (
                 "torques.svg",
                 "Processed crankshaft torque and its variants against the reference",
+                Box::new(|path| torques_figure(path, time, &outputs, &raw_sum, &log)),
             ),
             (
                 "deviation.svg",
                 "Deviation from the reference with the tolerance band",
+                Box::new(|path| {
+                    deviation_figure(path, time, &outputs, &aligned_deviation, params.tolerance)
+                }),
             ),
             (
                 "signals.svg",
                 "Speeds, engine acceleration and oil temperature",
+                Box::new(|path| signals_figure(path, time, &outputs, &log)),
             ),
-            ("residual.svg", "Residual loss Δ over engine speed"),
+            (
+                "residual.svg",
+                "Residual loss Δ over engine speed",
+                Box::new(|path| residual_figure(path, &config.tables)),
+            ),
         ];
-        for (file, caption) in figure_list {
-            let path = job.out.join(file);
-            let drawn = match file {
-                "torques.svg" => torques_figure(&path, time, &outputs, &raw_sum, &log),
-                "deviation.svg" => {
-                    deviation_figure(&path, time, &outputs, &aligned_deviation, params.tolerance)
-                }
-                "signals.svg" => signals_figure(&path, time, &outputs, &log),
-                _ => residual_figure(&path, &config.tables),
-            };
-            match drawn {
+        for (file, caption, draw) in figure_list {
+            match draw(&job.out.join(file)) {
                 Ok(()) => figures.push((file.to_string(), caption.to_string())),
                 Err(error) => warnings.push(error.to_string()),
             }
         }
-    }
 
-    if config.plots {
         // One zoom per traction plateau, like the thesis's Figures 21–26.
         let traction = unaligned
             .plateaus
