@@ -136,9 +136,40 @@ def loss_interpolator(path: Path, gear: int) -> RegularGridInterpolator:
     return lookup
 
 
-def test_true_torques_equal_the_truth_through_the_nominal_tables():
-    """Scales 1, no noise, no accessory load: DVM's nominal data forwards = the plant's truth."""
-    result = run("Driveline", start_values={"sensor.noiseStdDev": 0.0})
+NOMINAL = {"sensor.noiseStdDev": 0.0}
+# A car further from the nominal data, on a hill, with sensor errors and an accessory load.
+OFF_NOMINAL = {
+    "sensor.noiseStdDev": 0.0,
+    "truth.gearboxLossScale": 1.3,
+    "truth.oilPumpLossScale": 0.7,
+    "truth.inertiaScale": 1.15,
+    "accessoryTorque": 8.0,
+    "road.grade": 0.04,
+    "vehicleMass": 1900.0,
+    "sensor.gainLeft": 1.02,
+    "sensor.gainRight": 0.97,
+    "sensor.offsetLeft": 3.0,
+    "sensor.offsetRight": -4.0,
+    "initialOilTemperature": 340.0,
+}
+
+
+@pytest.mark.parametrize("parameters", [NOMINAL, OFF_NOMINAL], ids=["nominal", "off-nominal"])
+def test_true_torques_equal_the_truth_through_the_nominal_tables(parameters):
+    """The truth pushed forward through the nominal tables `examples/vehicle/*.csv` (scaled by the
+    truth parameters) gives the Driveline's internal torques; with scales 1, no noise and no
+    accessory load these are the DVM's nominal data forwards."""
+    result = run("Driveline", start_values=parameters)
+    p = {
+        "truth.gearboxLossScale": 1.0,
+        "truth.oilPumpLossScale": 1.0,
+        "truth.inertiaScale": 1.0,
+        "accessoryTorque": 0.0,
+        "sensor.gainLeft": 1.0,
+        "sensor.gainRight": 1.0,
+        "sensor.offsetLeft": 0.0,
+        "sensor.offsetRight": 0.0,
+    } | parameters
     tau_in = read_csv(str(ROOT / "fmus/Driveline/Driveline_in.csv"))["trueCrankshaftTorque"]
     # fmpy records the outputs after each step with the inputs of that step still set.
     tau_c = np.concatenate([[tau_in[0]], tau_in[:-1]])
@@ -149,13 +180,14 @@ def test_true_torques_equal_the_truth_through_the_nominal_tables():
     theta = result["oilTemperature"]
     # Demo vehicle (spec §6): J_e 0.18, J_conv 0.12, J_gb 0.035, J_o 0.05 kg·m², i_3 1.95,
     # i_fd 3.075, η_fd 0.97 (LossyGear).
-    tau_oil = tau_c - (0.18 + 0.12) * alpha
-    pump_loss = pump(theta, omega, tau_oil)
+    s = p["truth.inertiaScale"]
+    tau_oil = tau_c - p["accessoryTorque"] - s * (0.18 + 0.12) * alpha
+    pump_loss = p["truth.oilPumpLossScale"] * pump(theta, omega, tau_oil)
     tau_input = tau_oil - pump_loss
-    tau_mesh = tau_input - 0.035 * alpha
-    gear_loss = gearbox(theta, omega, tau_mesh)
+    tau_mesh = tau_input - s * 0.035 * alpha
+    gear_loss = p["truth.gearboxLossScale"] * gearbox(theta, omega, tau_mesh)
     tau_output = (tau_mesh - gear_loss) * 1.95
-    net = tau_output - 0.05 * alpha / 1.95
+    net = tau_output - s * 0.05 * alpha / 1.95
     tau_wheel = np.where(net >= 0, net * 3.075 * 0.97, net * 3.075 / 0.97)
     checks = {
         "trueOilPumpInputTorque": tau_oil,
@@ -167,10 +199,11 @@ def test_true_torques_equal_the_truth_through_the_nominal_tables():
     }
     for column, expected in checks.items():
         np.testing.assert_allclose(result[column], expected, rtol=1e-9, atol=1e-9, err_msg=column)
-    # The sensors carry the wheel torque: left − right (inverted mount) = τ_w.
-    np.testing.assert_allclose(
-        result["wheelTorqueLeft"] - result["wheelTorqueRight"], tau_wheel, rtol=1e-9, atol=1e-9
-    )
+    # The sensors carry half the wheel torque each, the right one inverted, with gain and offset.
+    left = (result["wheelTorqueLeft"] - p["sensor.offsetLeft"]) / p["sensor.gainLeft"]
+    right = -(result["wheelTorqueRight"] - p["sensor.offsetRight"]) / p["sensor.gainRight"]
+    np.testing.assert_allclose(left, tau_wheel / 2, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(right, tau_wheel / 2, rtol=1e-9, atol=1e-9)
     # Both driving and coasting were exercised.
     assert tau_wheel.max() > 1000.0 and tau_wheel.min() < -100.0
 
