@@ -23,7 +23,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crankcheck_fmi2_import::xml::{Element, XmlError, parse_document};
+use crankcheck_fmi2_import::xml::{Element, XmlError, parse_document, read_file};
 
 /// Errors of the SSP reader.
 #[derive(Debug, thiserror::Error)]
@@ -199,7 +199,7 @@ impl SystemDescription {
         if is_ssp {
             let dir = crankcheck_fmi2_import::archive::unpack_to_temp(path)?;
             let ssd = dir.path().join("SystemStructure.ssd");
-            let text = std::fs::read_to_string(&ssd).map_err(|e| SspError::Io {
+            let text = read_file(&ssd).map_err(|e| SspError::Io {
                 path: path.join("SystemStructure.ssd"),
                 source: e,
             })?;
@@ -207,7 +207,7 @@ impl SystemDescription {
             system._unpacked = Some(dir);
             Ok(system)
         } else {
-            let text = std::fs::read_to_string(path).map_err(|e| SspError::Io {
+            let text = read_file(path).map_err(|e| SspError::Io {
                 path: path.to_path_buf(),
                 source: e,
             })?;
@@ -521,7 +521,7 @@ fn read_binding(ctx: &Ctx<'_>, b: &Element) -> Result<Vec<Parameter>, SspError> 
     let mut raw = Vec::new();
     if let Some(source) = b.attr("source") {
         let path = resolve_source(ctx.base, source);
-        let text = std::fs::read_to_string(&path).map_err(|e| SspError::Io {
+        let text = read_file(&path).map_err(|e| SspError::Io {
             path: path.clone(),
             source: e,
         })?;

@@ -46,7 +46,7 @@ pub fn file_uri(path: &Path) -> String {
 pub fn read_model_description(path: &Path) -> Result<ModelDescription, ImportError> {
     let shown = path.join("modelDescription.xml");
     let text = if path.is_dir() {
-        std::fs::read_to_string(&shown).map_err(|e| ImportError::Io {
+        crate::xml::read_file(&shown).map_err(|e| ImportError::Io {
             path: shown.clone(),
             source: e,
         })?
@@ -61,12 +61,12 @@ pub fn read_model_description(path: &Path) -> Result<ModelDescription, ImportErr
         };
         let mut zip = zip::ZipArchive::new(file).map_err(zip_err)?;
         let mut entry = zip.by_name("modelDescription.xml").map_err(zip_err)?;
-        let mut text = String::new();
-        std::io::Read::read_to_string(&mut entry, &mut text).map_err(|e| ImportError::Io {
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut entry, &mut bytes).map_err(|e| ImportError::Io {
             path: shown.clone(),
             source: e,
         })?;
-        text
+        crate::xml::decode_bytes(bytes)
     };
     ModelDescription::parse(&text).map_err(|e| ImportError::ModelDescription {
         path: shown,
@@ -125,7 +125,7 @@ impl Fmu {
             source: e,
         })?;
         let md_path = root.join("modelDescription.xml");
-        let text = std::fs::read_to_string(&md_path).map_err(|e| ImportError::Io {
+        let text = crate::xml::read_file(&md_path).map_err(|e| ImportError::Io {
             path: source.join("modelDescription.xml"),
             source: e,
         })?;

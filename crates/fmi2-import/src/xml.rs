@@ -173,6 +173,21 @@ fn element_from(start: &BytesStart<'_>, line: usize) -> Result<Element, XmlError
     })
 }
 
+/// Decodes the bytes of an XML file: UTF-8 (with or without byte-order mark) as it is; anything
+/// else — in practice files declared `encoding="ISO-8859-1"` by some tools — as Latin-1, so a
+/// stray byte never makes a file unreadable.
+pub fn decode_bytes(bytes: Vec<u8>) -> String {
+    match String::from_utf8(bytes) {
+        Ok(text) => text,
+        Err(e) => e.into_bytes().iter().map(|&b| char::from(b)).collect(),
+    }
+}
+
+/// Reads an XML file with [`decode_bytes`].
+pub fn read_file(path: &std::path::Path) -> std::io::Result<String> {
+    std::fs::read(path).map(decode_bytes)
+}
+
 /// Parses a whole document and returns its root element.
 ///
 /// A leading UTF-8 byte-order mark is accepted; text content, comments and processing
@@ -261,6 +276,14 @@ mod tests {
         assert_eq!(root.children[0].line, 3);
         assert_eq!(root.children[1].name, "Other");
         assert_eq!(root.children[1].line, 5);
+    }
+
+    #[test]
+    fn latin1_files_are_decoded() {
+        let bytes = b"<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?><a d=\"25 \xb0C\"/>".to_vec();
+        let root = parse_document(&decode_bytes(bytes)).unwrap();
+        assert_eq!(root.attr("d"), Some("25 \u{b0}C"));
+        assert_eq!(decode_bytes("\u{b0}".as_bytes().to_vec()), "\u{b0}");
     }
 
     #[test]
