@@ -21,8 +21,8 @@ use crankcheck_fmi2_export::{
 };
 use crankcheck_plant::PlantError;
 use crankcheck_plant::driveline::{
-    Driveline, DrivelineInputs, DrivelineParams, DrivelineSnapshot, DrivelineState,
-    DrivelineTables, IgnoredCommands,
+    Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams, DrivelineSnapshot,
+    DrivelineState, DrivelineTables, IgnoredCommands,
 };
 use crankcheck_plant::noise::GaussianNoise;
 use std::path::{Path, PathBuf};
@@ -44,6 +44,9 @@ pub struct DrivelineFmu {
     loaded: Option<([String; 2], DrivelineTables)>,
     start_time_s: f64,
     warned: IgnoredCommands,
+    /// Outputs of the running plant for the crankshaft torque they were computed with;
+    /// cleared whenever the state or an input changes.
+    cached: Option<(u64, DrivelineOutputs)>,
 }
 
 fn plant_error(error: PlantError) -> ModelError {
@@ -84,6 +87,7 @@ impl DrivelineFmu {
             loaded: None,
             start_time_s: 0.0,
             warned: IgnoredCommands::default(),
+            cached: None,
         }
     }
 
@@ -122,6 +126,21 @@ impl DrivelineFmu {
         let tables = self.tables()?;
         Driveline::new(self.parameters(), tables, self.start_time_s, self.inputs)
             .map_err(plant_error)
+    }
+
+    /// The outputs at the current state and inputs (cached while nothing changes).
+    fn outputs(&mut self) -> Result<DrivelineOutputs, ModelError> {
+        let tau_c = self.inputs.true_crankshaft_torque_nm;
+        if let Some((bits, outputs)) = self.cached
+            && bits == tau_c.to_bits()
+        {
+            return Ok(outputs);
+        }
+        let outputs = self.current()?.outputs(tau_c);
+        if self.plant.is_some() {
+            self.cached = Some((tau_c.to_bits(), outputs));
+        }
+        Ok(outputs)
     }
 
     /// The plant, or (during initialization) one built from the current values.
@@ -168,6 +187,7 @@ impl Model for DrivelineFmu {
             self.start_time_s
         ));
         self.plant = Some(plant);
+        self.cached = None;
         Ok(Vec::new())
     }
 
@@ -178,8 +198,7 @@ impl Model for DrivelineFmu {
         if let Some(x) = v::real_parameter(&mut self.params, vr) {
             return Ok(*x);
         }
-        let tau_c = self.inputs.true_crankshaft_torque_nm;
-        let o = self.current()?.outputs(tau_c);
+        let o = self.outputs()?;
         let i = o.internals;
         Ok(match vr {
             v::WHEEL_TORQUE_LEFT => o.wheel_torque_left_nm,
@@ -240,11 +259,8 @@ impl Model for DrivelineFmu {
     fn get_boolean(&mut self, vr: u32) -> Result<bool, ModelError> {
         match vr {
             v::LOCKUP_COMMAND => Ok(self.inputs.lockup_command),
-            v::LOCKUP_CLOSED => Ok(self.current()?.outputs(0.0).lockup_closed),
-            v::TRUE_TABLE_CLAMPED => {
-                let tau_c = self.inputs.true_crankshaft_torque_nm;
-                Ok(self.current()?.internals(tau_c).table_clamped)
-            }
+            v::LOCKUP_CLOSED => Ok(self.outputs()?.lockup_closed),
+            v::TRUE_TABLE_CLAMPED => Ok(self.outputs()?.internals.table_clamped),
             other => Err(ModelError::UnknownValueReference(other)),
         }
     }
@@ -287,6 +303,7 @@ impl Model for DrivelineFmu {
             .plant
             .as_mut()
             .ok_or_else(|| ModelError::other("fmi2DoStep before initialization"))?;
+        self.cached = None;
         plant.do_step(inputs, step).map_err(plant_error)?;
         let ignored = plant.ignored_commands();
         let mut warnings = Vec::new();
@@ -425,6 +442,7 @@ impl Model for DrivelineFmu {
         self.start_time_s = start_time_s;
         self.warned = warned;
         self.plant = None;
+        self.cached = None;
         if let Some(snapshot) = snapshot {
             // Rebuild with the saved parameters in the saved gear, then restore the state.
             self.inputs = DrivelineInputs {
