@@ -13,7 +13,8 @@
 //!   modeled torque with its errors and CAN delay;
 //! - [`driveline`]: lumped engine-side inertia, losses, final drive, compliant half-shafts,
 //!   vehicle, oil temperature and wheel torque sensors;
-//! - [`noise`]: the seeded Gaussian noise source of the sensors.
+//! - [`noise`]: the seeded Gaussian noise source of the sensors;
+//! - [`coupled`]: the three plants coupled as a co-simulation master couples their FMUs.
 #![forbid(unsafe_code)]
 
 pub mod coupled;
