@@ -4,17 +4,21 @@
   results are identical to the original FMU's;
 * a modelDescription GUID that differs from the binary's: `fmi2Instantiate` returns NULL, the
   FMU's own log message is forwarded with the instance name, exit code 2;
-* an archive entry `../…`: refused with the entry named, nothing written outside, exit code 2.
+* an archive entry `../…`: refused with the entry named, nothing written outside, exit code 2;
+* a container FMU built around the DVM by fmu-manipulation-toolbox (another exporter): the same
+  samples as fmpy.
 
 Run from the repository root: `.venv/bin/python -m pytest tests/test_cosim_repack.py`.
 """
 
 import re
+import subprocess
 import tempfile
 import uuid
 import zipfile
 from pathlib import Path
 
+import numpy as np
 from fmpy import read_model_description
 
 from test_cosim_fmpy import crankcheck, fmu_path, run_cosim  # noqa: F401  (fixture)
@@ -101,3 +105,46 @@ def test_archive_entry_escaping_the_unpack_folder_is_refused(crankcheck, tmp_pat
     assert not (tmp / name).exists()
     assert not list(tmp.glob("*/" + name))
     assert not (tmp_path / name).exists()
+
+
+def test_container_fmu_from_another_exporter_matches_fmpy(crankcheck, tmp_path):  # noqa: F811
+    """fmu-manipulation-toolbox's `fmucontainer` wraps the DVM in an FMI 2.0 container FMU with
+    its own C binary and modelDescription: a third-party FMU. crankcheck and fmpy drive it with
+    the same inputs and must read the same samples."""
+    import shutil
+    import sys
+
+    from fmpy import simulate_fmu
+    from fmpy.util import read_csv
+
+    from conftest import drive_and_coast_signal
+    from test_cosim_fmpy import write_input_csv
+
+    shutil.copy(fmu_path("CrankshaftTorqueDVM"), tmp_path / "CrankshaftTorqueDVM.fmu")
+    (tmp_path / "box.csv").write_text("rule;from_fmu;from_port;to_fmu;to_port\nFMU;CrankshaftTorqueDVM.fmu;;;\n")
+    tool = Path(sys.executable).parent / "fmucontainer"
+    build = subprocess.run(
+        [str(tool), "-container", "box.csv:0.01", "-fmu-directory", str(tmp_path)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    box = tmp_path / "box.fmu"
+    assert box.is_file(), build.stdout + build.stderr
+    md = read_model_description(str(box))
+    assert md.generationTool != "crankcheck"
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    assert "crankshaftTorque" in outputs
+
+    signal = drive_and_coast_signal(h=0.01, duration=1.5, seed=11)
+    inputs = tmp_path / "in.csv"
+    write_input_csv(inputs, signal)
+    reference = simulate_fmu(str(box), stop_time=1.5, output_interval=0.01, input=signal, output=outputs)
+    out = tmp_path / "out.csv"
+    proc = run_cosim(crankcheck, box, out, "--stop-time", "1.5", "--step", "0.01", "--input", str(inputs))
+    assert proc.returncode == 0, proc.stderr
+    ours = read_csv(str(out))
+    assert len(ours) == len(reference) == 151
+    for name in outputs:
+        np.testing.assert_array_equal(ours["box." + name], reference[name].astype(float), err_msg=name)
+    assert np.ptp(ours["box.crankshaftTorque"]) > 50.0  # the torque rises ≈ 95 N·m over the run
