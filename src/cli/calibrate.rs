@@ -34,7 +34,7 @@ pub enum Model {
     Piecewise,
 }
 
-/// Width of the ramp that represents the step of a piecewise fit in the table [rpm].
+/// Width of the ramp that represents the step of a piecewise fit in the table \[rpm\].
 pub const JUMP_WIDTH_RPM: f64 = 10.0;
 
 /// A validated `calibrate` configuration.

@@ -67,7 +67,7 @@ impl NominatedLog {
         self.len() == 0
     }
 
-    /// Mean sample step [s].
+    /// Mean sample step \[s\].
     pub fn mean_step_s(&self) -> f64 {
         mean_step(self.time_s())
     }
@@ -131,7 +131,7 @@ pub fn read_nominated(path: &Path, vehicle: &Vehicle) -> Result<NominatedLog, In
     })
 }
 
-/// Mean step of a time vector [s] (0 for fewer than two samples).
+/// Mean step of a time vector \[s\] (0 for fewer than two samples).
 pub fn mean_step(time_s: &[f64]) -> f64 {
     match (time_s.first(), time_s.last()) {
         (Some(first), Some(last)) if time_s.len() > 1 => (last - first) / (time_s.len() - 1) as f64,

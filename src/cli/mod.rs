@@ -1,13 +1,23 @@
 //! The `crankcheck` command line (feature `cli`).
 //!
-//! Arguments are parsed by clap into validated configurations before any work starts; each
-//! subcommand is one module. [`main`] only maps the outcome to the exit code: 0 pass (every
-//! evaluated plateau inside the band), 1 a plateau failed (or a co-simulation stopped early),
-//! 2 an error.
+//! Arguments are parsed by clap into validated configurations (vehicle, tables, output paths)
+//! before any work starts; each subcommand is one module. [`run`] only maps the outcome to the
+//! exit code: 0 pass, 1 a plateau outside the band (or no plateau evaluated, or a
+//! co-simulation stopped early), 2 an error.
 //!
-//! The vehicle: `--vehicle FILE` names a `vehicle.toml`. Without it, `vehicle.toml` in the
-//! current folder is used, else the demo vehicle `examples/vehicle/vehicle.toml` under the
-//! current folder (so the demo runs from the repository root); otherwise it is an error.
+//! | command | writes |
+//! |---|---|
+//! | `verify LOG.csv [--vehicle V] [--out DIR] [--no-plots]` | `DIR/processed.csv` (`time` + the spec §5 outputs), `DIR/report.md`, `DIR/{torques,deviation,signals,residual}.svg`, `DIR/plateau_<k>.svg` per traction plateau; the plateau tables on stdout |
+//! | `verify FOLDER [--out DIR]` | the same per `*.csv` log in `DIR/<log name>/`, logs processed in parallel |
+//! | `calibrate COAST.csv [--vehicle V] --out residual.csv [--model line\|piecewise] [--break-rpm N] [--plot]` | `residual.csv` (`speed_rpm,residual_Nm`), `residual.svg` |
+//! | `spectrum LOG.csv --signal NAME [--vehicle V] [--out DIR]` | `DIR/spectrum_<NAME>.{csv,svg}` |
+//! | `cosim SYSTEM.ssd\|.ssp …` | see `crankcheck_cosim` |
+//!
+//! The vehicle: `--vehicle FILE` names a `vehicle.toml` (schema in [`vehicle`]). Without it,
+//! `vehicle.toml` in the current folder is used, else the demo vehicle
+//! `examples/vehicle/vehicle.toml` under the current folder (so the demo runs from the
+//! repository root); otherwise it is an error. `spectrum` also runs without a vehicle, on raw
+//! columns with a `time` column in seconds.
 
 pub mod calibrate;
 pub mod error;
@@ -92,7 +102,7 @@ struct CalibrateArgs {
     /// The model written to the table.
     #[arg(long, value_enum, default_value = "piecewise")]
     model: calibrate::Model,
-    /// Break speed of the piecewise model [rpm] (default: detected between 1500 and 5000 rpm).
+    /// Break speed of the piecewise model in rpm (default: detected between 1500 and 5000 rpm).
     #[arg(long, value_name = "RPM")]
     break_rpm: Option<f64>,
     /// Also draw the fit as an SVG beside the table.

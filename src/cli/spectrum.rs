@@ -16,7 +16,7 @@ use crate::signal::spectrum::{Window, amplitude_spectrum};
 use anyhow::{Context, Result};
 use std::path::PathBuf;
 
-/// Highest frequency drawn [Hz].
+/// Highest frequency drawn \[Hz\].
 pub const PLOT_MAX_HZ: f64 = 10.0;
 
 /// A validated `spectrum` configuration.

@@ -129,7 +129,7 @@ pub struct Vehicle {
     pub tables: TablePaths,
     /// One nomination per [`Input`], in the order of [`Input::ALL`].
     pub signals: Vec<Nomination>,
-    /// `wheel_sensors.auto_zero_window_s`: a standstill window `[start, end]` [s] of each log
+    /// `wheel_sensors.auto_zero_window_s`: a standstill window `[start, end]` \[s\] of each log
     /// whose mean raw wheel torques become the sensor offsets.
     pub auto_zero_window_s: Option<(f64, f64)>,
 }

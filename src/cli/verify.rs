@@ -23,13 +23,13 @@ use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The largest delay searched for between reference and processed torque [s].
+/// The largest delay searched for between reference and processed torque \[s\].
 pub const MAX_DELAY_S: f64 = 0.5;
 
 /// Zoom figures are drawn for at most this many traction plateaus.
 pub const MAX_PLATEAU_FIGURES: usize = 8;
 
-/// Time shown before and after a plateau in its zoom figure [s].
+/// Time shown before and after a plateau in its zoom figure \[s\].
 pub const PLATEAU_MARGIN_S: f64 = 2.0;
 
 /// One log to verify: where it is and where its results go.
@@ -387,7 +387,7 @@ const VARIANT_NAMES: [&str; 4] = [
     "[4] engine inertia and residual",
 ];
 
-/// The thesis's colours for the variants: [1] yellow, [2] cyan, [3] blue, [4] green.
+/// The thesis's colours for the variants: `[1]` yellow, `[2]` cyan, `[3]` blue, `[4]` green.
 const VARIANT_COLORS: [plotters::style::RGBColor; 4] =
     [colors::YELLOW, colors::CYAN, colors::BLUE, colors::GREEN];
 
