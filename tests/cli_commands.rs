@@ -712,3 +712,34 @@ fn auto_zero_removes_the_sensor_offsets() {
         rows[500][crank]
     );
 }
+
+#[test]
+fn a_cosimulation_stop_row_of_nan_is_held_not_refused() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("cosim.csv");
+    write_log(&log, 400, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    // `crankcheck cosim` ends an interrupted run with a row of NaN at the stop time.
+    let mut text = std::fs::read_to_string(&log).unwrap();
+    text.push_str("4,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN\n");
+    std::fs::write(&log, text).unwrap();
+    let (code, stdout, stderr) = run(
+        &[
+            "verify",
+            "cosim.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "out",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    let (header, rows) = read_csv(&dir.path().join("out/processed.csv"));
+    assert_eq!(rows.len(), 401);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let last = &rows[400];
+    assert_eq!(last[col("inputValid")], 0.0);
+    assert_eq!(last[col("evaluationValid")], 0.0);
+    assert_eq!(rows[399][col("inputValid")], 1.0);
+}

@@ -283,12 +283,15 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     })
 }
 
-/// The chain's raw samples from a nominated log (gear must be an integer).
+/// The chain's raw samples from a nominated log. A finite gear must be an integer; a missing
+/// (non-finite) gear or lock-up flag, as in the stop row of a co-simulation log, counts as
+/// neutral and open (not evaluated; the chain holds the last finite values of the others).
 pub(crate) fn raw_samples(log: &NominatedLog) -> Result<Vec<RawSample>> {
     let gear = log.get(Input::Gear);
+    let lockup = log.get(Input::LockupClosed);
     let mut samples = Vec::with_capacity(log.len());
     for (k, &g) in gear.iter().enumerate() {
-        if !(g.is_finite() && g.fract() == 0.0 && g.abs() <= 100.0) {
+        if g.is_finite() && !(g.fract() == 0.0 && g.abs() <= 100.0) {
             anyhow::bail!(
                 "{}:{}: gear `{g}` is not an integer gear number",
                 log.path.display(),
@@ -302,9 +305,9 @@ pub(crate) fn raw_samples(log: &NominatedLog) -> Result<Vec<RawSample>> {
             engine_speed_rad_s: log.get(Input::EngineSpeed)[k],
             turbine_speed_rad_s: log.get(Input::TurbineSpeed)[k],
             gearbox_output_speed_rad_s: log.get(Input::GearboxOutputSpeed)[k],
-            gear: g as i32,
+            gear: if g.is_finite() { g as i32 } else { 0 },
             oil_temperature_k: log.get(Input::OilTemperature)[k],
-            lockup_closed: log.get(Input::LockupClosed)[k] != 0.0,
+            lockup_closed: lockup[k].is_finite() && lockup[k] != 0.0,
             reference_torque_nm: log.get(Input::ReferenceTorque)[k],
         });
     }
