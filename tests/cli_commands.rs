@@ -593,6 +593,17 @@ fn example_log_passes_and_its_reference_eight_percent_high_fails() {
     assert!(rows.len() > 5000);
     // The log's ECM reference lags 30 ms (documented in xtask/src/example_log.rs).
     assert!(stdout.contains("delay of the reference: 30."), "{stdout}");
+    // The log's reference is 1.015 × the true torque, which the forward calculation pushed
+    // through the same tables; so on the 250 N·m plateau (5–9 s, see the scenario in
+    // xtask/src/example_log.rs) the processed torque is the truth: crank/ref = 1/1.015.
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let plateau: Vec<&Vec<f64>> = rows.iter().filter(|r| (5.0..9.0).contains(&r[0])).collect();
+    let ratio = plateau
+        .iter()
+        .map(|r| r[col("crankshaftTorque")] / r[col("referenceTorqueFiltered")])
+        .sum::<f64>()
+        / plateau.len() as f64;
+    assert!((ratio - 1.0 / 1.015).abs() < 1e-3, "ratio {ratio}");
 
     // The same log with the ECM torque 8 % high.
     let text = std::fs::read_to_string(&log).unwrap();
