@@ -186,11 +186,14 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     text.push_str(&plateau_table(&aligned.plateaus, false));
     writeln!(
         text,
-        "\n{}: {} of {} plateaus outside ±{:.1} %; results in {}",
+        "\n{}: {} of {} plateaus outside ±{:.1} % (aligned: {}, {} of {}); results in {}",
         verdict_word(unaligned.verdict),
         failed,
         unaligned.plateaus.len(),
         100.0 * params.tolerance,
+        verdict_word(aligned.verdict),
+        aligned.plateaus.iter().filter(|r| !r.passed).count(),
+        aligned.plateaus.len(),
         job.out.display()
     )?;
 
