@@ -310,3 +310,55 @@ pub fn generate(p: &ChainParameters, gearbox: &LossMap, pump: &LossMap) -> Resul
     }
     Ok(text)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn committed_log_is_what_the_forward_calculation_gives() {
+        let root = root();
+        let vehicle = root.join("examples").join("vehicle");
+        let gearbox = load_map(&vehicle.join("gearbox_loss.csv")).expect("demo table");
+        let pump = load_map(&vehicle.join("oil_pump_loss.csv")).expect("demo table");
+        let text = generate(&ChainParameters::default(), &gearbox, &pump).expect("generated");
+        let committed = std::fs::read_to_string(
+            root.join("examples")
+                .join("logs")
+                .join("thesis_3rd_gear.csv"),
+        )
+        .expect("committed log");
+        assert!(
+            text == committed,
+            "examples/logs/thesis_3rd_gear.csv is stale: run `cargo xtask gen example-log`"
+        );
+        assert!(text.len() < 2 << 20, "the log should stay below 2 MB");
+    }
+
+    #[test]
+    fn final_drive_follows_the_lossy_gear_rule() {
+        // With no inertia and no loss: driving τ_w = τ·i_g·i_fd·η, coasting τ_w = τ·i_g·i_fd/η.
+        let flat = |loss: f64| {
+            LossMap::from_fn(
+                &[3],
+                crankcheck::table::Axis::new(vec![300.0]).unwrap(),
+                crankcheck::table::Axis::new(vec![0.0]).unwrap(),
+                crankcheck::table::Axis::new(vec![0.0]).unwrap(),
+                move |_, _, _, _| loss,
+            )
+            .unwrap()
+        };
+        let (gearbox, pump) = (flat(0.0), flat(0.0));
+        let p = ChainParameters::default();
+        let line = Driveline {
+            p: &p,
+            gearbox: &gearbox,
+            pump: &pump,
+            ratio: 1.95,
+        };
+        let driving = line.wheel_torque(100.0, 300.0, 0.0, 353.15).unwrap();
+        assert!((driving - 100.0 * 1.95 * 3.075 * 0.97).abs() < 1e-9);
+        let coasting = line.wheel_torque(-30.0, 300.0, 0.0, 353.15).unwrap();
+        assert!((coasting + 30.0 * 1.95 * 3.075 / 0.97).abs() < 1e-9);
+    }
+}
