@@ -57,22 +57,40 @@ pub struct JobResult {
     pub exit_code: i32,
 }
 
-/// Runs every job (in parallel when there are several) and returns their results in order.
+/// Runs every job (in parallel when there are several) and returns their results in order;
+/// a progress bar over the logs of a batch (on stderr, hidden when it is not a terminal).
 pub fn run(config: &VerifyConfig) -> Vec<JobResult> {
     use rayon::prelude::*;
-    config
+    let progress = if config.jobs.len() > 1 {
+        let bar = indicatif::ProgressBar::new(config.jobs.len() as u64);
+        if let Ok(style) =
+            indicatif::ProgressStyle::with_template("verify {wide_bar} {pos}/{len} logs")
+        {
+            bar.set_style(style);
+        }
+        bar
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let results = config
         .jobs
         .par_iter()
-        .map(|job| match verify_one(config, job) {
-            Ok(result) => result,
-            Err(error) => JobResult {
-                log: job.log.clone(),
-                text: String::new(),
-                warnings: vec![format!("{error:#}")],
-                exit_code: EXIT_ERROR,
-            },
+        .map(|job| {
+            let result = match verify_one(config, job) {
+                Ok(result) => result,
+                Err(error) => JobResult {
+                    log: job.log.clone(),
+                    text: String::new(),
+                    warnings: vec![format!("{error:#}")],
+                    exit_code: EXIT_ERROR,
+                },
+            };
+            progress.inc(1);
+            result
         })
-        .collect()
+        .collect();
+    progress.finish_and_clear();
+    results
 }
 
 fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
