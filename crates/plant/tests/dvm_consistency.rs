@@ -1,7 +1,7 @@
 //! The plant against the DVM's chain library (`crankcheck`): same nominal data, and the DVM
 //! run on the plant's measurements finds the plant's truth.
 
-use crankcheck::chain::{FilterMode, RawSample, Tables, run_offline};
+use crankcheck::chain::{ChainOutputs, FilterMode, RawSample, Tables, run_offline};
 use crankcheck::params::ChainParameters;
 use crankcheck::table::LossMap;
 use crankcheck_plant::coupled;
@@ -51,19 +51,7 @@ fn plant_and_chain_read_the_same_tables_alike() {
     }
 }
 
-/// Scenario 1 with a perfect ECM (no gain error, offset, VVT step or delay), no sensor noise,
-/// true data = nominal data: the offline DVM's processed torque follows the reference on the
-/// plateaus to a few hundredths of a N·m (measured: 0.002 N·m; the rest is the filter and
-/// the central differences).
-#[test]
-fn offline_dvm_recovers_the_truth_on_the_plateaus() {
-    let engine = EngineEcmParams {
-        gain_error: 0.0,
-        offset_nm: 0.0,
-        vvt_step_nm: 0.0,
-        can_delay_s: 0.0,
-        ..Default::default()
-    };
+fn dvm_on_scenario_1(engine: EngineEcmParams) -> (Vec<coupled::Sample>, Vec<ChainOutputs>) {
     let driveline = DrivelineParams {
         sensor: SensorParams {
             noise_std_dev_nm: 0.0,
@@ -109,6 +97,23 @@ fn offline_dvm_recovers_the_truth_on_the_plateaus() {
         FilterMode::ZeroPhase,
     )
     .unwrap();
+    (samples, out)
+}
+
+/// Scenario 1 with a perfect ECM (no gain error, offset, VVT step or delay), no sensor noise,
+/// true data = nominal data: the offline DVM's processed torque follows the reference on the
+/// plateaus to a few hundredths of a N·m (measured: 0.002 N·m; the rest is the filter and
+/// the central differences).
+#[test]
+fn offline_dvm_recovers_the_truth_on_the_plateaus() {
+    let engine = EngineEcmParams {
+        gain_error: 0.0,
+        offset_nm: 0.0,
+        vvt_step_nm: 0.0,
+        can_delay_s: 0.0,
+        ..Default::default()
+    };
+    let (samples, out) = dvm_on_scenario_1(engine);
     // The middle of each plateau (away from the ramps, where the 1 Hz filter smears).
     for (from, to, level) in [
         (4.0, 8.5, 250.0),
@@ -131,5 +136,48 @@ fn offline_dvm_recovers_the_truth_on_the_plateaus() {
             .fold(0.0, f64::max);
         eprintln!("plateau {level} N.m: max |deviation| {worst:.3} N.m");
         assert!(worst < 0.05, "plateau {level}: max |deviation| {worst} N.m");
+    }
+}
+
+/// The default ECM (2 % gain error, ±3 N·m VVT step, 30 ms CAN delay): on the plateaus the DVM
+/// measures exactly the ECM's error, `τ − (1.02·τ ± 3)`: −(0.02·L + 3) below 3000 rpm and
+/// −(0.02·L − 3) above (away from the VVT switch, which the 1 Hz filter smears).
+#[test]
+fn offline_dvm_measures_the_ecm_error() {
+    let (samples, out) = dvm_on_scenario_1(EngineEcmParams::default());
+    // Up to 0.6 s before the next ramp (the zero-phase filter looks ahead).
+    for (from, to, level) in [
+        (4.0, 8.9, 250.0),
+        (72.0, 75.5, 300.0),
+        (138.5, 141.2, 350.0),
+    ] {
+        for (below, expected) in [
+            (true, -(0.02 * level + 3.0)),
+            (false, -(0.02 * level - 3.0)),
+        ] {
+            let window: Vec<f64> = out
+                .iter()
+                .zip(&samples)
+                .filter(|(_, s)| s.time_s >= from && s.time_s <= to)
+                .filter(|(_, s)| {
+                    let rpm = s.outputs.engine_speed_rad_s * 30.0 / std::f64::consts::PI;
+                    if below { rpm < 2500.0 } else { rpm > 3500.0 }
+                })
+                .map(|(o, _)| o.deviation_nm)
+                .collect();
+            assert!(
+                window.len() > 20,
+                "plateau {level}: {} samples",
+                window.len()
+            );
+            let worst = window
+                .iter()
+                .map(|d| (d - expected).abs())
+                .fold(0.0, f64::max);
+            eprintln!(
+                "plateau {level} N.m, below VVT {below}: |deviation − {expected}| ≤ {worst:.3}"
+            );
+            assert!(worst < 0.3, "plateau {level}: {worst}");
+        }
     }
 }
