@@ -82,10 +82,17 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
         .with_context(|| format!("{}: plateau detection", config.log.display()))?;
     let mut speeds = Vec::new();
     let mut residuals = Vec::new();
+    // The thesis's Fig. 17 comparison: the same difference with the engine inertia included.
+    let mut with_engine = Vec::new();
     for plateau in &plateaus {
         for o in &outputs[plateau.start_index..=plateau.end_index] {
             speeds.push(o.inputs.engine_speed_rad_s);
             residuals.push(o.reference_filtered_nm - o.stages.converter_nm);
+            with_engine.push(
+                o.reference_filtered_nm
+                    - (o.stages.converter_nm
+                        + params.inertia.engine_kgm2 * o.inputs.engine_acceleration_rad_s2),
+            );
         }
     }
     if speeds.is_empty() {
@@ -114,6 +121,13 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
         rad_s_to_rpm(line.speed_range_rad_s.1)
     )?;
     writeln!(text, "line:      {}", describe(&line))?;
+    if let Ok(fit) = fit_line(&speeds, &with_engine) {
+        writeln!(
+            text,
+            "(for comparison, τ_ref − (τ_conv + J_e·α_e) as a line: {})",
+            describe(&fit)
+        )?;
+    }
     match &piecewise {
         Ok(fit) => writeln!(text, "piecewise: {}", describe(fit))?,
         Err(error) => writeln!(text, "piecewise: not fitted: {error}")?,
@@ -164,6 +178,13 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
         let mut series = vec![
             Series::line("Δ = τ_ref − τ_conv", &rpm, residuals.clone(), colors::GREY)
                 .with_style(Style::Points),
+            Series::line(
+                "τ_ref − (τ_conv + J_e·α_e), for comparison",
+                &rpm,
+                with_engine.clone(),
+                colors::CYAN,
+            )
+            .with_style(Style::Points),
             Series::line(
                 "line fit",
                 &sorted_rpm,
