@@ -51,7 +51,11 @@ pub struct DrivelineFmu {
 
 fn plant_error(error: PlantError) -> ModelError {
     match error {
-        PlantError::Parameter { name, .. } => ModelError::parameter(name, error.to_string()),
+        PlantError::Parameter {
+            name,
+            expected,
+            actual,
+        } => ModelError::parameter(name, format!("expected {expected}, got {actual}")),
         other => ModelError::other(other.to_string()),
     }
 }

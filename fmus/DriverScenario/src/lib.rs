@@ -30,7 +30,11 @@ pub struct DriverScenarioFmu {
 
 fn scenario(number: i32) -> Result<Scenario, ModelError> {
     Scenario::new(number).map_err(|e| match e {
-        PlantError::Parameter { name, .. } => ModelError::parameter(name, e.to_string()),
+        PlantError::Parameter {
+            name,
+            expected,
+            actual,
+        } => ModelError::parameter(name, format!("expected {expected}, got {actual}")),
         other => ModelError::other(other.to_string()),
     })
 }
