@@ -4,7 +4,9 @@
 //! # Initialization (FMI 2.0 order)
 //! 1. every component: `fmi2Instantiate` (instance name = component name, the model
 //!    description's GUID, resource URI `file:///…/resources`), then `fmi2SetupExperiment(t0, stop)`;
-//! 2. parameter bindings set (`fmi2Set*`, in binding order, so a later binding of a name wins);
+//! 2. parameter bindings set (`fmi2Set*`, in binding order, so a later binding of a name wins;
+//!    a Real given with a `unit` is converted to the variable's unit, see
+//!    [`convert_to_variable_unit`]);
 //! 3. every component: `fmi2EnterInitializationMode`;
 //! 4. every component's outputs are read once; then in Gauss–Seidel order (below), per
 //!    component: its CSV inputs sampled at `t0` and its
@@ -412,6 +414,42 @@ pub fn gauss_seidel_order(n: usize, edges: &[(usize, usize)]) -> Vec<usize> {
     order
 }
 
+/// Converts a Real parameter value given in `unit` to the unit of `var`, using the FMU's
+/// `UnitDefinitions`: a display unit of the variable's unit (`display = factor·value + offset`),
+/// or two units with the same SI base-unit exponents (`SI = factor·value + offset`). A value for a
+/// variable without a unit attribute is used as it is.
+pub fn convert_to_variable_unit(
+    md: &crankcheck_fmi2_import::ModelDescription,
+    var: &ScalarVariable,
+    value: f64,
+    unit: &str,
+) -> Result<f64, String> {
+    let Some(target) = var.unit.as_deref() else {
+        return Ok(value);
+    };
+    if target == unit {
+        return Ok(value);
+    }
+    let find = |name: &str| md.unit_definitions.iter().find(|u| u.name == name);
+    if let Some(display) =
+        find(target).and_then(|u| u.display_units.iter().find(|d| d.name == unit))
+    {
+        return Ok((value - display.offset) / display.factor);
+    }
+    if let (Some(from), Some(to)) = (
+        find(unit).and_then(|u| u.base_unit.as_ref()),
+        find(target).and_then(|u| u.base_unit.as_ref()),
+    ) && from.exponents == to.exponents
+    {
+        let si = from.factor * value + from.offset;
+        return Ok((si - to.offset) / to.factor);
+    }
+    Err(format!(
+        "variable \"{}\" is in {target}; the value {value} is given in {unit}, which the FMU's UnitDefinitions do not convert to {target}",
+        var.name
+    ))
+}
+
 fn settable_value(var: &ScalarVariable, value: &ParameterValue) -> Result<SetValue, String> {
     let name = &var.name;
     match (var.kind, value) {
@@ -806,8 +844,18 @@ pub fn run(
                     ),
                 });
             }
+            let converted = match (&p.value, &p.unit) {
+                (ParameterValue::Real(v), Some(unit)) => ParameterValue::Real(
+                    convert_to_variable_unit(comps[k].fmu.model_description(), &var, *v, unit)
+                        .map_err(|message| MasterError::Variable {
+                            origin: origin.clone(),
+                            message: format!("component \"{}\": {message}", spec.name),
+                        })?,
+                ),
+                (value, _) => value.clone(),
+            };
             let value =
-                settable_value(&var, &p.value).map_err(|message| MasterError::Variable {
+                settable_value(&var, &converted).map_err(|message| MasterError::Variable {
                     origin: origin.clone(),
                     message: format!("component \"{}\": {message}", spec.name),
                 })?;
@@ -1038,6 +1086,53 @@ mod tests {
         assert_eq!(gauss_seidel_order(3, &[(0, 1), (1, 0), (2, 0)]), [2, 0, 1]);
         // Self-loop ignored.
         assert_eq!(gauss_seidel_order(2, &[(1, 1), (1, 0)]), [1, 0]);
+    }
+
+    #[test]
+    fn parameter_units_are_converted_with_the_fmus_unit_definitions() {
+        let md = crankcheck_fmi2_import::ModelDescription::parse(
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g">
+  <UnitDefinitions>
+    <Unit name="K"><BaseUnit K="1"/><DisplayUnit name="degC" offset="-273.15"/></Unit>
+    <Unit name="rad/s"><BaseUnit s="-1" rad="1"/><DisplayUnit name="rpm" factor="9.549296585513721"/></Unit>
+    <Unit name="deg/s"><BaseUnit s="-1" rad="1" factor="0.017453292519943295"/></Unit>
+  </UnitDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="oil" valueReference="0" causality="parameter" variability="fixed"><Real start="0" unit="K"/></ScalarVariable>
+    <ScalarVariable name="w" valueReference="1" causality="parameter" variability="fixed"><Real start="0" unit="rad/s"/></ScalarVariable>
+    <ScalarVariable name="g" valueReference="2" causality="parameter" variability="fixed"><Real start="0"/></ScalarVariable>
+  </ModelVariables>
+</fmiModelDescription>"#,
+        )
+        .unwrap();
+        let oil = md.variable("oil").unwrap();
+        let w = md.variable("w").unwrap();
+        // 70 degC = 343.15 K (display = value − 273.15).
+        assert_eq!(
+            convert_to_variable_unit(&md, oil, 70.0, "degC").unwrap(),
+            70.0 + 273.15
+        );
+        assert_eq!(
+            convert_to_variable_unit(&md, oil, 300.0, "K").unwrap(),
+            300.0
+        );
+        // 3000 rpm = 3000 / 9.549296585513721 rad/s = 100·π rad/s.
+        let r = convert_to_variable_unit(&md, w, 3000.0, "rpm").unwrap();
+        assert!((r - 100.0 * std::f64::consts::PI).abs() < 1e-12, "{r}");
+        // 180 deg/s = π rad/s through the base units.
+        let r = convert_to_variable_unit(&md, w, 180.0, "deg/s").unwrap();
+        assert!((r - std::f64::consts::PI).abs() < 1e-15, "{r}");
+        // No unit on the variable: the value is used as it is.
+        assert_eq!(
+            convert_to_variable_unit(&md, md.variable("g").unwrap(), 2.0, "N").unwrap(),
+            2.0
+        );
+        // Incompatible or unknown units are refused with both names.
+        let err = convert_to_variable_unit(&md, oil, 1.0, "rpm").unwrap_err();
+        assert!(
+            err.contains("\"oil\" is in K") && err.contains("rpm"),
+            "{err}"
+        );
     }
 
     #[test]

@@ -116,6 +116,8 @@ pub struct Parameter {
     pub name: String,
     /// Value.
     pub value: ParameterValue,
+    /// `unit` of an `ssv:Real` value, if given (converted to the variable's unit when set).
+    pub unit: Option<String>,
     /// Where it was read: file and line.
     pub origin: Origin,
 }
@@ -603,6 +605,11 @@ fn read_parameter_set(ctx: &Ctx<'_>, set: &Element) -> Result<Vec<Parameter>, Ss
         out.push(Parameter {
             name,
             value,
+            unit: if v.name == "Real" {
+                v.attr("unit").map(str::to_string)
+            } else {
+                None
+            },
             origin: ctx.origin(p),
         });
     }
@@ -655,7 +662,7 @@ mod tests {
     <ssd:ParameterBindings>
       <ssd:ParameterBinding>
         <ssd:ParameterValues><ssv:ParameterSet version="1.0" name="sys"><ssv:Parameters>
-          <ssv:Parameter name="b.gain"><ssv:Real value="0.25"/></ssv:Parameter>
+          <ssv:Parameter name="b.gain"><ssv:Real value="0.25" unit="N.m"/></ssv:Parameter>
         </ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues>
       </ssd:ParameterBinding>
     </ssd:ParameterBindings>
@@ -701,6 +708,8 @@ mod tests {
         let b = &s.components[1];
         assert_eq!(b.parameters[0].name, "gain");
         assert_eq!(b.parameters[0].value, ParameterValue::Real(0.25));
+        assert_eq!(b.parameters[0].unit.as_deref(), Some("N.m"));
+        assert_eq!(a.parameters[0].unit, None);
         let c = &s.connections[0];
         assert_eq!(
             (
