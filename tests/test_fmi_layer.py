@@ -166,3 +166,23 @@ def test_libcosim_loads_and_steps_without_parser_messages(fmu_name):
     assert "Parsing finished successfully" in log, log
     problems = [line for line in log.splitlines() if "[warning]" in line or "[error]" in line or "[fatal]" in line]
     assert problems == [], "\n".join(problems)
+
+
+FMI2_CS_FUNCTIONS = """
+fmi2GetTypesPlatform fmi2GetVersion fmi2SetDebugLogging fmi2Instantiate fmi2FreeInstance
+fmi2SetupExperiment fmi2EnterInitializationMode fmi2ExitInitializationMode fmi2Terminate fmi2Reset
+fmi2GetReal fmi2GetInteger fmi2GetBoolean fmi2GetString fmi2SetReal fmi2SetInteger fmi2SetBoolean
+fmi2SetString fmi2GetFMUstate fmi2SetFMUstate fmi2FreeFMUstate fmi2SerializedFMUstateSize
+fmi2SerializeFMUstate fmi2DeSerializeFMUstate fmi2GetDirectionalDerivative
+fmi2SetRealInputDerivatives fmi2GetRealOutputDerivatives fmi2DoStep fmi2CancelStep fmi2GetStatus
+fmi2GetRealStatus fmi2GetIntegerStatus fmi2GetBooleanStatus fmi2GetStringStatus
+""".split()
+
+
+def test_every_fmi2_co_simulation_function_is_exported(fmu_name, unzipped):
+    import ctypes
+
+    assert len(FMI2_CS_FUNCTIONS) == 34
+    library = ctypes.CDLL(str(Path(unzipped) / "binaries" / "linux64" / f"{fmu_name}.so"))
+    missing = [name for name in FMI2_CS_FUNCTIONS if not hasattr(library, name)]
+    assert missing == []
