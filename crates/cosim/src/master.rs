@@ -15,6 +15,12 @@
 //!    value;
 //! 5. every component: `fmi2ExitInitializationMode`; outputs read; the row `t0` is recorded.
 //!
+//! # System connectors
+//! An SSD's own input connectors feed the component inputs connected to them (with the
+//! connection's linear transformation) from a CSV input column named like the connector, or 0
+//! when no input file has one (`fmpy.ssp`'s start value); its output connectors are recorded as
+//! columns named like the connector, after the component outputs.
+//!
 //! # Stepping
 //! Communication points `t_n = t0 + n·h` (computed, never summed); the step passed to
 //! `fmi2DoStep(t_n, ·)` is `t_{n+1} − t_n` (exactly `fmpy.simulate_fmu`'s choice). The number of
@@ -54,7 +60,10 @@ use crankcheck_fmi2_import::model_description::{
 use crankcheck_fmi2_import::{CallError, Fmu, ImportError, Instance, LogRecord, Logger, Status};
 
 use crate::input::{InputTable, Interpolation, isclose, sample};
-use crate::ssp::{Connector, ConnectorType, Origin, Parameter, ParameterValue, SystemDescription};
+use crate::ssp::{
+    Connector, ConnectorKind, ConnectorType, Origin, Parameter, ParameterValue, SystemConnection,
+    SystemDescription,
+};
 
 /// Coupling algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -141,8 +150,46 @@ pub struct SystemSpec {
     pub components: Vec<ComponentSpec>,
     /// Connections.
     pub connections: Vec<ConnectionSpec>,
+    /// Component inputs fed by the system's own input connectors.
+    pub system_inputs: Vec<SystemPortSpec>,
+    /// Component outputs shown as the system's own output connectors.
+    pub system_outputs: Vec<SystemPortSpec>,
     /// True for a single FMU run: input columns and `--record` may then use plain variable names.
     pub single_fmu: bool,
+}
+
+/// A system connector and the component variable it is connected to.
+///
+/// A system input feeds the component input `factor · value + offset`, its value coming from a CSV
+/// input column named like the connector (0 when no file has one, as in `fmpy.ssp`); a system
+/// output is recorded as a column named like the connector.
+#[derive(Debug, Clone)]
+pub struct SystemPortSpec {
+    /// The system connector's name.
+    pub name: String,
+    /// Component.
+    pub element: String,
+    /// Component variable.
+    pub connector: String,
+    /// Factor (inputs).
+    pub factor: f64,
+    /// Offset (inputs).
+    pub offset: f64,
+    /// Where the connection was declared.
+    pub origin: String,
+}
+
+impl SystemPortSpec {
+    fn from_ssp(c: &SystemConnection) -> Self {
+        Self {
+            name: c.system_connector.clone(),
+            element: c.element.clone(),
+            connector: c.connector.clone(),
+            factor: c.factor,
+            offset: c.offset,
+            origin: c.origin.to_string(),
+        }
+    }
 }
 
 impl SystemSpec {
@@ -173,6 +220,18 @@ impl SystemSpec {
                     origin: c.origin.to_string(),
                 })
                 .collect(),
+            system_inputs: ssd
+                .system_connections
+                .iter()
+                .filter(|c| c.direction == ConnectorKind::Input)
+                .map(SystemPortSpec::from_ssp)
+                .collect(),
+            system_outputs: ssd
+                .system_connections
+                .iter()
+                .filter(|c| c.direction == ConnectorKind::Output)
+                .map(SystemPortSpec::from_ssp)
+                .collect(),
             single_fmu: false,
         }
     }
@@ -191,6 +250,8 @@ impl SystemSpec {
                 },
             }],
             connections: Vec::new(),
+            system_inputs: Vec::new(),
+            system_outputs: Vec::new(),
             single_fmu: true,
         }
     }
@@ -325,6 +386,8 @@ struct CsvFeed {
     cursor: usize,
     kind: Kind,
     slot: usize,
+    factor: f64,
+    offset: f64,
 }
 
 struct Comp {
@@ -715,6 +778,62 @@ pub fn run(
         edges.push((s, d));
     }
 
+    // --- Resolve the system's own input connectors ---------------------------------------
+    // (name, [(component, kind, slot, factor, offset, interpolation)])
+    type Target = (usize, Kind, usize, f64, f64, Interpolation);
+    let mut system_inputs: Vec<(String, Vec<Target>)> = Vec::new();
+    for si in &system.system_inputs {
+        let bad = |message: String| MasterError::Variable {
+            origin: si.origin.clone(),
+            message,
+        };
+        let k =
+            index_of(&si.element).ok_or_else(|| bad(format!("no component \"{}\"", si.element)))?;
+        let var = comps[k].variable(&si.connector, &si.origin)?.clone();
+        if var.causality != Causality::Input {
+            return Err(bad(format!(
+                "system input \"{}\" → {}.{}: only inputs can be fed",
+                si.name, si.element, si.connector
+            )));
+        }
+        let kind = kind_of(&var)
+            .ok_or_else(|| bad(format!("String variable \"{}\" cannot be fed", var.name)))?;
+        if (si.factor != 1.0 || si.offset != 0.0) && kind != Kind::Real {
+            return Err(bad(format!(
+                "a linear transformation needs a Real destination, {}.{} is {kind:?}",
+                si.element, si.connector
+            )));
+        }
+        if let Some((_, _, _, first)) = fed
+            .iter()
+            .find(|(d, vr, kd, _)| *d == k && *vr == var.value_reference && *kd == kind)
+        {
+            return Err(bad(format!(
+                "{}.{} is already fed by {first}",
+                si.element, si.connector
+            )));
+        }
+        fed.push((k, var.value_reference, kind, si.origin.clone()));
+        let slot = comps[k].inputs.slot(kind, var.value_reference);
+        // Until a CSV column drives it, the system input is 0.
+        let initial = if kind == Kind::Real { si.offset } else { 0.0 };
+        comps[k].inputs.put(kind, slot, initial);
+        let how = if var.kind == VariableType::Real
+            && !matches!(
+                var.variability,
+                Variability::Discrete | Variability::Tunable
+            ) {
+            Interpolation::Linear
+        } else {
+            Interpolation::Hold
+        };
+        let target = (k, kind, slot, si.factor, si.offset, how);
+        match system_inputs.iter_mut().find(|(n, _)| *n == si.name) {
+            Some((_, targets)) => targets.push(target),
+            None => system_inputs.push((si.name.clone(), vec![target])),
+        }
+    }
+
     // --- Resolve CSV inputs --------------------------------------------------------------
     for (ti, table) in options.inputs.iter().enumerate() {
         for (ci, (column, values)) in table.columns.iter().enumerate() {
@@ -723,6 +842,36 @@ pub fn run(
                 origin: origin.clone(),
                 message,
             };
+            if let Some((_, targets)) = system_inputs.iter_mut().find(|(n, _)| n == column) {
+                if targets.is_empty() {
+                    return Err(bad(
+                        "the system input is already driven by another column".into()
+                    ));
+                }
+                for (k, kind, slot, factor, offset, how) in targets.drain(..) {
+                    if kind == Kind::Integer
+                        && let Some(v) = values
+                            .iter()
+                            .find(|v| v.fract() != 0.0 || v.abs() > f64::from(i32::MAX))
+                    {
+                        return Err(bad(format!(
+                            "an Integer input of \"{}\" gets the non-integer value {v}",
+                            comps[k].name
+                        )));
+                    }
+                    comps[k].feeds.push(CsvFeed {
+                        table: ti,
+                        column: ci,
+                        how,
+                        cursor: 0,
+                        kind,
+                        slot,
+                        factor,
+                        offset,
+                    });
+                }
+                continue;
+            }
             let (k, var_name) = split_name(&comps, column, system.single_fmu)
                 .ok_or_else(|| bad("names no component (expected component.variable)".into()))?;
             let var = comps[k].variable(&var_name, &origin)?.clone();
@@ -771,6 +920,8 @@ pub fn run(
                 cursor: 0,
                 kind,
                 slot,
+                factor: 1.0,
+                offset: 0.0,
             });
         }
     }
@@ -796,8 +947,27 @@ pub fn run(
                 header.push(format!("{}.{name}", comp.name));
             }
         }
+        for so in &system.system_outputs {
+            let (kind, slot, k) = system_output_slot(&mut comps, so)?;
+            columns.push(Column {
+                comp: k,
+                kind,
+                slot,
+            });
+            header.push(so.name.clone());
+        }
     } else {
         for wanted in &options.record {
+            if let Some(so) = system.system_outputs.iter().find(|so| &so.name == wanted) {
+                let (kind, slot, k) = system_output_slot(&mut comps, so)?;
+                columns.push(Column {
+                    comp: k,
+                    kind,
+                    slot,
+                });
+                header.push(so.name.clone());
+                continue;
+            }
             let origin = format!("--record {wanted}");
             let (k, var_name) = split_name(&comps, wanted, system.single_fmu).ok_or_else(|| {
                 MasterError::Variable {
@@ -970,6 +1140,29 @@ pub fn run(
     })
 }
 
+fn system_output_slot(
+    comps: &mut [Comp],
+    so: &SystemPortSpec,
+) -> Result<(Kind, usize, usize), MasterError> {
+    let bad = |message: String| MasterError::Variable {
+        origin: so.origin.clone(),
+        message,
+    };
+    let k = comps
+        .iter()
+        .position(|c| c.name == so.element)
+        .ok_or_else(|| bad(format!("no component \"{}\"", so.element)))?;
+    let var = comps[k].variable(&so.connector, &so.origin)?.clone();
+    let kind = kind_of(&var).ok_or_else(|| {
+        bad(format!(
+            "String variable \"{}\" cannot be recorded",
+            var.name
+        ))
+    })?;
+    let slot = comps[k].outputs.slot(kind, var.value_reference);
+    Ok((kind, slot, k))
+}
+
 fn apply_feeds(comps: &mut [Comp], tables: &[InputTable], k: usize, t: f64) {
     for l in 0..comps[k].links.len() {
         let link = comps[k].links[l];
@@ -993,6 +1186,11 @@ fn apply_feeds(comps: &mut [Comp], tables: &[InputTable], k: usize, t: f64) {
             feed.how,
             &mut feed.cursor,
         );
+        let v = if feed.kind == Kind::Real {
+            feed.factor * v + feed.offset
+        } else {
+            v
+        };
         comp.inputs.put(feed.kind, feed.slot, v);
     }
 }

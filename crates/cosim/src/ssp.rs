@@ -17,8 +17,12 @@
 //!   names before matching, as SSP 1.0 defines). A binding on the system names parameters
 //!   `component.variable`.
 //!
-//! Not supported (refused with an error naming element and line): nested systems, connections to
-//! or from the system's own connectors, parameter mappings, components of other types.
+//! - the system's own `Connectors` and the connections to and from them: a system input feeds
+//!   component inputs (driven from a CSV column of the same name, else 0, as in `fmpy.ssp`), a
+//!   system output is recorded under its own name.
+//!
+//! Not supported (refused with an error naming element and line): nested systems, pass-through
+//! connections between two system connectors, parameter mappings, components of other types.
 //! Everything else (annotations, geometry, signal dictionaries, units) is ignored.
 
 use std::path::{Path, PathBuf};
@@ -171,6 +175,27 @@ pub struct Connection {
     pub origin: Origin,
 }
 
+/// A connection between one of the system's own connectors and a component connector:
+/// a system input feeds component inputs (`component = factor · system + offset`), a component
+/// output feeds a system output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SystemConnection {
+    /// Name of the system connector.
+    pub system_connector: String,
+    /// `Input` (system → component) or `Output` (component → system).
+    pub direction: ConnectorKind,
+    /// The component.
+    pub element: String,
+    /// Its connector.
+    pub connector: String,
+    /// Linear transformation factor (1 when absent).
+    pub factor: f64,
+    /// Linear transformation offset (0 when absent).
+    pub offset: f64,
+    /// Where the connection was declared.
+    pub origin: Origin,
+}
+
 /// A system read from an `.ssd` or `.ssp`.
 #[derive(Debug)]
 pub struct SystemDescription {
@@ -180,8 +205,12 @@ pub struct SystemDescription {
     pub system_name: String,
     /// Components in document order.
     pub components: Vec<Component>,
-    /// Connections in document order.
+    /// Connections between components, in document order.
     pub connections: Vec<Connection>,
+    /// The system's own connectors.
+    pub system_connectors: Vec<Connector>,
+    /// Connections to and from the system's own connectors, in document order.
+    pub system_connections: Vec<SystemConnection>,
     /// `DefaultExperiment@startTime`.
     pub start_time: Option<f64>,
     /// `DefaultExperiment@stopTime`.
@@ -352,10 +381,20 @@ pub fn parse_ssd(text: &str, base: &Path, file: &Path) -> Result<SystemDescripti
         }
     }
 
+    let mut system_connectors = Vec::new();
+    if let Some(list) = system.child("Connectors") {
+        for c in list.children_named("Connector") {
+            system_connectors.push(read_connector(&ctx, c, "system")?);
+        }
+    }
     let mut connections = Vec::new();
+    let mut system_connections = Vec::new();
     if let Some(list) = system.child("Connections") {
         for c in list.children_named("Connection") {
-            connections.push(read_connection(&ctx, c, &components)?);
+            match read_connection(&ctx, c, &components, &system_connectors)? {
+                Read::Internal(k) => connections.push(k),
+                Read::System(k) => system_connections.push(k),
+            }
         }
     }
 
@@ -364,6 +403,8 @@ pub fn parse_ssd(text: &str, base: &Path, file: &Path) -> Result<SystemDescripti
         system_name: system.attr("name").unwrap_or_default().to_string(),
         components,
         connections,
+        system_connectors,
+        system_connections,
         start_time,
         stop_time,
         step_size,
@@ -440,44 +481,12 @@ fn read_connector(ctx: &Ctx<'_>, c: &Element, component: &str) -> Result<Connect
     })
 }
 
-fn read_connection(
-    ctx: &Ctx<'_>,
-    c: &Element,
-    components: &[Component],
-) -> Result<Connection, SspError> {
-    let start_connector = c
-        .required_attr("startConnector")
-        .map_err(|x| ctx.err(x))?
-        .to_string();
-    let end_connector = c
-        .required_attr("endConnector")
-        .map_err(|x| ctx.err(x))?
-        .to_string();
-    let (Some(start_element), Some(end_element)) = (c.attr("startElement"), c.attr("endElement"))
-    else {
-        return Err(ctx.err(c.error(format!(
-            "connection {} → {}: connections to or from the system's own connectors are not supported; connect components directly",
-            c.attr("startElement").map_or(start_connector.clone(), |e| format!("{e}.{start_connector}")),
-            c.attr("endElement").map_or(end_connector.clone(), |e| format!("{e}.{end_connector}")),
-        ))));
-    };
-    for (element, connector) in [
-        (start_element, &start_connector),
-        (end_element, &end_connector),
-    ] {
-        let Some(component) = components.iter().find(|k| k.name == element) else {
-            return Err(ctx.err(c.error(format!(
-                "connection names the element \"{element}\", which is not a component of the system"
-            ))));
-        };
-        if !component.connectors.is_empty()
-            && !component.connectors.iter().any(|k| &k.name == connector)
-        {
-            return Err(ctx.err(c.error(format!(
-                "connection names the connector \"{element}.{connector}\", which component \"{element}\" does not declare"
-            ))));
-        }
-    }
+enum Read {
+    Internal(Connection),
+    System(SystemConnection),
+}
+
+fn linear_transformation(ctx: &Ctx<'_>, c: &Element) -> Result<(f64, f64), SspError> {
     let (mut factor, mut offset) = (1.0, 0.0);
     if let Some(t) = c.child("LinearTransformation") {
         factor = t
@@ -498,7 +507,99 @@ fn read_connection(
             ctx.err(other.error(format!("<{}> is not supported on connections", other.name)))
         );
     }
-    Ok(Connection {
+    Ok((factor, offset))
+}
+
+fn check_component_connector(
+    ctx: &Ctx<'_>,
+    c: &Element,
+    components: &[Component],
+    element: &str,
+    connector: &str,
+) -> Result<(), SspError> {
+    let Some(component) = components.iter().find(|k| k.name == element) else {
+        return Err(ctx.err(c.error(format!(
+            "connection names the element \"{element}\", which is not a component of the system"
+        ))));
+    };
+    if !component.connectors.is_empty() && !component.connectors.iter().any(|k| k.name == connector)
+    {
+        return Err(ctx.err(c.error(format!(
+            "connection names the connector \"{element}.{connector}\", which component \"{element}\" does not declare"
+        ))));
+    }
+    Ok(())
+}
+
+fn read_connection(
+    ctx: &Ctx<'_>,
+    c: &Element,
+    components: &[Component],
+    system_connectors: &[Connector],
+) -> Result<Read, SspError> {
+    let start_connector = c
+        .required_attr("startConnector")
+        .map_err(|x| ctx.err(x))?
+        .to_string();
+    let end_connector = c
+        .required_attr("endConnector")
+        .map_err(|x| ctx.err(x))?
+        .to_string();
+    let (factor, offset) = linear_transformation(ctx, c)?;
+    let system = |name: &str, wanted: ConnectorKind| -> Result<(), SspError> {
+        match system_connectors.iter().find(|k| k.name == name) {
+            Some(k) if k.kind == wanted || k.kind == ConnectorKind::Inout => Ok(()),
+            Some(k) => Err(ctx.err(c.error(format!(
+                "the system connector \"{name}\" is of kind {:?}; here it must be {wanted:?}",
+                k.kind
+            )))),
+            None => Err(ctx.err(c.error(format!(
+                "connection names the system connector \"{name}\", which the system does not declare"
+            )))),
+        }
+    };
+    let (start_element, end_element) = match (c.attr("startElement"), c.attr("endElement")) {
+        (Some(s), Some(e)) => (s, e),
+        (None, Some(e)) => {
+            system(&start_connector, ConnectorKind::Input)?;
+            check_component_connector(ctx, c, components, e, &end_connector)?;
+            return Ok(Read::System(SystemConnection {
+                system_connector: start_connector,
+                direction: ConnectorKind::Input,
+                element: e.to_string(),
+                connector: end_connector,
+                factor,
+                offset,
+                origin: ctx.origin(c),
+            }));
+        }
+        (Some(s), None) => {
+            system(&end_connector, ConnectorKind::Output)?;
+            check_component_connector(ctx, c, components, s, &start_connector)?;
+            if factor != 1.0 || offset != 0.0 {
+                return Err(ctx.err(c.error(format!(
+                    "a linear transformation on the connection to the system output \"{end_connector}\" is not supported"
+                ))));
+            }
+            return Ok(Read::System(SystemConnection {
+                system_connector: end_connector,
+                direction: ConnectorKind::Output,
+                element: s.to_string(),
+                connector: start_connector,
+                factor,
+                offset,
+                origin: ctx.origin(c),
+            }));
+        }
+        (None, None) => {
+            return Err(ctx.err(c.error(format!(
+                "connection {start_connector} → {end_connector} joins two system connectors; pass-through connections are not supported"
+            ))));
+        }
+    };
+    check_component_connector(ctx, c, components, start_element, &start_connector)?;
+    check_component_connector(ctx, c, components, end_element, &end_connector)?;
+    Ok(Read::Internal(Connection {
         start_element: start_element.to_string(),
         start_connector,
         end_element: end_element.to_string(),
@@ -506,7 +607,7 @@ fn read_connection(
         factor,
         offset,
         origin: ctx.origin(c),
-    })
+    }))
 }
 
 fn read_binding(ctx: &Ctx<'_>, b: &Element) -> Result<Vec<Parameter>, SspError> {
@@ -724,15 +825,61 @@ mod tests {
     }
 
     #[test]
-    fn system_connector_connections_are_refused_with_line() {
-        let text = SSD.replace(
-            r#"<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u">"#,
-            r#"<ssd:Connection startConnector="in" endElement="b" endConnector="u">"#,
+    fn system_connectors_and_their_connections() {
+        let with_connectors = SSD.replace(
+            "<ssd:System name=\"root\">",
+            "<ssd:System name=\"root\">\n    <ssd:Connectors><ssd:Connector name=\"in\" kind=\"input\"><ssc:Real/></ssd:Connector><ssd:Connector name=\"out\" kind=\"output\"/></ssd:Connectors>",
         );
-        let err = parse(&text).unwrap_err();
-        let msg = err.to_string();
-        assert!(msg.contains("/base/demo.ssd: line 36:"), "{msg}");
-        assert!(msg.contains("system's own connectors"), "{msg}");
+        let text = with_connectors.replace(
+            "    </ssd:Connections>",
+            "      <ssd:Connection startConnector=\"in\" endElement=\"b\" endConnector=\"u\"><ssc:LinearTransformation factor=\"3\"/></ssd:Connection>\n      <ssd:Connection startElement=\"a\" startConnector=\"y\" endConnector=\"out\"/>\n    </ssd:Connections>",
+        );
+        let s = parse(&text).unwrap();
+        assert_eq!(s.system_connectors.len(), 2);
+        assert_eq!(s.connections.len(), 1);
+        let sc = &s.system_connections;
+        assert_eq!(sc.len(), 2);
+        assert_eq!(
+            (
+                sc[0].system_connector.as_str(),
+                sc[0].direction,
+                sc[0].element.as_str(),
+                sc[0].connector.as_str(),
+                sc[0].factor
+            ),
+            ("in", ConnectorKind::Input, "b", "u", 3.0)
+        );
+        assert_eq!(
+            (
+                sc[1].system_connector.as_str(),
+                sc[1].direction,
+                sc[1].element.as_str(),
+                sc[1].connector.as_str()
+            ),
+            ("out", ConnectorKind::Output, "a", "y")
+        );
+        // An undeclared system connector, a wrong direction and a pass-through are refused.
+        let text = with_connectors.replace(
+            r#"<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u">"#,
+            r#"<ssd:Connection startConnector="nope" endElement="b" endConnector="u">"#,
+        );
+        let msg = parse(&text).unwrap_err().to_string();
+        assert!(
+            msg.contains("line 37") && msg.contains("\"nope\"") && msg.contains("does not declare"),
+            "{msg}"
+        );
+        let text = with_connectors.replace(
+            r#"<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u">"#,
+            r#"<ssd:Connection startConnector="out" endElement="b" endConnector="u">"#,
+        );
+        let msg = parse(&text).unwrap_err().to_string();
+        assert!(msg.contains("\"out\" is of kind Output"), "{msg}");
+        let text = with_connectors.replace(
+            r#"<ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u">"#,
+            r#"<ssd:Connection startConnector="in" endConnector="out">"#,
+        );
+        let msg = parse(&text).unwrap_err().to_string();
+        assert!(msg.contains("pass-through"), "{msg}");
     }
 
     #[test]

@@ -379,3 +379,44 @@ fn wrong_guid_is_an_initialization_error() {
         "{msg}"
     );
 }
+
+#[test]
+fn system_connectors_take_csv_columns_and_are_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    fixture(dir.path());
+    let text = format!(
+        "{}{}",
+        HEAD.replace(
+            "  <ssd:System name=\"root\">\n",
+            "  <ssd:System name=\"root\">\n    <ssd:Connectors>\n      <ssd:Connector name=\"drive\" kind=\"input\"><ssc:Real/></ssd:Connector>\n      <ssd:Connector name=\"out\" kind=\"output\"><ssc:Real/></ssd:Connector>\n    </ssd:Connectors>\n",
+        ),
+        component("a", "Fixture.fmu", &[])
+            + "    </ssd:Elements>\n    <ssd:Connections>\n      <ssd:Connection startConnector=\"drive\" endElement=\"a\" endConnector=\"u\"><ssc:LinearTransformation factor=\"2\" offset=\"1\"/></ssd:Connection>\n      <ssd:Connection startElement=\"a\" startConnector=\"y\" endConnector=\"out\"/>\n    </ssd:Connections>\n  </ssd:System>\n  <ssd:DefaultExperiment startTime=\"0\" stopTime=\"0.3\"/>\n</ssd:SystemStructureDescription>\n"
+    );
+    let system = dir.path().join("ports.ssd");
+    std::fs::write(&system, text).unwrap();
+    let input = dir.path().join("drive.csv");
+    std::fs::write(&input, "time,drive\n0,0\n1,1\n").unwrap();
+
+    let out = dir.path().join("out.csv");
+    let mut a = args(&system, &out);
+    a.step = Some(0.1);
+    a.input = vec![input];
+    run(&a).unwrap();
+    let csv = Csv::read(&out);
+    assert_eq!(csv.header.last().map(String::as_str), Some("status"));
+    assert_eq!(csv.header[csv.header.len() - 2], "out");
+    // a.u = 2·drive + 1 with drive(t) = t; y = k·u = 2·(2·t_n + 1) in row t_{n+1}, 2 in row t0.
+    assert_close(&csv.column("a.y"), &[2.0, 2.0, 2.4, 2.8]);
+    assert_eq!(csv.column("out"), csv.column("a.y"));
+
+    // Without a column for it the system input is 0: u = offset = 1, y = 2.
+    let out2 = dir.path().join("out2.csv");
+    let mut a = args(&system, &out2);
+    a.step = Some(0.1);
+    a.record = vec!["out".into()];
+    run(&a).unwrap();
+    let csv = Csv::read(&out2);
+    assert_eq!(csv.header, ["time", "out", "status"]);
+    assert_eq!(csv.column("out"), [2.0; 4]);
+}
