@@ -476,9 +476,10 @@ fn a_folder_of_logs_is_verified_log_by_log() {
 fn calibrate_recovers_a_constant_residual_and_writes_a_valid_table() {
     let dir = vehicle_dir();
     let log = dir.path().join("coast.csv");
-    // Coast-down from 4500 rpm at −150 rpm/s; the engine side delivers τ_conv = −35 N·m to the
-    // converter while the ECM reports −30 N·m, so Δ = τ_ref − τ_conv = +5 N·m at every speed.
-    // The crankshaft torque handed to `write_log` is τ_conv + J_e·α_e (residual zero).
+    // Coast-down from 4500 rpm at −150 rpm/s; the engine produces τ_conv + J_e·α_e with
+    // τ_conv = −35 N·m delivered to the converter, while the ECM reports −30 N·m, so
+    // Δ = τ_ref − τ_conv − J_e·α_e = +5 N·m − J_e·α_e at every speed (the fit with engine
+    // inertia influence). The crankshaft torque handed to `write_log` is τ_conv + J_e·α_e.
     let alpha = -150.0 * std::f64::consts::PI / 30.0;
     write_log(
         &log,
@@ -511,7 +512,11 @@ fn calibrate_recovers_a_constant_residual_and_writes_a_valid_table() {
         // The zero-phase filter's start-up at the log's ends bends the filtered speed ramp, so
         // the accelerations (and with them the inertia terms) are off in the first and last
         // second; the fit over all samples carries a little of that.
-        assert!((y - 5.0).abs() < 0.2, "residual {y} N·m, expected 5 N·m");
+        let expected = 5.0 - J_ENGINE * alpha;
+        assert!(
+            (y - expected).abs() < 0.2,
+            "residual {y} N·m, expected {expected} N·m"
+        );
     }
     // The speeds lie inside the coast-down's range 1800–4500 rpm (rad/s inside).
     let rpm = |w: f64| w * 30.0 / std::f64::consts::PI;

@@ -4,7 +4,10 @@
 //! filtered reference torque is negative (fuel cut, the ECM's drag torque is trusted) and that
 //! lie in a plateau of the reference (the comparison's rule: ±2 % for ≥ 1 s), so the torque
 //! transitions into and out of fuel cut are left out.
-//! For them `Δ_i = τ_ref,i − τ_conv,i` (`referenceTorqueFiltered − torque.converter`) over the
+//! For them `Δ_i = τ_ref,i − τ_conv,i − J_e·α_e,i` (`referenceTorqueFiltered − torque.converter`
+//! minus the engine inertia term when `compensate_engine_inertia` is on: the thesis's fit "with
+//! engine inertia influence", so that on the calibration run the full chain, residual and engine
+//! inertia included, equals the reference; the ECM's torque excludes engine inertia) over the
 //! filtered engine speed is fitted by the library's [`crate::calibrate`]: a line and a two-segment
 //! line with a break at the variable-valve-timing point (detected, or `--break-rpm`). The chosen
 //! model is written as `speed_rpm,residual_Nm` in the chain's table format.
@@ -82,19 +85,30 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
         .with_context(|| format!("{}: plateau detection", config.log.display()))?;
     let mut speeds = Vec::new();
     let mut residuals = Vec::new();
-    // The thesis's Fig. 17 comparison: the same difference with the engine inertia included.
-    let mut with_engine = Vec::new();
+    // The thesis's Fig. 17 comparison: the difference with and without the engine inertia
+    // term. The fit takes the one that matches the chain's `compensate_engine_inertia`.
+    let with_inertia = params.compensate_engine_inertia;
+    let mut other = Vec::new();
     for plateau in &plateaus {
         for o in &outputs[plateau.start_index..=plateau.end_index] {
             speeds.push(o.inputs.engine_speed_rad_s);
-            residuals.push(o.reference_filtered_nm - o.stages.converter_nm);
-            with_engine.push(
-                o.reference_filtered_nm
-                    - (o.stages.converter_nm
-                        + params.inertia.engine_kgm2 * o.inputs.engine_acceleration_rad_s2),
-            );
+            let without_nm = o.reference_filtered_nm - o.stages.converter_nm;
+            let with_nm =
+                without_nm - params.inertia.engine_kgm2 * o.inputs.engine_acceleration_rad_s2;
+            let (fitted, compared) = if with_inertia {
+                (with_nm, without_nm)
+            } else {
+                (without_nm, with_nm)
+            };
+            residuals.push(fitted);
+            other.push(compared);
         }
     }
+    let (fitted_label, other_label) = if with_inertia {
+        ("Δ = τ_ref − (τ_conv + J_e·α_e)", "τ_ref − τ_conv")
+    } else {
+        ("Δ = τ_ref − τ_conv", "τ_ref − (τ_conv + J_e·α_e)")
+    };
     if speeds.is_empty() {
         anyhow::bail!(
             "{}: no coasting samples to fit (evaluated, reference torque < 0 and steady \
@@ -121,10 +135,10 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
         rad_s_to_rpm(line.speed_range_rad_s.1)
     )?;
     writeln!(text, "line:      {}", describe(&line))?;
-    if let Ok(fit) = fit_line(&speeds, &with_engine) {
+    if let Ok(fit) = fit_line(&speeds, &other) {
         writeln!(
             text,
-            "(for comparison, τ_ref − (τ_conv + J_e·α_e) as a line: {})",
+            "(fitted: {fitted_label}; for comparison, {other_label} as a line: {})",
             describe(&fit)
         )?;
     }
@@ -176,12 +190,12 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
         order.sort_by(|&a, &b| speeds[a].total_cmp(&speeds[b]));
         let sorted_rpm: Vec<f64> = order.iter().map(|&k| rpm[k]).collect();
         let mut series = vec![
-            Series::line("Δ = τ_ref − τ_conv", &rpm, residuals.clone(), colors::GREY)
+            Series::line(fitted_label, &rpm, residuals.clone(), colors::GREY)
                 .with_style(Style::Points),
             Series::line(
-                "τ_ref − (τ_conv + J_e·α_e), for comparison",
+                &format!("{other_label}, for comparison"),
                 &rpm,
-                with_engine.clone(),
+                other.clone(),
                 colors::CYAN,
             )
             .with_style(Style::Points),
