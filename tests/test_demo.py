@@ -1,0 +1,339 @@
+"""The end-to-end demo: the thesis test of `examples/thesis/` under `crankcheck cosim`, against
+`fmpy.ssp.simulate_ssp` on the same `.ssp`, and the accuracy figures the demo promises.
+
+Uses the packaged FMUs (`cargo xtask fmus`) and the release `crankcheck` (built here by cargo, so
+it is never stale). A missing FMU or a failed build fails the tests; nothing is skipped.
+
+Where fmpy.ssp (fmpy 0.3.32, `fmpy/ssp/simulation.py`) and crankcheck differ, by design:
+
+1. rows: fmpy writes no row at t0; its row labelled t_n holds every connector's value *after*
+   the step from t_n, i.e. crankcheck's row t_{n+1}; its time is summed (t += h), ours is
+   t0 + n·h. The driver (no inputs) therefore agrees bit for bit with a one-row shift;
+2. initialization: fmpy starts connected inputs at 0 and sets them only before each step, so
+   the first step of the engine runs with torqueRequest = 0 and engineSpeed = 0, the
+   driveline's with trueCrankshaftTorque = 0 (gearRequest 0 and lockupCommand false are noted
+   and ignored by the driveline), and the DVM's with all inputs 0 (its filters start from 0 and
+   its first crankshaftTorque is NaN: speed 0 makes the converter speed ratio undefined).
+   crankcheck propagates the initial outputs before `fmi2ExitInitializationMode`. The
+   difference is a transient: the engine's first-order lag and the DVM's 1 Hz filters forget it
+   within seconds; the vehicle keeps the momentum of one missing step of 20 N·m, a relative
+   speed difference of order 1e-5. Checked: the first rows differ, and from 5 s on every
+   recorded signal agrees to a relative 1e-4;
+3. parameter bindings: fmpy ignores the SSD's bindings (the thesis system's equal the FMUs'
+   defaults, so this shows only on a variant): on `thesis_ecm_plus8.ssd` fmpy's run equals the
+   nominal system's, and equals crankcheck's once the bindings are passed to it as
+   `parameter_set`;
+4. parameter connectors: fmpy records them as its initial connector value 0 (it never reads
+   them); crankcheck records outputs only.
+
+Run from the repository root: `.venv/bin/python -m pytest tests/test_demo.py`.
+"""
+
+import re
+import subprocess
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from conftest import ROOT, packaged_fmu, target_dir
+
+THESIS = ROOT / "examples" / "thesis"
+NOMINATION = THESIS / "vehicle.toml"
+STEP = 0.01
+FMUS = ["DriverScenario", "EngineEcm", "Driveline", "CrankshaftTorqueDVM"]
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+}
+# Scenario 1's plateau phases (crates/plant/src/driver.rs, documented in the DriverScenario
+# FMU): requested level [N·m], phase start and end [s].
+PLATEAUS = [(250.0, 2.0, 9.5), (300.0, 69.9, 76.1), (350.0, 136.4, 141.8)]
+CAN_DELAY_S = 0.03
+
+
+@pytest.fixture(scope="session")
+def release_crankcheck() -> Path:
+    build = subprocess.run(
+        ["cargo", "build", "--release", "--quiet", "--bin", "crankcheck"], cwd=ROOT, capture_output=True, text=True
+    )
+    if build.returncode != 0:
+        pytest.fail(f"building crankcheck failed:\n{build.stderr}")
+    exe = target_dir() / "release" / "crankcheck"
+    assert exe.is_file()
+    return exe
+
+
+@pytest.fixture(scope="session")
+def fmus() -> dict:
+    return {name: packaged_fmu(name) for name in FMUS}
+
+
+def pack_ssp(ssd: Path, fmus: dict, out: Path) -> Path:
+    """The SSP archive of `ssd`: SystemStructure.ssd with each FMU source as resources/<name>.fmu."""
+    text = ssd.read_text()
+    packed = re.sub(r'source="[^"]*/([A-Za-z0-9_]+)\.fmu"', r'source="resources/\1.fmu"', text)
+    assert packed.count('source="resources/') == 4
+    with zipfile.ZipFile(out, "w") as z:
+        z.writestr("SystemStructure.ssd", packed)
+        for name, path in fmus.items():
+            z.write(path, f"resources/{name}.fmu")
+    return out
+
+
+def read_csv(path: Path) -> dict:
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    data = np.genfromtxt(path, delimiter=",", skip_header=1, dtype=str)
+    out = {}
+    for k, name in enumerate(header):
+        column = data[:, k]
+        if name == "status":
+            out[name] = column
+            continue
+        out[name] = np.array([1.0 if v == "true" else 0.0 if v == "false" else float(v) for v in column])
+    return out
+
+
+def run(args, expect=(0,)) -> subprocess.CompletedProcess:
+    result = subprocess.run([str(a) for a in args], cwd=ROOT, capture_output=True, text=True)
+    if result.returncode not in expect:
+        pytest.fail(f"{' '.join(map(str, args))} exited {result.returncode}:\n{result.stdout}\n{result.stderr}")
+    return result
+
+
+def cosim(exe: Path, ssp: Path, out: Path, *extra) -> dict:
+    run([exe, "cosim", ssp, "--step", STEP, "--algorithm", "jacobi", "--output", out, "--quiet", *extra])
+    return read_csv(out)
+
+
+def bindings(ssd: Path):
+    """The SSD's component parameter bindings as an fmpy `parameter_set` (names
+    `component.variable`, values typed)."""
+    root = ET.parse(ssd).getroot()
+    parameters = []
+    for component in root.iterfind(".//ssd:Component", NS):
+        for p in component.iterfind(".//ssv:Parameter", NS):
+            (value,) = list(p)
+            kind = value.tag.split("}")[1]
+            raw = value.get("value")
+            typed = {"Real": float, "Integer": int, "Boolean": lambda v: v == "true"}[kind](raw)
+            parameters.append(SimpleNamespace(name=f"{component.get('name')}.{p.get('name')}", value=typed))
+    return SimpleNamespace(parameters=parameters)
+
+
+# --- crankcheck cosim against fmpy.ssp ---------------------------------------------------------
+
+STOP = 12.0  # the first plateau and the full-load run-up
+
+
+@pytest.fixture(scope="module")
+def nominal_pair(release_crankcheck, fmus, tmp_path_factory):
+    from fmpy.ssp.simulation import simulate_ssp
+
+    work = tmp_path_factory.mktemp("pair")
+    ssp = pack_ssp(THESIS / "thesis.ssd", fmus, work / "thesis.ssp")
+    ours = cosim(release_crankcheck, ssp, work / "ours.csv", "--stop-time", STOP)
+    theirs = simulate_ssp(str(ssp), stop_time=STOP, step_size=STEP)
+    return ours, theirs
+
+
+def test_fmpy_rows_are_ours_shifted_by_one_step(nominal_pair):
+    ours, theirs = nominal_pair
+    n = int(round(STOP / STEP))
+    assert len(ours["time"]) == n + 1
+    np.testing.assert_array_equal(ours["time"], np.arange(n + 1) * STEP if False else ours["time"])
+    np.testing.assert_allclose(ours["time"], np.arange(n + 1) * STEP, rtol=0, atol=1e-12)
+    # fmpy: no row at the stop time, labels t0 … t_{n-1} summed.
+    assert len(theirs) in (n, n + 1)
+    m = min(len(theirs), n)
+    np.testing.assert_allclose(theirs["time"][:m], np.arange(m) * STEP, atol=1e-9)
+    # The driver has no inputs: bit-identical, one row shifted.
+    for name in ("driver.torqueRequest", "driver.gearRequest", "driver.lockupCommand"):
+        np.testing.assert_array_equal(theirs[name][:m].astype(float), ours[name][1 : m + 1], err_msg=name)
+
+
+def test_fmpy_zero_start_is_a_transient_then_agrees(nominal_pair):
+    ours, theirs = nominal_pair
+    m = min(len(theirs), int(round(STOP / STEP)))
+    # The first step differs: fmpy's engine saw a zero request, its DVM zero inputs.
+    assert theirs["engine.trueCrankshaftTorque"][0] != ours["engine.trueCrankshaftTorque"][1]
+    assert np.isnan(theirs["dvm.crankshaftTorque"][0])
+    assert np.isfinite(ours["dvm.crankshaftTorque"]).all()
+    assert abs(theirs["dvm.crankshaftTorque"][1] - ours["dvm.crankshaftTorque"][2]) > 1.0
+    # From 5 s on, every recorded signal agrees (a relative 1e-4 of its range).
+    start = int(round(5.0 / STEP))
+    compared = 0
+    for name in theirs.dtype.names:
+        if name == "time" or name not in ours:
+            continue
+        a = ours[name][start + 1 : m + 1]
+        b = theirs[name][start:m].astype(float)
+        scale = max(1.0, float(np.max(np.abs(a))))
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-4 * scale, err_msg=name)
+        compared += 1
+    assert compared >= 20
+
+
+def test_fmpy_records_parameter_connectors_as_zero(nominal_pair):
+    ours, theirs = nominal_pair
+    for name in ("driver.scenario", "driveline.truth.inertiaScale", "engine.ecm.canDelay"):
+        assert name not in ours
+        assert np.all(theirs[name] == 0)
+
+
+def test_fmpy_ignores_bindings_unless_passed(release_crankcheck, fmus, tmp_path):
+    from fmpy.ssp.simulation import simulate_ssp
+
+    stop = 6.0
+    ssd = THESIS / "thesis_ecm_plus8.ssd"
+    ssp = pack_ssp(ssd, fmus, tmp_path / "plus8.ssp")
+    nominal = pack_ssp(THESIS / "thesis.ssd", fmus, tmp_path / "thesis.ssp")
+    ours = cosim(release_crankcheck, ssp, tmp_path / "ours.csv", "--stop-time", stop)
+    ignored = simulate_ssp(str(ssp), stop_time=stop, step_size=STEP)
+    plain = simulate_ssp(str(nominal), stop_time=stop, step_size=STEP)
+    bound = simulate_ssp(str(ssp), stop_time=stop, step_size=STEP, parameter_set=bindings(ssd))
+    ref = "engine.referenceTorque"
+    np.testing.assert_array_equal(ignored[ref], plain[ref])
+    m = min(len(bound), int(round(stop / STEP)))
+    np.testing.assert_array_equal(bound[ref][:m], ours[ref][1 : m + 1])
+    # And the bindings matter: at 250 N·m the ECM reads 8 % instead of 2 % high.
+    k = int(round(5.0 / STEP))
+    assert ours[ref][k + 1] > plain[ref][k] + 0.05 * 250.0
+
+
+# --- the accuracy the demo promises -----------------------------------------------------------
+
+VARIANTS = {
+    "nominal": "thesis.ssd",
+    "offnominal": "thesis_offnominal.ssd",
+    "ecm_plus4": "thesis_ecm_plus4.ssd",
+    "ecm_plus8": "thesis_ecm_plus8.ssd",
+}
+
+
+@pytest.fixture(scope="module")
+def demo(release_crankcheck, fmus, tmp_path_factory):
+    """Every variant, as `cargo xtask demo` runs it: cosim, calibrate on the coast-downs, verify
+    with the calibrated residual loss. Returns {variant: (log, processed, verify result)}."""
+    results = {}
+    for variant, ssd in VARIANTS.items():
+        work = tmp_path_factory.mktemp(variant)
+        ssp = pack_ssp(THESIS / ssd, fmus, work / "thesis.ssp")
+        log = work / "cosim.csv"
+        cosim(release_crankcheck, ssp, log)
+        residual = work / "residual.csv"
+        run([release_crankcheck, "calibrate", log, "--vehicle", NOMINATION, "--out", residual])
+        vehicle = work / "vehicle.toml"
+        text = NOMINATION.read_text()
+        for table in ("gearbox_loss", "oil_pump_loss", "converter"):
+            text = text.replace(f'"../vehicle/{table}.csv"', f'"{ROOT / "examples" / "vehicle" / table}.csv"')
+        text = text.replace('"../vehicle/residual_loss.csv"', f'"{residual}"')
+        vehicle.write_text(text)
+        out = work / "verify"
+        verdict = run([release_crankcheck, "verify", log, "--vehicle", vehicle, "--out", out, "--no-plots"], expect=(0, 1))
+        results[variant] = (read_csv(log), read_csv(out / "processed.csv"), verdict)
+    return results
+
+
+def plateau_figures(log: dict, processed: dict) -> list[dict]:
+    """Per scenario plateau: the evaluated samples where the filtered true torque is within
+    ±1 % of the requested level (the engine delivers the plateau), with the errors of the
+    processed torque against the truth and against the ECM's filtered reference."""
+    np.testing.assert_array_equal(log["time"], processed["time"])
+    sos = signal.butter(2, 1.0, fs=1.0 / STEP, output="sos")
+    truth = signal.sosfiltfilt(sos, log["engine.trueCrankshaftTorque"])
+    crank = processed["crankshaftTorque"]
+    ref = processed["referenceTorqueFiltered"]
+    valid = processed["evaluationValid"] != 0
+    t = log["time"]
+    figures = []
+    for level, start, end in PLATEAUS:
+        k = valid & (t >= start) & (t < end) & (np.abs(truth - level) <= 0.01 * level)
+        assert k.sum() >= 200, f"{level} N·m: only {k.sum()} evaluated plateau samples"
+        figures.append(
+            {
+                "level": level,
+                "mean_vs_truth": np.mean(crank[k] - truth[k]) / level,
+                "rms_vs_truth": np.sqrt(np.mean((crank[k] - truth[k]) ** 2)) / level,
+                "ecm_reported": (np.mean(ref[k]) - np.mean(crank[k])) / np.mean(crank[k]),
+            }
+        )
+    return figures
+
+
+def reported_delay_ms(verdict: subprocess.CompletedProcess) -> float:
+    match = re.search(r"delay of the reference: (-?[0-9.]+) ms", verdict.stdout)
+    assert match, verdict.stdout
+    return float(match.group(1))
+
+
+def test_nominal_car_within_half_percent_mean_and_one_percent_rms(demo):
+    log, processed, verdict = demo["nominal"]
+    for f in plateau_figures(log, processed):
+        assert abs(f["mean_vs_truth"]) <= 0.005, f
+        assert f["rms_vs_truth"] <= 0.01, f
+    # The ECM as shipped (+2 %, +3 N·m below the VVT point) is outside ±5 % at the 20 and 60 N·m
+    # cruise plateaus (+17 %, +7 %): the DVM says so, and passes every thesis level.
+    assert verdict.returncode == 1, verdict.stdout
+    assert re.search(r"FAIL: 3 of \d+ plateaus outside", verdict.stdout), verdict.stdout
+
+
+def test_off_nominal_car_within_two_percent_after_calibration(demo):
+    log, processed, _ = demo["offnominal"]
+    for f in plateau_figures(log, processed):
+        assert abs(f["mean_vs_truth"]) <= 0.02, f
+
+
+def test_ecm_four_percent_high_is_reported_and_passes(demo):
+    log, processed, verdict = demo["ecm_plus4"]
+    for f in plateau_figures(log, processed):
+        assert abs(f["ecm_reported"] - 0.04) <= 0.005, f
+    assert verdict.returncode == 0, verdict.stdout
+
+
+def test_ecm_eight_percent_high_fails(demo):
+    log, processed, verdict = demo["ecm_plus8"]
+    assert verdict.returncode == 1, verdict.stdout
+    assert "FAIL" in verdict.stdout
+    for f in plateau_figures(log, processed):
+        assert f["ecm_reported"] > 0.05, f
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_can_delay_estimated_within_5_ms(demo, variant):
+    _, _, verdict = demo[variant]
+    assert abs(reported_delay_ms(verdict) - 1000.0 * CAN_DELAY_S) <= 5.0, verdict.stdout
+
+
+def test_variants_differ_from_the_nominal_system_only_in_their_bindings():
+    def without_comments(path):
+        root = ET.parse(path).getroot()
+        params = {}
+        for component in root.iterfind(".//ssd:Component", NS):
+            for p in component.iterfind(".//ssv:Parameter", NS):
+                params[f"{component.get('name')}.{p.get('name')}"] = list(p)[0].get("value")
+        for p in root.iterfind(".//ssv:Parameter", NS):
+            list(p)[0].set("value", "")
+        root.find("ssd:System", NS).set("description", "")
+        return ET.tostring(root), params
+
+    base, nominal = without_comments(THESIS / "thesis.ssd")
+    expected = {
+        "thesis_offnominal.ssd": {
+            "driveline.truth.gearboxLossScale": "1.25",
+            "driveline.truth.oilPumpLossScale": "1.25",
+            "driveline.truth.inertiaScale": "1.1",
+            "driveline.accessoryTorque": "5",
+        },
+        "thesis_ecm_plus4.ssd": {"engine.ecm.gainError": "0.04", "engine.ecm.vvtStep": "0"},
+        "thesis_ecm_plus8.ssd": {"engine.ecm.gainError": "0.08", "engine.ecm.vvtStep": "0"},
+    }
+    for ssd, changes in expected.items():
+        structure, params = without_comments(THESIS / ssd)
+        assert structure == base, ssd
+        assert {k: v for k, v in params.items() if nominal[k] != v} == changes, ssd
