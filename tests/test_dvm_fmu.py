@@ -204,10 +204,11 @@ def test_bad_table_is_refused_with_file_line_and_column(dvm_fmu, tmp_path):
 def test_cutoff_above_nyquist_fails_naming_it(dvm_unzipped):
     slave = Slave(dvm_unzipped).instantiate()
     slave.initialize(**{"filter.cutoffFrequency": 60.0})
-    slave.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+    # 60 Hz is above the 50 Hz Nyquist frequency of the 0.01 s step: refused by that step
+    slave.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.005)
     with pytest.raises(FMICallException):
-        slave.get("crankshaftTorque")
-    assert "filter.cutoffFrequency" in slave.text()
+        slave.fmu.doStep(currentCommunicationPoint=0.005, communicationStepSize=0.01)
+    assert "fmi2DoStep" in slave.text() and "filter.cutoffFrequency" in slave.text()
     slave.free()
 
 

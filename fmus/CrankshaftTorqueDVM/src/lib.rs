@@ -386,7 +386,14 @@ impl Model for Dvm {
             self.cached = None;
         }
         self.outputs()?;
-        self.chain()?.commit().map_err(chain_error)?;
+        let chain = self.chain()?;
+        // The next sample's filter is designed for this step: a cutoff at or above its
+        // Nyquist frequency is refused now, naming filter.cutoffFrequency.
+        chain
+            .params()
+            .validate_step(step)
+            .map_err(|e| ModelError::parameter(e.name.clone(), e.to_string()))?;
+        chain.commit().map_err(chain_error)?;
         self.cached = None;
         self.time_s = current_time + step;
         Ok(StepOutcome::Complete)

@@ -190,8 +190,7 @@ fn cutoff_above_nyquist_of_the_step_fails_naming_it() {
     f.dvm.set_real(v::FILTER_CUTOFF, 60.0, &f.log).unwrap();
     f.dvm.exit_initialization_mode(&f.log).unwrap();
     set_inputs(&mut f, &signal(1, 0.01)[0]);
-    f.dvm.do_step(0.0, 0.01, &f.log).unwrap();
-    let error = f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap_err();
+    let error = f.dvm.do_step(0.0, 0.01, &f.log).unwrap_err();
     assert!(
         error.to_string().contains("filter.cutoffFrequency"),
         "{error}"
