@@ -653,3 +653,10 @@ fn instances_are_independent_across_threads() {
     assert!((results[0] - (2.0 + 0.999)).abs() < 1e-9, "{results:?}");
     assert!((results[1] - (5.0 + 0.999)).abs() < 1e-9, "{results:?}");
 }
+
+#[test]
+fn an_instance_can_move_between_threads() {
+    fn send<T: Send>() {}
+    send::<crankcheck_fmi2_export::abi::Instance<TestModel>>();
+    send::<Logger>();
+}
