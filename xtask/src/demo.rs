@@ -548,7 +548,7 @@ fn checks(variant: &Variant, result: &VariantResult) -> Vec<Check> {
         match variant.promise {
             Promise::Nominal => {
                 out.push(Check {
-                    what: format!("{level:.0} N·m: |mean error vs truth| ≤ 0.5 %"),
+                    what: format!("{level:.0} N·m: mean error vs truth within ±0.5 %"),
                     measured: pct(p.mean_vs_truth),
                     met: p.mean_vs_truth.abs() <= NOMINAL_MEAN_LIMIT,
                 });
@@ -559,7 +559,7 @@ fn checks(variant: &Variant, result: &VariantResult) -> Vec<Check> {
                 });
             }
             Promise::OffNominal => out.push(Check {
-                what: format!("{level:.0} N·m: |mean error vs truth| ≤ 2 %"),
+                what: format!("{level:.0} N·m: mean error vs truth within ±2 %"),
                 measured: pct(p.mean_vs_truth),
                 met: p.mean_vs_truth.abs() <= OFFNOMINAL_MEAN_LIMIT,
             }),
