@@ -117,12 +117,16 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     let reference: Vec<f64> = outputs.iter().map(|o| o.reference_filtered_nm).collect();
     let valid: Vec<bool> = outputs.iter().map(|o| o.evaluation_valid).collect();
 
-    // Delay of the reference, on the longest evaluated stretch with finite values.
+    // Delay of the reference, on the longest evaluated stretch with finite values. The first
+    // differences are correlated, not the torques: the timing lies in the transients, and a
+    // slowly varying model error of the reference (a gain that holds only in fired operation, a
+    // step at the VVT point) would otherwise pull the correlation peak.
     let stretch = longest_run(&valid, &crank, &reference);
+    let differences = |x: &[f64]| x.windows(2).map(|w| w[1] - w[0]).collect::<Vec<f64>>();
     let delay = match &stretch {
         Some(range) => estimate_delay(
-            &reference[range.clone()],
-            &crank[range.clone()],
+            &differences(&reference[range.clone()]),
+            &differences(&crank[range.clone()]),
             1.0 / step,
             MAX_DELAY_S,
         )
