@@ -44,7 +44,8 @@ from conftest import ROOT, packaged_fmu, target_dir
 
 THESIS = ROOT / "examples" / "thesis"
 NOMINATION = THESIS / "vehicle.toml"
-STEP = 0.01
+STEP = 0.01  # the fmpy comparisons
+DEMO_STEP = 0.005  # the demo's runs (xtask/src/demo.rs: STEP_S)
 FMUS = ["DriverScenario", "EngineEcm", "Driveline", "CrankshaftTorqueDVM"]
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -106,8 +107,8 @@ def run(args, expect=(0,)) -> subprocess.CompletedProcess:
     return result
 
 
-def cosim(exe: Path, ssp: Path, out: Path, *extra) -> dict:
-    run([exe, "cosim", ssp, "--step", STEP, "--algorithm", "jacobi", "--output", out, "--quiet", *extra])
+def cosim(exe: Path, ssp: Path, out: Path, *extra, step: float = STEP) -> dict:
+    run([exe, "cosim", ssp, "--step", step, "--algorithm", "jacobi", "--output", out, "--quiet", *extra])
     return read_csv(out)
 
 
@@ -234,7 +235,7 @@ def demo(release_crankcheck, fmus, tmp_path_factory):
         work = tmp_path_factory.mktemp(variant)
         ssp = pack_ssp(THESIS / ssd, fmus, work / "thesis.ssp")
         log = work / "cosim.csv"
-        cosim(release_crankcheck, ssp, log)
+        cosim(release_crankcheck, ssp, log, step=DEMO_STEP)
         residual = work / "residual.csv"
         run([release_crankcheck, "calibrate", log, "--vehicle", NOMINATION, "--out", residual])
         vehicle = work / "vehicle.toml"
@@ -258,7 +259,7 @@ def plateau_figures(log: dict, processed: dict) -> list[dict]:
     off-nominal car (more loss and inertia) coasts down further, so its 350 N·m plateau starts
     late and is short (under 1 s)."""
     np.testing.assert_array_equal(log["time"], processed["time"])
-    sos = signal.butter(2, 1.0, fs=1.0 / STEP, output="sos")
+    sos = signal.butter(2, 1.0, fs=1.0 / DEMO_STEP, output="sos")
     truth = signal.sosfiltfilt(sos, log["engine.trueCrankshaftTorque"])
     crank = processed["crankshaftTorque"]
     ref = processed["referenceTorqueFiltered"]
@@ -267,7 +268,7 @@ def plateau_figures(log: dict, processed: dict) -> list[dict]:
     figures = []
     for level, start, end in PLATEAUS:
         k = valid & (t >= start) & (t < end) & (np.abs(truth - level) <= 0.01 * level)
-        assert k.sum() >= 50, f"{level} N·m: only {k.sum()} evaluated plateau samples"
+        assert k.sum() >= round(0.5 / DEMO_STEP), f"{level} N·m: only {k.sum()} evaluated plateau samples"
         figures.append(
             {
                 "level": level,

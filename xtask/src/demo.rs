@@ -8,7 +8,8 @@
 //! 2. the system description is packed as an SSP archive `<dir>/thesis.ssp`
 //!    (`SystemStructure.ssd` with every FMU `source` rewritten to `resources/<name>.fmu`, the
 //!    FMUs under `resources/`): what `crankcheck cosim`, `fmpy.ssp` and other SSP tools read;
-//! 3. `crankcheck cosim <dir>/thesis.ssp --step 0.01 --algorithm jacobi` records `<dir>/cosim.csv`;
+//! 3. `crankcheck cosim <dir>/thesis.ssp --step 0.005 --algorithm jacobi` records `<dir>/cosim.csv`
+//!    (200 Hz, see [`STEP_S`]);
 //! 4. `crankcheck calibrate` fits the residual loss from the coast-downs of that log
 //!    (`<dir>/residual.csv`, with its plot) using `examples/thesis/vehicle.toml`, the
 //!    nomination of the co-simulation's columns;
@@ -28,7 +29,6 @@ use crate::util::{cargo, root, run as run_command};
 use anyhow::{Context, Result, bail};
 use crankcheck::compare::{self, CompareSettings};
 use crankcheck::params::ChainParameters;
-use crankcheck::signal::delay::estimate_delay;
 use crankcheck::signal::filter::butter_lowpass;
 use crankcheck_plant::driver::SCENARIO_1_TIMELINE;
 use std::fmt::Write as _;
@@ -38,14 +38,13 @@ use std::process::Command;
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
 
-/// Communication step of the demo runs [s] (the logs' nominal 100 Hz).
-pub const STEP_S: f64 = 0.01;
+/// Communication step of the demo runs [s]: 200 Hz, so that the hold of the coupled torque over
+/// a step (an average lag of h/2 between engine and driveline) stays small against the 30 ms CAN
+/// delay the DVM estimates (at 10 ms the estimate is 25.4 ms, at 5 ms 27.9 ms).
+pub const STEP_S: f64 = 0.005;
 
 /// The CAN delay the systems set (`ecm.canDelay`) [s].
 pub const CAN_DELAY_S: f64 = 0.03;
-
-/// The largest delay searched for between reference and processed torque [s] (as `verify`).
-const MAX_DELAY_S: f64 = 0.5;
 
 /// Nominal car: |mean error| against the truth per plateau [1].
 const NOMINAL_MEAN_LIMIT: f64 = 0.005;
@@ -229,15 +228,19 @@ fn run_variant(
         .arg(&out);
     let shown = format!("{verify:?}");
     eprintln!("xtask: running {shown}");
-    let status = verify
-        .status()
+    let output = verify
+        .output()
         .with_context(|| format!("could not start {shown}"))?;
-    let verify_exit = match status.code() {
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    print!("{stdout}");
+    eprint!("{}", String::from_utf8_lossy(&output.stderr));
+    let verify_exit = match output.status.code() {
         Some(code @ (0 | 1)) => code,
-        _ => bail!("{shown} failed with {status}"),
+        _ => bail!("{shown} failed with {}", output.status),
     };
+    let delay_s = reported_delay_s(&stdout);
 
-    let (delay_s, plateaus) = measure(&log, &out.join("processed.csv"))?;
+    let plateaus = measure(&log, &out.join("processed.csv"))?;
     let residual_nm = residual_at(&residual, [800.0, 2900.0, 3100.0, 5500.0])?;
     Ok(VariantResult {
         verify_exit,
@@ -408,8 +411,24 @@ fn residual_at(path: &Path, speeds_rpm: [f64; 4]) -> Result<[f64; 4]> {
     }))
 }
 
-/// The delay estimate and the per-phase figures of one run.
-fn measure(log: &Path, processed: &Path) -> Result<(Option<f64>, Vec<PhaseFigures>)> {
+/// The delay of the reference as `crankcheck verify` reports it ("delay of the reference: 27.9
+/// ms …"); `None` when it says it was not estimated or found it at the search limit.
+fn reported_delay_s(stdout: &str) -> Option<f64> {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("delay of the reference: "))?;
+    if line.contains("at the search limit") {
+        return None;
+    }
+    let value = line
+        .trim_start_matches("delay of the reference: ")
+        .split_whitespace()
+        .next()?;
+    value.parse::<f64>().ok().map(|ms| ms / 1000.0)
+}
+
+/// The per-phase figures of one run.
+fn measure(log: &Path, processed: &Path) -> Result<Vec<PhaseFigures>> {
     let cosim = read_columns(log, &["time", "engine.trueCrankshaftTorque"])?;
     let columns = read_columns(
         processed,
@@ -434,11 +453,6 @@ fn measure(log: &Path, processed: &Path) -> Result<(Option<f64>, Vec<PhaseFigure
     let rate_hz = (time.len() - 1) as f64 / (time[time.len() - 1] - time[0]);
     let sos = butter_lowpass(params.filter.order, params.filter.cutoff_hz, rate_hz)?;
     let truth = sos.filtfilt(&cosim[1])?;
-
-    let delay_s = longest_run(&valid)
-        .and_then(|r| estimate_delay(&reference[r.clone()], &crank[r], rate_hz, MAX_DELAY_S).ok())
-        .filter(|d| !d.at_lag_limit)
-        .map(|d| d.delay_s);
 
     let settings = CompareSettings {
         tolerance: params.tolerance,
@@ -480,27 +494,7 @@ fn measure(log: &Path, processed: &Path) -> Result<(Option<f64>, Vec<PhaseFigure
             ecm_true: (reference_nm - truth_nm) / truth_nm,
         });
     }
-    Ok((delay_s, figures))
-}
-
-/// The longest run of evaluated samples.
-fn longest_run(valid: &[bool]) -> Option<std::ops::Range<usize>> {
-    let mut best: Option<std::ops::Range<usize>> = None;
-    let mut start = None;
-    for k in 0..=valid.len() {
-        let ok = k < valid.len() && valid[k];
-        match (ok, start) {
-            (true, None) => start = Some(k),
-            (false, Some(s)) => {
-                if best.as_ref().is_none_or(|r| k - s > r.len()) {
-                    best = Some(s..k);
-                }
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    best
+    Ok(figures)
 }
 
 /// One promised figure and whether it is met.
