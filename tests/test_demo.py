@@ -1,5 +1,6 @@
 """The end-to-end demo: the thesis test of `examples/thesis/` under `crankcheck cosim`, against
-`fmpy.ssp.simulate_ssp` on the same `.ssp`, and the accuracy figures the demo promises.
+`fmpy.ssp.simulate_ssp` and libcosim on the same `.ssp`, and the accuracy figures the demo
+promises.
 
 Uses the packaged FMUs (`cargo xtask fmus`) and the release `crankcheck` (built here by cargo, so
 it is never stale). A missing FMU or a failed build fails the tests; nothing is skipped.
@@ -214,6 +215,63 @@ def test_fmpy_ignores_bindings_unless_passed(release_crankcheck, fmus, tmp_path)
     # And the bindings matter: at 250 N·m this ECM reads 270 N·m, the nominal one 258 N·m.
     k = int(round(5.0 / STEP))
     assert ours[ref][k + 1] > plain[ref][k] + 0.04 * 250.0
+
+
+# --- crankcheck cosim against libcosim -----------------------------------------------------------
+
+LIBCOSIM_RECORD = [
+    "driver.torqueRequest",
+    "engine.trueCrankshaftTorque",
+    "engine.referenceTorque",
+    "driveline.wheelTorqueLeft",
+    "driveline.wheelTorqueRight",
+    "driveline.engineSpeed",
+    "driveline.oilTemperature",
+    "dvm.crankshaftTorque",
+    "dvm.referenceTorqueFiltered",
+]
+
+
+def libcosim_rows(ssp: Path, steps: int) -> dict:
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.WARNING)
+    execution = CosimExecution.from_ssp_file(str(ssp), step_size=int(round(STEP * 1e9)))
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    index = {s.name.decode(): s.index for s in execution.slave_infos()}
+    refs = {}
+    for name in LIBCOSIM_RECORD:
+        component, variable = name.split(".", 1)
+        vr = {v.name.decode(): v.reference for v in execution.slave_variables(index[component])}
+        refs[name] = (index[component], vr[variable])
+    rows = {name: [] for name in LIBCOSIM_RECORD}
+    for _ in range(steps):
+        assert execution.step(1)
+        for name, (slave, vr) in refs.items():
+            rows[name].append(observer.last_real_values(slave, [vr])[0])
+    return {k: np.array(v) for k, v in rows.items()}
+
+
+@pytest.mark.parametrize("ssd", ["thesis.ssd", "thesis_ecm_plus8.ssd"])
+def test_libcosim_agrees_with_crankcheck_sample_for_sample(release_crankcheck, fmus, tmp_path, ssd):
+    """libcosim (libcosimpy) applies the bindings and propagates initial values as crankcheck
+    does; its values after step k are crankcheck's row t_k. They agree to the last bits: libcosim
+    keeps time in integer nanoseconds, so the driver's ramps are evaluated at times that differ
+    from t0 + n·h by rounding."""
+    stop = 6.0
+    steps = int(round(stop / STEP))
+    ssp = pack_ssp(THESIS / ssd, fmus, tmp_path / "system.ssp")
+    ours = cosim(release_crankcheck, ssp, tmp_path / "ours.csv", "--stop-time", stop)
+    theirs = libcosim_rows(ssp, steps)
+    for name, values in theirs.items():
+        np.testing.assert_allclose(values, ours[name][1 : steps + 1], rtol=1e-12, atol=1e-12, err_msg=name)
+    # The bindings are applied: the +8 % ECM reads 270 N·m at 250 N·m, the nominal one 258 N·m.
+    k = int(round(5.0 / STEP))
+    expected = 270.0 if "plus8" in ssd else 258.0
+    assert abs(theirs["engine.referenceTorque"][k] - expected) < 0.5
 
 
 # --- the accuracy the demo promises -----------------------------------------------------------
