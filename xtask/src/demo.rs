@@ -46,6 +46,10 @@ pub const STEP_S: f64 = 0.005;
 /// The CAN delay the systems set (`ecm.canDelay`) [s].
 pub const CAN_DELAY_S: f64 = 0.03;
 
+/// A detected plateau counts for a scenario plateau when its mean true torque is within this
+/// share of the requested level [1].
+const PLATEAU_LEVEL_TOLERANCE: f64 = 0.02;
+
 /// Nominal car: |mean error| against the truth per plateau [1].
 const NOMINAL_MEAN_LIMIT: f64 = 0.005;
 /// Nominal car: RMS error against the truth per plateau [1].
@@ -459,12 +463,6 @@ fn measure(log: &Path, processed: &Path) -> Result<Vec<PhaseFigures>> {
         ..CompareSettings::default()
     };
     let comparison = compare::compare(time, crank, reference, &valid, &settings)?;
-    let mut in_plateau = vec![false; time.len()];
-    for p in &comparison.plateaus {
-        for flag in &mut in_plateau[p.plateau.start_index..=p.plateau.end_index] {
-            *flag = true;
-        }
-    }
     let mut figures = Vec::new();
     for (k, phase) in SCENARIO_1_TIMELINE.iter().enumerate() {
         if !phase.label.contains("plateau") {
@@ -473,9 +471,22 @@ fn measure(log: &Path, processed: &Path) -> Result<Vec<PhaseFigures>> {
         let end_s = SCENARIO_1_TIMELINE
             .get(k + 1)
             .map_or(f64::INFINITY, |p| p.start_s);
-        let chosen: Vec<usize> = (0..time.len())
-            .filter(|&i| valid[i] && in_plateau[i] && time[i] >= phase.start_s && time[i] < end_s)
-            .collect();
+        // The detected plateaus, cut to the phase, at which the engine delivers the requested
+        // level (within the plateau rule's ±2 %): not the full-load-limited start of a sweep.
+        let mut chosen: Vec<usize> = Vec::new();
+        for p in &comparison.plateaus {
+            let p = &p.plateau;
+            let samples: Vec<usize> = (p.start_index..=p.end_index)
+                .filter(|&i| valid[i] && time[i] >= phase.start_s && time[i] < end_s)
+                .collect();
+            if samples.is_empty() {
+                continue;
+            }
+            let level_nm = samples.iter().map(|&i| truth[i]).sum::<f64>() / samples.len() as f64;
+            if (level_nm - phase.torque_nm).abs() <= PLATEAU_LEVEL_TOLERANCE * phase.torque_nm {
+                chosen.extend(samples);
+            }
+        }
         let n = chosen.len() as f64;
         let mean = |v: &dyn Fn(usize) -> f64| chosen.iter().map(|&i| v(i)).sum::<f64>() / n;
         let truth_nm = mean(&|i| truth[i]);
