@@ -697,3 +697,109 @@ fn report(results: &[(Variant, PathBuf, VariantResult)], demo: &Path) -> (String
     }
     (md, all_met)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("xtask-demo-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn delay_is_read_from_the_verify_output() {
+        let out = "log.csv: 10 samples\ndelay of the reference: 27.9 ms (5.57 samples, correlation 0.9997)\n";
+        let delay = reported_delay_s(out).unwrap();
+        assert!((delay - 0.0279).abs() < 1e-15, "{delay}");
+        let limit = "delay of the reference: 500.0 ms (50.00 samples, correlation 0.1, at the search limit)";
+        assert_eq!(reported_delay_s(limit), None);
+        assert_eq!(
+            reported_delay_s("delay not estimated: no evaluated samples"),
+            None
+        );
+    }
+
+    #[test]
+    fn packed_ssd_names_the_fmus_under_resources() {
+        let dir = scratch("pack");
+        std::fs::write(dir.join("A.fmu"), b"a").unwrap();
+        std::fs::write(dir.join("B.fmu"), b"b").unwrap();
+        let ssd = dir.join("s.ssd");
+        std::fs::write(
+            &ssd,
+            r#"<x><c source="../../target/fmus/A.fmu"/><c source="B.fmu"/><c source="../A.fmu"/></x>"#,
+        )
+        .unwrap();
+        let ssp = dir.join("s.ssp");
+        pack_ssp(&ssd, &dir, &ssp).unwrap();
+        let mut archive = zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap();
+        let mut names: Vec<String> = (0..archive.len())
+            .map(|i| archive.by_index(i).unwrap().name().unwrap().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "SystemStructure.ssd",
+                "resources/",
+                "resources/A.fmu",
+                "resources/B.fmu"
+            ]
+        );
+        let mut text = String::new();
+        std::io::Read::read_to_string(
+            &mut archive.by_name("SystemStructure.ssd").unwrap(),
+            &mut text,
+        )
+        .unwrap();
+        assert_eq!(
+            text,
+            r#"<x><c source="resources/A.fmu"/><c source="resources/B.fmu"/><c source="resources/A.fmu"/></x>"#
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn calibrated_vehicle_points_at_the_fitted_residual() {
+        let dir = scratch("vehicle");
+        let nomination = dir.join("vehicle.toml");
+        std::fs::write(
+            &nomination,
+            "[tables]\ngearbox_loss = \"g.csv\"\nresidual_loss = \"r.csv\"\n\n[signals]\ntime = { column = \"time\", unit = \"s\" }\n",
+        )
+        .unwrap();
+        let out = dir.join("out.toml");
+        write_calibrated_vehicle(&nomination, Path::new("/fit/residual.csv"), &out).unwrap();
+        let text = std::fs::read_to_string(&out).unwrap();
+        let gearbox = dir.join("g.csv");
+        assert!(
+            text.contains(&format!("gearbox_loss = \"{}\"", gearbox.display())),
+            "{text}"
+        );
+        assert!(
+            text.contains("residual_loss = \"/fit/residual.csv\""),
+            "{text}"
+        );
+        assert!(
+            text.contains("time = { column = \"time\", unit = \"s\" }"),
+            "{text}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn residual_is_interpolated_and_clamped() {
+        let dir = scratch("residual");
+        let path = dir.join("r.csv");
+        std::fs::write(&path, "speed_rpm,residual_Nm\n1000,-2\n3000,2\n").unwrap();
+        // 800 rpm clamps to −2; 2000 rpm is halfway: 0; 2900: −2 + 4·0.95 = 1.8; 5500 clamps to 2.
+        let values = residual_at(&path, [800.0, 2000.0, 2900.0, 5500.0]).unwrap();
+        let expected = [-2.0, 0.0, 1.8, 2.0];
+        for (v, e) in values.iter().zip(expected) {
+            assert!((v - e).abs() < 1e-12, "{values:?}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
