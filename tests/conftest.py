@@ -110,7 +110,7 @@ def read_output_csv(path: Path) -> dict:
 @pytest.fixture(scope="session")
 def causal_reference(tmp_path_factory, dvm_resources):
     """Runs `examples/causal_reference.rs` (the Rust chain library's `run_causal`) on a signal:
-    `reference(signal, parameters={}, hold=False) -> {column: array}`."""
+    `reference(signal, parameters={}) -> {column: array}`."""
     env = dict(os.environ)
     build = subprocess.run(
         ["cargo", "build", "--release", "--quiet", "-p", "crankshaft_torque_dvm", "--example", "causal_reference"],
@@ -125,14 +125,12 @@ def causal_reference(tmp_path_factory, dvm_resources):
     work = tmp_path_factory.mktemp("reference")
     counter = [0]
 
-    def reference(signal: np.ndarray, parameters: dict | None = None, hold: bool = False) -> dict:
+    def reference(signal: np.ndarray, parameters: dict | None = None) -> dict:
         counter[0] += 1
         inp = work / f"in{counter[0]}.csv"
         out = work / f"out{counter[0]}.csv"
         write_input_csv(inp, signal)
         args = [str(exe), "--input", str(inp), "--output", str(out), "--resources", str(dvm_resources)]
-        if hold:
-            args.append("--hold")
         for name, value in (parameters or {}).items():
             if isinstance(value, bool):
                 value = int(value)

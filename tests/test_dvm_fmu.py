@@ -76,14 +76,17 @@ def test_simulate_fmu_equals_the_rust_causal_chain(dvm_fmu, causal_reference, se
         step_size=h,
         output_interval=h,
     )
-    # fmpy records right after each fmi2DoStep, before it sets the next inputs
-    expected = causal_reference(signal, SETTINGS[setting], hold=True)
+    # fmpy records right after each fmi2DoStep(t_k), before it sets the inputs of t_(k+1):
+    # the FMU still shows sample k there, so row k+1 is the causal output of sample k
+    expected = causal_reference(signal, SETTINGS[setting])
     assert len(result) == len(signal)
     np.testing.assert_allclose(result["time"], signal["time"], rtol=0, atol=1e-12)
-    for name in REAL_OUTPUTS:
-        assert_close(result[name], expected[name], name)
-    for name in FLAG_OUTPUTS + ["gearboxLossIterations"]:
-        np.testing.assert_array_equal(result[name].astype(int), expected[name].astype(int), err_msg=name)
+    for name in OUTPUTS:
+        want = np.concatenate([expected[name][:1], expected[name][:-1]])
+        if name in REAL_OUTPUTS:
+            assert_close(result[name], want, name)
+        else:
+            np.testing.assert_array_equal(result[name].astype(int), want.astype(int), err_msg=name)
     # the run is not trivial: the plateau is evaluated and the stages do work
     assert result["evaluationValid"].any()
     assert np.ptp(result["crankshaftTorque"]) > 100.0

@@ -2,8 +2,8 @@
 library, via libcosimpy) against the Rust chain library's causal outputs.
 
 libcosim sets the inputs of step k (here by an override manipulator), calls
-`fmi2DoStep(t_k, h)`, then reads the outputs: the row of t_(k+1) is therefore the sample at
-t_(k+1) with the inputs of t_k held, which is `causal_reference(..., hold=True)`."""
+`fmi2DoStep(t_k, h)`, then reads the outputs: the FMU still shows sample k then, so the
+values read after step k are the causal outputs of sample k."""
 
 import json
 import subprocess
@@ -60,11 +60,11 @@ def test_libcosim_run_equals_the_rust_causal_chain(dvm_fmu, causal_reference, tm
     problems = [l for l in result.stderr.splitlines() if "[warning]" in l or "[error]" in l]
     assert problems == [], "\n".join(problems)
     got = json.loads(result.stdout.strip().splitlines()[-1])
-    expected = causal_reference(signal, hold=True)
+    expected = causal_reference(signal)
     for name in NAMES:
         actual = np.array(got[name])
-        want = expected[name][1:]
+        want = expected[name][:-1]
         scale = np.maximum(np.abs(want), 1.0)
         error = np.abs(actual - want) / scale
-        assert error.max() <= 1e-9, f"{name}: worst row {int(error.argmax()) + 1}"
+        assert error.max() <= 1e-9, f"{name}: worst row {int(error.argmax())}"
     assert np.ptp(got["crankshaftTorque"]) > 100.0

@@ -4,19 +4,14 @@
 //!
 //! ```text
 //! cargo run --release -p crankshaft_torque_dvm --example causal_reference -- \
-//!     --input in.csv --output expected.csv --resources DIR [--hold] [name=value …]
+//!     --input in.csv --output expected.csv --resources DIR [name=value …]
 //! ```
 //!
 //! `in.csv`: a `time` column and one column per FMU input (spec §5 names; `gear` an integer,
 //! `lockupClosed` 0/1). `name=value` sets an FMU parameter by its name. The output has
 //! `time` and one column per FMU output, every real printed so that it reads back exactly.
-//!
-//! `--hold` gives what an importer sees that reads the outputs right *after*
-//! `fmi2DoStep(t_k, h)`, before setting the inputs of `t_(k+1)` (as `fmpy.simulate_fmu`
-//! records): row 0 is sample 0; row `k ≥ 1` is the sample at `t_k` with the inputs of
-//! `t_(k-1)` held, evaluated on the memories of samples `0…k−1`.
 
-use crankcheck::chain::{CausalChain, ChainOutputs, RawSample, Tables, run_causal};
+use crankcheck::chain::{ChainOutputs, RawSample, Tables, run_causal};
 use crankcheck::params::ChainParameters;
 use crankcheck::table::csv::{parse_converter, parse_loss_map, parse_residual};
 use crankshaft_torque_dvm::variables as v;
@@ -41,14 +36,13 @@ struct Options {
     input: PathBuf,
     output: PathBuf,
     resources: PathBuf,
-    hold: bool,
     params: ChainParameters,
     tables: [String; 4],
 }
 
 fn parse_args() -> Result<Options> {
     let mut args = std::env::args().skip(1);
-    let (mut input, mut output, mut resources, mut hold) = (None, None, None, false);
+    let (mut input, mut output, mut resources) = (None, None, None);
     let mut params = ChainParameters::default();
     let mut tables = v::TABLE_FILES.map(str::to_owned);
     while let Some(arg) = args.next() {
@@ -56,7 +50,6 @@ fn parse_args() -> Result<Options> {
             "--input" => input = args.next().map(PathBuf::from),
             "--output" => output = args.next().map(PathBuf::from),
             "--resources" => resources = args.next().map(PathBuf::from),
-            "--hold" => hold = true,
             setting => {
                 let (name, value) = setting
                     .split_once('=')
@@ -69,7 +62,6 @@ fn parse_args() -> Result<Options> {
         input: input.ok_or("--input missing")?,
         output: output.ok_or("--output missing")?,
         resources: resources.ok_or("--resources missing")?,
-        hold,
         params,
         tables,
     })
@@ -224,28 +216,8 @@ fn main() -> Result<()> {
     let options = parse_args()?;
     let tables = read_tables(&options.resources, &options.tables)?;
     let samples = read_samples(&options.input)?;
-    let rows: Vec<(f64, ChainOutputs)> = if options.hold {
-        let mut chain = CausalChain::new(options.params.clone(), tables)?;
-        let mut rows = Vec::with_capacity(samples.len());
-        for (k, sample) in samples.iter().enumerate() {
-            if k == 0 {
-                rows.push((sample.time_s, chain.evaluate(sample)?));
-            } else {
-                let held = RawSample {
-                    time_s: sample.time_s,
-                    ..samples[k - 1]
-                };
-                rows.push((sample.time_s, chain.evaluate(&held)?));
-            }
-            // commit sample k as fmi2DoStep(t_k) does, with the inputs of t_k
-            chain.evaluate(sample)?;
-            chain.commit()?;
-        }
-        rows
-    } else {
-        let outputs = run_causal(&options.params, &tables, &samples)?;
-        samples.iter().map(|s| s.time_s).zip(outputs).collect()
-    };
+    let outputs = run_causal(&options.params, &tables, &samples)?;
+    let rows: Vec<(f64, ChainOutputs)> = samples.iter().map(|s| s.time_s).zip(outputs).collect();
     let mut writer = csv::Writer::from_path(&options.output)?;
     let mut header = vec!["time"];
     header.extend(OUTPUTS);

@@ -2,10 +2,14 @@
 //! ([`crankcheck::chain::CausalChain`]) as an FMI 2.0 Co-Simulation FMU (spec §5).
 //!
 //! A thin adapter: the variable table is in [`variables`], the FMI side in
-//! `crankcheck_fmi2_export`. Timing: after the inputs of communication point `t_k` are set,
-//! `fmi2GetReal` returns the chain's outputs for sample `k` (evaluated lazily, cached until
-//! an input changes); `fmi2DoStep(t_k, h)` commits sample `k`. Until new inputs are set
-//! after a step, the outputs are those of a sample at `t_k + h` with the inputs held.
+//! `crankcheck_fmi2_export`. Timing (spec §5): after the inputs of communication point `t_k`
+//! are set, `fmi2GetReal` returns the chain's outputs for sample `k` (evaluated lazily,
+//! cached until an input is set); `fmi2DoStep(t_k, h)` commits sample `k`. Until the
+//! importer sets an input again, the outputs stay those of sample `k`: an importer that
+//! reads right after `fmi2DoStep` (as `fmpy.simulate_fmu` does) records `y_k` at `t_(k+1)`,
+//! the causal chain's output series one sample late. (Internally sample `k` enters the
+//! chain's memories when the next input is set or the next step begins, so that its
+//! outputs can be shown until then; the FMU state records it.)
 //!
 //! Parameters are fixed: they are set before `fmi2ExitInitializationMode`, which validates
 //! them (a bad one is named in the error) and reads the four tables from `resources/`.
@@ -113,8 +117,13 @@ pub struct Dvm {
     resources: Option<PathBuf>,
     settings: Settings,
     inputs: Inputs,
-    /// Time of the pending sample [s].
+    /// Time of the next sample [s] (the communication point reached).
     time_s: f64,
+    /// A sample stepped over by `fmi2DoStep` but not yet in the chain's memories: its time
+    /// and inputs. Its outputs are shown until an input is set or the next step begins.
+    stepped: Option<(f64, Inputs)>,
+    /// The chain's uncommitted evaluation is the `stepped` sample (false after a restore).
+    stepped_is_pending: bool,
     /// Built on first use in initialization mode or at its exit, from `settings`.
     chain: Option<CausalChain>,
     /// Outputs of the pending sample, while no input changed.
@@ -167,6 +176,8 @@ impl Dvm {
             settings: Settings::new(),
             inputs: Inputs::start(),
             time_s: 0.0,
+            stepped: None,
+            stepped_is_pending: false,
             chain: None,
             cached: None,
             non_finite_logged: false,
@@ -188,15 +199,46 @@ impl Dvm {
             .ok_or_else(|| ModelError::other("the chain is not built"))
     }
 
-    /// The outputs of the pending sample.
+    /// The outputs shown now: of the stepped sample, else of the sample at `time_s` with
+    /// the current inputs.
     fn outputs(&mut self) -> Result<ChainOutputs, ModelError> {
         if let Some(outputs) = self.cached {
             return Ok(outputs);
         }
-        let sample = self.inputs.sample(self.time_s);
+        let sample = match self.stepped {
+            Some((time_s, inputs)) => inputs.sample(time_s),
+            None => self.inputs.sample(self.time_s),
+        };
         let outputs = self.chain()?.evaluate(&sample).map_err(chain_error)?;
+        self.stepped_is_pending = self.stepped.is_some();
         self.cached = Some(outputs);
         Ok(outputs)
+    }
+
+    /// Commits the stepped sample, if any, to the chain's memories.
+    fn settle(&mut self) -> Result<(), ModelError> {
+        let Some((time_s, inputs)) = self.stepped else {
+            return Ok(());
+        };
+        let pending = self.stepped_is_pending;
+        let chain = self.chain()?;
+        if !pending {
+            chain
+                .evaluate(&inputs.sample(time_s))
+                .map_err(chain_error)?;
+        }
+        chain.commit().map_err(chain_error)?;
+        self.stepped = None;
+        self.stepped_is_pending = false;
+        self.cached = None;
+        Ok(())
+    }
+
+    /// Before an input changes: the stepped sample goes into the memories.
+    fn input_set(&mut self) -> Result<(), ModelError> {
+        self.settle()?;
+        self.cached = None;
+        Ok(())
     }
 
     fn parameter_changed(&mut self) {
@@ -275,11 +317,8 @@ impl Model for Dvm {
                      held and inputValid is false (reported once per instance)"
                 ));
             }
-            let slot = &mut self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize];
-            if slot.to_bits() != value.to_bits() {
-                *slot = value;
-                self.cached = None;
-            }
+            self.input_set()?;
+            self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize] = value;
             return Ok(());
         }
         match v::real_parameter(&mut self.settings.params, vr) {
@@ -309,10 +348,8 @@ impl Model for Dvm {
     fn set_integer(&mut self, vr: u32, value: i32, _log: &Logger) -> Result<(), ModelError> {
         match vr {
             v::GEAR => {
-                if self.inputs.gear != value {
-                    self.inputs.gear = value;
-                    self.cached = None;
-                }
+                self.input_set()?;
+                self.inputs.gear = value;
                 return Ok(());
             }
             v::FILTER_ORDER => self.settings.filter_order = value,
@@ -343,15 +380,13 @@ impl Model for Dvm {
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool, _log: &Logger) -> Result<(), ModelError> {
+        if vr == v::LOCKUP_CLOSED {
+            self.input_set()?;
+            self.inputs.lockup_closed = value;
+            return Ok(());
+        }
         let p = &mut self.settings.params;
         match vr {
-            v::LOCKUP_CLOSED => {
-                if self.inputs.lockup_closed != value {
-                    self.inputs.lockup_closed = value;
-                    self.cached = None;
-                }
-                return Ok(());
-            }
             v::COMPENSATE_ENGINE_INERTIA => p.compensate_engine_inertia = value,
             v::COMPENSATE_RESIDUAL_LOSS => p.compensate_residual_loss = value,
             _ => return Err(ModelError::UnknownValueReference(vr)),
@@ -379,22 +414,25 @@ impl Model for Dvm {
         step: f64,
         _log: &Logger,
     ) -> Result<StepOutcome, ModelError> {
+        // A sample stepped over before, with no input set since, goes into the memories
+        // now; this step's sample then has the held inputs.
+        self.settle()?;
         // The layer checked `current_time` against the time reached (equal up to rounding);
-        // the sample is committed at the importer's time, so the memories see its exact grid.
+        // the sample is taken at the importer's time, so the memories see its exact grid.
         if self.time_s.to_bits() != current_time.to_bits() {
             self.time_s = current_time;
             self.cached = None;
         }
-        self.outputs()?;
-        let chain = self.chain()?;
         // The next sample's filter is designed for this step: a cutoff at or above its
         // Nyquist frequency is refused now, naming filter.cutoffFrequency.
-        chain
+        self.chain()?
             .params()
             .validate_step(step)
             .map_err(|e| ModelError::parameter(e.name.clone(), e.to_string()))?;
-        chain.commit().map_err(chain_error)?;
-        self.cached = None;
+        self.outputs()?;
+        // Sample k is stepped over; its outputs stay visible (the cache) until an input is set.
+        self.stepped = Some((self.time_s, self.inputs));
+        self.stepped_is_pending = true;
         self.time_s = current_time + step;
         Ok(StepOutcome::Complete)
     }
@@ -419,12 +457,23 @@ impl Model for Dvm {
         for table in &self.settings.tables {
             w.bytes(table.as_bytes());
         }
-        for x in self.inputs.reals {
-            w.f64(x);
-        }
-        w.u32(self.inputs.gear as u32)
-            .bool(self.inputs.lockup_closed);
+        let inputs = |w: &mut Writer, inputs: &Inputs| {
+            for x in inputs.reals {
+                w.f64(x);
+            }
+            w.u32(inputs.gear as u32).bool(inputs.lockup_closed);
+        };
+        inputs(&mut w, &self.inputs);
         w.f64(self.time_s).bool(self.non_finite_logged);
+        match &self.stepped {
+            Some((time_s, stepped)) => {
+                w.bool(true).f64(*time_s);
+                inputs(&mut w, stepped);
+            }
+            None => {
+                w.bool(false);
+            }
+        }
         match &self.chain {
             Some(chain) => {
                 w.bool(true);
@@ -459,14 +508,24 @@ impl Model for Dvm {
             *table = String::from_utf8(text.to_vec())
                 .map_err(|_| bad("a table name is not UTF-8".into()))?;
         }
-        let mut inputs = Inputs::start();
-        for x in &mut inputs.reals {
-            *x = r.f64("an input").map_err(bad)?;
-        }
-        inputs.gear = r.u32("gear").map_err(bad)? as i32;
-        inputs.lockup_closed = r.bool("lockupClosed").map_err(bad)?;
+        let read_inputs = |r: &mut Reader<'_>| -> Result<Inputs, ModelError> {
+            let mut inputs = Inputs::start();
+            for x in &mut inputs.reals {
+                *x = r.f64("an input").map_err(bad)?;
+            }
+            inputs.gear = r.u32("gear").map_err(bad)? as i32;
+            inputs.lockup_closed = r.bool("lockupClosed").map_err(bad)?;
+            Ok(inputs)
+        };
+        let inputs = read_inputs(&mut r)?;
         let time_s = r.f64("the time").map_err(bad)?;
         let non_finite_logged = r.bool("the log flag").map_err(bad)?;
+        let stepped = if r.bool("the stepped flag").map_err(bad)? {
+            let time_s = r.f64("the stepped time").map_err(bad)?;
+            Some((time_s, read_inputs(&mut r)?))
+        } else {
+            None
+        };
         let chain_bytes = if r.bool("the chain flag").map_err(bad)? {
             let len = r.u64("the chain state length").map_err(bad)? as usize;
             Some(r.take(len, "the chain state").map_err(bad)?)
@@ -480,6 +539,8 @@ impl Model for Dvm {
         self.inputs = inputs;
         self.time_s = time_s;
         self.non_finite_logged = non_finite_logged;
+        self.stepped = stepped;
+        self.stepped_is_pending = false;
         self.cached = None;
         match chain_bytes {
             Some(bytes) => {

@@ -383,3 +383,42 @@ fn model_description_agrees_with_the_variable_table() {
     let problems = crankcheck_fmi2_export::xml_check::check_model_description::<Dvm>(&xml);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
+
+#[test]
+fn after_a_step_the_outputs_stay_those_of_the_stepped_sample_until_an_input_is_set() {
+    let h = 0.01;
+    let samples = signal(3, h);
+    let mut f = fixture();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    set_inputs(&mut f, &samples[0]);
+    let y0 = f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap();
+    f.dvm.do_step(0.0, h, &f.log).unwrap();
+    assert_eq!(f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap(), y0);
+    // no input set: the step at t1 takes the held inputs of t0
+    f.dvm.do_step(h, h, &f.log).unwrap();
+    let mut sequence = vec![
+        samples[0],
+        RawSample {
+            time_s: h,
+            ..samples[0]
+        },
+    ];
+    let held = run_causal(&ChainParameters::default(), &tables(), &sequence).unwrap();
+    let y1 = f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap();
+    assert!(
+        (y1 - held[1].stages.crankshaft_torque_nm).abs() < 1e-9,
+        "{y1} vs {:?}",
+        held[1]
+    );
+    // setting an input at t2 shows sample 2 on top of the two committed samples
+    set_inputs(&mut f, &samples[2]);
+    sequence.push(samples[2]);
+    let all = run_causal(&ChainParameters::default(), &tables(), &sequence).unwrap();
+    let y2 = f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap();
+    assert!(
+        (y2 - all[2].stages.crankshaft_torque_nm).abs() < 1e-9,
+        "{y2} vs {:?}",
+        all[2]
+    );
+    assert_ne!(y2, y1);
+}
