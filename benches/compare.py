@@ -329,6 +329,7 @@ def main() -> None:
     ap.add_argument("--json", type=Path, default=None, help="also write the figures as JSON")
     opts = ap.parse_args()
 
+    sys.stdout.reconfigure(line_buffering=True)
     n = opts.repeat
     tdir = target_dir()
     if not opts.no_build:
@@ -434,7 +435,8 @@ def main() -> None:
     chain = {"seconds": ipr["chain_s"], "rss_mib": ip["rss_mib"], "all": ["median of", ipr["repeat"]]}
     read = {"seconds": ipr["read_s"], "rss_mib": ip["rss_mib"], "all": ["median of", ipr["repeat"]]}
     report(w, "chain in memory (run_offline, zero-phase)", chain, vh, "≥ 10 M samples/s",
-           f"{ipr['chain_samples_per_s'] / 1e6:.2f} M samples/s")
+           f"{ipr['chain_samples_per_s'] / 1e6:.2f} M samples/s; in memory per sample: input "
+           f"{ipr['bytes_raw_sample']} B, outputs {ipr['bytes_chain_outputs']} B")
     report(w, "reading the CSV alone (read_nominated)", read, vh)
     vhalf = repeat(n, lambda: verify(half, work / "half.dvm"))
     per_row = (vh["rss_mib"] - vhalf["rss_mib"]) * 1024 * 1024 / (hour_rows - hour_rows // 2)

@@ -12,13 +12,14 @@
 //! * `chain_s`: the chain over the samples already in memory (`run_offline`, zero-phase), the
 //!   per-sample loop `crankcheck verify` runs;
 //!
-//! and the samples per second of the chain. Without `--log` (as under `cargo test` or a plain
+//! and the samples per second of the chain, with the sizes of one input sample and one output
+//! sample in memory. Without `--log` (as under `cargo test` or a plain
 //! `cargo bench`) it prints how to call it and exits.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
-use crankcheck::chain::{FilterMode, RawSample, run_offline};
+use crankcheck::chain::{ChainOutputs, FilterMode, RawSample, run_offline};
 use crankcheck::cli::log::read_nominated;
 use crankcheck::cli::tables;
 use crankcheck::cli::vehicle::{Input, Vehicle};
@@ -108,8 +109,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (read_s, chain_s) = (median(read), median(chain));
     println!(
         "{{\"samples\": {n}, \"repeat\": {repeat}, \"read_s\": {read_s:e}, \"chain_s\": {chain_s:e}, \
-         \"chain_samples_per_s\": {:e}, \"checksum\": {checksum:e}}}",
-        n as f64 / chain_s
+         \"chain_samples_per_s\": {:e}, \"checksum\": {checksum:e}, \"bytes_raw_sample\": {}, \
+         \"bytes_chain_outputs\": {}}}",
+        n as f64 / chain_s,
+        std::mem::size_of::<RawSample>(),
+        std::mem::size_of::<ChainOutputs>(),
     );
     Ok(())
 }
