@@ -3,9 +3,10 @@
     .venv/bin/python benches/compare.py [--repeat N] [--no-build] [--quick]
 
 Every workload runs the same FMUs, inputs, step size and stop time in each tool; each figure
-is the median over ``--repeat`` runs (default 3), printed with its ratio to crankcheck and the
-peak resident memory of the process that did the work (GNU ``/usr/bin/time``). Each run is
-its own process, so the tools do not share caches or heaps:
+is the median over ``--repeat`` rounds (default 3; in each round every tool of the workload
+runs once in turn, so the load of a shared machine falls on all alike), printed with its
+ratio to crankcheck and the peak resident memory of the process that did the work (GNU
+``/usr/bin/time``). Each run is its own process, so the tools do not share caches or heaps:
 
 * crankcheck: the wall time of the whole ``crankcheck`` process (unpacking, loading,
   initialization, stepping and writing the output CSV);
@@ -154,15 +155,33 @@ def python_child(kind: str, *args: str) -> dict:
     return r
 
 
-def repeat(n: int, f) -> dict:
-    runs = [f() for _ in range(n)]
+def summary(runs: list[dict]) -> dict:
     key = "seconds" if "seconds" in runs[0] else "wall"
     return {
         "seconds": statistics.median(r[key] for r in runs),
         "all": [round(r[key], 4) for r in runs],
         "rss_mib": max(r["rss_mib"] for r in runs),
         "last": runs[-1],
+        "runs": runs,
     }
+
+
+def interleaved(n: int, tools: dict) -> dict:
+    """``n`` rounds, each running every tool once in turn, so that the load of the shared
+    machine falls on all tools alike; a tool that fails is reported and left out of later
+    rounds (its entry is then ``None``)."""
+    runs: dict = {k: [] for k in tools}
+    failed: dict = {}
+    for _ in range(n):
+        for name, f in tools.items():
+            if name in failed:
+                continue
+            try:
+                runs[name].append(f())
+            except RuntimeError as e:
+                failed[name] = str(e).splitlines()[-1] if str(e) else repr(e)
+                print(f"  {name}: failed: {failed[name]}")
+    return {k: (summary(v) if v else None) for k, v in runs.items()}
 
 
 ROWS: list[tuple] = []
@@ -354,12 +373,15 @@ def main() -> None:
     dvm = fmu_dir / "CrankshaftTorqueDVM.fmu"
     w = f"DVM FMU, {rows} steps of {H} s"
     print(f"\n{w}")
-    ours = repeat(n, lambda: run_measured(
-        [str(exe), "cosim", str(dvm), "--input", str(inp), "--step", str(H), "--stop-time", str(stop),
-         "--quiet", "--output", str(work / "dvm_out.csv")]))
+    m = interleaved(n, {
+        "ours": lambda: run_measured(
+            [exe, "cosim", dvm, "--input", inp, "--step", H, "--stop-time", stop, "--quiet",
+             "--output", work / "dvm_out.csv"]),
+        "fmpy": lambda: python_child("fmpy_fmu", dvm, inp, stop),
+    })
+    ours = m["ours"]
     report(w, "crankcheck cosim", ours, ours, note=f"stepping loop {per_step_us(ours['last']['stdout']):.2f} µs/step")
-    fm = repeat(n, lambda: python_child("fmpy_fmu", dvm, inp, stop))
-    report(w, "fmpy.simulate_fmu", fm, ours, "fmpy ≥ 100x crankcheck")
+    report(w, "fmpy.simulate_fmu", m["fmpy"], ours, "fmpy ≥ 100x crankcheck")
 
     # 2. The demo system.
     ssd = ROOT / "examples/thesis/thesis.ssd"
@@ -368,52 +390,58 @@ def main() -> None:
     steps = int(round(sstop / H))
     w = f"demo system (4 FMUs), {steps} steps of {H} s"
     print(f"\n{w}")
-    ours_s = repeat(n, lambda: run_measured(
-        [str(exe), "cosim", str(ssp), "--step", str(H), "--stop-time", str(sstop), "--algorithm", "jacobi",
-         "--quiet", "--output", str(work / "system_out.csv")]))
-    report(w, "crankcheck cosim --algorithm jacobi", ours_s, ours_s,
-           note=f"stepping loop {per_step_us(ours_s['last']['stdout']):.2f} µs/step")
-    try:
-        fs = repeat(n, lambda: python_child("fmpy_ssp", ssp, sstop))
-        report(w, "fmpy.ssp.simulate_ssp", fs, ours_s, "fmpy.ssp ≥ 100x crankcheck")
-    except RuntimeError as e:
-        report(w, "fmpy.ssp.simulate_ssp", None, None, "fmpy.ssp ≥ 100x crankcheck", str(e).splitlines()[-1])
-    try:
-        def lc(log):
-            d = work / "libcosim_log"
-            shutil.rmtree(d, ignore_errors=True)
-            d.mkdir()
-            r = python_child("libcosim", ssp, sstop, str(d) if log else "-")
-            if not r["result"]["ok"]:
-                raise RuntimeError("libcosim step failed")
-            return r
-        lcr = repeat(n, lambda: lc(True))
-        report(w, "libcosim (file observer, every variable)", lcr, ours_s, "libcosim ≥ 10x crankcheck")
-        lcn = repeat(n, lambda: lc(False))
-        report(w, "libcosim (no observer)", lcn, ours_s)
-        ours_step = per_step_us(ours_s["last"]["stdout"])
-        for label, m in (("file observer", lcr), ("no observer", lcn)):
-            theirs = m["last"]["result"]["loop_s"] / steps * 1e6
-            line = (f"per step (stepping loop only): crankcheck {ours_step:.2f} µs, libcosim ({label}) "
-                    f"{theirs:.2f} µs: {theirs / ours_step:.1f}x")
-            PER_STEP.append(line)
-            print(f"  {line}")
-    except RuntimeError as e:
-        report(w, "libcosim", None, None, "libcosim ≥ 10x crankcheck", str(e).splitlines()[-1])
+
+    def lc(log):
+        d = work / "libcosim_log"
+        shutil.rmtree(d, ignore_errors=True)
+        d.mkdir()
+        r = python_child("libcosim", ssp, sstop, str(d) if log else "-")
+        if not r["result"]["ok"]:
+            raise RuntimeError("libcosim step failed")
+        return r
+
+    tools = {
+        "ours": lambda: run_measured(
+            [exe, "cosim", ssp, "--step", H, "--stop-time", sstop, "--algorithm", "jacobi", "--quiet",
+             "--output", work / "system_out.csv"]),
+        "fmpy.ssp": lambda: python_child("fmpy_ssp", ssp, sstop),
+        "libcosim": lambda: lc(True),
+        "libcosim-bare": lambda: lc(False),
+    }
     try:
         cdir = work / "container"
         shutil.rmtree(cdir, ignore_errors=True)
         cdir.mkdir()
         box = container_fmu(ssd, fmu_dir, cdir)
-        fc = repeat(n, lambda: python_child("fmpy_container", box, sstop))
-        report(w, "fmucontainer FMU run by fmpy.simulate_fmu", fc, ours_s, "container ≥ 1x crankcheck",
-               f"{fc['last']['result']['columns'] - 1} recorded outputs")
-        oc = repeat(n, lambda: run_measured(
-            [str(exe), "cosim", str(box), "--step", str(H), "--stop-time", str(sstop), "--quiet",
-             "--output", str(work / "container_out.csv")]))
-        report(w, "the same container FMU in crankcheck cosim", oc, ours_s)
+        tools["container"] = lambda: python_child("fmpy_container", box, sstop)
+        tools["container-ours"] = lambda: run_measured(
+            [exe, "cosim", box, "--step", H, "--stop-time", sstop, "--quiet", "--output", work / "container_out.csv"])
     except RuntimeError as e:
-        report(w, "fmucontainer FMU run by fmpy", None, None, "container ≥ 1x crankcheck", str(e).splitlines()[-1])
+        box = None
+        container_error = str(e).splitlines()[-1]
+    m = interleaved(n, tools)
+    ours_s = m["ours"]
+    report(w, "crankcheck cosim --algorithm jacobi", ours_s, ours_s,
+           note=f"stepping loop {per_step_us(ours_s['last']['stdout']):.2f} µs/step")
+    report(w, "fmpy.ssp.simulate_ssp", m["fmpy.ssp"], ours_s, "fmpy.ssp ≥ 100x crankcheck")
+    report(w, "libcosim (file observer, every variable)", m["libcosim"], ours_s, "libcosim ≥ 10x crankcheck")
+    report(w, "libcosim (no observer)", m["libcosim-bare"], ours_s)
+    ours_step = statistics.median(per_step_us(r["stdout"]) for r in ours_s["runs"])
+    for label, key in (("file observer", "libcosim"), ("no observer", "libcosim-bare")):
+        if m[key] is None:
+            continue
+        theirs = statistics.median(r["result"]["loop_s"] for r in m[key]["runs"]) / steps * 1e6
+        line = (f"per step (stepping loop only, medians): crankcheck {ours_step:.2f} µs, libcosim ({label}) "
+                f"{theirs:.2f} µs: {theirs / ours_step:.1f}x")
+        PER_STEP.append(line)
+        print(f"  {line}")
+    if box is None:
+        report(w, "fmucontainer FMU run by fmpy", None, None, "container ≥ 1x crankcheck", container_error)
+    else:
+        fc = m["container"]
+        note = f"{fc['last']['result']['columns'] - 1} recorded outputs" if fc else ""
+        report(w, "fmucontainer FMU run by fmpy.simulate_fmu", fc, ours_s, "container ≥ 1x crankcheck", note)
+        report(w, "the same container FMU in crankcheck cosim", m["container-ours"], ours_s)
 
     # 3. verify on a one-hour log.
     hour_rows = 36_000 if opts.quick else 360_000
@@ -425,20 +453,30 @@ def main() -> None:
 
     def verify(log, out, env=None):
         shutil.rmtree(out, ignore_errors=True)
-        return run_measured([str(exe), "verify", str(log), "--vehicle", str(vehicle), "--out", str(out),
-                             "--no-plots"], env=env, ok=(0, 1))
+        return run_measured([exe, "verify", log, "--vehicle", vehicle, "--out", out, "--no-plots"],
+                            env=env, ok=(0, 1))
 
-    vh = repeat(n, lambda: verify(hour, work / "hour.dvm"))
+    def inproc_run():
+        r = run_measured([inproc, "--log", hour, "--vehicle", vehicle, "--repeat", "5"])
+        r["result"] = json.loads([l for l in r["stdout"].splitlines() if l.startswith("{")][-1])
+        return r
+
+    m = interleaved(n, {
+        "hour": lambda: verify(hour, work / "hour.dvm"),
+        "half": lambda: verify(half, work / "half.dvm"),
+        "inproc": inproc_run,
+    })
+    vh, vhalf, ip = m["hour"], m["half"], m["inproc"]
     report(w, "crankcheck verify --no-plots (process)", vh, vh, "< 1 s wall")
-    ip = run_measured([str(inproc), "--log", str(hour), "--vehicle", str(vehicle), "--repeat", str(max(n, 5))])
-    ipr = json.loads([l for l in ip["stdout"].splitlines() if l.startswith("{")][-1])
-    chain = {"seconds": ipr["chain_s"], "rss_mib": ip["rss_mib"], "all": ["median of", ipr["repeat"]]}
-    read = {"seconds": ipr["read_s"], "rss_mib": ip["rss_mib"], "all": ["median of", ipr["repeat"]]}
+    ipr = ip["last"]["result"]
+    chain = {"seconds": statistics.median(r["result"]["chain_s"] for r in ip["runs"]),
+             "rss_mib": ip["rss_mib"], "all": [round(r["result"]["chain_s"], 4) for r in ip["runs"]]}
+    read = {"seconds": statistics.median(r["result"]["read_s"] for r in ip["runs"]),
+            "rss_mib": ip["rss_mib"], "all": [round(r["result"]["read_s"], 4) for r in ip["runs"]]}
     report(w, "chain in memory (run_offline, zero-phase)", chain, vh, "≥ 10 M samples/s",
-           f"{ipr['chain_samples_per_s'] / 1e6:.2f} M samples/s; in memory per sample: input "
+           f"{hour_rows / chain['seconds'] / 1e6:.2f} M samples/s; in memory per sample: input "
            f"{ipr['bytes_raw_sample']} B, outputs {ipr['bytes_chain_outputs']} B")
     report(w, "reading the CSV alone (read_nominated)", read, vh)
-    vhalf = repeat(n, lambda: verify(half, work / "half.dvm"))
     per_row = (vh["rss_mib"] - vhalf["rss_mib"]) * 1024 * 1024 / (hour_rows - hour_rows // 2)
     report(w, f"crankcheck verify, half the log ({hour_rows // 2} rows)", vhalf, vh, "memory ~ columns",
            f"peak memory grows {per_row:.0f} B per row")
@@ -451,10 +489,13 @@ def main() -> None:
         shutil.copy(half, folder / f"log{i}.csv")
     w = f"verify over a folder of 4 logs of {hour_rows // 2} rows"
     print(f"\n{w}")
-    b1 = repeat(n, lambda: verify(folder, work / "batch.dvm", dict(os.environ, RAYON_NUM_THREADS="1")))
-    report(w, "RAYON_NUM_THREADS=1", b1, b1)
-    b2 = repeat(n, lambda: verify(folder, work / "batch.dvm", dict(os.environ, RAYON_NUM_THREADS="2")))
-    report(w, "RAYON_NUM_THREADS=2", b2, b1, "≈ 0.5x (near-linear)")
+    m = interleaved(n, {
+        "1": lambda: verify(folder, work / "batch.dvm", dict(os.environ, RAYON_NUM_THREADS="1")),
+        "2": lambda: verify(folder, work / "batch.dvm", dict(os.environ, RAYON_NUM_THREADS="2")),
+    })
+    report(w, "RAYON_NUM_THREADS=1", m["1"], m["1"])
+    report(w, "RAYON_NUM_THREADS=2", m["2"], m["1"], "≈ 0.5x (near-linear)")
+    print(f"  load average after the runs: {os.getloadavg()}")
 
     # 5. criterion: importer against the chain in process.
     a, b = criterion_estimate("dvm_step", "importer"), criterion_estimate("dvm_step", "in_process")
