@@ -366,10 +366,69 @@ impl DrivelineParams {
 
     /// Road-load force \[N\] at vehicle speed `v`.
     pub fn road_force_n(&self, speed_m_s: f64) -> f64 {
-        let angle = self.road_grade.atan();
-        let weight = self.vehicle_mass_kg * vd::GRAVITY_M_S2;
-        weight * (self.rolling_coefficient * angle.cos() * (speed_m_s / 0.01).tanh() + angle.sin())
-            + 0.5 * self.air_density_kg_m3 * self.drag_area_m2 * speed_m_s * speed_m_s.abs()
+        RoadLoad::new(self).force_n(speed_m_s)
+    }
+}
+
+/// The road load `F(v) = m·g·(c_r·cos(atan(grade))·tanh(v/0.01 m/s) + sin(atan(grade)))
+/// + ½·ρ·c_dA·v·|v|` \[N\], its constant factors computed once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RoadLoad {
+    /// `m·g` \[N\].
+    weight_n: f64,
+    /// `c_r·cos(atan(grade))`.
+    rolling_cos: f64,
+    /// `sin(atan(grade))`.
+    grade_sin: f64,
+    /// `½·ρ·c_dA` [kg/m].
+    half_rho_cda_kg_m: f64,
+}
+
+impl RoadLoad {
+    fn new(p: &DrivelineParams) -> Self {
+        let angle = p.road_grade.atan();
+        Self {
+            weight_n: p.vehicle_mass_kg * vd::GRAVITY_M_S2,
+            rolling_cos: p.rolling_coefficient * angle.cos(),
+            grade_sin: angle.sin(),
+            half_rho_cda_kg_m: 0.5 * p.air_density_kg_m3 * p.drag_area_m2,
+        }
+    }
+
+    fn force_n(&self, speed_m_s: f64) -> f64 {
+        self.weight_n * (self.rolling_cos * (speed_m_s / 0.01).tanh() + self.grade_sin)
+            + self.half_rho_cda_kg_m * speed_m_s * speed_m_s.abs()
+    }
+}
+
+/// Constants of the equations of motion in the engaged gear, computed once at construction
+/// (each with the same expression as its defining function, so the results do not change).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Derived {
+    /// Scaled `J_e + J_conv` [kg·m²].
+    j_front_kgm2: f64,
+    /// Scaled `J_gb` [kg·m²].
+    j_gearbox_kgm2: f64,
+    /// `J_eq`, engine-referred [kg·m²].
+    j_eq_kgm2: f64,
+    /// `i_g·i_fd`.
+    overall_ratio: f64,
+    /// `J_v` [kg·m²].
+    road_side_inertia_kgm2: f64,
+    road: RoadLoad,
+}
+
+impl Derived {
+    fn new(p: &DrivelineParams, gear_ratio: f64) -> Self {
+        let (j_front, j_gb, j_o) = p.scaled_inertias();
+        Self {
+            j_front_kgm2: j_front,
+            j_gearbox_kgm2: j_gb,
+            j_eq_kgm2: j_front + j_gb + j_o / (gear_ratio * gear_ratio),
+            overall_ratio: gear_ratio * p.final_drive_ratio,
+            road_side_inertia_kgm2: p.road_side_inertia_kgm2(),
+            road: RoadLoad::new(p),
+        }
     }
 }
 
@@ -514,6 +573,7 @@ pub struct Driveline {
     tables: DrivelineTables,
     gear: i32,
     gear_ratio: f64,
+    derived: Derived,
     state: DrivelineState,
     time_s: f64,
     noise: GaussianNoise,
@@ -603,6 +663,7 @@ impl Driveline {
         let mut plant = Self {
             gear,
             gear_ratio,
+            derived: Derived::new(&params, gear_ratio),
             state: DrivelineState {
                 engine_speed_rad_s: wheel_speed * overall,
                 twist_rad: 0.0,
@@ -703,10 +764,10 @@ impl Driveline {
     /// Solves the engine-side equation for α given the state and the shaft torque.
     fn solve_acceleration(&self, x: [f64; 4], tau_c: f64, tau_s: f64) -> (f64, Internals) {
         let p = &self.params;
-        let (j_front, j_gb, j_o) = p.scaled_inertias();
+        let d = &self.derived;
+        let (j_front, j_gb, j_eq) = (d.j_front_kgm2, d.j_gearbox_kgm2, d.j_eq_kgm2);
         let i_g = self.gear_ratio;
         let (i_fd, eta) = (p.final_drive_ratio, p.final_drive_efficiency);
-        let j_eq = j_front + j_gb + j_o / (i_g * i_g);
         let (omega_e, theta) = (x[0], x[3]);
         let speed_factor = omega_e.tanh();
         let t_fd = if tau_s >= 0.0 {
@@ -716,46 +777,40 @@ impl Driveline {
         };
         let drive = tau_c - p.accessory_torque_nm;
         let mut alpha = (drive - t_fd / i_g) / j_eq;
-        let mut internals = Internals::default();
+        // Temperature and speed are fixed during the iteration: locate them once per table.
+        let mut pump_table = self.tables.oil_pump_loss.slice(self.gear, theta, omega_e);
+        let mut gear_table = self.tables.gearbox_loss.slice(self.gear, theta, omega_e);
+        let (mut pump_loss, mut gear_loss, mut clamped) = (0.0, 0.0, false);
         for _ in 0..ALPHA_MAX_ITERATIONS {
             let tau_oil = drive - j_front * alpha;
-            let pump = self
-                .tables
-                .oil_pump_loss
-                .lookup(self.gear, theta, omega_e, tau_oil);
-            let (pump_loss, pump_clamped) = pump.map_or((0.0, true), |l| {
+            let pump = pump_table.as_mut().map(|s| s.at(tau_oil));
+            let pump_clamped;
+            (pump_loss, pump_clamped) = pump.map_or((0.0, true), |l| {
                 (l.value_nm * p.oil_pump_loss_scale * speed_factor, l.clamped)
             });
             let tau_in = tau_oil - pump_loss;
             let tau_m = tau_in - j_gb * alpha;
-            let gearbox = self
-                .tables
-                .gearbox_loss
-                .lookup(self.gear, theta, omega_e, tau_m);
-            let (gear_loss, gear_clamped) = gearbox.map_or((0.0, true), |l| {
+            let gearbox = gear_table.as_mut().map(|s| s.at(tau_m));
+            let gear_clamped;
+            (gear_loss, gear_clamped) = gearbox.map_or((0.0, true), |l| {
                 (l.value_nm * p.gearbox_loss_scale * speed_factor, l.clamped)
             });
+            clamped = pump_clamped || gear_clamped;
             let next = (drive - pump_loss - gear_loss - t_fd / i_g) / j_eq;
-            internals = Internals {
-                engine_acceleration_rad_s2: alpha,
-                oil_pump_input_torque_nm: tau_oil,
-                oil_pump_loss_nm: pump_loss,
-                gearbox_input_torque_nm: tau_in,
-                gearbox_mesh_torque_nm: tau_m,
-                gearbox_loss_nm: gear_loss,
-                gearbox_output_torque_nm: (tau_m - gear_loss) * i_g,
-                wheel_torque_nm: tau_s,
-                final_drive_loss_power_w: t_fd * omega_e / i_g - tau_s * omega_e / (i_g * i_fd),
-                road_force_n: 0.0,
-                vehicle_acceleration_m_s2: 0.0,
-                table_clamped: pump_clamped || gear_clamped,
-            };
             let converged = (next - alpha).abs() <= ALPHA_TOLERANCE * (1.0 + alpha.abs());
             alpha = next;
             if converged {
                 break;
             }
         }
+        let mut internals = Internals {
+            oil_pump_loss_nm: pump_loss,
+            gearbox_loss_nm: gear_loss,
+            wheel_torque_nm: tau_s,
+            final_drive_loss_power_w: t_fd * omega_e / i_g - tau_s * omega_e / (i_g * i_fd),
+            table_clamped: clamped,
+            ..Internals::default()
+        };
         // Re-evaluate the torques at the final α so that they satisfy the path exactly.
         let tau_oil = drive - j_front * alpha;
         let tau_in = tau_oil - internals.oil_pump_loss_nm;
@@ -771,15 +826,15 @@ impl Driveline {
     /// State derivative and the internals at `x` under crankshaft torque `tau_c`.
     fn derivatives(&self, x: [f64; 4], tau_c: f64) -> ([f64; 4], Internals) {
         let p = &self.params;
-        let overall = self.gear_ratio * p.final_drive_ratio;
-        let omega_d = x[0] / overall;
+        let d = &self.derived;
+        let omega_d = x[0] / d.overall_ratio;
         let relative = omega_d - x[2];
         let tau_s =
             p.halfshaft_stiffness_nm_per_rad * x[1] + p.halfshaft_damping_nms_per_rad * relative;
         let (alpha, mut internals) = self.solve_acceleration(x, tau_c, tau_s);
         let v = x[2] * p.tyre_radius_m;
-        let force = p.road_force_n(v);
-        let wheel_acceleration = (tau_s - p.tyre_radius_m * force) / p.road_side_inertia_kgm2();
+        let force = d.road.force_n(v);
+        let wheel_acceleration = (tau_s - p.tyre_radius_m * force) / d.road_side_inertia_kgm2;
         let loss_power = (internals.gearbox_loss_nm + internals.oil_pump_loss_nm) * x[0]
             + internals.final_drive_loss_power_w;
         let oil_rate = (loss_power

@@ -41,7 +41,10 @@ const HEADER: [&str; 5] = [
     "loss_Nm",
 ];
 
-fn axis_position(axis: &[f64], x: f64) -> (usize, f64, bool) {
+/// The cell of `x` on a strictly increasing `axis`: `(i, w, clamped)` with
+/// `x = axis[i] + w·(axis[i + 1] − axis[i])`, `w ∈ [0, 1]`. `hint` is a cell to try first (the
+/// previous lookup's); the result does not depend on it, only the search time does.
+fn axis_position(axis: &[f64], x: f64, hint: usize) -> (usize, f64, bool) {
     let last = axis.len() - 1;
     if last == 0 {
         return (0, 0.0, x != axis[0]);
@@ -52,10 +55,57 @@ fn axis_position(axis: &[f64], x: f64) -> (usize, f64, bool) {
     if x >= axis[last] {
         return (last - 1, 1.0, x > axis[last]);
     }
-    // Binary search for the cell: axis[i] <= x < axis[i + 1].
-    let i = axis.partition_point(|&a| a <= x) - 1;
+    // The cell axis[i] <= x < axis[i + 1]: the hint if it holds x, else a binary search.
+    let i = if hint < last && axis[hint] <= x && x < axis[hint + 1] {
+        hint
+    } else {
+        axis.partition_point(|&a| a <= x).saturating_sub(1)
+    };
     let w = (x - axis[i]) / (axis[i + 1] - axis[i]);
     (i, w, false)
+}
+
+/// One gear's table at a fixed oil temperature and speed: a function of the torque alone.
+///
+/// [`LossSlice::at`] returns bit for bit what [`LossTable::lookup`] returns for the same
+/// arguments (the same products and the same order of summation); it only skips locating the
+/// gear, temperature and speed on every call, and starts the torque search at the cell of the
+/// previous call.
+#[derive(Debug, Clone)]
+pub struct LossSlice<'a> {
+    torques_nm: &'a [f64],
+    values_nm: &'a [f64],
+    /// Offsets of the four (temperature, speed) corner rows, in the order of the trilinear sum.
+    rows: [usize; 4],
+    /// `f_temperature · f_speed` of each corner row.
+    weights: [f64; 4],
+    /// The temperature or the speed was outside its axis.
+    clamped: bool,
+    /// Torque cell of the previous lookup.
+    hint: usize,
+}
+
+impl LossSlice<'_> {
+    /// The loss at `torque_nm`.
+    pub fn at(&mut self, torque_nm: f64) -> Lookup {
+        let (k, wk, ck) = axis_position(self.torques_nm, torque_nm, self.hint);
+        self.hint = k;
+        let top = self.torques_nm.len() - 1;
+        let columns = [(k, 1.0 - wk), ((k + 1).min(top), wk)];
+        let mut sum = 0.0;
+        for (row, fab) in self.rows.into_iter().zip(self.weights) {
+            for (c, fc) in columns {
+                let f = fab * fc;
+                if f != 0.0 {
+                    sum += f * self.values_nm[row + c];
+                }
+            }
+        }
+        Lookup {
+            value_nm: sum,
+            clamped: self.clamped || ck,
+        }
+    }
 }
 
 impl LossTable {
@@ -174,31 +224,29 @@ impl LossTable {
         speed_rad_s: f64,
         torque_nm: f64,
     ) -> Option<Lookup> {
+        Some(self.slice(gear, temperature_k, speed_rad_s)?.at(torque_nm))
+    }
+
+    /// The table of `gear` at a fixed temperature and speed, for repeated lookups over the
+    /// torque; `None` if the gear is not in the table.
+    pub fn slice(&self, gear: i32, temperature_k: f64, speed_rad_s: f64) -> Option<LossSlice<'_>> {
         let grid = self.grids.iter().find(|g| g.gear == gear)?;
-        let (i, wi, ci) = axis_position(&grid.temperatures_k, temperature_k);
-        let (j, wj, cj) = axis_position(&grid.speeds_rad_s, speed_rad_s);
-        let (k, wk, ck) = axis_position(&grid.torques_nm, torque_nm);
-        let (ns, nq) = (grid.speeds_rad_s.len(), grid.torques_nm.len());
-        let value = |a: usize, b: usize, c: usize| {
-            let a = a.min(grid.temperatures_k.len() - 1);
-            let b = b.min(ns - 1);
-            let c = c.min(nq - 1);
-            grid.values_nm[(a * ns + b) * nq + c]
-        };
-        let mut sum = 0.0;
-        for (da, fa) in [(0, 1.0 - wi), (1, wi)] {
-            for (db, fb) in [(0, 1.0 - wj), (1, wj)] {
-                for (dc, fc) in [(0, 1.0 - wk), (1, wk)] {
-                    let f = fa * fb * fc;
-                    if f != 0.0 {
-                        sum += f * value(i + da, j + db, k + dc);
-                    }
-                }
-            }
-        }
-        Some(Lookup {
-            value_nm: sum,
-            clamped: ci || cj || ck,
+        let (i, wi, ci) = axis_position(&grid.temperatures_k, temperature_k, 0);
+        let (j, wj, cj) = axis_position(&grid.speeds_rad_s, speed_rad_s, 0);
+        let (nt, ns, nq) = (
+            grid.temperatures_k.len(),
+            grid.speeds_rad_s.len(),
+            grid.torques_nm.len(),
+        );
+        let row = |a: usize, b: usize| (a.min(nt - 1) * ns + b.min(ns - 1)) * nq;
+        let (fa, fb) = ([1.0 - wi, wi], [1.0 - wj, wj]);
+        Some(LossSlice {
+            torques_nm: &grid.torques_nm,
+            values_nm: &grid.values_nm,
+            rows: [row(i, j), row(i, j + 1), row(i + 1, j), row(i + 1, j + 1)],
+            weights: [fa[0] * fb[0], fa[0] * fb[1], fa[1] * fb[0], fa[1] * fb[1]],
+            clamped: ci || cj,
+            hint: 0,
         })
     }
 }
@@ -238,6 +286,76 @@ mod tests {
             .unwrap();
         assert!((clamped.value_nm - 3.75).abs() < 1e-12 && clamped.clamped);
         assert_eq!(table.lookup(4, 300.0, 0.0, 0.0), None);
+    }
+
+    /// The trilinear sum written out over the eight corners in the order (temperature, speed,
+    /// torque), each weight the product of its three axis weights, corners of weight 0 left out.
+    fn corner_sum(table: &LossTable, gear: i32, t: f64, w: f64, q: f64) -> f64 {
+        let grid = table.grids.iter().find(|g| g.gear == gear).unwrap();
+        let cell = |axis: &[f64], x: f64| -> (usize, f64) {
+            let last = axis.len() - 1;
+            if x <= axis[0] {
+                return (0, 0.0);
+            }
+            if x >= axis[last] {
+                return (last - 1, 1.0);
+            }
+            let i = (0..last)
+                .find(|&i| axis[i] <= x && x < axis[i + 1])
+                .unwrap();
+            (i, (x - axis[i]) / (axis[i + 1] - axis[i]))
+        };
+        let (i, wi) = cell(&grid.temperatures_k, t);
+        let (j, wj) = cell(&grid.speeds_rad_s, w);
+        let (k, wk) = cell(&grid.torques_nm, q);
+        let (ns, nq) = (grid.speeds_rad_s.len(), grid.torques_nm.len());
+        let mut sum = 0.0;
+        for (a, fa) in [(i, 1.0 - wi), (i + 1, wi)] {
+            for (b, fb) in [(j, 1.0 - wj), (j + 1, wj)] {
+                for (c, fc) in [(k, 1.0 - wk), (k + 1, wk)] {
+                    let f = fa * fb * fc;
+                    if f != 0.0 {
+                        sum += f * grid.values_nm[(a * ns + b) * nq + c];
+                    }
+                }
+            }
+        }
+        sum
+    }
+
+    #[test]
+    fn slice_lookups_equal_the_corner_sum_bit_for_bit_in_any_order() {
+        use crate::vehicle_data::gearbox_loss_csv;
+        let table = LossTable::parse(&gearbox_loss_csv(), "gearbox_loss.csv").unwrap();
+        // A fixed pseudo-random walk (xorshift) over and beyond the axes, so that the torque
+        // search starts from every kind of previous cell: the same, a neighbour, far away.
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..200 {
+            let gear = uniform(1.0, 9.0) as i32;
+            let t = degc_to_k(uniform(0.0, 140.0));
+            let w = rpm_to_rad_s(uniform(-100.0, 7500.0));
+            let mut slice = table.slice(gear, t, w).unwrap();
+            let mut q = uniform(-600.0, 600.0);
+            for _ in 0..20 {
+                q = if uniform(0.0, 1.0) < 0.5 {
+                    q + uniform(-5.0, 5.0)
+                } else {
+                    uniform(-700.0, 700.0)
+                };
+                let expected = corner_sum(&table, gear, t, w, q);
+                let got = slice.at(q).value_nm;
+                assert_eq!(got.to_bits(), expected.to_bits(), "{gear} {t} {w} {q}");
+                let fresh = table.lookup(gear, t, w, q).unwrap().value_nm;
+                assert_eq!(fresh.to_bits(), expected.to_bits());
+            }
+        }
+        assert!(table.slice(9, 300.0, 0.0).is_none());
     }
 
     #[test]
