@@ -196,9 +196,10 @@ pub fn read_columns(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, 
         ProgressBar::hidden()
     };
     let reader = progress.wrap_read(file);
+    // Fields are read as bytes and only the nominated cells are trimmed and parsed.
     let mut csv = csv::ReaderBuilder::new()
         .has_headers(true)
-        .trim(csv::Trim::All)
+        .buffer_capacity(1 << 16)
         .from_reader(reader);
 
     let csv_error = |error: csv::Error| match error.position() {
@@ -217,7 +218,7 @@ pub fn read_columns(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, 
         .headers()
         .map_err(csv_error)?
         .iter()
-        .map(str::to_string)
+        .map(|h| h.trim().to_string())
         .collect();
     let mut indices = Vec::with_capacity(requests.len());
     for request in requests {
@@ -235,33 +236,41 @@ pub fn read_columns(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, 
     }
 
     let mut values: Vec<Vec<f64>> = vec![Vec::new(); requests.len()];
-    let mut record = csv::StringRecord::new();
+    let mut record = csv::ByteRecord::new();
     let mut first_data_line = 0;
-    while csv.read_record(&mut record).map_err(csv_error)? {
+    while csv.read_byte_record(&mut record).map_err(csv_error)? {
         let line = record.position().map(|p| p.line()).unwrap_or(0);
         if first_data_line == 0 {
             first_data_line = line;
         }
         for ((request, &index), column) in requests.iter().zip(&indices).zip(values.iter_mut()) {
-            let cell = record.get(index).unwrap_or("");
-            let value = parse_cell(cell, request.flag).ok_or_else(|| InputError::Cell {
-                path: path.to_path_buf(),
-                line,
-                column_index: index + 1,
-                column: request.column.clone(),
-                message: if cell.is_empty() {
-                    "empty cell, expected a number".to_string()
-                } else if request.flag {
-                    format!("expected a number or true/false, found `{cell}`")
-                } else {
-                    format!("expected a number, found `{cell}`")
-                },
+            let raw = record.get(index).unwrap_or(b"");
+            let value = parse_cell_bytes(raw, request.flag).ok_or_else(|| {
+                let text = String::from_utf8_lossy(raw);
+                let cell = text.trim();
+                InputError::Cell {
+                    path: path.to_path_buf(),
+                    line,
+                    column_index: index + 1,
+                    column: request.column.clone(),
+                    message: if cell.is_empty() {
+                        "empty cell, expected a number".to_string()
+                    } else if request.flag {
+                        format!("expected a number or true/false, found `{cell}`")
+                    } else {
+                        format!("expected a number, found `{cell}`")
+                    },
+                }
             })?;
             column.push(match request.unit {
                 Some(unit) => unit.to_si(value),
                 None => value,
             });
         }
+    }
+    // Give back the spare capacity of the growing columns.
+    for column in &mut values {
+        column.shrink_to_fit();
     }
     progress.finish_and_clear();
     Ok(Columns {
@@ -301,6 +310,19 @@ fn csv_message(error: &csv::Error) -> String {
         } => format!("{len} fields, but the header has {expected_len}"),
         _ => error.to_string(),
     }
+}
+
+/// A cell's value from its bytes: surrounding ASCII white space is skipped; a cell that does
+/// not parse so is tried again as UTF-8 text trimmed of any Unicode white space.
+fn parse_cell_bytes(raw: &[u8], flag: bool) -> Option<f64> {
+    let parsed = std::str::from_utf8(raw.trim_ascii())
+        .ok()
+        .and_then(|cell| parse_cell(cell, flag));
+    parsed.or_else(|| {
+        std::str::from_utf8(raw)
+            .ok()
+            .and_then(|cell| parse_cell(cell.trim(), flag))
+    })
 }
 
 fn parse_cell(cell: &str, flag: bool) -> Option<f64> {
@@ -425,6 +447,30 @@ mod tests {
         r.flag = true;
         let columns = read_columns(file.path(), &[r]).expect("readable");
         assert_eq!(columns.values[0], vec![1.0, 0.0, 0.0, 1.0]);
+    }
+
+    #[test]
+    fn cells_are_trimmed_of_white_space() {
+        // Tabs and spaces around ASCII numbers; a no-break space (U+00A0) around another.
+        let file = write(" a ,b\n\t2.5 ,x\n\u{a0}-1e3\u{a0},y\n");
+        let columns = read_columns(file.path(), &[request("a", None)]).expect("readable");
+        assert_eq!(columns.values[0], vec![2.5, -1000.0]);
+    }
+
+    #[test]
+    fn bad_cell_is_quoted_trimmed_and_empty_cell_named() {
+        let file = write("time,a\n0,  x1 \n");
+        let message = read_columns(file.path(), &[request("a", None)])
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains(":2: column 2 `a`"), "{message}");
+        assert!(message.contains("found `x1`"), "{message}");
+        let file = write("time,a\n0,1\n0.01,   \n");
+        let message = read_columns(file.path(), &[request("a", None)])
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains(":3: column 2 `a`"), "{message}");
+        assert!(message.contains("empty cell"), "{message}");
     }
 
     #[test]

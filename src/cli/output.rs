@@ -32,11 +32,94 @@ pub fn processed_columns() -> &'static [&'static str] {
     &PROCESSED_COLUMNS
 }
 
-/// A sample's values in the order of [`processed_columns`]; flags as 0/1.
-fn row(o: &ChainOutputs) -> [f64; 19] {
+/// Appends `v` as Rust's `Display` for `f64` writes it (`{v}`): the shortest digits that read
+/// back to the same `f64`, in plain decimal notation (`1`, `-0`, `0.0000001`,
+/// `100000000000000000000`, `NaN`, `inf`), without a heap allocation. The digits come from
+/// `ryu`, whose scientific (`1e-7`) and `.0` forms are rewritten into `Display`'s.
+fn push_f64(out: &mut Vec<u8>, v: f64) {
+    if !v.is_finite() {
+        out.extend_from_slice(if v.is_nan() {
+            b"NaN"
+        } else if v > 0.0 {
+            b"inf"
+        } else {
+            b"-inf"
+        });
+        return;
+    }
+    let mut buffer = ryu::Buffer::new();
+    let text = buffer.format_finite(v).as_bytes();
+    // Plain decimal (`ryu` uses it for exponents -5..16): `Display` drops the `.0` of integers.
+    if !text.contains(&b'e') {
+        out.extend_from_slice(text.strip_suffix(b".0").unwrap_or(text));
+        return;
+    }
+    let (negative, text) = match text.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, text),
+    };
+    // The significant digits and the position of the decimal point among them.
+    let (mantissa, exponent) = match text.iter().position(|&b| b == b'e') {
+        Some(e) => (&text[..e], parse_exponent(&text[e + 1..])),
+        None => (text, 0),
+    };
+    let mut digits = [0u8; 40];
+    let mut len = 0;
+    let mut point: i32 = mantissa.len() as i32;
+    for &b in mantissa {
+        if b == b'.' {
+            point = len as i32;
+        } else if len < digits.len() {
+            digits[len] = b;
+            len += 1;
+        }
+    }
+    point += exponent;
+    let mut first = 0;
+    while first < len && digits[first] == b'0' {
+        first += 1;
+        point -= 1;
+    }
+    while len > first && digits[len - 1] == b'0' {
+        len -= 1;
+    }
+    if negative {
+        out.push(b'-');
+    }
+    let digits = &digits[first..len];
+    if digits.is_empty() {
+        out.push(b'0');
+    } else if point <= 0 {
+        out.extend_from_slice(b"0.");
+        out.resize(out.len() + (-point) as usize, b'0');
+        out.extend_from_slice(digits);
+    } else if point as usize >= digits.len() {
+        out.extend_from_slice(digits);
+        out.resize(out.len() + point as usize - digits.len(), b'0');
+    } else {
+        out.extend_from_slice(&digits[..point as usize]);
+        out.push(b'.');
+        out.extend_from_slice(&digits[point as usize..]);
+    }
+}
+
+/// The exponent after `e` in `ryu`'s output (`-7`, `20`).
+fn parse_exponent(text: &[u8]) -> i32 {
+    let (sign, text) = match text.split_first() {
+        Some((b'-', rest)) => (-1, rest),
+        _ => (1, text),
+    };
+    sign * text
+        .iter()
+        .fold(0i32, |acc, &b| acc * 10 + i32::from(b.wrapping_sub(b'0')))
+}
+
+/// Appends one `processed.csv` row (without its line end): `time`, then the values of
+/// [`processed_columns`]; flags as 0/1, the iteration count as an integer.
+fn push_row(out: &mut Vec<u8>, t: f64, o: &ChainOutputs) {
     let s = &o.stages;
-    let flag = |b: bool| if b { 1.0 } else { 0.0 };
-    [
+    push_f64(out, t);
+    for v in [
         s.crankshaft_torque_nm,
         s.wheel_sum_nm,
         s.gearbox_output_nm,
@@ -51,49 +134,55 @@ fn row(o: &ChainOutputs) -> [f64; 19] {
         o.reference_filtered_nm,
         o.deviation_nm,
         o.relative_deviation,
-        flag(o.within_tolerance),
-        flag(o.evaluation_valid),
-        flag(s.table_clamped),
-        flag(o.input_valid),
-        f64::from(s.gearbox_loss_iterations),
-    ]
+    ] {
+        out.push(b',');
+        push_f64(out, v);
+    }
+    for flag in [
+        o.within_tolerance,
+        o.evaluation_valid,
+        s.table_clamped,
+        o.input_valid,
+    ] {
+        out.extend_from_slice(if flag { b",1" } else { b",0" });
+    }
+    out.push(b',');
+    out.extend_from_slice(
+        itoa::Buffer::new()
+            .format(s.gearbox_loss_iterations)
+            .as_bytes(),
+    );
 }
 
 /// Writes `processed.csv`: `time`, then [`processed_columns`], one row per sample.
-/// Numbers are written in Rust's shortest round-trip form (bit-exact when read back).
+/// Numbers are written in Rust's shortest round-trip form (bit-exact when read back), rows
+/// into one reused buffer through a buffered writer.
 pub fn write_processed(
     path: &Path,
     time_s: &[f64],
     outputs: &[ChainOutputs],
 ) -> anyhow::Result<()> {
     use anyhow::Context;
-    let mut writer = csv::Writer::from_path(path)
+    use std::io::Write;
+    let file = std::fs::File::create(path)
         .with_context(|| format!("{}: cannot create", path.display()))?;
-    let mut header = vec!["time"];
-    header.extend_from_slice(processed_columns());
-    writer
-        .write_record(&header)
-        .with_context(|| format!("{}: cannot write", path.display()))?;
-    let mut fields: Vec<String> = Vec::with_capacity(header.len());
-    for (&t, o) in time_s.iter().zip(outputs) {
-        fields.clear();
-        fields.push(t.to_string());
-        let values = row(o);
-        for (k, v) in values.iter().enumerate() {
-            // Flags and the iteration count are integers.
-            if k >= 14 {
-                fields.push(format!("{}", *v as i64));
-            } else {
-                fields.push(v.to_string());
-            }
-        }
-        writer
-            .write_record(&fields)
-            .with_context(|| format!("{}: cannot write", path.display()))?;
+    let mut writer = std::io::BufWriter::with_capacity(1 << 16, file);
+    let mut line: Vec<u8> = Vec::with_capacity(512);
+    line.extend_from_slice(b"time");
+    for name in processed_columns() {
+        line.push(b',');
+        line.extend_from_slice(name.as_bytes());
     }
-    writer
-        .flush()
-        .with_context(|| format!("{}: cannot write", path.display()))?;
+    line.push(b'\n');
+    let write_error = || format!("{}: cannot write", path.display());
+    writer.write_all(&line).with_context(write_error)?;
+    for (&t, o) in time_s.iter().zip(outputs) {
+        line.clear();
+        push_row(&mut line, t, o);
+        line.push(b'\n');
+        writer.write_all(&line).with_context(write_error)?;
+    }
+    writer.flush().with_context(write_error)?;
     Ok(())
 }
 
@@ -159,6 +248,55 @@ mod tests {
         assert_eq!(columns.len(), 19);
         assert_eq!(columns[0], "crankshaftTorque");
         assert_eq!(columns[18], "gearboxLossIterations");
+    }
+
+    fn display_form(v: f64) -> String {
+        let mut out = Vec::new();
+        push_f64(&mut out, v);
+        String::from_utf8(out).expect("ASCII")
+    }
+
+    #[test]
+    fn numbers_are_written_as_display_writes_them() {
+        // Each expected text is Rust's `Display` of the value, written out by hand.
+        for (v, text) in [
+            (0.0, "0"),
+            (-0.0, "-0"),
+            (1.0, "1"),
+            (-2.5, "-2.5"),
+            (0.01, "0.01"),
+            (1e-7, "0.0000001"),
+            (-1.5e-7, "-0.00000015"),
+            (1e20, "100000000000000000000"),
+            (1.2345e16, "12345000000000000"),
+            (123.456, "123.456"),
+            (f64::NAN, "NaN"),
+            (f64::INFINITY, "inf"),
+            (f64::NEG_INFINITY, "-inf"),
+        ] {
+            assert_eq!(display_form(v), text, "{v:e}");
+        }
+        // The smallest subnormal, 4.94e-324, shortest form 5e-324: 323 zeros after the point.
+        assert_eq!(display_form(5e-324), format!("0.{}5", "0".repeat(323)));
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn any_f64_is_written_as_display_and_reads_back(bits in proptest::num::u64::ANY) {
+            let v = f64::from_bits(bits);
+            let text = display_form(v);
+            proptest::prop_assert_eq!(&text, &v.to_string());
+            if v.is_finite() {
+                let back: f64 = text.parse().expect("a number");
+                proptest::prop_assert_eq!(back.to_bits(), v.to_bits());
+            }
+        }
+
+        #[test]
+        fn log_like_values_are_written_as_display(cents in -10_000_000i64..10_000_000, scale in -30i32..30) {
+            let v = cents as f64 / 100.0 * 10f64.powi(scale);
+            proptest::prop_assert_eq!(display_form(v), v.to_string());
+        }
     }
 
     #[test]

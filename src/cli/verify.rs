@@ -102,6 +102,8 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     let samples = raw_samples(&log)?;
     let outputs = run_offline(params, &config.tables, &samples, FilterMode::ZeroPhase)
         .with_context(|| format!("{}: the chain cannot run", job.log.display()))?;
+    // The outputs carry the conditioned inputs: the raw samples are not needed any more.
+    drop(samples);
 
     std::fs::create_dir_all(&job.out)
         .with_context(|| format!("{}: cannot create the folder", job.out.display()))?;
