@@ -92,13 +92,14 @@ impl LossSlice<'_> {
         self.hint = k;
         let top = self.torques_nm.len() - 1;
         let columns = [(k, 1.0 - wk), ((k + 1).min(top), wk)];
+        // Corners of weight 0 add ±0 (the values are finite), which leaves the sum as it is:
+        // it starts at +0 and a sum of finite numbers is never −0 unless every term is, so no
+        // term needs to be left out.
         let mut sum = 0.0;
         for (row, fab) in self.rows.into_iter().zip(self.weights) {
+            let line = &self.values_nm[row..row + self.torques_nm.len()];
             for (c, fc) in columns {
-                let f = fab * fc;
-                if f != 0.0 {
-                    sum += f * self.values_nm[row + c];
-                }
+                sum += fab * fc * line[c];
             }
         }
         Lookup {
