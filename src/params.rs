@@ -262,12 +262,9 @@ impl ChainParameters {
             "a number in (0, 1]",
         )?;
         for (i, &g) in self.gear_ratios.iter().enumerate() {
-            check(
-                g.is_finite() && g > 0.0,
-                &format!("gearRatio[{}]", i + 1),
-                g,
-                POSITIVE,
-            )?;
+            if !(g.is_finite() && g > 0.0) {
+                check(false, &format!("gearRatio[{}]", i + 1), g, POSITIVE)?;
+            }
         }
         let j = &self.inertia;
         for (name, v) in [
@@ -327,8 +324,12 @@ impl ChainParameters {
     pub fn validate_step(&self, step_s: f64) -> Result<(), ParameterError> {
         let fc = self.filter.cutoff_hz;
         let nyquist = 0.5 / step_s;
+        if step_s.is_finite() && step_s > 0.0 && fc < nyquist {
+            // The passing path builds no text: it runs in every FMU step.
+            return Ok(());
+        }
         check(
-            step_s.is_finite() && step_s > 0.0 && fc < nyquist,
+            false,
             "filter.cutoffFrequency",
             fc,
             &format!("below the Nyquist frequency {nyquist} Hz of the step {step_s} s"),

@@ -37,9 +37,12 @@ pub fn gearbox_mesh_torque(
     turbine_speed_rad_s: f64,
     settings: &LossIteration,
 ) -> Result<Inversion, UnknownGear> {
-    let table = map.table(gear)?;
+    // Temperature and speed are fixed during the inversion: locate them once.
+    let slice = map
+        .table(gear)?
+        .fix_leading(oil_temperature_k, turbine_speed_rad_s);
     Ok(invert_loss(output_torque_nm / gear_ratio, settings, |t| {
-        table.lookup(&[oil_temperature_k, turbine_speed_rad_s, t])
+        slice.lookup(t)
     }))
 }
 

@@ -19,9 +19,12 @@ pub fn oil_pump_torque(
     engine_speed_rad_s: f64,
     settings: &LossIteration,
 ) -> Result<Inversion, UnknownGear> {
-    let table = map.table(gear)?;
+    // Temperature and speed are fixed during the inversion: locate them once.
+    let slice = map
+        .table(gear)?
+        .fix_leading(oil_temperature_k, engine_speed_rad_s);
     Ok(invert_loss(converter_output_torque_nm, settings, |t| {
-        table.lookup(&[oil_temperature_k, engine_speed_rad_s, t])
+        slice.lookup(t)
     }))
 }
 

@@ -283,6 +283,67 @@ impl GridTable {
                 clamped: true,
             };
         }
+        match *x {
+            [x0] => self.lookup_1d(x0),
+            [x0, x1, x2] => self.fix_leading(x0, x1).lookup(x2),
+            _ => self.lookup_nd(x),
+        }
+    }
+
+    /// A 3-D table with its first two coordinates fixed, for many lookups that differ only in
+    /// the last one (the loss inversions: oil temperature and speed are fixed within a
+    /// sample, the torque is iterated). The two leading axes are located once here.
+    ///
+    /// `fix_leading(x0, x1).lookup(x2)` equals `lookup(&[x0, x1, x2])` bit for bit: the same
+    /// corners are interpolated in the same order (axis 0, then 1, then 2). On a table that
+    /// is not 3-D every lookup of the result gives `Lookup { value: NaN, clamped: true }`,
+    /// as [`GridTable::lookup`] does for a wrong number of coordinates.
+    pub fn fix_leading(&self, x0: f64, x1: f64) -> LeadingFixed<'_> {
+        if self.axes.len() != 3 {
+            return LeadingFixed {
+                values: &[],
+                last: None,
+                base: 0,
+                step: [0; 3],
+                fraction: [f64::NAN; 2],
+                clamped: true,
+            };
+        }
+        let p0 = self.axes[0].locate(x0);
+        let p1 = self.axes[1].locate(x1);
+        LeadingFixed {
+            values: &self.values,
+            last: Some(&self.axes[2]),
+            base: p0.lower * self.strides[0] + p1.lower * self.strides[1],
+            step: [self.step(0), self.step(1), self.step(2)],
+            fraction: [p0.fraction, p1.fraction],
+            clamped: p0.clamped | p1.clamped,
+        }
+    }
+
+    /// Distance in `values` to the upper neighbour along axis `d` (0 for a one-point axis).
+    fn step(&self, d: usize) -> usize {
+        if self.axes[d].len() > 1 {
+            self.strides[d]
+        } else {
+            0
+        }
+    }
+
+    /// [`GridTable::lookup`] of a 1-D table (the same arithmetic as the n-D case).
+    fn lookup_1d(&self, x0: f64) -> Lookup {
+        let p = self.axes[0].locate(x0);
+        let a = self.values[p.lower];
+        let b = self.values[p.lower + self.step(0)];
+        Lookup {
+            value: lerp(p.fraction, a, b),
+            clamped: p.clamped,
+        }
+    }
+
+    /// [`GridTable::lookup`] for any number of dimensions (`x.len()` equals it).
+    fn lookup_nd(&self, x: &[f64]) -> Lookup {
+        let dims = self.axes.len();
         // Per axis: the cell's lower corner and the weight of its upper neighbour. An axis
         // with one point has no upper neighbour: its step is 0 (both corners coincide).
         let mut fraction = [0.0; MAX_DIMENSIONS];
@@ -294,11 +355,7 @@ impl GridTable {
             clamped |= p.clamped;
             base += p.lower * self.strides[d];
             fraction[d] = p.fraction;
-            step[d] = if self.axes[d].len() > 1 {
-                self.strides[d]
-            } else {
-                0
-            };
+            step[d] = self.step(d);
         }
         // Gather the 2^dims corners (bit d of the index = upper along axis d), then
         // interpolate away one axis after the other: `(1 − t)·a + t·b`, exact at t = 0 and 1.
@@ -317,11 +374,68 @@ impl GridTable {
         for &t in &fraction[..dims] {
             len /= 2;
             for i in 0..len {
-                buf[i] = (1.0 - t) * buf[2 * i] + t * buf[2 * i + 1];
+                buf[i] = lerp(t, buf[2 * i], buf[2 * i + 1]);
             }
         }
         let value = buf[0];
         Lookup { value, clamped }
+    }
+}
+
+/// `(1 − t)·a + t·b`: exact at `t = 0` and `t = 1`. Every lookup interpolates with this one
+/// expression, so the specialized lookups equal the n-D one bit for bit.
+#[inline(always)]
+fn lerp(t: f64, a: f64, b: f64) -> f64 {
+    (1.0 - t) * a + t * b
+}
+
+/// A 3-D [`GridTable`] with its first two coordinates fixed ([`GridTable::fix_leading`]).
+#[derive(Debug, Clone, Copy)]
+pub struct LeadingFixed<'a> {
+    values: &'a [f64],
+    /// The last axis; `None` when the table is not 3-D.
+    last: Option<&'a Axis>,
+    /// Offset of the lower corner along the two leading axes.
+    base: usize,
+    /// Distance to the upper neighbour along each axis (0 for a one-point axis).
+    step: [usize; 3],
+    /// Weights of the upper neighbours along the two leading axes.
+    fraction: [f64; 2],
+    /// Whether a leading coordinate was clamped.
+    clamped: bool,
+}
+
+impl LeadingFixed<'_> {
+    /// The interpolated value at the fixed leading coordinates and `x2` on the last axis,
+    /// clamped at the axis ends (the clamp flag covers all three coordinates).
+    #[inline]
+    pub fn lookup(&self, x2: f64) -> Lookup {
+        let Some(axis) = self.last else {
+            return Lookup {
+                value: f64::NAN,
+                clamped: true,
+            };
+        };
+        let p2 = axis.locate(x2);
+        let [s0, s1, s2] = self.step;
+        let [t0, t1] = self.fraction;
+        let v = self.values;
+        // Corner (i, j, k) at `base + i·s0 + j·s1 + k·s2`; axis 0 is interpolated first,
+        // then axis 1, then axis 2, as in the n-D lookup.
+        // The last axis varies fastest: its stride is 1.
+        let lower = self.base + p2.lower;
+        let bilinear = |o: usize| {
+            lerp(
+                t1,
+                lerp(t0, v[o], v[o + s0]),
+                lerp(t0, v[o + s1], v[o + s1 + s0]),
+            )
+        };
+        let value = lerp(p2.fraction, bilinear(lower), bilinear(lower + s2));
+        Lookup {
+            value,
+            clamped: self.clamped | p2.clamped,
+        }
     }
 }
 
@@ -608,7 +722,93 @@ mod tests {
         })
     }
 
+    /// 1 to 4 points per axis (a one-point axis is "independent of this variable").
+    fn short_axis() -> impl Strategy<Value = Vec<f64>> {
+        prop::collection::vec(0.1f64..10.0, 0..4).prop_flat_map(|steps| {
+            (-50.0f64..50.0).prop_map(move |start| {
+                let mut p = vec![start];
+                for s in &steps {
+                    let last = *p.last().unwrap();
+                    p.push(last + s);
+                }
+                p
+            })
+        })
+    }
+
+    fn table_3d() -> impl Strategy<Value = GridTable> {
+        (short_axis(), short_axis(), short_axis()).prop_flat_map(|(a, b, c)| {
+            let n = a.len() * b.len() * c.len();
+            prop::collection::vec(-100.0f64..100.0, n).prop_map(move |v| {
+                GridTable::from_points(vec![a.clone(), b.clone(), c.clone()], v).unwrap()
+            })
+        })
+    }
+
+    /// A coordinate inside, outside or at the ends of the range, or NaN.
+    fn coordinate() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            8 => -80.0f64..80.0,
+            1 => Just(f64::NAN),
+            1 => Just(-50.0),
+        ]
+    }
+
+    fn same(a: Lookup, b: Lookup) -> bool {
+        a.clamped == b.clamped && a.value.to_bits() == b.value.to_bits()
+    }
+
+    #[test]
+    fn three_d_hand_calculation() {
+        // v(x, y, z) = x + 10·y + 100·z on {0, 1}³ is trilinear, so the interpolation
+        // reproduces it: at (0.25, 0.5, 0.75): 0.25 + 5 + 75 = 80.25.
+        let t = GridTable::from_fn(
+            vec![
+                Axis::new(vec![0.0, 1.0]).unwrap(),
+                Axis::new(vec![0.0, 1.0]).unwrap(),
+                Axis::new(vec![0.0, 1.0]).unwrap(),
+            ],
+            |c| c[0] + 10.0 * c[1] + 100.0 * c[2],
+        )
+        .unwrap();
+        let l = t.lookup(&[0.25, 0.5, 0.75]);
+        assert!((l.value - 80.25).abs() < 1e-12 && !l.clamped, "{l:?}");
+        let f = t.fix_leading(0.25, 0.5);
+        assert_eq!(f.lookup(0.75), l);
+        // Clamped in the last axis only (z → 1): 0.25 + 5 + 100.
+        let l = f.lookup(3.0);
+        assert!((l.value - 105.25).abs() < 1e-12 && l.clamped, "{l:?}");
+        // Clamped in a leading axis (x → 0), the flag carries into every lookup.
+        let f = t.fix_leading(-1.0, 0.5);
+        let l = f.lookup(0.0);
+        assert!((l.value - 5.0).abs() < 1e-12 && l.clamped, "{l:?}");
+        // Not a 3-D table.
+        let c = Curve::new(vec![0.0, 1.0], vec![0.0, 1.0]).unwrap();
+        let l = c.table.fix_leading(0.0, 0.0).lookup(0.5);
+        assert!(l.value.is_nan() && l.clamped);
+    }
+
     proptest! {
+        #[test]
+        fn three_d_lookups_equal_the_n_d_lookup_bit_for_bit(
+            t in table_3d(), x0 in coordinate(), x1 in coordinate(),
+            x2 in prop::collection::vec(coordinate(), 1..5),
+        ) {
+            let fixed = t.fix_leading(x0, x1);
+            for &z in &x2 {
+                let reference = t.lookup_nd(&[x0, x1, z]);
+                prop_assert!(same(t.lookup(&[x0, x1, z]), reference));
+                prop_assert!(same(fixed.lookup(z), reference));
+            }
+        }
+
+        #[test]
+        fn one_d_lookup_equals_the_n_d_lookup_bit_for_bit(x in short_axis(), q in coordinate()) {
+            let y: Vec<f64> = x.iter().map(|v| v * v - 3.0).collect();
+            let t = GridTable::from_points(vec![x], y).unwrap();
+            prop_assert!(same(t.lookup(&[q]), t.lookup_nd(&[q])));
+        }
+
         #[test]
         fn interpolation_reproduces_grid_points(t in table_strategy()) {
             let a = t.axes()[0].points().to_vec();

@@ -200,19 +200,21 @@ impl Dvm {
     }
 
     /// The outputs shown now: of the stepped sample, else of the sample at `time_s` with
-    /// the current inputs.
-    fn outputs(&mut self) -> Result<ChainOutputs, ModelError> {
-        if let Some(outputs) = self.cached {
-            return Ok(outputs);
+    /// the current inputs. Evaluated once, then served by reference from the cache, so the
+    /// many `fmi2Get*` calls of one step read the same outputs without copying them.
+    fn outputs(&mut self) -> Result<&ChainOutputs, ModelError> {
+        if self.cached.is_none() {
+            let sample = match self.stepped {
+                Some((time_s, inputs)) => inputs.sample(time_s),
+                None => self.inputs.sample(self.time_s),
+            };
+            let outputs = self.chain()?.evaluate(&sample).map_err(chain_error)?;
+            self.stepped_is_pending = self.stepped.is_some();
+            return Ok(self.cached.insert(outputs));
         }
-        let sample = match self.stepped {
-            Some((time_s, inputs)) => inputs.sample(time_s),
-            None => self.inputs.sample(self.time_s),
-        };
-        let outputs = self.chain()?.evaluate(&sample).map_err(chain_error)?;
-        self.stepped_is_pending = self.stepped.is_some();
-        self.cached = Some(outputs);
-        Ok(outputs)
+        self.cached
+            .as_ref()
+            .ok_or_else(|| ModelError::other("the outputs are not evaluated"))
     }
 
     /// Commits the stepped sample, if any, to the chain's memories.
