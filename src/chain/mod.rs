@@ -207,6 +207,30 @@ pub struct StageOutputs {
     pub loss_table_missing: bool,
 }
 
+/// The spec §5 names of the per-sample outputs, in the order the chain's CSV writers use
+/// (`processed.csv`, the FMU test references): torques, variants, comparison, flags, count.
+pub const OUTPUT_NAMES: [&str; 19] = [
+    "crankshaftTorque",
+    "torque.wheelSum",
+    "torque.gearboxOutput",
+    "torque.gearboxInput",
+    "torque.converterEfficiency",
+    "torque.oilPump",
+    "torque.converter",
+    "crankshaftTorqueVariant[1]",
+    "crankshaftTorqueVariant[2]",
+    "crankshaftTorqueVariant[3]",
+    "crankshaftTorqueVariant[4]",
+    "referenceTorqueFiltered",
+    "deviation",
+    "relativeDeviation",
+    "withinTolerance",
+    "evaluationValid",
+    "tableClamped",
+    "inputValid",
+    "gearboxLossIterations",
+];
+
 /// The chain's result for one sample: the stages plus the comparison (spec §5 outputs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChainOutputs {

@@ -5,27 +5,7 @@ use crate::chain::ChainOutputs;
 use std::path::Path;
 
 /// The columns of `processed.csv` after `time`, in order: every output of spec §5.
-pub const PROCESSED_COLUMNS: [&str; 19] = [
-    "crankshaftTorque",
-    "torque.wheelSum",
-    "torque.gearboxOutput",
-    "torque.gearboxInput",
-    "torque.converterEfficiency",
-    "torque.oilPump",
-    "torque.converter",
-    "crankshaftTorqueVariant[1]",
-    "crankshaftTorqueVariant[2]",
-    "crankshaftTorqueVariant[3]",
-    "crankshaftTorqueVariant[4]",
-    "referenceTorqueFiltered",
-    "deviation",
-    "relativeDeviation",
-    "withinTolerance",
-    "evaluationValid",
-    "tableClamped",
-    "inputValid",
-    "gearboxLossIterations",
-];
+pub const PROCESSED_COLUMNS: [&str; 19] = crate::chain::OUTPUT_NAMES;
 
 /// The spec §5 column names.
 pub fn processed_columns() -> &'static [&'static str] {

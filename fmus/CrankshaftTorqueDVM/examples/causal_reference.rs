@@ -158,27 +158,7 @@ fn read_samples(path: &Path) -> Result<Vec<RawSample>> {
     Ok(samples)
 }
 
-const OUTPUTS: [&str; 19] = [
-    "crankshaftTorque",
-    "torque.wheelSum",
-    "torque.gearboxOutput",
-    "torque.gearboxInput",
-    "torque.converterEfficiency",
-    "torque.oilPump",
-    "torque.converter",
-    "crankshaftTorqueVariant[1]",
-    "crankshaftTorqueVariant[2]",
-    "crankshaftTorqueVariant[3]",
-    "crankshaftTorqueVariant[4]",
-    "referenceTorqueFiltered",
-    "deviation",
-    "relativeDeviation",
-    "withinTolerance",
-    "evaluationValid",
-    "tableClamped",
-    "inputValid",
-    "gearboxLossIterations",
-];
+const OUTPUTS: [&str; 19] = crankcheck::chain::OUTPUT_NAMES;
 
 fn row(time: f64, o: &ChainOutputs) -> Vec<String> {
     let s = &o.stages;

@@ -422,3 +422,21 @@ fn after_a_step_the_outputs_stay_those_of_the_stepped_sample_until_an_input_is_s
     );
     assert_ne!(y2, y1);
 }
+
+#[test]
+fn every_chain_output_name_is_an_output_of_the_fmu() {
+    // `processed.csv` and the FMU reference CSVs are written under these names; an FMU
+    // importer must find each of them among the FMU's outputs.
+    let table = <Dvm as Model>::variables();
+    for name in crankcheck::chain::OUTPUT_NAMES {
+        let variable = table.iter().find(|var| var.name == name);
+        match variable {
+            Some(var) => assert_eq!(
+                var.causality,
+                crankcheck_fmi2_export::Causality::Output,
+                "{name}: expected causality output"
+            ),
+            None => panic!("{name}: not a variable of CrankshaftTorqueDVM"),
+        }
+    }
+}
