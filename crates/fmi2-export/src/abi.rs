@@ -12,7 +12,7 @@ use crate::model::{
     to_c_string,
 };
 use crate::serialize::{self, SavedState};
-use crate::state_machine::{Call, FmiState, set_allowed};
+use crate::state_machine::{Call, FmiState, States, set_refused, settable_states};
 use crate::uri::resource_path;
 use std::ffi::{CStr, CString, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -23,8 +23,15 @@ pub struct Instance<M: Model> {
     pub(crate) state: FmiState,
     pub(crate) model: M,
     variables: Vec<Variable>,
-    /// Per type (index `VarType as usize`): (value reference, row in `variables`), sorted.
+    /// Per type (index `VarType as usize`): (value reference, row in `variables`), sorted;
+    /// searched only when the references are too large for [`Instance::dense`].
     index: [Vec<(u32, usize)>; 4],
+    /// Per type: the row in `variables` at index value reference ([`NO_ROW`]: none), when
+    /// every reference is below [`DENSE_LIMIT`] (else empty), so that a call resolves each
+    /// reference with one load instead of a search.
+    dense: [Vec<u32>; 4],
+    /// Per row of `variables`: the states in which `fmi2Set…` may change it.
+    settable: Vec<States>,
     pub(crate) time: f64,
     start_time: f64,
     /// Strings returned by the last `fmi2GetString`, kept alive until the next one.
@@ -48,6 +55,13 @@ impl From<ModelError> for Failure {
 
 type CallResult = Result<fmi2Status, Failure>;
 
+/// A value reference without a variable of that type in [`Instance::dense`].
+const NO_ROW: u32 = u32::MAX;
+
+/// The largest value reference (exclusive) for which the dense tables are built: at most
+/// 4 × 256 KiB for a model that numbers its variables sparsely.
+const DENSE_LIMIT: u32 = 1 << 16;
+
 impl<M: Model> Instance<M> {
     fn new(model: M, logger: Logger) -> Self {
         let variables = M::variables();
@@ -58,33 +72,93 @@ impl<M: Model> Instance<M> {
         for list in &mut index {
             list.sort_unstable();
         }
+        let mut dense: [Vec<u32>; 4] = Default::default();
+        let small = variables
+            .iter()
+            .all(|variable| variable.value_reference < DENSE_LIMIT);
+        if small {
+            for (table, list) in dense.iter_mut().zip(&index) {
+                let len = list.last().map_or(0, |(vr, _)| *vr as usize + 1);
+                table.resize(len, NO_ROW);
+                for (vr, row) in list {
+                    // `row` < the number of variables, far below u32::MAX.
+                    table[*vr as usize] = u32::try_from(*row).unwrap_or(NO_ROW);
+                }
+            }
+        }
+        let settable = variables.iter().map(settable_states).collect();
         Self {
             logger,
             state: FmiState::Instantiated,
             model,
             variables,
             index,
+            dense,
+            settable,
             time: 0.0,
             start_time: 0.0,
             strings: Vec::new(),
         }
     }
 
-    fn variable(&self, ty: VarType, vr: u32) -> Result<&Variable, Failure> {
+    /// The row in `variables` of the `ty` variable `vr`.
+    fn row(&self, ty: VarType, vr: u32) -> Option<usize> {
+        let dense = &self.dense[ty as usize];
+        if !dense.is_empty() || self.index[ty as usize].is_empty() {
+            return match dense.get(vr as usize) {
+                Some(&row) if row != NO_ROW => Some(row as usize),
+                _ => None,
+            };
+        }
         let list = &self.index[ty as usize];
-        match list.binary_search_by_key(&vr, |(v, _)| *v) {
-            Ok(position) => Ok(&self.variables[list[position].1]),
-            Err(_) => Err(Failure::Error(format!(
-                "value reference {vr} is not a {} variable of {}",
-                ty.xml_name(),
-                M::MODEL_IDENTIFIER
-            ))),
+        list.binary_search_by_key(&vr, |(v, _)| *v)
+            .ok()
+            .map(|position| list[position].1)
+    }
+
+    fn unknown(ty: VarType, vr: u32) -> Failure {
+        Failure::Error(format!(
+            "value reference {vr} is not a {} variable of {}",
+            ty.xml_name(),
+            M::MODEL_IDENTIFIER
+        ))
+    }
+
+    fn variable(&self, ty: VarType, vr: u32) -> Result<&Variable, Failure> {
+        match self.row(ty, vr) {
+            Some(row) => Ok(&self.variables[row]),
+            None => Err(Self::unknown(ty, vr)),
         }
     }
 
+    /// How many leading references of `vr` are `ty` variables (all: `vr.len()`).
+    fn known_prefix(&self, ty: VarType, vr: &[u32]) -> usize {
+        vr.iter()
+            .position(|reference| self.row(ty, *reference).is_none())
+            .unwrap_or(vr.len())
+    }
+
+    /// How many leading references of `vr` are `ty` variables that `fmi2Set…` may change
+    /// in the current state (all: `vr.len()`).
+    fn settable_prefix(&self, ty: VarType, vr: &[u32]) -> usize {
+        vr.iter()
+            .position(|reference| {
+                self.row(ty, *reference)
+                    .is_none_or(|row| !self.settable[row].contains(self.state))
+            })
+            .unwrap_or(vr.len())
+    }
+
     fn check_set(&self, ty: VarType, vr: u32) -> Result<(), Failure> {
-        let variable = self.variable(ty, vr)?;
-        set_allowed(variable, self.state).map_err(Failure::Error)
+        let row = self.row(ty, vr).ok_or_else(|| Self::unknown(ty, vr))?;
+        if self.settable[row].contains(self.state) {
+            Ok(())
+        } else {
+            Err(Failure::Error(set_refused(
+                &self.variables[row],
+                self.state,
+            )))
+        }
     }
 
     fn warnings(&self, warnings: &[String]) -> fmi2Status {
@@ -476,7 +550,7 @@ pub unsafe fn reset<M: Model>(component: ffi::fmi2Component) -> fmi2Status {
 
 macro_rules! getter_setter {
     ($get:ident, $set:ident, $c_ty:ty, $ty:expr, $get_call:expr, $set_call:expr, $model_get:ident,
-     $model_set:ident, $to_c:expr, $from_c:expr) => {
+     $model_set:ident, $batch_get:expr, $batch_set:expr) => {
         /// `fmi2Get…` for this type.
         ///
         /// # Safety
@@ -493,11 +567,16 @@ macro_rules! getter_setter {
                 with_instance::<M>(component, $get_call, |instance| {
                     let vr = slice(vr, n, "vr")?;
                     let values = slice_mut(values, n, "value")?;
-                    for (reference, value) in vr.iter().zip(values.iter_mut()) {
-                        instance.variable($ty, *reference)?;
-                        *value = $to_c(instance.model.$model_get(*reference)?);
+                    // Every reference is resolved first; the values before an unknown one
+                    // are still read, as if the references were read one by one.
+                    let known = instance.known_prefix($ty, vr);
+                    let batch_get: fn(&mut M, &[u32], &mut [$c_ty]) -> Result<(), ModelError> =
+                        $batch_get;
+                    batch_get(&mut instance.model, &vr[..known], &mut values[..known])?;
+                    match vr.get(known) {
+                        Some(unknown) => Err(Instance::<M>::unknown($ty, *unknown)),
+                        None => Ok(fmi2Status::fmi2OK),
                     }
-                    Ok(fmi2Status::fmi2OK)
                 })
             }
         }
@@ -517,13 +596,23 @@ macro_rules! getter_setter {
                 with_instance::<M>(component, $set_call, |instance| {
                     let vr = slice(vr, n, "vr")?;
                     let values = slice(values, n, "value")?;
-                    for (reference, value) in vr.iter().zip(values.iter()) {
-                        instance.check_set($ty, *reference)?;
-                        instance
-                            .model
-                            .$model_set(*reference, $from_c(*value), &instance.logger)?;
+                    // Every reference is checked first; the values before a refused one are
+                    // still set, as if the references were set one by one.
+                    let settable = instance.settable_prefix($ty, vr);
+                    let batch_set: fn(&mut M, &[u32], &[$c_ty], &Logger) -> Result<(), ModelError> =
+                        $batch_set;
+                    batch_set(
+                        &mut instance.model,
+                        &vr[..settable],
+                        &values[..settable],
+                        &instance.logger,
+                    )?;
+                    match vr.get(settable) {
+                        Some(refused) => instance
+                            .check_set($ty, *refused)
+                            .map(|()| fmi2Status::fmi2OK),
+                        None => Ok(fmi2Status::fmi2OK),
                     }
-                    Ok(fmi2Status::fmi2OK)
                 })
             }
         }
@@ -537,10 +626,10 @@ getter_setter!(
     VarType::Real,
     Call::GetReal,
     Call::SetReal,
-    get_real,
+    get_reals,
     set_real,
-    |v: f64| v,
-    |v: f64| v
+    |model: &mut M, vr, values| model.get_reals(vr, values),
+    |model: &mut M, vr, values, log| model.set_reals(vr, values, log)
 );
 getter_setter!(
     get_integer,
@@ -549,10 +638,15 @@ getter_setter!(
     VarType::Integer,
     Call::GetInteger,
     Call::SetInteger,
-    get_integer,
+    get_integers,
     set_integer,
-    |v: i32| v,
-    |v: c_int| v
+    |model: &mut M, vr, values| model.get_integers(vr, values),
+    |model: &mut M, vr, values: &[c_int], log| {
+        for (reference, value) in vr.iter().zip(values) {
+            model.set_integer(*reference, *value, log)?;
+        }
+        Ok(())
+    }
 );
 getter_setter!(
     get_boolean,
@@ -561,11 +655,38 @@ getter_setter!(
     VarType::Boolean,
     Call::GetBoolean,
     Call::SetBoolean,
-    get_boolean,
+    get_booleans,
     set_boolean,
-    |v: bool| if v { ffi::FMI2_TRUE } else { ffi::FMI2_FALSE },
-    |v: ffi::fmi2Boolean| v != ffi::FMI2_FALSE
+    get_booleans_as_c::<M>,
+    |model: &mut M, vr, values: &[ffi::fmi2Boolean], log| {
+        for (reference, value) in vr.iter().zip(values) {
+            model.set_boolean(*reference, *value != ffi::FMI2_FALSE, log)?;
+        }
+        Ok(())
+    }
 );
+
+/// [`Model::get_booleans`] into `fmi2Boolean`s, through a buffer on the stack (no allocation).
+fn get_booleans_as_c<M: Model>(
+    model: &mut M,
+    vr: &[u32],
+    values: &mut [ffi::fmi2Boolean],
+) -> Result<(), ModelError> {
+    const CHUNK: usize = 64;
+    let mut buffer = [false; CHUNK];
+    for (vr, values) in vr.chunks(CHUNK).zip(values.chunks_mut(CHUNK)) {
+        let buffer = &mut buffer[..vr.len()];
+        model.get_booleans(vr, buffer)?;
+        for (value, flag) in values.iter_mut().zip(buffer.iter()) {
+            *value = if *flag {
+                ffi::FMI2_TRUE
+            } else {
+                ffi::FMI2_FALSE
+            };
+        }
+    }
+    Ok(())
+}
 
 /// `fmi2GetString`: the strings stay valid until the next `fmi2GetString` of the instance.
 ///
@@ -923,5 +1044,84 @@ pub unsafe fn de_serialize_fmu_state<M: Model>(
             }
             Ok(fmi2Status::fmi2OK)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Causality, Variability, Warnings};
+
+    /// A model numbered sparsely, beyond the dense tables.
+    struct Sparse;
+
+    impl Model for Sparse {
+        const MODEL_IDENTIFIER: &'static str = "Sparse";
+        const GUID: &'static str = "{sparse}";
+
+        fn variables() -> Vec<Variable> {
+            vec![
+                Variable::real_input("u", 5, 0.0, None, ""),
+                Variable::real_output("y", 4_000_000_000, None, ""),
+                Variable::new(
+                    "n",
+                    5,
+                    VarType::Integer,
+                    Causality::Output,
+                    Variability::Discrete,
+                    "",
+                ),
+            ]
+        }
+        fn instantiate(_: &InstantiateContext<'_>, _: &Logger) -> Result<Self, ModelError> {
+            Ok(Self)
+        }
+        fn exit_initialization_mode(&mut self, _: &Logger) -> Result<Warnings, ModelError> {
+            Ok(Vec::new())
+        }
+        fn do_step(&mut self, _: f64, _: f64, _: &Logger) -> Result<StepOutcome, ModelError> {
+            Ok(StepOutcome::Complete)
+        }
+        fn reset(&mut self) -> Result<(), ModelError> {
+            Ok(())
+        }
+        fn state(&self) -> Vec<u8> {
+            Vec::new()
+        }
+        fn set_state(&mut self, _: &[u8]) -> Result<(), ModelError> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn sparse_references_are_searched_and_dense_ones_indexed() {
+        let sparse = Instance::new(Sparse, Logger::memory("s"));
+        assert!(sparse.dense.iter().all(Vec::is_empty));
+        assert_eq!(sparse.row(VarType::Real, 5), Some(0));
+        assert_eq!(sparse.row(VarType::Real, 4_000_000_000), Some(1));
+        assert_eq!(sparse.row(VarType::Integer, 5), Some(2));
+        assert_eq!(sparse.row(VarType::Real, 6), None);
+        assert_eq!(sparse.row(VarType::Boolean, 5), None);
+        assert_eq!(
+            sparse.known_prefix(VarType::Real, &[5, 4_000_000_000, 7, 5]),
+            2
+        );
+        // Set permission: the input in the three settable states only, the output never.
+        assert!(sparse.check_set(VarType::Real, 5).is_ok());
+        let Err(Failure::Error(message)) = sparse.check_set(VarType::Real, 4_000_000_000) else {
+            panic!("an output must not be settable");
+        };
+        assert_eq!(
+            message,
+            "variable \"y\" (causality output, variability continuous) cannot be set in state \
+             instantiated"
+        );
+        let Err(Failure::Error(message)) = sparse.check_set(VarType::Integer, 6) else {
+            panic!("an unknown reference must be refused");
+        };
+        assert_eq!(
+            message,
+            "value reference 6 is not a Integer variable of Sparse"
+        );
     }
 }

@@ -566,6 +566,43 @@ pub trait Model: Sized + Send + 'static {
     fn get_string(&mut self, vr: u32) -> Result<String, ModelError> {
         Err(ModelError::UnknownValueReference(vr))
     }
+
+    /// `fmi2GetReal` of several variables at once: `values[i]` of `vrs[i]`. The layer calls
+    /// it once per `fmi2GetReal`, with references it has checked against
+    /// [`Model::variables`]. The default asks [`Model::get_real`] for each in turn; a model
+    /// that computes its outputs together may override it to compute them once.
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            *value = self.get_real(*vr)?;
+        }
+        Ok(())
+    }
+
+    /// `fmi2SetReal` of several variables at once: `vrs[i]` to `values[i]`, in order. The
+    /// layer calls it once per `fmi2SetReal`, with references it has checked against
+    /// [`Model::variables`] and the state. The default calls [`Model::set_real`] for each.
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64], log: &Logger) -> Result<(), ModelError> {
+        for (vr, value) in vrs.iter().zip(values) {
+            self.set_real(*vr, *value, log)?;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetInteger` of several variables at once, as [`Model::get_reals`].
+    fn get_integers(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), ModelError> {
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            *value = self.get_integer(*vr)?;
+        }
+        Ok(())
+    }
+
+    /// `fmi2GetBoolean` of several variables at once, as [`Model::get_reals`].
+    fn get_booleans(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), ModelError> {
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            *value = self.get_boolean(*vr)?;
+        }
+        Ok(())
+    }
     fn set_string(&mut self, vr: u32, _value: &str, _log: &Logger) -> Result<(), ModelError> {
         Err(ModelError::UnknownValueReference(vr))
     }

@@ -320,10 +320,19 @@ impl Call {
 /// approx; in `initializationMode` a non-constant variable with `initial` exact, or an
 /// input; in `stepComplete` an input or a tunable parameter.
 pub fn set_allowed(variable: &Variable, state: FmiState) -> Result<(), String> {
+    if set_permitted(variable, state) {
+        Ok(())
+    } else {
+        Err(set_refused(variable, state))
+    }
+}
+
+/// The rule of [`set_allowed`] without its message.
+fn set_permitted(variable: &Variable, state: FmiState) -> bool {
     let initial = variable.effective_initial();
     let constant = variable.variability == Variability::Constant;
     let input = variable.causality == Causality::Input;
-    let allowed = match state {
+    match state {
         FmiState::Instantiated => {
             !constant && (input || matches!(initial, Some(Initial::Exact | Initial::Approx)))
         }
@@ -334,18 +343,28 @@ pub fn set_allowed(variable: &Variable, state: FmiState) -> Result<(), String> {
                     && variable.variability == Variability::Tunable)
         }
         _ => false,
-    };
-    if allowed {
-        Ok(())
-    } else {
-        Err(format!(
-            "variable \"{}\" (causality {}, variability {}) cannot be set in state {}",
-            variable.name,
-            variable.causality.xml_name(),
-            variable.variability.xml_name(),
-            state.name()
-        ))
     }
+}
+
+/// The message of [`set_allowed`] when it refuses `variable` in `state`.
+pub fn set_refused(variable: &Variable, state: FmiState) -> String {
+    format!(
+        "variable \"{}\" (causality {}, variability {}) cannot be set in state {}",
+        variable.name,
+        variable.causality.xml_name(),
+        variable.variability.xml_name(),
+        state.name()
+    )
+}
+
+/// The states in which [`set_allowed`] lets `fmi2Set…` change `variable`: computed once per
+/// variable, so that a call checks each value reference with one bit test.
+pub fn settable_states(variable: &Variable) -> States {
+    let bits = FmiState::ALL
+        .iter()
+        .filter(|state| set_permitted(variable, **state))
+        .fold(0, |bits, state| bits | state.bit());
+    States(bits)
 }
 
 #[cfg(test)]
@@ -446,6 +465,63 @@ mod tests {
             "{message}"
         );
         assert!(set_allowed(&input, Terminated).is_err());
+    }
+
+    #[test]
+    fn settable_states_agree_with_set_allowed() {
+        let variables = [
+            Variable::real_input("u", 0, 0.0, None, ""),
+            Variable::real_parameter("p", 1, 1.0, None, ""),
+            Variable::new(
+                "q",
+                2,
+                VarType::Real,
+                Causality::Parameter,
+                Variability::Tunable,
+                "",
+            ),
+            Variable::real_output("y", 3, None, ""),
+            Variable::new(
+                "c",
+                4,
+                VarType::Integer,
+                Causality::Output,
+                Variability::Constant,
+                "",
+            ),
+            Variable::new(
+                "l",
+                5,
+                VarType::Real,
+                Causality::Local,
+                Variability::Continuous,
+                "",
+            )
+            .with_initial(Initial::Approx),
+        ];
+        for variable in &variables {
+            let states = settable_states(variable);
+            for state in FmiState::ALL {
+                assert_eq!(
+                    states.contains(state),
+                    set_allowed(variable, state).is_ok(),
+                    "{} in {}",
+                    variable.name,
+                    state.name()
+                );
+            }
+        }
+        // By hand (the standard's notes 1, 3, 6): an input in the three settable states,
+        // a fixed parameter before the first step only, an output never.
+        assert_eq!(
+            settable_states(&variables[0]).describe(),
+            "instantiated or initializationMode or stepComplete"
+        );
+        assert_eq!(
+            settable_states(&variables[1]).describe(),
+            "instantiated or initializationMode"
+        );
+        assert_eq!(settable_states(&variables[3]).describe(), "none");
     }
 
     #[test]

@@ -455,6 +455,82 @@ fn setting_an_output_or_an_unknown_reference_is_refused() {
 }
 
 #[test]
+fn one_get_real_reads_several_references_and_stops_at_an_unknown_one() {
+    let fmu = Fmu::new();
+    assert_eq!(fmu.set_real(1, 3.0), fmi2Status::fmi2OK);
+    fmu.initialize();
+    assert_eq!(fmu.set_real(0, 0.5), fmi2Status::fmi2OK);
+    assert_eq!(fmu.set_real(2, 0.25), fmi2Status::fmi2OK);
+    let vrs = [3, 0, 1, 2];
+    let mut values = [f64::NAN; 4];
+    // SAFETY: a live instance and four-element arrays.
+    let status = unsafe { fmi2GetReal(fmu.c, vrs.as_ptr(), 4, values.as_mut_ptr()) };
+    assert_eq!(status, fmi2Status::fmi2OK);
+    // y = k·u + p + x = 3·0.5 + 0.25 + 0 (no step yet).
+    assert_eq!(values, [1.75, 0.5, 3.0, 0.25]);
+
+    // vr 4 is the String output: the Real before it is read, the call fails naming it.
+    let vrs = [0, 4, 1];
+    let mut values = [f64::NAN; 3];
+    // SAFETY: as above, three elements.
+    let status = unsafe { fmi2GetReal(fmu.c, vrs.as_ptr(), 3, values.as_mut_ptr()) };
+    assert_eq!(status, fmi2Status::fmi2Error);
+    assert_eq!(values[0], 0.5);
+    assert!(values[2].is_nan());
+    assert!(
+        fmu.messages()
+            .iter()
+            .any(|m| m == "fmi2GetReal: value reference 4 is not a Real variable of TestModel"),
+        "{:?}",
+        fmu.messages()
+    );
+}
+
+#[test]
+fn one_set_real_sets_up_to_a_refused_reference_and_names_it() {
+    let fmu = Fmu::new();
+    fmu.initialize();
+    // u (input) and p (tunable) may be set after initialization, y (output) not.
+    let vrs = [0, 2, 3, 0];
+    let values = [4.0, 1.5, 9.0, 8.0];
+    // SAFETY: a live instance and four-element arrays.
+    let status = unsafe { fmi2SetReal(fmu.c, vrs.as_ptr(), 4, values.as_ptr()) };
+    assert_eq!(status, fmi2Status::fmi2Error);
+    assert!(
+        fmu.messages().iter().any(|m| m
+            == "fmi2SetReal: variable \"y\" (causality output, variability continuous) cannot be \
+                set in state stepComplete"),
+        "{:?}",
+        fmu.messages()
+    );
+    // In the error state fmi2GetReal still answers: u and p were set, the last u not.
+    assert_eq!(fmu.get_real(0), (fmi2Status::fmi2OK, 4.0));
+    assert_eq!(fmu.get_real(2), (fmi2Status::fmi2OK, 1.5));
+}
+
+#[test]
+fn references_beyond_the_table_and_of_absent_types_are_unknown() {
+    let fmu = Fmu::new();
+    fmu.initialize();
+    assert_eq!(fmu.get_real(70_000).0, fmi2Status::fmi2Error);
+    let fmu = Fmu::new();
+    fmu.initialize();
+    let vr = 0u32;
+    let mut value: c_int = 7;
+    // SAFETY: a live instance and one-element arrays.
+    let status = unsafe { fmi2GetInteger(fmu.c, &vr, 1, &mut value) };
+    assert_eq!(status, fmi2Status::fmi2Error);
+    assert_eq!(value, 7);
+    assert!(
+        fmu.messages().iter().any(
+            |m| m == "fmi2GetInteger: value reference 0 is not a Integer variable of TestModel"
+        ),
+        "{:?}",
+        fmu.messages()
+    );
+}
+
+#[test]
 fn bad_parameter_fails_exit_initialization_with_its_name() {
     let fmu = Fmu::new();
     assert_eq!(fmu.set_real(1, 0.0), fmi2Status::fmi2OK);

@@ -243,6 +243,14 @@ impl Dvm {
         Ok(())
     }
 
+    /// The value of a Real input or parameter; `None` for any other reference.
+    fn real_input_or_parameter(&mut self, vr: u32) -> Option<f64> {
+        if (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(&vr) {
+            return Some(self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize]);
+        }
+        v::real_parameter(&mut self.settings.params, vr).map(|value| *value)
+    }
+
     fn parameter_changed(&mut self) {
         self.chain = None;
         self.cached = None;
@@ -284,30 +292,43 @@ impl Model for Dvm {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, ModelError> {
-        if (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(&vr) {
-            return Ok(self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize]);
+        if let Some(value) = self.real_input_or_parameter(vr) {
+            return Ok(value);
         }
-        if let Some(value) = v::real_parameter(&mut self.settings.params, vr) {
-            return Ok(*value);
+        real_output(self.outputs()?, vr).ok_or(ModelError::UnknownValueReference(vr))
+    }
+
+    /// One evaluation (or none, if no output is asked for) serves every output of the call.
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
+        if vrs.iter().any(|vr| is_real_output(*vr)) {
+            self.outputs()?;
         }
-        let o = self.outputs()?;
-        let s = &o.stages;
-        Ok(match vr {
-            v::CRANKSHAFT_TORQUE => s.crankshaft_torque_nm,
-            v::TORQUE_WHEEL_SUM => s.wheel_sum_nm,
-            v::TORQUE_GEARBOX_OUTPUT => s.gearbox_output_nm,
-            v::TORQUE_GEARBOX_INPUT => s.gearbox_input_nm,
-            v::TORQUE_CONVERTER_EFFICIENCY => s.converter_efficiency_nm,
-            v::TORQUE_OIL_PUMP => s.oil_pump_nm,
-            v::TORQUE_CONVERTER => s.converter_nm,
-            vr if (v::VARIANT_1..v::VARIANT_1 + 4).contains(&vr) => {
-                s.variants_nm[(vr - v::VARIANT_1) as usize]
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            let output = match &self.cached {
+                Some(outputs) => real_output(outputs, *vr),
+                None => None,
+            };
+            *value = match output {
+                Some(x) => x,
+                None => self.get_real(*vr)?,
+            };
+        }
+        Ok(())
+    }
+
+    /// The stepped sample is settled once for all the inputs of the call.
+    fn set_reals(&mut self, vrs: &[u32], values: &[f64], log: &Logger) -> Result<(), ModelError> {
+        for (vr, value) in vrs.iter().zip(values) {
+            let is_input = (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(vr);
+            if is_input && value.is_finite() && self.stepped.is_none() {
+                // What `set_real` does for a finite input with nothing to settle.
+                self.cached = None;
+                self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize] = *value;
+            } else {
+                self.set_real(*vr, *value, log)?;
             }
-            v::REFERENCE_TORQUE_FILTERED => o.reference_filtered_nm,
-            v::DEVIATION => o.deviation_nm,
-            v::RELATIVE_DEVIATION => o.relative_deviation,
-            _ => return Err(ModelError::UnknownValueReference(vr)),
-        })
+        }
+        Ok(())
     }
 
     fn set_real(&mut self, vr: u32, value: f64, log: &Logger) -> Result<(), ModelError> {
@@ -360,6 +381,26 @@ impl Model for Dvm {
             _ => return Err(ModelError::UnknownValueReference(vr)),
         }
         self.parameter_changed();
+        Ok(())
+    }
+
+    /// One evaluation (or none) serves every boolean output of the call.
+    fn get_booleans(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), ModelError> {
+        if vrs
+            .iter()
+            .any(|vr| (v::WITHIN_TOLERANCE..=v::INPUT_VALID).contains(vr))
+        {
+            self.outputs()?;
+        }
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            *value = match (&self.cached, *vr) {
+                (Some(o), v::WITHIN_TOLERANCE) => o.within_tolerance,
+                (Some(o), v::EVALUATION_VALID) => o.evaluation_valid,
+                (Some(o), v::TABLE_CLAMPED) => o.stages.table_clamped,
+                (Some(o), v::INPUT_VALID) => o.input_valid,
+                _ => self.get_boolean(*vr)?,
+            };
+        }
         Ok(())
     }
 
@@ -557,6 +598,32 @@ impl Model for Dvm {
         }
         Ok(())
     }
+}
+
+/// Whether `vr` is one of the Real outputs (value references 100–113).
+fn is_real_output(vr: u32) -> bool {
+    (v::CRANKSHAFT_TORQUE..=v::RELATIVE_DEVIATION).contains(&vr)
+}
+
+/// The Real output `vr` of the evaluated sample; `None` if `vr` is not a Real output.
+fn real_output(o: &ChainOutputs, vr: u32) -> Option<f64> {
+    let s = &o.stages;
+    Some(match vr {
+        v::CRANKSHAFT_TORQUE => s.crankshaft_torque_nm,
+        v::TORQUE_WHEEL_SUM => s.wheel_sum_nm,
+        v::TORQUE_GEARBOX_OUTPUT => s.gearbox_output_nm,
+        v::TORQUE_GEARBOX_INPUT => s.gearbox_input_nm,
+        v::TORQUE_CONVERTER_EFFICIENCY => s.converter_efficiency_nm,
+        v::TORQUE_OIL_PUMP => s.oil_pump_nm,
+        v::TORQUE_CONVERTER => s.converter_nm,
+        vr if (v::VARIANT_1..v::VARIANT_1 + 4).contains(&vr) => {
+            s.variants_nm[(vr - v::VARIANT_1) as usize]
+        }
+        v::REFERENCE_TORQUE_FILTERED => o.reference_filtered_nm,
+        v::DEVIATION => o.deviation_nm,
+        v::RELATIVE_DEVIATION => o.relative_deviation,
+        _ => return None,
+    })
 }
 
 fn table_index(vr: u32) -> Option<usize> {

@@ -440,3 +440,91 @@ fn every_chain_output_name_is_an_output_of_the_fmu() {
         }
     }
 }
+
+#[test]
+fn one_get_reals_call_serves_every_real_output_as_the_chain_computes_them() {
+    let h = 0.01;
+    let samples = signal(120, h);
+    let expected = run_causal(&ChainParameters::default(), &tables(), &samples).unwrap();
+    let mut f = fixture();
+    f.dvm.setup_experiment(0.0, None, None).unwrap();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    // An input and a parameter among the 14 Real outputs (value references 100–113).
+    let mut vrs: Vec<u32> = (v::CRANKSHAFT_TORQUE..=v::RELATIVE_DEVIATION).collect();
+    vrs.insert(3, v::ENGINE_SPEED);
+    vrs.push(v::FINAL_DRIVE_RATIO);
+    let inputs: Vec<u32> = (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).collect();
+    for (k, (s, e)) in samples.iter().zip(&expected).enumerate() {
+        // The Real inputs in one call, as fmi2SetReal passes them.
+        let reals = [
+            s.wheel_torque_left_nm,
+            s.wheel_torque_right_nm,
+            s.engine_speed_rad_s,
+            s.turbine_speed_rad_s,
+            s.gearbox_output_speed_rad_s,
+            s.oil_temperature_k,
+            s.reference_torque_nm,
+        ];
+        f.dvm.set_reals(&inputs, &reals, &f.log).unwrap();
+        f.dvm.set_integer(v::GEAR, s.gear, &f.log).unwrap();
+        f.dvm
+            .set_boolean(v::LOCKUP_CLOSED, s.lockup_closed, &f.log)
+            .unwrap();
+        let mut flags = [true; 4];
+        let flag_vrs = [
+            v::WITHIN_TOLERANCE,
+            v::EVALUATION_VALID,
+            v::TABLE_CLAMPED,
+            v::INPUT_VALID,
+        ];
+        f.dvm.get_booleans(&flag_vrs, &mut flags).unwrap();
+        assert_eq!(
+            flags,
+            [
+                e.within_tolerance,
+                e.evaluation_valid,
+                e.stages.table_clamped,
+                e.input_valid
+            ],
+            "sample {k}"
+        );
+        let mut values = vec![f64::NAN; vrs.len()];
+        f.dvm.get_reals(&vrs, &mut values).unwrap();
+        let st = &e.stages;
+        let want = [
+            st.crankshaft_torque_nm,
+            st.wheel_sum_nm,
+            st.gearbox_output_nm,
+            s.engine_speed_rad_s,
+            st.gearbox_input_nm,
+            st.converter_efficiency_nm,
+            st.oil_pump_nm,
+            st.converter_nm,
+            st.variants_nm[0],
+            st.variants_nm[1],
+            st.variants_nm[2],
+            st.variants_nm[3],
+            e.reference_filtered_nm,
+            e.deviation_nm,
+            e.relative_deviation,
+            ChainParameters::default().final_drive_ratio,
+        ];
+        for (i, (a, b)) in values.iter().zip(want).enumerate() {
+            let close = (a - b).abs() <= 1e-12 * b.abs().max(1.0) || (a.is_nan() && b.is_nan());
+            assert!(close, "sample {k}, vr {}: {a} vs {b}", vrs[i]);
+        }
+        // The batch reads what one-by-one reads, bit for bit.
+        for (vr, value) in vrs.iter().zip(&values) {
+            assert_eq!(f.dvm.get_real(*vr).unwrap().to_bits(), value.to_bits());
+        }
+        assert_eq!(
+            f.dvm.do_step(s.time_s, h, &f.log),
+            Ok(StepOutcome::Complete)
+        );
+    }
+    let mut one = [0.0];
+    assert_eq!(
+        f.dvm.get_reals(&[v::WITHIN_TOLERANCE], &mut one),
+        Err(ModelError::UnknownValueReference(v::WITHIN_TOLERANCE))
+    );
+}
