@@ -14,84 +14,12 @@ pub fn processed_columns() -> &'static [&'static str] {
 
 /// Appends `v` as Rust's `Display` for `f64` writes it (`{v}`): the shortest digits that read
 /// back to the same `f64`, in plain decimal notation (`1`, `-0`, `0.0000001`,
-/// `100000000000000000000`, `NaN`, `inf`), without a heap allocation. The digits come from
-/// `ryu`, whose scientific (`1e-7`) and `.0` forms are rewritten into `Display`'s.
+/// `100000000000000000000`, `NaN`, `inf`). Writing into the reused buffer does not allocate
+/// once the buffer has grown to a row's length.
 fn push_f64(out: &mut Vec<u8>, v: f64) {
-    if !v.is_finite() {
-        out.extend_from_slice(if v.is_nan() {
-            b"NaN"
-        } else if v > 0.0 {
-            b"inf"
-        } else {
-            b"-inf"
-        });
-        return;
-    }
-    let mut buffer = ryu::Buffer::new();
-    let text = buffer.format_finite(v).as_bytes();
-    // Plain decimal (`ryu` uses it for exponents -5..16): `Display` drops the `.0` of integers.
-    if !text.contains(&b'e') {
-        out.extend_from_slice(text.strip_suffix(b".0").unwrap_or(text));
-        return;
-    }
-    let (negative, text) = match text.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        _ => (false, text),
-    };
-    // The significant digits and the position of the decimal point among them.
-    let (mantissa, exponent) = match text.iter().position(|&b| b == b'e') {
-        Some(e) => (&text[..e], parse_exponent(&text[e + 1..])),
-        None => (text, 0),
-    };
-    let mut digits = [0u8; 40];
-    let mut len = 0;
-    let mut point: i32 = mantissa.len() as i32;
-    for &b in mantissa {
-        if b == b'.' {
-            point = len as i32;
-        } else if len < digits.len() {
-            digits[len] = b;
-            len += 1;
-        }
-    }
-    point += exponent;
-    let mut first = 0;
-    while first < len && digits[first] == b'0' {
-        first += 1;
-        point -= 1;
-    }
-    while len > first && digits[len - 1] == b'0' {
-        len -= 1;
-    }
-    if negative {
-        out.push(b'-');
-    }
-    let digits = &digits[first..len];
-    if digits.is_empty() {
-        out.push(b'0');
-    } else if point <= 0 {
-        out.extend_from_slice(b"0.");
-        out.resize(out.len() + (-point) as usize, b'0');
-        out.extend_from_slice(digits);
-    } else if point as usize >= digits.len() {
-        out.extend_from_slice(digits);
-        out.resize(out.len() + point as usize - digits.len(), b'0');
-    } else {
-        out.extend_from_slice(&digits[..point as usize]);
-        out.push(b'.');
-        out.extend_from_slice(&digits[point as usize..]);
-    }
-}
-
-/// The exponent after `e` in `ryu`'s output (`-7`, `20`).
-fn parse_exponent(text: &[u8]) -> i32 {
-    let (sign, text) = match text.split_first() {
-        Some((b'-', rest)) => (-1, rest),
-        _ => (1, text),
-    };
-    sign * text
-        .iter()
-        .fold(0i32, |acc, &b| acc * 10 + i32::from(b.wrapping_sub(b'0')))
+    use std::io::Write;
+    // Writing into a `Vec` cannot fail.
+    let _ = write!(out, "{v}");
 }
 
 /// Appends one `processed.csv` row (without its line end): `time`, then the values of
@@ -258,25 +186,6 @@ mod tests {
         }
         // The smallest subnormal, 4.94e-324, shortest form 5e-324: 323 zeros after the point.
         assert_eq!(display_form(5e-324), format!("0.{}5", "0".repeat(323)));
-    }
-
-    proptest::proptest! {
-        #[test]
-        fn any_f64_is_written_as_display_and_reads_back(bits in proptest::num::u64::ANY) {
-            let v = f64::from_bits(bits);
-            let text = display_form(v);
-            proptest::prop_assert_eq!(&text, &v.to_string());
-            if v.is_finite() {
-                let back: f64 = text.parse().expect("a number");
-                proptest::prop_assert_eq!(back.to_bits(), v.to_bits());
-            }
-        }
-
-        #[test]
-        fn log_like_values_are_written_as_display(cents in -10_000_000i64..10_000_000, scale in -30i32..30) {
-            let v = cents as f64 / 100.0 * 10f64.powi(scale);
-            proptest::prop_assert_eq!(display_form(v), v.to_string());
-        }
     }
 
     #[test]
