@@ -34,6 +34,22 @@ fn run(args: &[&str], cwd: &Path) -> (i32, String, String) {
     (status.code().expect("exited normally"), stdout, stderr)
 }
 
+/// `crankcheck verify LOG --vehicle vehicle.toml --out out --no-plots` in `cwd`.
+fn verify_no_plots(log: &str, cwd: &Path) -> (i32, String, String) {
+    run(
+        &[
+            "verify",
+            log,
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "out",
+            "--no-plots",
+        ],
+        cwd,
+    )
+}
+
 // The hand-calculated vehicle: the demo vehicle's ratios and inertias.
 const I_G3: f64 = 1.95;
 const I_FD: f64 = 3.075;
@@ -243,18 +259,7 @@ fn reference_eight_percent_high_fails_with_exit_1() {
     let log = dir.path().join("high.csv");
     // Truth 250 N·m, ECM says 270 N·m: deviation −20 N·m = −7.4 % of 270, outside ±5 %.
     write_log(&log, 400, 2500.0, 0.0, |_| 250.0, |_| 270.0);
-    let (code, stdout, _) = run(
-        &[
-            "verify",
-            "high.csv",
-            "--vehicle",
-            "vehicle.toml",
-            "--out",
-            "out",
-            "--no-plots",
-        ],
-        dir.path(),
-    );
+    let (code, stdout, _) = verify_no_plots("high.csv", dir.path());
     assert_eq!(code, 1, "{stdout}");
     assert!(stdout.contains("FAIL"), "{stdout}");
     assert!(
@@ -270,18 +275,7 @@ fn accelerating_plateau_compensates_the_inertias() {
     // 300 N·m while the engine accelerates by 500 rpm/s (α_e = 52.36 rad/s²); the wheel
     // torque carries the inertia terms computed by hand in `wheel_sum_from_converter`.
     write_log(&log, 600, 1500.0, 500.0, |_| 300.0, |_| 300.0);
-    let (code, stdout, stderr) = run(
-        &[
-            "verify",
-            "ramp.csv",
-            "--vehicle",
-            "vehicle.toml",
-            "--out",
-            "out",
-            "--no-plots",
-        ],
-        dir.path(),
-    );
+    let (code, stdout, stderr) = verify_no_plots("ramp.csv", dir.path());
     assert_eq!(code, 0, "{stdout}\n{stderr}");
     let (header, rows) = read_csv(&dir.path().join("out").join("processed.csv"));
     let crank = header.iter().position(|h| h == "crankshaftTorque").unwrap();
@@ -450,18 +444,7 @@ fn a_folder_of_logs_is_verified_log_by_log() {
     std::fs::create_dir(&logs).unwrap();
     write_log(&logs.join("a.csv"), 300, 2500.0, 0.0, |_| 250.0, |_| 250.0);
     write_log(&logs.join("b.csv"), 300, 2500.0, 0.0, |_| 250.0, |_| 270.0);
-    let (code, stdout, _) = run(
-        &[
-            "verify",
-            "logs",
-            "--vehicle",
-            "vehicle.toml",
-            "--out",
-            "out",
-            "--no-plots",
-        ],
-        dir.path(),
-    );
+    let (code, stdout, _) = verify_no_plots("logs", dir.path());
     // b fails, so the batch exits 1; each log has its own folder.
     assert_eq!(code, 1, "{stdout}");
     assert!(dir.path().join("out/a/processed.csv").is_file());
@@ -738,18 +721,7 @@ fn a_cosimulation_stop_row_of_nan_is_held_not_refused() {
     let mut text = std::fs::read_to_string(&log).unwrap();
     text.push_str("4,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN,NaN\n");
     std::fs::write(&log, text).unwrap();
-    let (code, stdout, stderr) = run(
-        &[
-            "verify",
-            "cosim.csv",
-            "--vehicle",
-            "vehicle.toml",
-            "--out",
-            "out",
-            "--no-plots",
-        ],
-        dir.path(),
-    );
+    let (code, stdout, stderr) = verify_no_plots("cosim.csv", dir.path());
     assert_eq!(code, 0, "{stdout}\n{stderr}");
     let (header, rows) = read_csv(&dir.path().join("out/processed.csv"));
     assert_eq!(rows.len(), 401);
