@@ -62,35 +62,103 @@ fn push_row(out: &mut Vec<u8>, t: f64, o: &ChainOutputs) {
     );
 }
 
-/// Writes `processed.csv`: `time`, then [`processed_columns`], one row per sample.
-/// Numbers are written in Rust's shortest round-trip form (bit-exact when read back), rows
-/// into one reused buffer through a buffered writer.
+/// Writes `processed.csv` row by row: the header on creation, one [`write_row`] per sample,
+/// [`finish`] to flush. Each row is formatted into one reused buffer behind a buffered writer,
+/// so writing allocates nothing per row once the buffer has grown to a row's length.
+///
+/// ```no_run
+/// # fn demo(time_s: &[f64], outputs: &[crankcheck::chain::ChainOutputs]) -> anyhow::Result<()> {
+/// use crankcheck::cli::output::ProcessedWriter;
+/// let mut writer = ProcessedWriter::create(std::path::Path::new("processed.csv"))?;
+/// for (&t, o) in time_s.iter().zip(outputs) {
+///     writer.write_row(t, o)?;
+/// }
+/// writer.finish()?;
+/// # Ok(()) }
+/// ```
+///
+/// [`write_row`]: ProcessedWriter::write_row
+/// [`finish`]: ProcessedWriter::finish
+pub struct ProcessedWriter<W: std::io::Write> {
+    writer: W,
+    /// Names the destination in error messages (the file's path).
+    name: String,
+    line: Vec<u8>,
+}
+
+impl ProcessedWriter<std::io::BufWriter<std::fs::File>> {
+    /// Creates (truncates) the file at `path` behind a 64 KiB buffer and writes the header.
+    pub fn create(path: &Path) -> anyhow::Result<Self> {
+        use anyhow::Context;
+        let file = std::fs::File::create(path)
+            .with_context(|| format!("{}: cannot create", path.display()))?;
+        Self::new(
+            std::io::BufWriter::with_capacity(1 << 16, file),
+            path.display().to_string(),
+        )
+    }
+}
+
+impl<W: std::io::Write> ProcessedWriter<W> {
+    /// Writes the header (`time`, then [`processed_columns`]) to `writer`; `name` names the
+    /// destination in error messages (`<name>: cannot write`). `writer` should be buffered:
+    /// every row is one `write_all` call.
+    pub fn new(writer: W, name: impl Into<String>) -> anyhow::Result<Self> {
+        let mut this = Self {
+            writer,
+            name: name.into(),
+            line: Vec::with_capacity(512),
+        };
+        this.line.extend_from_slice(b"time");
+        for column in processed_columns() {
+            this.line.push(b',');
+            this.line.extend_from_slice(column.as_bytes());
+        }
+        this.line.push(b'\n');
+        this.flush_line()?;
+        Ok(this)
+    }
+
+    fn flush_line(&mut self) -> anyhow::Result<()> {
+        use anyhow::Context;
+        let name = &self.name;
+        self.writer
+            .write_all(&self.line)
+            .with_context(|| format!("{name}: cannot write"))
+    }
+
+    /// Writes one sample: `time_s`, then the outputs in the order of [`processed_columns`].
+    pub fn write_row(&mut self, time_s: f64, outputs: &ChainOutputs) -> anyhow::Result<()> {
+        self.line.clear();
+        push_row(&mut self.line, time_s, outputs);
+        self.line.push(b'\n');
+        self.flush_line()
+    }
+
+    /// Flushes the buffered rows and returns the underlying writer.
+    pub fn finish(mut self) -> anyhow::Result<W> {
+        use anyhow::Context;
+        let name = &self.name;
+        self.writer
+            .flush()
+            .with_context(|| format!("{name}: cannot write"))?;
+        Ok(self.writer)
+    }
+}
+
+/// Writes `processed.csv` from whole columns: `time`, then [`processed_columns`], one row per
+/// sample (through [`ProcessedWriter`]). Numbers are written in the shortest form that reads
+/// back to the same `f64`.
 pub fn write_processed(
     path: &Path,
     time_s: &[f64],
     outputs: &[ChainOutputs],
 ) -> anyhow::Result<()> {
-    use anyhow::Context;
-    use std::io::Write;
-    let file = std::fs::File::create(path)
-        .with_context(|| format!("{}: cannot create", path.display()))?;
-    let mut writer = std::io::BufWriter::with_capacity(1 << 16, file);
-    let mut line: Vec<u8> = Vec::with_capacity(512);
-    line.extend_from_slice(b"time");
-    for name in processed_columns() {
-        line.push(b',');
-        line.extend_from_slice(name.as_bytes());
-    }
-    line.push(b'\n');
-    let write_error = || format!("{}: cannot write", path.display());
-    writer.write_all(&line).with_context(write_error)?;
+    let mut writer = ProcessedWriter::create(path)?;
     for (&t, o) in time_s.iter().zip(outputs) {
-        line.clear();
-        push_row(&mut line, t, o);
-        line.push(b'\n');
-        writer.write_all(&line).with_context(write_error)?;
+        writer.write_row(t, o)?;
     }
-    writer.flush().with_context(write_error)?;
+    writer.finish()?;
     Ok(())
 }
 
@@ -149,6 +217,7 @@ pub fn format_table(header: &[&str], rows: &[Vec<String>], markdown: bool) -> St
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chain::{StageInputs, StageOutputs};
 
     #[test]
     fn the_column_list_matches_the_spec() {
@@ -186,6 +255,103 @@ mod tests {
         }
         // The smallest subnormal, 4.94e-324, shortest form 5e-324: 323 zeros after the point.
         assert_eq!(display_form(5e-324), format!("0.{}5", "0".repeat(323)));
+    }
+
+    /// Outputs whose written values are `first`, `first + 1`, … in column order (the 14
+    /// numbers after `time`), then the flags and the count given.
+    fn outputs_with(first: f64, flags: [bool; 4], iterations: u32) -> ChainOutputs {
+        let v = |k: u32| first + f64::from(k);
+        let inputs = StageInputs {
+            time_s: 0.0,
+            wheel_torque_nm: 0.0,
+            engine_speed_rad_s: 0.0,
+            turbine_speed_rad_s: 0.0,
+            output_speed_rad_s: 0.0,
+            engine_acceleration_rad_s2: 0.0,
+            turbine_acceleration_rad_s2: 0.0,
+            output_acceleration_rad_s2: 0.0,
+            gear: 1,
+            oil_temperature_k: 350.0,
+            lockup_closed: false,
+        };
+        let stages = StageOutputs {
+            wheel_sum_nm: v(1),
+            gearbox_output_nm: v(2),
+            gearbox_mesh_nm: f64::NAN,
+            gearbox_loss_nm: f64::NAN,
+            gearbox_input_nm: v(3),
+            speed_ratio: f64::NAN,
+            converter_efficiency_nm: v(4),
+            oil_pump_loss_nm: f64::NAN,
+            oil_pump_nm: v(5),
+            converter_nm: v(6),
+            residual_nm: f64::NAN,
+            engine_inertia_nm: f64::NAN,
+            variants_nm: [v(7), v(8), v(9), v(10)],
+            crankshaft_torque_nm: v(0),
+            gearbox_loss_iterations: iterations,
+            gearbox_loss_converged: true,
+            gearbox_loss_fallback: false,
+            oil_pump_loss_iterations: 0,
+            oil_pump_loss_fallback: false,
+            table_clamped: flags[2],
+            gear_supported: true,
+            loss_table_missing: false,
+        };
+        ChainOutputs {
+            inputs,
+            stages,
+            reference_filtered_nm: v(11),
+            deviation_nm: v(12),
+            relative_deviation: v(13),
+            within_tolerance: flags[0],
+            evaluation_valid: flags[1],
+            input_valid: flags[3],
+        }
+    }
+
+    #[test]
+    fn the_row_writer_writes_the_header_and_one_line_per_row() {
+        let mut writer = ProcessedWriter::new(Vec::new(), "memory").expect("header");
+        writer
+            .write_row(0.25, &outputs_with(0.5, [true, false, true, false], 7))
+            .expect("row 1");
+        writer
+            .write_row(0.75, &outputs_with(-20.5, [false, true, false, true], 12))
+            .expect("row 2");
+        let text = String::from_utf8(writer.finish().expect("flush")).expect("ASCII");
+        let expected = concat!(
+            "time,crankshaftTorque,torque.wheelSum,torque.gearboxOutput,torque.gearboxInput,",
+            "torque.converterEfficiency,torque.oilPump,torque.converter,",
+            "crankshaftTorqueVariant[1],crankshaftTorqueVariant[2],crankshaftTorqueVariant[3],",
+            "crankshaftTorqueVariant[4],referenceTorqueFiltered,deviation,relativeDeviation,",
+            "withinTolerance,evaluationValid,tableClamped,inputValid,gearboxLossIterations\n",
+            "0.25,0.5,1.5,2.5,3.5,4.5,5.5,6.5,7.5,8.5,9.5,10.5,11.5,12.5,13.5,1,0,1,0,7\n",
+            "0.75,-20.5,-19.5,-18.5,-17.5,-16.5,-15.5,-14.5,-13.5,-12.5,-11.5,-10.5,-9.5,-8.5,",
+            "-7.5,0,1,0,1,12\n",
+        );
+        assert_eq!(text, expected);
+    }
+
+    /// A destination that refuses every write.
+    struct Refusing;
+
+    impl std::io::Write for Refusing {
+        fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+            Err(std::io::Error::other("disk full"))
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_failed_write_names_the_destination() {
+        let error = match ProcessedWriter::new(Refusing, "out/processed.csv") {
+            Ok(_) => panic!("the header write must fail"),
+            Err(error) => format!("{error:#}"),
+        };
+        assert_eq!(error, "out/processed.csv: cannot write: disk full");
     }
 
     #[test]
