@@ -12,14 +12,12 @@ pub fn processed_columns() -> &'static [&'static str] {
     &PROCESSED_COLUMNS
 }
 
-/// Appends `v` as Rust's `Display` for `f64` writes it (`{v}`): the shortest digits that read
-/// back to the same `f64`, in plain decimal notation (`1`, `-0`, `0.0000001`,
-/// `100000000000000000000`, `NaN`, `inf`). Writing into the reused buffer does not allocate
-/// once the buffer has grown to a row's length.
+/// Appends `v` in `ryu`'s form: the shortest digits that read back to the same `f64`
+/// (`str::parse`, Python's `float`), in decimal notation for moderate exponents and in
+/// scientific notation beyond them: `0.0`, `-0.0`, `1.0`, `-2.5`, `0.01`, `1e-7`, `1e16`,
+/// `1.2345e16`, `5e-324`, `NaN`, `inf`, `-inf`. Nothing is allocated.
 fn push_f64(out: &mut Vec<u8>, v: f64) {
-    use std::io::Write;
-    // Writing into a `Vec` cannot fail.
-    let _ = write!(out, "{v}");
+    out.extend_from_slice(ryu::Buffer::new().format(v).as_bytes());
 }
 
 /// Appends one `processed.csv` row (without its line end): `time`, then the values of
@@ -227,34 +225,116 @@ mod tests {
         assert_eq!(columns[18], "gearboxLossIterations");
     }
 
-    fn display_form(v: f64) -> String {
+    fn written(v: f64) -> String {
         let mut out = Vec::new();
         push_f64(&mut out, v);
         String::from_utf8(out).expect("ASCII")
     }
 
     #[test]
-    fn numbers_are_written_as_display_writes_them() {
-        // Each expected text is Rust's `Display` of the value, written out by hand.
+    fn numbers_are_written_in_the_shortest_round_trip_form() {
+        // Each expected text written out by hand: the shortest decimal digits of the value,
+        // plain for moderate exponents, scientific beyond them.
         for (v, text) in [
-            (0.0, "0"),
-            (-0.0, "-0"),
-            (1.0, "1"),
+            (0.0, "0.0"),
+            (-0.0, "-0.0"),
+            (1.0, "1.0"),
+            (-5.0, "-5.0"),
             (-2.5, "-2.5"),
+            (0.1, "0.1"),
             (0.01, "0.01"),
-            (1e-7, "0.0000001"),
-            (-1.5e-7, "-0.00000015"),
-            (1e20, "100000000000000000000"),
-            (1.2345e16, "12345000000000000"),
+            (1e-7, "1e-7"),
+            (-1.5e-7, "-1.5e-7"),
+            (1e16, "1e16"),
+            (1e20, "1e20"),
+            (1.2345e16, "1.2345e16"),
             (123.456, "123.456"),
+            (5e-324, "5e-324"),
+            (f64::MAX, "1.7976931348623157e308"),
             (f64::NAN, "NaN"),
             (f64::INFINITY, "inf"),
             (f64::NEG_INFINITY, "-inf"),
         ] {
-            assert_eq!(display_form(v), text, "{v:e}");
+            assert_eq!(written(v), text, "{v:e}");
         }
-        // The smallest subnormal, 4.94e-324, shortest form 5e-324: 323 zeros after the point.
-        assert_eq!(display_form(5e-324), format!("0.{}5", "0".repeat(323)));
+    }
+
+    /// The significant digits of a decimal text (no sign, point, exponent or leading and
+    /// trailing zeros).
+    fn significant_digits(text: &str) -> String {
+        let mantissa = text.split(['e', 'E']).next().unwrap_or("");
+        let digits: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+        digits.trim_matches('0').to_string()
+    }
+
+    /// Reads `text` back and checks it is `v` bit for bit and no longer than `Display`'s
+    /// shortest digits (both are shortest; they may differ in the last digit of a tie).
+    fn assert_round_trip(v: f64) {
+        let text = written(v);
+        let back: f64 = text.parse().expect("parses");
+        if v.is_nan() {
+            assert!(back.is_nan(), "{text}");
+            return;
+        }
+        assert_eq!(back.to_bits(), v.to_bits(), "{v:e} written as {text}");
+        if v.is_finite() && v != 0.0 {
+            assert_eq!(
+                significant_digits(&text).len(),
+                significant_digits(&format!("{v:e}")).len(),
+                "{v:e} written as {text}"
+            );
+        }
+    }
+
+    #[test]
+    fn edge_values_read_back_bit_identical() {
+        for v in [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            f64::from_bits(1),
+            -f64::from_bits(1),
+            f64::from_bits(0x000f_ffff_ffff_ffff),
+            f64::MAX,
+            f64::MIN,
+            f64::EPSILON,
+            1e15,
+            1e16,
+            1e-5,
+            1e-6,
+            1e-7,
+            9_007_199_254_740_993.0,
+            // The exact tie on which an earlier writer and `Display` differed (the sum is
+            // exact: the spacing of doubles there is 0.25).
+            -(1_677_556_000_000_000.0 + 0.25),
+            0.1 + 0.2,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ] {
+            assert_round_trip(v);
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(20_000))]
+
+        #[test]
+        fn every_bit_pattern_reads_back_identical(bits in proptest::prelude::any::<u64>()) {
+            assert_round_trip(f64::from_bits(bits));
+        }
+
+        #[test]
+        fn subnormals_read_back_identical(bits in 1u64..(1u64 << 52), negative: bool) {
+            let v = f64::from_bits(bits);
+            assert_round_trip(if negative { -v } else { v });
+        }
+
+        #[test]
+        fn measured_magnitudes_read_back_identical(v in -1e5f64..1e5) {
+            assert_round_trip(v);
+        }
     }
 
     /// Outputs whose written values are `first`, `first + 1`, … in column order (the 14
