@@ -87,29 +87,71 @@ fn demeaned(signal: &'static str, x: &[f64]) -> Result<Vec<f64>, DelayError> {
     Ok(out)
 }
 
-/// `r(L)` of the module documentation: the Pearson correlation of `a[n+L]` with `b[n]` for
-/// `n` in `[m, N − m)`, `m` the maximum lag.
-fn correlation_at(a: &[f64], b: &[f64], lag: i64, max_lag: usize) -> f64 {
-    let n = a.len();
-    let range = max_lag..n - max_lag;
-    let len = range.len() as f64;
-    let shifted = |i: usize| a[(i as i64 + lag) as usize];
-    let mean_a = range.clone().map(shifted).sum::<f64>() / len;
-    let mean_b = range.clone().map(|i| b[i]).sum::<f64>() / len;
-    let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
-    for i in range {
-        let x = shifted(i) - mean_a;
-        let y = b[i] - mean_b;
-        ab += x * y;
-        aa += x * x;
-        bb += y * y;
+/// Lags correlated together in one pass over the window: their sums are independent chains,
+/// so they run side by side; each lag's sums still add their terms in window order.
+const LAGS_PER_PASS: usize = 8;
+
+/// The processed torque's part of every `r(L)`: `y[n] = b[n] − b̄` over the central window
+/// `n = M … N−M−1` and `Σ y²` (the same for every lag).
+fn processed_window(b: &[f64], max_lag: usize) -> (Vec<f64>, f64) {
+    let window = &b[max_lag..b.len() - max_lag];
+    let mean = window.iter().copied().sum::<f64>() / window.len() as f64;
+    let y: Vec<f64> = window.iter().map(|&v| v - mean).collect();
+    let mut yy = 0.0;
+    for &v in &y {
+        yy += v * v;
     }
-    let denominator = (aa * bb).sqrt();
-    if denominator > 0.0 {
-        ab / denominator
-    } else {
-        0.0
+    (y, yy)
+}
+
+/// `r(L)` of the module documentation for the `K` lags whose shifted windows of `a` start at
+/// `a[first..]`, `a[first + 1..]`, …: each window's mean, then `Σ x·y` and `Σ x²` of
+/// `x = a[n+L] − ā_L`, every sum in window order.
+fn correlations<const K: usize>(a: &[f64], y: &[f64], yy: f64, first: usize) -> [f64; K] {
+    let len = y.len();
+    // Row `i` of `lanes` holds `a[first + i + k]` for the K lags `k`: sample `i` of every window.
+    let lanes = || a[first..first + len + K - 1].windows(K);
+    // `Sum for f64` starts from −0.0; so do these sums.
+    let mut sums = [-0.0; K];
+    for row in lanes() {
+        for (sum, &v) in sums.iter_mut().zip(row) {
+            *sum += v;
+        }
     }
+    let means = sums.map(|s| s / len as f64);
+    let (mut xy, mut xx) = ([0.0; K], [0.0; K]);
+    for (row, &yi) in lanes().zip(y) {
+        for k in 0..K {
+            let x = row[k] - means[k];
+            xy[k] += x * yi;
+            xx[k] += x * x;
+        }
+    }
+    std::array::from_fn(|k| {
+        let denominator = (xx[k] * yy).sqrt();
+        if denominator > 0.0 {
+            xy[k] / denominator
+        } else {
+            0.0
+        }
+    })
+}
+
+/// `r(L)` for `L = −M … M` (index `L + M`).
+fn correlation_curve(a: &[f64], b: &[f64], max_lag: usize) -> Vec<f64> {
+    let (y, yy) = processed_window(b, max_lag);
+    let lags = 2 * max_lag + 1;
+    let mut r = Vec::with_capacity(lags);
+    // The window of lag `L` starts at `a[M + L]`: lag index `j = L + M` starts at `a[j]`.
+    let mut j = 0;
+    while j + LAGS_PER_PASS <= lags {
+        r.extend(correlations::<LAGS_PER_PASS>(a, &y, yy, j));
+        j += LAGS_PER_PASS;
+    }
+    for j in j..lags {
+        r.extend(correlations::<1>(a, &y, yy, j));
+    }
+    r
 }
 
 /// Estimates the delay of `reference` against `processed` (same length, sampled at
@@ -155,11 +197,7 @@ pub fn estimate_delay(
     let b = demeaned("processed", processed)?;
     let (a, b) = (a.as_slice(), b.as_slice());
 
-    let lags: Vec<i64> = (-(max_lag as i64)..=max_lag as i64).collect();
-    let r: Vec<f64> = lags
-        .iter()
-        .map(|&l| correlation_at(a, b, l, max_lag))
-        .collect();
+    let r = correlation_curve(a, b, max_lag);
     let mut peak = 0;
     for (i, &v) in r.iter().enumerate() {
         if v > r[peak] {
@@ -175,11 +213,12 @@ pub fn estimate_delay(
             delta = (0.5 * (rm - rp) / curvature).clamp(-0.5, 0.5);
         }
     }
-    let delay_samples = lags[peak] as f64 + delta;
+    let peak_lag_samples = peak as i64 - max_lag as i64;
+    let delay_samples = peak_lag_samples as f64 + delta;
     Ok(DelayEstimate {
         delay_s: delay_samples / sample_rate_hz,
         delay_samples,
-        peak_lag_samples: lags[peak],
+        peak_lag_samples,
         correlation: r[peak],
         at_lag_limit,
     })
@@ -213,6 +252,78 @@ pub fn advance(x: &[f64], delay_samples: f64) -> Vec<f64> {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    /// `r(L)` exactly as the module documentation writes it, one lag at a time: the reference
+    /// the lag-parallel sums must reproduce bit for bit.
+    fn correlation_at(a: &[f64], b: &[f64], lag: i64, max_lag: usize) -> f64 {
+        let n = a.len();
+        let range = max_lag..n - max_lag;
+        let len = range.len() as f64;
+        let shifted = |i: usize| a[(i as i64 + lag) as usize];
+        let mean_a = range.clone().map(shifted).sum::<f64>() / len;
+        let mean_b = range.clone().map(|i| b[i]).sum::<f64>() / len;
+        let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+        for i in range {
+            let x = shifted(i) - mean_a;
+            let y = b[i] - mean_b;
+            ab += x * y;
+            aa += x * x;
+            bb += y * y;
+        }
+        let denominator = (aa * bb).sqrt();
+        if denominator > 0.0 {
+            ab / denominator
+        } else {
+            0.0
+        }
+    }
+
+    fn assert_curve_is_the_per_lag_sums(a: &[f64], b: &[f64], max_lag: usize) {
+        let curve = correlation_curve(a, b, max_lag);
+        assert_eq!(curve.len(), 2 * max_lag + 1);
+        for (j, r) in curve.iter().enumerate() {
+            let expected = correlation_at(a, b, j as i64 - max_lag as i64, max_lag);
+            assert_eq!(
+                r.to_bits(),
+                expected.to_bits(),
+                "lag index {j}: {r} vs {expected}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_curve_is_bit_identical_to_the_per_lag_sums() {
+        // Lag counts below, at and around multiples of the lanes; a constant window (r = 0).
+        let x: Vec<f64> = (0..700).map(|i| torque(i as f64 / 100.0)).collect();
+        let z: Vec<f64> = (0..700).map(|i| torque((i as f64 - 3.3) / 100.0)).collect();
+        for max_lag in [1, 3, 4, 7, 50] {
+            assert_curve_is_the_per_lag_sums(&z, &x, max_lag);
+        }
+        let mut flat = x.clone();
+        flat[10..690].fill(5.0);
+        assert_curve_is_the_per_lag_sums(&x, &flat, 10);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn random_signals_give_the_per_lag_sums(
+            a in proptest::collection::vec(-1e3f64..1e3, 60..160),
+            seed in proptest::prelude::any::<u64>(),
+            max_lag in 1usize..15,
+        ) {
+            // b: a different sequence of the same length (an LCG over the seed).
+            let mut state = seed;
+            let b: Vec<f64> = a
+                .iter()
+                .map(|_| {
+                    state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                    (state >> 11) as f64 / (1u64 << 53) as f64 * 200.0 - 100.0
+                })
+                .collect();
+            let max_lag = max_lag.min((a.len() - 1) / 4);
+            assert_curve_is_the_per_lag_sums(&a, &b, max_lag);
+        }
+    }
 
     /// A smooth test torque [N·m] at time `t` [s]: three incommensurate sines and a smooth step.
     fn torque(t: f64) -> f64 {
