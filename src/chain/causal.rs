@@ -35,8 +35,8 @@
 use thiserror::Error;
 
 use super::{
-    ChainError, ChainOutputs, DelayLine, HELD_INPUTS, INITIAL_HELD, RawSample, StageInputs, Tables,
-    compare, compute_stages, gate, hold_inputs,
+    ChainError, ChainOutputs, DelayLine, HELD_INPUTS, INITIAL_HELD, LookupHints, RawSample,
+    StageInputs, Tables, compare, compute_stages_from, gate, hold_inputs,
 };
 use crate::params::ChainParameters;
 use crate::signal::derivative::BackwardDifference;
@@ -333,6 +333,9 @@ pub struct CausalChain {
     design: Option<(f64, Sos)>,
     state: CausalState,
     pending: Option<Pending>,
+    /// Where the last sample's table lookups fell (search hints only: not part of the
+    /// state, they never change a result).
+    hints: LookupHints,
 }
 
 impl CausalChain {
@@ -346,6 +349,7 @@ impl CausalChain {
             design: None,
             state: CausalState::default(),
             pending: None,
+            hints: LookupHints::default(),
         })
     }
 
@@ -455,7 +459,7 @@ impl CausalChain {
             oil_temperature_k: x.oil_temperature_k,
             lockup_closed: x.lockup_closed,
         };
-        let stages = compute_stages(&self.params, &self.tables, &inputs);
+        let stages = compute_stages_from(&self.params, &self.tables, &inputs, &mut self.hints);
         let reference = self
             .state
             .delay

@@ -61,7 +61,7 @@ mod offline;
 
 pub use causal::{CausalChain, CausalState, StateError, run_causal};
 pub use delay::DelayLine;
-pub use offline::{FilterMode, run_offline};
+pub use offline::{FilterMode, OfflineError, run_offline, run_offline_with};
 
 use thiserror::Error;
 
@@ -72,7 +72,7 @@ use crate::stages::{
     oil_pump, residual,
 };
 use crate::table::csv::CsvError;
-use crate::table::{Curve, LossMap};
+use crate::table::{CellHints, Curve, LossMap};
 
 /// The four lookup tables of the chain (SI axes, see [`crate::table`]).
 #[derive(Debug, Clone, PartialEq)]
@@ -281,8 +281,32 @@ pub enum ChainError {
     EmptySignal,
 }
 
+/// Where the table lookups of the previous sample fell, to start the next sample's searches
+/// from ([`compute_stages_from`]). Hints only shorten the searches: the results are the
+/// same for any hints.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LookupHints {
+    gearbox_loss: CellHints,
+    oil_pump_loss: CellHints,
+    converter: usize,
+    residual: usize,
+}
+
 /// Stages 3–10 for one sample (pure).
 pub fn compute_stages(params: &ChainParameters, tables: &Tables, x: &StageInputs) -> StageOutputs {
+    compute_stages_from(params, tables, x, &mut LookupHints::default())
+}
+
+/// [`compute_stages`] with the table searches started from where the previous sample's
+/// lookups fell (`hints`, updated for the next sample). Consecutive samples of a signal
+/// mostly fall into the same table cells, so a run over a signal carries one
+/// [`LookupHints`] from sample to sample; the outputs equal [`compute_stages`]'s bit for bit.
+pub fn compute_stages_from(
+    params: &ChainParameters,
+    tables: &Tables,
+    x: &StageInputs,
+    hints: &mut LookupHints,
+) -> StageOutputs {
     let mut clamped = false;
     let mut loss_table_missing = false;
     let gearbox_output_nm = final_drive::gearbox_output_torque(
@@ -321,7 +345,7 @@ pub fn compute_stages(params: &ChainParameters, tables: &Tables, x: &StageInputs
     };
 
     // Stage 4.
-    let gearbox = gearbox_loss::gearbox_mesh_torque(
+    let gearbox = gearbox_loss::gearbox_mesh_torque_from(
         gearbox_output_nm,
         ratio,
         &tables.gearbox_loss,
@@ -329,6 +353,7 @@ pub fn compute_stages(params: &ChainParameters, tables: &Tables, x: &StageInputs
         x.oil_temperature_k,
         x.turbine_speed_rad_s,
         &params.loss_iteration,
+        &mut hints.gearbox_loss,
     )
     .unwrap_or_else(|_| {
         loss_table_missing = true;
@@ -343,21 +368,23 @@ pub fn compute_stages(params: &ChainParameters, tables: &Tables, x: &StageInputs
     );
     // Stage 6.
     let speed_ratio = converter::speed_ratio(x.turbine_speed_rad_s, x.engine_speed_rad_s);
-    let eff = converter::converter_output_torque(
+    let eff = converter::converter_output_torque_from(
         gearbox_input_nm,
         &tables.converter,
         speed_ratio,
         x.lockup_closed,
+        &mut hints.converter,
     );
     clamped |= eff.clamped;
     // Stage 7.
-    let pump = oil_pump::oil_pump_torque(
+    let pump = oil_pump::oil_pump_torque_from(
         eff.value,
         &tables.oil_pump_loss,
         x.gear,
         x.oil_temperature_k,
         x.engine_speed_rad_s,
         &params.loss_iteration,
+        &mut hints.oil_pump_loss,
     )
     .unwrap_or_else(|_| {
         loss_table_missing = true;
@@ -371,8 +398,13 @@ pub fn compute_stages(params: &ChainParameters, tables: &Tables, x: &StageInputs
         x.engine_acceleration_rad_s2,
     );
     // Stage 9 (both ways, for the variants).
-    let with_residual =
-        residual::uncompensated_torque(converter_nm, &tables.residual, x.engine_speed_rad_s, true);
+    let with_residual = residual::uncompensated_torque_from(
+        converter_nm,
+        &tables.residual,
+        x.engine_speed_rad_s,
+        true,
+        &mut hints.residual,
+    );
     clamped |= with_residual.clamped;
     let residual_nm = with_residual.value - converter_nm;
     // Stage 10 (both ways).

@@ -511,6 +511,92 @@ impl Sos {
     }
 }
 
+/// Several signals filtered side by side: `C` interleaved columns, one row per sample, each
+/// column with its own cascade state (the same arithmetic as [`SosState::step`]).
+struct RowStates<'a, const C: usize> {
+    sections: &'a [Section],
+    /// `[z0, z1]` per section and column.
+    z: Vec<[[f64; 2]; C]>,
+}
+
+impl<'a, const C: usize> RowStates<'a, C> {
+    /// The steady state of each column for its constant input `x0[c]`
+    /// (`sosfilt_zi(sos)·x0[c]`, as [`SosState::steady`]).
+    fn steady(sos: &'a Sos, x0: &[f64; C]) -> Self {
+        let z = sos
+            .steady_state()
+            .iter()
+            .map(|zi| std::array::from_fn(|c| [zi[0] * x0[c], zi[1] * x0[c]]))
+            .collect();
+        Self {
+            sections: &sos.sections,
+            z,
+        }
+    }
+
+    /// Filters one row in place.
+    #[inline]
+    fn step(&mut self, row: &mut [f64; C]) {
+        for (s, z) in self.sections.iter().zip(self.z.iter_mut()) {
+            for (x, zc) in row.iter_mut().zip(z.iter_mut()) {
+                let x_cur = *x;
+                let x_new = s.b[0] * x_cur + zc[0];
+                zc[0] = s.b[1] * x_cur - s.a[1] * x_new + zc[1];
+                zc[1] = s.b[2] * x_cur - s.a[2] * x_new;
+                *x = x_new;
+            }
+        }
+    }
+}
+
+impl Sos {
+    /// [`Sos::filter_causal`] of each of the `C` interleaved columns of `rows`, in place.
+    pub fn filter_causal_rows<const C: usize>(&self, rows: &mut [[f64; C]]) {
+        let Some(&first) = rows.first() else {
+            return;
+        };
+        let mut state = RowStates::steady(self, &first);
+        for row in rows.iter_mut() {
+            state.step(row);
+        }
+    }
+
+    /// [`Sos::filtfilt`] of each of the `C` interleaved columns of `rows`, in place and
+    /// without copies: `rows` holds [`Sos::padlen`] rows of room, then the `n` signal rows,
+    /// then another [`Sos::padlen`] rows of room; the room is overwritten by the odd
+    /// extensions and the signal rows by the filtered signal, bit for bit what
+    /// [`Sos::filtfilt`] returns for each column. Fails when `n` is not longer than the
+    /// pad length.
+    pub fn filtfilt_rows<const C: usize>(&self, rows: &mut [[f64; C]]) -> Result<(), FilterError> {
+        let edge = self.padlen();
+        let n = rows.len().saturating_sub(2 * edge);
+        if n <= edge {
+            return Err(FilterError::SignalTooShort {
+                len: n,
+                padlen: edge,
+                min_len: edge + 1,
+            });
+        }
+        // Odd extension: 2·x[0] − x[edge..1] before, 2·x[n−1] − x[n−2..n−2−edge] after.
+        let (first, last) = (rows[edge], rows[edge + n - 1]);
+        for i in 1..=edge {
+            let inner = rows[edge + i];
+            rows[edge - i] = std::array::from_fn(|c| 2.0 * first[c] - inner[c]);
+            let inner = rows[edge + n - 1 - i];
+            rows[edge + n - 1 + i] = std::array::from_fn(|c| 2.0 * last[c] - inner[c]);
+        }
+        let mut state = RowStates::steady(self, &rows[0]);
+        for row in rows.iter_mut() {
+            state.step(row);
+        }
+        let mut state = RowStates::steady(self, &rows[rows.len() - 1]);
+        for row in rows.iter_mut().rev() {
+            state.step(row);
+        }
+        Ok(())
+    }
+}
+
 /// The memory of a running cascade: `[z0, z1]` per section, in section order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SosState {

@@ -29,10 +29,28 @@ pub fn converter_output_torque(
     speed_ratio: f64,
     lockup_closed: bool,
 ) -> Lookup {
+    converter_output_torque_from(
+        gearbox_input_torque_nm,
+        factor,
+        speed_ratio,
+        lockup_closed,
+        &mut 0,
+    )
+}
+
+/// [`converter_output_torque`] with the table search started from the cell `hint` of the
+/// previous sample (updated): the same result for any hint.
+pub fn converter_output_torque_from(
+    gearbox_input_torque_nm: f64,
+    factor: &Curve,
+    speed_ratio: f64,
+    lockup_closed: bool,
+    hint: &mut usize,
+) -> Lookup {
     if lockup_closed {
         return Lookup::exact(gearbox_input_torque_nm);
     }
-    let f = factor.lookup(speed_ratio);
+    let f = factor.lookup_from(speed_ratio, hint);
     Lookup {
         value: f.value * gearbox_input_torque_nm,
         clamped: f.clamped,

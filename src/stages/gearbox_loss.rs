@@ -24,7 +24,7 @@
 //! [`invert_loss`] takes the loss as a closure `τ ↦ Lookup`, so stage 7 (oil pump) reuses it.
 
 use crate::params::LossIteration;
-use crate::table::{Lookup, LossMap, UnknownGear};
+use crate::table::{CellHints, Lookup, LossMap, UnknownGear};
 
 /// The gearbox input-side torque before gearbox inertia (the "mesh" torque) [N·m]:
 /// inverts `L_g` of `gear` at turbine speed and oil temperature with `b = τ_o / i_g`.
@@ -37,13 +37,39 @@ pub fn gearbox_mesh_torque(
     turbine_speed_rad_s: f64,
     settings: &LossIteration,
 ) -> Result<Inversion, UnknownGear> {
-    // Temperature and speed are fixed during the inversion: locate them once.
-    let slice = map
+    gearbox_mesh_torque_from(
+        output_torque_nm,
+        gear_ratio,
+        map,
+        gear,
+        oil_temperature_k,
+        turbine_speed_rad_s,
+        settings,
+        &mut CellHints::default(),
+    )
+}
+
+/// [`gearbox_mesh_torque`] with the table searches started from the cells of the previous
+/// sample (`hints`, updated): the same result for any hints.
+#[allow(clippy::too_many_arguments)]
+pub fn gearbox_mesh_torque_from(
+    output_torque_nm: f64,
+    gear_ratio: f64,
+    map: &LossMap,
+    gear: i32,
+    oil_temperature_k: f64,
+    turbine_speed_rad_s: f64,
+    settings: &LossIteration,
+    hints: &mut CellHints,
+) -> Result<Inversion, UnknownGear> {
+    // Temperature and speed are fixed during the inversion: locate them once; the torque
+    // cell is searched from the previous one and its two break-point values kept.
+    let mut slice = map
         .table(gear)?
-        .fix_leading(oil_temperature_k, turbine_speed_rad_s);
-    Ok(invert_loss(output_torque_nm / gear_ratio, settings, |t| {
-        slice.lookup(t)
-    }))
+        .slice(oil_temperature_k, turbine_speed_rad_s, hints);
+    let result = invert_loss(output_torque_nm / gear_ratio, settings, |t| slice.lookup(t));
+    *hints = slice.hints();
+    Ok(result)
 }
 
 /// The outcome of a loss inversion.
@@ -73,7 +99,7 @@ const MAX_BISECTIONS: u32 = 200;
 pub fn invert_loss(
     base_nm: f64,
     settings: &LossIteration,
-    loss: impl Fn(f64) -> Lookup,
+    mut loss: impl FnMut(f64) -> Lookup,
 ) -> Inversion {
     let tol = settings.tolerance_nm;
     let mut previous = loss(base_nm);
@@ -95,7 +121,7 @@ pub fn invert_loss(
         }
     }
     let start = base_nm + loss(base_nm).value;
-    let (torque, last) = bracketed_root(base_nm, start, tol, &loss);
+    let (torque, last) = bracketed_root(base_nm, start, tol, &mut loss);
     Inversion {
         torque_nm: torque,
         loss_nm: torque - base_nm,
@@ -107,14 +133,19 @@ pub fn invert_loss(
 }
 
 /// Bisection on `g(τ) = τ − base − L(τ)`; returns `τ` and the lookup at it.
-fn bracketed_root(base: f64, start: f64, tol: f64, loss: &impl Fn(f64) -> Lookup) -> (f64, Lookup) {
-    let g = |t: f64| {
-        let l = loss(t);
-        (t - base - l.value, l)
-    };
+fn bracketed_root(
+    base: f64,
+    start: f64,
+    tol: f64,
+    loss: &mut impl FnMut(f64) -> Lookup,
+) -> (f64, Lookup) {
     if !start.is_finite() {
         return (start, loss(start));
     }
+    let mut g = |t: f64| {
+        let l = loss(t);
+        (t - base - l.value, l)
+    };
     let mut width = start.abs().max(1.0);
     let (mut lo, mut hi) = (start - width, start + width);
     let (mut g_lo, _) = g(lo);

@@ -8,7 +8,7 @@
 
 use crate::params::LossIteration;
 use crate::stages::gearbox_loss::{Inversion, invert_loss};
-use crate::table::{LossMap, UnknownGear};
+use crate::table::{CellHints, LossMap, UnknownGear};
 
 /// `τ_oil` from `τ_eff` with the pump loss map of `gear` at engine speed and oil temperature.
 pub fn oil_pump_torque(
@@ -19,13 +19,36 @@ pub fn oil_pump_torque(
     engine_speed_rad_s: f64,
     settings: &LossIteration,
 ) -> Result<Inversion, UnknownGear> {
-    // Temperature and speed are fixed during the inversion: locate them once.
-    let slice = map
+    oil_pump_torque_from(
+        converter_output_torque_nm,
+        map,
+        gear,
+        oil_temperature_k,
+        engine_speed_rad_s,
+        settings,
+        &mut CellHints::default(),
+    )
+}
+
+/// [`oil_pump_torque`] with the table searches started from the cells of the previous
+/// sample (`hints`, updated): the same result for any hints.
+pub fn oil_pump_torque_from(
+    converter_output_torque_nm: f64,
+    map: &LossMap,
+    gear: i32,
+    oil_temperature_k: f64,
+    engine_speed_rad_s: f64,
+    settings: &LossIteration,
+    hints: &mut CellHints,
+) -> Result<Inversion, UnknownGear> {
+    // Temperature and speed are fixed during the inversion: locate them once; the torque
+    // cell is searched from the previous one and its two break-point values kept.
+    let mut slice = map
         .table(gear)?
-        .fix_leading(oil_temperature_k, engine_speed_rad_s);
-    Ok(invert_loss(converter_output_torque_nm, settings, |t| {
-        slice.lookup(t)
-    }))
+        .slice(oil_temperature_k, engine_speed_rad_s, hints);
+    let result = invert_loss(converter_output_torque_nm, settings, |t| slice.lookup(t));
+    *hints = slice.hints();
+    Ok(result)
 }
 
 #[cfg(test)]

@@ -13,10 +13,28 @@ pub fn uncompensated_torque(
     engine_speed_rad_s: f64,
     enabled: bool,
 ) -> Lookup {
+    uncompensated_torque_from(
+        converter_torque_nm,
+        residual,
+        engine_speed_rad_s,
+        enabled,
+        &mut 0,
+    )
+}
+
+/// [`uncompensated_torque`] with the table search started from the cell `hint` of the
+/// previous sample (updated): the same result for any hint.
+pub fn uncompensated_torque_from(
+    converter_torque_nm: f64,
+    residual: &Curve,
+    engine_speed_rad_s: f64,
+    enabled: bool,
+    hint: &mut usize,
+) -> Lookup {
     if !enabled {
         return Lookup::exact(converter_torque_nm);
     }
-    let delta = residual.lookup(engine_speed_rad_s);
+    let delta = residual.lookup_from(engine_speed_rad_s, hint);
     Lookup {
         value: converter_torque_nm + delta.value,
         clamped: delta.clamped,

@@ -181,6 +181,41 @@ impl Axis {
             clamped: false,
         }
     }
+
+    /// [`Axis::locate`] with the search started at the cell `hint` (the lower index of a
+    /// previous, nearby coordinate's cell): the same position, found without a search
+    /// when the coordinate lies in that cell or one of its two neighbours. The cell of an
+    /// interior coordinate is unique (`p[lower] ≤ x < p[lower + 1]`), so any hint gives
+    /// the result of [`Axis::locate`].
+    #[inline]
+    fn locate_from(&self, x: f64, hint: usize) -> Position {
+        let p = &self.points;
+        let n = p.len();
+        if n == 1 || x.is_nan() || x <= p[0] || x >= p[n - 1] {
+            return self.locate(x);
+        }
+        // p[0] < x < p[n-1], n ≥ 2: find `lower` with p[lower] ≤ x < p[lower + 1].
+        let h = hint.min(n - 2);
+        let lower = if p[h] <= x {
+            if x < p[h + 1] {
+                h
+            } else if x < p[(h + 2).min(n - 1)] {
+                h + 1
+            } else {
+                p.partition_point(|&q| q <= x) - 1
+            }
+        } else if h >= 1 && p[h - 1] <= x {
+            h - 1
+        } else {
+            p.partition_point(|&q| q <= x) - 1
+        };
+        let fraction = (x - p[lower]) / (p[lower + 1] - p[lower]);
+        Position {
+            lower,
+            fraction,
+            clamped: false,
+        }
+    }
 }
 
 /// An n-dimensional grid table with multilinear interpolation and clamping.
@@ -321,6 +356,45 @@ impl GridTable {
         }
     }
 
+    /// [`GridTable::fix_leading`] for a run of lookups from sample to sample (the loss
+    /// inversions of one sample after another): the leading axes are searched from the
+    /// cells in `hints`, and the result keeps the interpolated values at the two torque
+    /// break points of the last cell it used, so a lookup in the same cell is one
+    /// interpolation along the last axis. [`TorqueSlice::hints`] gives the cells for the next
+    /// sample.
+    ///
+    /// `slice(x0, x1, h).lookup(x2)` equals `lookup(&[x0, x1, x2])` bit for bit for any
+    /// hints: the same cells are found, and the same corners interpolated in the same
+    /// order.
+    pub fn slice(&self, x0: f64, x1: f64, hints: &CellHints) -> TorqueSlice<'_> {
+        let [h0, h1, h2] = hints.cells;
+        if self.axes.len() != 3 {
+            return TorqueSlice {
+                fixed: self.fix_leading(x0, x1),
+                leading: [h0, h1],
+                hint: h2,
+                cell: usize::MAX,
+                corners: [f64::NAN; 2],
+            };
+        }
+        let p0 = self.axes[0].locate_from(x0, h0);
+        let p1 = self.axes[1].locate_from(x1, h1);
+        TorqueSlice {
+            fixed: LeadingFixed {
+                values: &self.values,
+                last: Some(&self.axes[2]),
+                base: p0.lower * self.strides[0] + p1.lower * self.strides[1],
+                step: [self.step(0), self.step(1), self.step(2)],
+                fraction: [p0.fraction, p1.fraction],
+                clamped: p0.clamped | p1.clamped,
+            },
+            leading: [p0.lower, p1.lower],
+            hint: h2,
+            cell: usize::MAX,
+            corners: [0.0; 2],
+        }
+    }
+
     /// Distance in `values` to the upper neighbour along axis `d` (0 for a one-point axis).
     fn step(&self, d: usize) -> usize {
         if self.axes[d].len() > 1 {
@@ -435,6 +509,83 @@ impl LeadingFixed<'_> {
         Lookup {
             value,
             clamped: self.clamped | p2.clamped,
+        }
+    }
+}
+
+impl LeadingFixed<'_> {
+    /// The bilinear interpolation over the two leading axes at the torque break point
+    /// whose offset in `values` is `o` (axis 0 first, then axis 1).
+    #[inline(always)]
+    fn bilinear(&self, o: usize) -> f64 {
+        let [s0, s1, _] = self.step;
+        let [t0, t1] = self.fraction;
+        let v = self.values;
+        lerp(
+            t1,
+            lerp(t0, v[o], v[o + s0]),
+            lerp(t0, v[o + s1], v[o + s1 + s0]),
+        )
+    }
+}
+
+/// The cells where the previous lookups of a 3-D table fell, one per axis, to start the
+/// next search from ([`GridTable::slice`]). Any value is valid: a hint only makes the search
+/// shorter, it never changes the result.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct CellHints {
+    cells: [usize; 3],
+}
+
+/// A 3-D [`GridTable`] with its first two coordinates fixed, for repeated lookups along the
+/// last axis ([`GridTable::slice`]).
+#[derive(Debug, Clone, Copy)]
+pub struct TorqueSlice<'a> {
+    fixed: LeadingFixed<'a>,
+    /// Cells of the two leading coordinates.
+    leading: [usize; 2],
+    /// Where the next search along the last axis starts.
+    hint: usize,
+    /// The last-axis cell whose two interpolated values `corners` holds (`usize::MAX`:
+    /// none yet).
+    cell: usize,
+    /// The bilinear values at the lower and upper torque break point of `cell`.
+    corners: [f64; 2],
+}
+
+impl TorqueSlice<'_> {
+    /// The interpolated value at the fixed leading coordinates and `x2` on the last axis,
+    /// clamped at the axis ends (the clamp flag covers all three coordinates); bit for bit
+    /// [`LeadingFixed::lookup`].
+    #[inline]
+    pub fn lookup(&mut self, x2: f64) -> Lookup {
+        let Some(axis) = self.fixed.last else {
+            return Lookup {
+                value: f64::NAN,
+                clamped: true,
+            };
+        };
+        let p2 = axis.locate_from(x2, self.hint);
+        self.hint = p2.lower;
+        if p2.lower != self.cell {
+            // The last axis varies fastest: its stride is 1.
+            let lower = self.fixed.base + p2.lower;
+            self.corners = [
+                self.fixed.bilinear(lower),
+                self.fixed.bilinear(lower + self.fixed.step[2]),
+            ];
+            self.cell = p2.lower;
+        }
+        Lookup {
+            value: lerp(p2.fraction, self.corners[0], self.corners[1]),
+            clamped: self.fixed.clamped | p2.clamped,
+        }
+    }
+
+    /// The cells of the last lookups, to start the next sample's searches from.
+    pub fn hints(&self) -> CellHints {
+        CellHints {
+            cells: [self.leading[0], self.leading[1], self.hint],
         }
     }
 }
@@ -604,6 +755,21 @@ impl Curve {
     /// Linear interpolation at `x`, clamped at the ends.
     pub fn lookup(&self, x: f64) -> Lookup {
         self.table.lookup(&[x])
+    }
+
+    /// [`Curve::lookup`] with the search started at the cell `hint` of a previous lookup,
+    /// which is updated to this lookup's cell: the same result for any hint.
+    #[inline]
+    pub fn lookup_from(&self, x: f64, hint: &mut usize) -> Lookup {
+        let t = &self.table;
+        let p = t.axes[0].locate_from(x, *hint);
+        *hint = p.lower;
+        let a = t.values[p.lower];
+        let b = t.values[p.lower + t.step(0)];
+        Lookup {
+            value: lerp(p.fraction, a, b),
+            clamped: p.clamped,
+        }
     }
 }
 
@@ -786,6 +952,14 @@ mod tests {
         let c = Curve::new(vec![0.0, 1.0], vec![0.0, 1.0]).unwrap();
         let l = c.table.fix_leading(0.0, 0.0).lookup(0.5);
         assert!(l.value.is_nan() && l.clamped);
+        let l = c.table.slice(0.0, 0.0, &CellHints::default()).lookup(0.5);
+        assert!(l.value.is_nan() && l.clamped);
+        // A slice: 0.25 + 5 + 100·z, in the same cell and after a clamp.
+        let mut s = t.slice(0.25, 0.5, &CellHints::default());
+        assert!((s.lookup(0.75).value - 80.25).abs() < 1e-12);
+        assert!((s.lookup(0.5).value - 55.25).abs() < 1e-12);
+        let l = s.lookup(-2.0);
+        assert!((l.value - 5.25).abs() < 1e-12 && l.clamped, "{l:?}");
     }
 
     proptest! {
@@ -799,6 +973,40 @@ mod tests {
                 let reference = t.lookup_nd(&[x0, x1, z]);
                 prop_assert!(same(t.lookup(&[x0, x1, z]), reference));
                 prop_assert!(same(fixed.lookup(z), reference));
+            }
+        }
+
+        /// Slices from any hints, over a run of samples that carry their hints on, give the
+        /// n-D lookup's values and flags bit for bit.
+        #[test]
+        fn slices_equal_the_n_d_lookup_bit_for_bit(
+            t in table_3d(),
+            start in prop::array::uniform3(0usize..8),
+            samples in prop::collection::vec(
+                (coordinate(), coordinate(), prop::collection::vec(coordinate(), 1..6)),
+                1..6,
+            ),
+        ) {
+            let mut hints = CellHints { cells: start };
+            for (x0, x1, x2) in &samples {
+                let mut slice = t.slice(*x0, *x1, &hints);
+                for &z in x2 {
+                    let reference = t.lookup_nd(&[*x0, *x1, z]);
+                    prop_assert!(same(slice.lookup(z), reference));
+                }
+                hints = slice.hints();
+            }
+        }
+
+        #[test]
+        fn curve_lookup_from_equals_the_n_d_lookup_bit_for_bit(
+            x in short_axis(), hint in 0usize..8, q in prop::collection::vec(coordinate(), 1..6),
+        ) {
+            let y: Vec<f64> = x.iter().map(|v| v * v - 3.0).collect();
+            let c = Curve::new(x, y).unwrap();
+            let mut h = hint;
+            for &v in &q {
+                prop_assert!(same(c.lookup_from(v, &mut h), c.table.lookup_nd(&[v])));
             }
         }
 
