@@ -12,12 +12,12 @@ pub fn processed_columns() -> &'static [&'static str] {
     &PROCESSED_COLUMNS
 }
 
-/// Appends `v` in `ryu`'s form: the shortest digits that read back to the same `f64`
+/// Appends `v` as `zmij` writes it: the shortest digits that read back to the same `f64`
 /// (`str::parse`, Python's `float`), in decimal notation for moderate exponents and in
-/// scientific notation beyond them: `0.0`, `-0.0`, `1.0`, `-2.5`, `0.01`, `1e-7`, `1e16`,
-/// `1.2345e16`, `5e-324`, `NaN`, `inf`, `-inf`. Nothing is allocated.
+/// scientific notation beyond them: `0.0`, `-0.0`, `1.0`, `-2.5`, `0.01`, `1e-7`, `1e+16`,
+/// `1.2345e+16`, `5e-324`, `NaN`, `inf`, `-inf`. Nothing is allocated.
 fn push_f64(out: &mut Vec<u8>, v: f64) {
-    out.extend_from_slice(ryu::Buffer::new().format(v).as_bytes());
+    out.extend_from_slice(zmij::Buffer::new().format(v).as_bytes());
 }
 
 /// Appends one `processed.csv` row (without its line end): `time`, then the values of
@@ -245,12 +245,14 @@ mod tests {
             (0.01, "0.01"),
             (1e-7, "1e-7"),
             (-1.5e-7, "-1.5e-7"),
-            (1e16, "1e16"),
-            (1e20, "1e20"),
-            (1.2345e16, "1.2345e16"),
+            (1e15, "1000000000000000.0"),
+            (1e16, "1e+16"),
+            (1e20, "1e+20"),
+            (1.2345e16, "1.2345e+16"),
+            (1e-5, "0.00001"),
             (123.456, "123.456"),
             (5e-324, "5e-324"),
-            (f64::MAX, "1.7976931348623157e308"),
+            (f64::MAX, "1.7976931348623157e+308"),
             (f64::NAN, "NaN"),
             (f64::INFINITY, "inf"),
             (f64::NEG_INFINITY, "-inf"),
@@ -314,6 +316,20 @@ mod tests {
             f64::NAN,
         ] {
             assert_round_trip(v);
+        }
+    }
+
+    #[test]
+    fn every_exponent_reads_back_bit_identical() {
+        // Each of the 2048 biased exponents with the smallest, largest and two middle
+        // mantissas, of either sign: zeros, subnormals, normals from 2^-1022 to 2^1023,
+        // infinities and NaNs.
+        for exponent in 0u64..2048 {
+            for mantissa in [0, 1, 0x8_0000_0000_0001, 0x5_5555_5555_5555, (1 << 52) - 1] {
+                for sign in [0, 1u64 << 63] {
+                    assert_round_trip(f64::from_bits(sign | exponent << 52 | mantissa));
+                }
+            }
         }
     }
 
