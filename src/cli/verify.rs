@@ -10,12 +10,12 @@
 //! delay) is reported beside it to show how much of the deviation is delay.
 
 use super::log::{NominatedLog, read_nominated};
-use super::output::{format_table, write_processed};
+use super::output::{ProcessedWriter, format_table};
 use super::plot::{self, Panel, Series, Style, colors};
 use super::units::{k_to_degc, rad_s_to_rpm};
 use super::vehicle::{Input, Vehicle};
 use super::{EXIT_ERROR, EXIT_FAIL, EXIT_PASS};
-use crate::chain::{ChainOutputs, FilterMode, RawSample, Tables, run_offline};
+use crate::chain::{ChainOutputs, FilterMode, OfflineError, RawSample, Tables, run_offline_with};
 use crate::compare::{self as cmp, CompareSettings, Comparison, PlateauReport, Verdict};
 use crate::signal::delay::{advance, estimate_delay};
 use crate::stages::conditioning;
@@ -99,31 +99,59 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     let (params, offsets) = log.parameters(vehicle)?;
     let params = &params;
     let mut warnings = log.warnings.clone();
-    let samples = raw_samples(&log)?;
-    let outputs = run_offline(params, &config.tables, &samples, FilterMode::ZeroPhase)
-        .with_context(|| format!("{}: the chain cannot run", job.log.display()))?;
-    // The outputs carry the conditioned inputs: the raw samples are not needed any more.
-    drop(samples);
+    check_gears(&log)?;
 
-    std::fs::create_dir_all(&job.out)
-        .with_context(|| format!("{}: cannot create the folder", job.out.display()))?;
+    // The chain streams its outputs: each sample's row goes to `processed.csv` as it is
+    // computed, and only the columns the comparison (and the figures) need are kept. The
+    // folder and the file are created with the first sample, so a chain that cannot run
+    // leaves nothing behind.
     let processed = job.out.join("processed.csv");
-    write_processed(&processed, log.time_s(), &outputs)?;
-
     let time = log.time_s();
+    let mut kept = Kept::with_capacity(log.len(), config.plots);
+    let mut writer = None;
+    let run = run_offline_with(
+        params,
+        &config.tables,
+        log.len(),
+        |k| sample_at(&log, k),
+        FilterMode::ZeroPhase,
+        |k, o| -> Result<()> {
+            let w = match &mut writer {
+                Some(w) => w,
+                None => {
+                    std::fs::create_dir_all(&job.out).with_context(|| {
+                        format!("{}: cannot create the folder", job.out.display())
+                    })?;
+                    writer.insert(ProcessedWriter::create(&processed)?)
+                }
+            };
+            w.write_row(time[k], o)?;
+            kept.push(o);
+            Ok(())
+        },
+    );
+    match run {
+        Ok(()) => {}
+        Err(OfflineError::Chain(e)) => {
+            return Err(anyhow::Error::new(e))
+                .with_context(|| format!("{}: the chain cannot run", job.log.display()));
+        }
+        Err(OfflineError::Sink(e)) => return Err(e),
+    }
+    if let Some(w) = writer {
+        w.finish()?;
+    }
+
     let step = log.mean_step_s();
-    let crank: Vec<f64> = outputs
-        .iter()
-        .map(|o| o.stages.crankshaft_torque_nm)
-        .collect();
-    let reference: Vec<f64> = outputs.iter().map(|o| o.reference_filtered_nm).collect();
-    let valid: Vec<bool> = outputs.iter().map(|o| o.evaluation_valid).collect();
+    let crank = &kept.crank[..];
+    let reference = &kept.reference[..];
+    let valid = &kept.valid[..];
 
     // Delay of the reference, on the longest evaluated stretch with finite values. The first
     // differences are correlated, not the torques: the timing lies in the transients, and a
     // slowly varying model error of the reference (a gain that holds only in fired operation, a
     // step at the VVT point) would otherwise pull the correlation peak.
-    let stretch = longest_run(&valid, &crank, &reference);
+    let stretch = longest_run(valid, crank, reference);
     let differences = |x: &[f64]| x.windows(2).map(|w| w[1] - w[0]).collect::<Vec<f64>>();
     let delay = match &stretch {
         Some(range) => estimate_delay(
@@ -136,19 +164,19 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
         None => Err("delay not estimated: no evaluated samples".to_string()),
     };
     let aligned_reference = match &delay {
-        Ok(d) => advance(&reference, d.delay_samples),
+        Ok(d) => advance(reference, d.delay_samples),
         Err(message) => {
             warnings.push(format!("{}: {message}", job.log.display()));
-            reference.clone()
+            reference.to_vec()
         }
     };
     let settings = CompareSettings {
         tolerance: params.tolerance,
         ..CompareSettings::default()
     };
-    let unaligned = cmp::compare(time, &crank, &reference, &valid, &settings)
+    let unaligned = cmp::compare(time, crank, reference, valid, &settings)
         .with_context(|| format!("{}: comparison", job.log.display()))?;
-    let aligned = cmp::compare(time, &crank, &aligned_reference, &valid, &settings)
+    let aligned = cmp::compare(time, crank, &aligned_reference, valid, &settings)
         .with_context(|| format!("{}: aligned comparison", job.log.display()))?;
 
     let failed = unaligned.plateaus.iter().filter(|r| !r.passed).count();
@@ -224,6 +252,7 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     // Figures: a failure is reported and the rest goes on.
     let mut figures: Vec<(String, String)> = Vec::new();
     if config.plots {
+        let n = log.len();
         let raw_sum: Vec<f64> = log
             .get(Input::WheelTorqueLeft)
             .iter()
@@ -236,19 +265,25 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             (
                 "torques.svg",
                 "Processed crankshaft torque and its variants against the reference",
-                Box::new(|path| torques_figure(path, time, &outputs, &raw_sum, &log)),
+                Box::new(|path| torques_figure(path, time, kept.view(0..n), &raw_sum, &log)),
             ),
             (
                 "deviation.svg",
                 "Deviation from the reference with the tolerance band",
                 Box::new(|path| {
-                    deviation_figure(path, time, &outputs, &aligned_deviation, params.tolerance)
+                    deviation_figure(
+                        path,
+                        time,
+                        kept.view(0..n),
+                        &aligned_deviation,
+                        params.tolerance,
+                    )
                 }),
             ),
             (
                 "signals.svg",
                 "Speeds, engine acceleration and oil temperature",
-                Box::new(|path| signals_figure(path, time, &outputs, &log)),
+                Box::new(|path| signals_figure(path, time, kept.view(0..n), &log)),
             ),
             (
                 "residual.svg",
@@ -285,7 +320,7 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             match plateau_figure(
                 &job.out.join(&file),
                 &time[first..last],
-                &outputs[first..last],
+                kept.view(first..last),
                 params.tolerance,
                 &caption,
             ) {
@@ -310,14 +345,16 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     })
 }
 
-/// The chain's raw samples from a nominated log. A finite gear must be an integer; a missing
-/// (non-finite) gear or lock-up flag, as in the stop row of a co-simulation log, counts as
-/// neutral and open (not evaluated; the chain holds the last finite values of the others).
+/// The chain's raw samples from a nominated log ([`check_gears`], then [`sample_at`] for
+/// every row).
 pub(crate) fn raw_samples(log: &NominatedLog) -> Result<Vec<RawSample>> {
-    let gear = log.get(Input::Gear);
-    let lockup = log.get(Input::LockupClosed);
-    let mut samples = Vec::with_capacity(log.len());
-    for (k, &g) in gear.iter().enumerate() {
+    check_gears(log)?;
+    Ok((0..log.len()).map(|k| sample_at(log, k)).collect())
+}
+
+/// A finite gear must be an integer: the first one that is not is refused with its line.
+fn check_gears(log: &NominatedLog) -> Result<()> {
+    for (k, &g) in log.get(Input::Gear).iter().enumerate() {
         if g.is_finite() && !(g.fract() == 0.0 && g.abs() <= 100.0) {
             anyhow::bail!(
                 "{}:{}: gear `{g}` is not an integer gear number",
@@ -325,20 +362,132 @@ pub(crate) fn raw_samples(log: &NominatedLog) -> Result<Vec<RawSample>> {
                 log.first_data_line + k as u64
             );
         }
-        samples.push(RawSample {
-            time_s: log.time_s()[k],
-            wheel_torque_left_nm: log.get(Input::WheelTorqueLeft)[k],
-            wheel_torque_right_nm: log.get(Input::WheelTorqueRight)[k],
-            engine_speed_rad_s: log.get(Input::EngineSpeed)[k],
-            turbine_speed_rad_s: log.get(Input::TurbineSpeed)[k],
-            gearbox_output_speed_rad_s: log.get(Input::GearboxOutputSpeed)[k],
-            gear: if g.is_finite() { g as i32 } else { 0 },
-            oil_temperature_k: log.get(Input::OilTemperature)[k],
-            lockup_closed: lockup[k].is_finite() && lockup[k] != 0.0,
-            reference_torque_nm: log.get(Input::ReferenceTorque)[k],
-        });
     }
-    Ok(samples)
+    Ok(())
+}
+
+/// Row `k` of a nominated log (gears checked by [`check_gears`]) as the chain's raw sample. A
+/// missing (non-finite) gear or lock-up flag, as in the stop row of a co-simulation log,
+/// counts as neutral and open (not evaluated; the chain holds the last finite values of the
+/// others).
+fn sample_at(log: &NominatedLog, k: usize) -> RawSample {
+    let g = log.get(Input::Gear)[k];
+    let lockup = log.get(Input::LockupClosed)[k];
+    RawSample {
+        time_s: log.time_s()[k],
+        wheel_torque_left_nm: log.get(Input::WheelTorqueLeft)[k],
+        wheel_torque_right_nm: log.get(Input::WheelTorqueRight)[k],
+        engine_speed_rad_s: log.get(Input::EngineSpeed)[k],
+        turbine_speed_rad_s: log.get(Input::TurbineSpeed)[k],
+        gearbox_output_speed_rad_s: log.get(Input::GearboxOutputSpeed)[k],
+        gear: if g.is_finite() { g as i32 } else { 0 },
+        oil_temperature_k: log.get(Input::OilTemperature)[k],
+        lockup_closed: lockup.is_finite() && lockup != 0.0,
+        reference_torque_nm: log.get(Input::ReferenceTorque)[k],
+    }
+}
+
+/// The per-sample outputs `verify` keeps once their `processed.csv` row is written: the
+/// comparison's columns always, the figures' only when figures are drawn.
+struct Kept {
+    crank: Vec<f64>,
+    reference: Vec<f64>,
+    valid: Vec<bool>,
+    /// Whether the figures' columns below are filled.
+    figures: bool,
+    variants: [Vec<f64>; 4],
+    wheel_sum: Vec<f64>,
+    speeds: [Vec<f64>; 3],
+    accelerations: [Vec<f64>; 2],
+}
+
+impl Kept {
+    fn with_capacity(n: usize, figures: bool) -> Self {
+        let m = if figures { n } else { 0 };
+        let column = || Vec::with_capacity(m);
+        Self {
+            crank: Vec::with_capacity(n),
+            reference: Vec::with_capacity(n),
+            valid: Vec::with_capacity(n),
+            figures,
+            variants: std::array::from_fn(|_| column()),
+            wheel_sum: column(),
+            speeds: std::array::from_fn(|_| column()),
+            accelerations: std::array::from_fn(|_| column()),
+        }
+    }
+
+    fn push(&mut self, o: &ChainOutputs) {
+        self.crank.push(o.stages.crankshaft_torque_nm);
+        self.reference.push(o.reference_filtered_nm);
+        self.valid.push(o.evaluation_valid);
+        if self.figures {
+            for (c, &v) in self.variants.iter_mut().zip(&o.stages.variants_nm) {
+                c.push(v);
+            }
+            self.wheel_sum.push(o.stages.wheel_sum_nm);
+            let x = &o.inputs;
+            for (c, v) in self.speeds.iter_mut().zip([
+                x.engine_speed_rad_s,
+                x.turbine_speed_rad_s,
+                x.output_speed_rad_s,
+            ]) {
+                c.push(v);
+            }
+            for (c, v) in self.accelerations.iter_mut().zip([
+                x.engine_acceleration_rad_s2,
+                x.turbine_acceleration_rad_s2,
+            ]) {
+                c.push(v);
+            }
+        }
+    }
+
+    /// The samples `range` for the figures (kept only when figures are drawn).
+    fn view(&self, range: std::ops::Range<usize>) -> KeptView<'_> {
+        debug_assert!(self.figures);
+        KeptView { kept: self, range }
+    }
+}
+
+/// Samples of [`Kept`] for a figure.
+#[derive(Clone)]
+struct KeptView<'a> {
+    kept: &'a Kept,
+    range: std::ops::Range<usize>,
+}
+
+/// One sample of a [`KeptView`], under the names of [`ChainOutputs`]' fields.
+struct KeptRow {
+    variants_nm: [f64; 4],
+    reference_filtered_nm: f64,
+    deviation_nm: f64,
+    evaluation_valid: bool,
+    wheel_sum_nm: f64,
+    engine_speed_rad_s: f64,
+    turbine_speed_rad_s: f64,
+    output_speed_rad_s: f64,
+    engine_acceleration_rad_s2: f64,
+    turbine_acceleration_rad_s2: f64,
+}
+
+impl KeptView<'_> {
+    fn rows(&self) -> impl Iterator<Item = KeptRow> + '_ {
+        let k = self.kept;
+        self.range.clone().map(move |i| KeptRow {
+            variants_nm: std::array::from_fn(|j| k.variants[j][i]),
+            reference_filtered_nm: k.reference[i],
+            // As the chain computes `deviation` (stage 11).
+            deviation_nm: k.crank[i] - k.reference[i],
+            evaluation_valid: k.valid[i],
+            wheel_sum_nm: k.wheel_sum[i],
+            engine_speed_rad_s: k.speeds[0][i],
+            turbine_speed_rad_s: k.speeds[1][i],
+            output_speed_rad_s: k.speeds[2][i],
+            engine_acceleration_rad_s2: k.accelerations[0][i],
+            turbine_acceleration_rad_s2: k.accelerations[1][i],
+        })
+    }
 }
 
 /// The longest run of samples that are evaluated and finite in both signals.
@@ -406,8 +555,8 @@ fn plateau_table(rows: &[PlateauReport], markdown: bool) -> String {
     format_table(&PLATEAU_HEADER, &cells, markdown)
 }
 
-fn column<'a>(outputs: &'a [ChainOutputs], f: impl Fn(&'a ChainOutputs) -> f64 + 'a) -> Vec<f64> {
-    outputs.iter().map(f).collect()
+fn column(outputs: &KeptView<'_>, f: impl Fn(&KeptRow) -> f64) -> Vec<f64> {
+    outputs.rows().map(|o| f(&o)).collect()
 }
 
 const VARIANT_NAMES: [&str; 4] = [
@@ -424,7 +573,7 @@ const VARIANT_COLORS: [plotters::style::RGBColor; 4] =
 fn torques_figure(
     path: &Path,
     time: &[f64],
-    outputs: &[ChainOutputs],
+    outputs: KeptView<'_>,
     raw_sum: &[f64],
     log: &NominatedLog,
 ) -> Result<(), plot::PlotError> {
@@ -433,14 +582,14 @@ fn torques_figure(
         top.push(Series::line(
             VARIANT_NAMES[k],
             time,
-            column(outputs, move |o| o.stages.variants_nm[k]),
+            column(&outputs, move |o| o.variants_nm[k]),
             VARIANT_COLORS[k],
         ));
     }
     top.push(Series::line(
         "reference (filtered)",
         time,
-        column(outputs, |o| o.reference_filtered_nm),
+        column(&outputs, |o| o.reference_filtered_nm),
         colors::BLACK,
     ));
     top.push(
@@ -458,7 +607,7 @@ fn torques_figure(
         Series::line(
             "torque.wheelSum (filtered)",
             time,
-            column(outputs, |o| o.stages.wheel_sum_nm),
+            column(&outputs, |o| o.wheel_sum_nm),
             colors::BLACK,
         ),
     ];
@@ -483,17 +632,17 @@ fn torques_figure(
 fn deviation_figure(
     path: &Path,
     time: &[f64],
-    outputs: &[ChainOutputs],
+    outputs: KeptView<'_>,
     aligned_deviation: &[f64],
     tolerance: f64,
 ) -> Result<(), plot::PlotError> {
     // Only evaluated samples are drawn (the rest is NaN, which breaks the lines).
-    let gated = |o: &ChainOutputs, v: f64| if o.evaluation_valid { v } else { f64::NAN };
+    let gated = |o: &KeptRow, v: f64| if o.evaluation_valid { v } else { f64::NAN };
     let mut series = vec![
         Series::line(
             &format!("+{:.0} % of reference", 100.0 * tolerance),
             time,
-            column(outputs, move |o| {
+            column(&outputs, move |o| {
                 gated(o, tolerance * o.reference_filtered_nm.abs())
             }),
             colors::RED,
@@ -501,7 +650,7 @@ fn deviation_figure(
         Series::line(
             &format!("−{:.0} % of reference", 100.0 * tolerance),
             time,
-            column(outputs, move |o| {
+            column(&outputs, move |o| {
                 gated(o, -tolerance * o.reference_filtered_nm.abs())
             }),
             colors::RED,
@@ -511,22 +660,22 @@ fn deviation_figure(
         series.push(Series::line(
             VARIANT_NAMES[k],
             time,
-            column(outputs, move |o| {
-                gated(o, o.stages.variants_nm[k] - o.reference_filtered_nm)
+            column(&outputs, move |o| {
+                gated(o, o.variants_nm[k] - o.reference_filtered_nm)
             }),
             VARIANT_COLORS[k],
         ));
     }
     let aligned: Vec<f64> = outputs
-        .iter()
+        .rows()
         .zip(aligned_deviation)
-        .map(|(o, &d)| gated(o, d))
+        .map(|(o, &d)| gated(&o, d))
         .collect();
     let second = vec![
         Series::line(
             "crankshaftTorque − reference",
             time,
-            column(outputs, move |o| gated(o, o.deviation_nm)),
+            column(&outputs, move |o| gated(o, o.deviation_nm)),
             colors::BLUE,
         ),
         Series::line(
@@ -558,7 +707,7 @@ fn deviation_figure(
 fn plateau_figure(
     path: &Path,
     time: &[f64],
-    outputs: &[ChainOutputs],
+    outputs: KeptView<'_>,
     tolerance: f64,
     caption: &str,
 ) -> Result<(), plot::PlotError> {
@@ -567,13 +716,13 @@ fn plateau_figure(
         Series::line(
             &format!("±{:.0} % of reference", 100.0 * tolerance),
             time,
-            column(outputs, move |o| tolerance * o.reference_filtered_nm.abs()),
+            column(&outputs, move |o| tolerance * o.reference_filtered_nm.abs()),
             colors::RED,
         ),
         Series::line(
             "",
             time,
-            column(outputs, move |o| -tolerance * o.reference_filtered_nm.abs()),
+            column(&outputs, move |o| -tolerance * o.reference_filtered_nm.abs()),
             colors::RED,
         ),
     ];
@@ -581,14 +730,14 @@ fn plateau_figure(
         torques.push(Series::line(
             VARIANT_NAMES[k],
             time,
-            column(outputs, move |o| o.stages.variants_nm[k]),
+            column(&outputs, move |o| o.variants_nm[k]),
             VARIANT_COLORS[k],
         ));
         deviations.push(Series::line(
             VARIANT_NAMES[k],
             time,
-            column(outputs, move |o| {
-                o.stages.variants_nm[k] - o.reference_filtered_nm
+            column(&outputs, move |o| {
+                o.variants_nm[k] - o.reference_filtered_nm
             }),
             VARIANT_COLORS[k],
         ));
@@ -596,7 +745,7 @@ fn plateau_figure(
     torques.push(Series::line(
         "reference (filtered)",
         time,
-        column(outputs, |o| o.reference_filtered_nm),
+        column(&outputs, |o| o.reference_filtered_nm),
         colors::BLACK,
     ));
     plot::figure(
@@ -620,26 +769,26 @@ fn plateau_figure(
 fn signals_figure(
     path: &Path,
     time: &[f64],
-    outputs: &[ChainOutputs],
+    outputs: KeptView<'_>,
     log: &NominatedLog,
 ) -> Result<(), plot::PlotError> {
     let speeds = vec![
         Series::line(
             "engine speed",
             time,
-            column(outputs, |o| rad_s_to_rpm(o.inputs.engine_speed_rad_s)),
+            column(&outputs, |o| rad_s_to_rpm(o.engine_speed_rad_s)),
             colors::RED,
         ),
         Series::line(
             "turbine speed",
             time,
-            column(outputs, |o| rad_s_to_rpm(o.inputs.turbine_speed_rad_s)),
+            column(&outputs, |o| rad_s_to_rpm(o.turbine_speed_rad_s)),
             colors::BLUE,
         ),
         Series::line(
             "gearbox output speed",
             time,
-            column(outputs, |o| rad_s_to_rpm(o.inputs.output_speed_rad_s)),
+            column(&outputs, |o| rad_s_to_rpm(o.output_speed_rad_s)),
             colors::GREEN,
         ),
     ];
@@ -647,13 +796,13 @@ fn signals_figure(
         Series::line(
             "engine acceleration α_e",
             time,
-            column(outputs, |o| o.inputs.engine_acceleration_rad_s2),
+            column(&outputs, |o| o.engine_acceleration_rad_s2),
             colors::BLUE,
         ),
         Series::line(
             "turbine acceleration α_t",
             time,
-            column(outputs, |o| o.inputs.turbine_acceleration_rad_s2),
+            column(&outputs, |o| o.turbine_acceleration_rad_s2),
             colors::CYAN,
         ),
     ];
