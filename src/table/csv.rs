@@ -235,8 +235,139 @@ fn read_rows(
     Ok(rows)
 }
 
+/// The rows of `text` when it is plain: ASCII without quotes and without control characters
+/// other than tabs and line ends (`\n`, `\r\n`), a blank-free header equal to `header` first,
+/// `N` cells in every other non-blank row. Cells are trimmed of spaces and tabs and rows whose
+/// cells are all empty are skipped, as [`read_rows`] does; the rows are `(line, cells)` as
+/// [`read_rows`] numbers them. `None` otherwise (also for a text without data rows): that text
+/// goes through the CSV reader, which also words the errors.
+fn simple_rows<'t, const N: usize>(
+    text: &'t str,
+    header: &[&str; N],
+) -> Option<Vec<(u64, [&'t str; N])>> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let plain = |b: &u8| matches!(b, b'\t' | b'\n' | b'\r' | b' ' | b'!' | b'#'..=b'~');
+    if !text.as_bytes().iter().all(plain) {
+        return None;
+    }
+    let mut rows = Vec::with_capacity(text.bytes().filter(|&b| b == b'\n').count());
+    let mut saw_header = false;
+    for (index, line) in text.split('\n').enumerate() {
+        let line = line.strip_suffix('\r').unwrap_or(line);
+        if line.contains('\r') {
+            return None;
+        }
+        let mut cells = [""; N];
+        let mut count = 0;
+        for cell in line.split(',') {
+            *cells.get_mut(count)? = cell.trim_matches([' ', '\t']);
+            count += 1;
+        }
+        if cells.iter().all(|c| c.is_empty()) {
+            continue;
+        }
+        if count != N {
+            return None;
+        }
+        if !saw_header {
+            if cells != *header {
+                return None;
+            }
+            saw_header = true;
+            continue;
+        }
+        rows.push((index as u64 + 1, cells));
+    }
+    (!rows.is_empty()).then_some(rows)
+}
+
+/// Builds a table from the data rows of `text`: from [`simple_rows`] when the text is plain
+/// and `build` accepts it, otherwise from the CSV reader's [`read_rows`], so that every
+/// refusal is worded by one path.
+fn with_rows<T, const N: usize>(
+    source: &str,
+    text: &str,
+    header: &[&str; N],
+    build: impl Fn(&Ctx<'_>, &[(u64, [&str; N])]) -> Result<T, CsvError>,
+) -> Result<T, CsvError> {
+    let ctx = Ctx { source };
+    if let Some(rows) = simple_rows(text, header)
+        && let Ok(table) = build(&ctx, &rows)
+    {
+        return Ok(table);
+    }
+    by_csv_reader(&ctx, text, header, build)
+}
+
+/// [`with_rows`] through the CSV reader alone.
+fn by_csv_reader<T, const N: usize>(
+    ctx: &Ctx<'_>,
+    text: &str,
+    header: &[&str; N],
+    build: impl Fn(&Ctx<'_>, &[(u64, [&str; N])]) -> Result<T, CsvError>,
+) -> Result<T, CsvError> {
+    let owned = read_rows(ctx, text, header)?;
+    // `read_rows` returns rows of exactly `N` fields.
+    let rows: Vec<(u64, [&str; N])> = owned
+        .iter()
+        .map(|(line, fields)| (*line, std::array::from_fn(|k| fields[k].as_str())))
+        .collect();
+    build(ctx, &rows)
+}
+
+/// Powers of ten that are exact in `f64`: `10^0 … 10^22`.
+const EXACT_POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// The value of a plain decimal `[+-]digits[.digits]` (at least one digit) whose digits,
+/// read as an integer `m`, are at most 2^53 and which has at most 22 digits after the
+/// point: `±m / 10^f`, both operands exact, so the one correctly rounded division gives the
+/// correctly rounded value, the one `str::parse::<f64>` gives. `None` for every other text
+/// (exponents, more digits, `inf`, white space, anything invalid): parse those with
+/// `str::parse`. Measurement logs and tables written with fixed decimals take this path.
+pub fn parse_plain_decimal(cell: &[u8]) -> Option<f64> {
+    let (negative, digits) = match cell.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        Some((b'+', rest)) => (false, rest),
+        _ => (false, cell),
+    };
+    let mut mantissa: u64 = 0;
+    let mut any_digit = false;
+    let mut point = false;
+    let mut fraction_digits = 0usize;
+    for &c in digits {
+        match c {
+            b'0'..=b'9' => {
+                // At most 2^53 before, so this cannot overflow.
+                mantissa = mantissa * 10 + u64::from(c - b'0');
+                if mantissa > 1 << 53 {
+                    return None;
+                }
+                any_digit = true;
+                fraction_digits += usize::from(point);
+            }
+            b'.' if !point => point = true,
+            _ => return None,
+        }
+    }
+    if !any_digit {
+        return None;
+    }
+    let scale = EXACT_POWERS_OF_TEN.get(fraction_digits)?;
+    // `mantissa` ≤ 2^53 converts exactly.
+    let magnitude = mantissa as f64 / scale;
+    Some(if negative { -magnitude } else { magnitude })
+}
+
+/// `str::parse::<f64>` of `cell`, through [`parse_plain_decimal`] when it applies.
+fn parse_f64(cell: &str) -> Option<f64> {
+    parse_plain_decimal(cell.as_bytes()).or_else(|| cell.parse().ok())
+}
+
 fn number(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str) -> Result<f64, CsvError> {
-    let value: f64 = cell.parse().map_err(|_| {
+    let value: f64 = parse_f64(cell).ok_or_else(|| {
         ctx.err(
             Some(line),
             Some(column),
@@ -276,14 +407,23 @@ fn parse_curve(
     header: [&str; 2],
     x_to_si: f64,
 ) -> Result<Curve, CsvError> {
-    let ctx = Ctx { source };
-    let rows = read_rows(&ctx, text, &header)?;
+    with_rows(source, text, &header, |ctx, rows| {
+        curve_from_rows(ctx, rows, header, x_to_si)
+    })
+}
+
+fn curve_from_rows(
+    ctx: &Ctx<'_>,
+    rows: &[(u64, [&str; 2])],
+    header: [&str; 2],
+    x_to_si: f64,
+) -> Result<Curve, CsvError> {
     let mut x: Vec<f64> = Vec::with_capacity(rows.len());
     let mut y = Vec::with_capacity(rows.len());
     let mut previous: Option<(f64, u64)> = None;
-    for (line, fields) in &rows {
-        let xv = number(&ctx, *line, header[0], &fields[0])?;
-        let yv = number(&ctx, *line, header[1], &fields[1])?;
+    for (line, fields) in rows {
+        let xv = number(ctx, *line, header[0], fields[0])?;
+        let yv = number(ctx, *line, header[1], fields[1])?;
         if let Some((p, first_line)) = previous {
             if xv == p {
                 return Err(ctx.err(
@@ -332,19 +472,21 @@ struct LossRow {
 /// Parses a loss map (`gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm`); the axes
 /// become K, rad/s and N·m.
 pub fn parse_loss_map(source: &str, text: &str) -> Result<LossMap, CsvError> {
-    let ctx = Ctx { source };
+    with_rows(source, text, &LOSS_MAP_HEADER, loss_map_from_rows)
+}
+
+fn loss_map_from_rows(ctx: &Ctx<'_>, rows: &[(u64, [&str; 5])]) -> Result<LossMap, CsvError> {
     let h = LOSS_MAP_HEADER;
-    let rows = read_rows(&ctx, text, &h)?;
     let mut blocks: Vec<(i32, Vec<LossRow>)> = Vec::new();
     let mut previous: Option<(i32, [f64; 3], u64)> = None;
-    for (line, fields) in &rows {
+    for (line, fields) in rows {
         let line = *line;
-        let gear = integer(&ctx, line, h[0], &fields[0])?;
+        let gear = integer(ctx, line, h[0], fields[0])?;
         let mut key = [0.0; 3];
         for d in 0..3 {
-            key[d] = number(&ctx, line, h[d + 1], &fields[d + 1])?;
+            key[d] = number(ctx, line, h[d + 1], fields[d + 1])?;
         }
-        let loss = number(&ctx, line, h[4], &fields[4])?;
+        let loss = number(ctx, line, h[4], fields[4])?;
         if let Some((pg, pk, first_line)) = previous {
             if gear < pg {
                 return Err(ctx.err(
@@ -738,6 +880,207 @@ mod tests {
                         proptest::prop_assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0));
                     }
                 }
+            }
+        }
+    }
+
+    /// Every number of a loss map as bits: gears, axes, values.
+    fn loss_map_bits(map: &LossMap) -> Vec<(i32, Vec<Vec<u64>>, Vec<u64>)> {
+        map.entries()
+            .iter()
+            .map(|(gear, table)| {
+                let axes = table
+                    .axes()
+                    .iter()
+                    .map(|a| a.points().iter().map(|v| v.to_bits()).collect())
+                    .collect();
+                let values = table.values().iter().map(|v| v.to_bits()).collect();
+                (*gear, axes, values)
+            })
+            .collect()
+    }
+
+    fn curve_bits(curve: &Curve) -> (Vec<u64>, Vec<u64>) {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
+        (bits(curve.x()), bits(curve.y()))
+    }
+
+    /// `parse_loss_map` and the CSV reader's path alone give the same map bit for bit, or the
+    /// same error; returns whether the plain-text path produced the map.
+    fn assert_loss_map_paths_agree(text: &str) -> bool {
+        let ctx = Ctx { source: "map.csv" };
+        let by_reader = by_csv_reader(&ctx, text, &LOSS_MAP_HEADER, loss_map_from_rows);
+        let parsed = parse_loss_map("map.csv", text);
+        match (&parsed, &by_reader) {
+            (Ok(a), Ok(b)) => assert_eq!(loss_map_bits(a), loss_map_bits(b), "{text}"),
+            (a, b) => assert_eq!(a, b, "{text}"),
+        }
+        simple_rows(text, &LOSS_MAP_HEADER)
+            .is_some_and(|rows| loss_map_from_rows(&ctx, &rows).is_ok())
+    }
+
+    #[test]
+    fn the_shipped_tables_parse_the_same_by_both_paths() {
+        for text in [
+            include_str!("../../examples/vehicle/gearbox_loss.csv"),
+            include_str!("../../examples/vehicle/oil_pump_loss.csv"),
+        ] {
+            assert!(assert_loss_map_paths_agree(text), "plain path not taken");
+        }
+        for (text, header) in [
+            (
+                include_str!("../../examples/vehicle/converter.csv"),
+                CONVERTER_HEADER,
+            ),
+            (
+                include_str!("../../examples/vehicle/residual_loss.csv"),
+                RESIDUAL_HEADER,
+            ),
+        ] {
+            let ctx = Ctx {
+                source: "curve.csv",
+            };
+            let scale = if header == RESIDUAL_HEADER {
+                RAD_S_PER_RPM
+            } else {
+                1.0
+            };
+            let build = |ctx: &Ctx<'_>, rows: &[(u64, [&str; 2])]| {
+                curve_from_rows(ctx, rows, header, scale)
+            };
+            let rows = simple_rows(text, &header).expect("plain text");
+            let plain = build(&ctx, &rows).expect("valid");
+            let reader = by_csv_reader(&ctx, text, &header, build).expect("valid");
+            assert_eq!(curve_bits(&plain), curve_bits(&reader));
+        }
+    }
+
+    #[test]
+    fn irregular_text_takes_the_csv_reader_and_keeps_its_errors() {
+        let crlf = GOOD.replace('\n', "\r\n");
+        let spaced = GOOD
+            .replace(',', " ,\t")
+            .replace("\n3,80", "\n\n  ,  \n3,80");
+        let bom = format!("\u{feff}{GOOD}");
+        for text in [crlf.as_str(), spaced.as_str(), bom.as_str(), GOOD] {
+            assert!(assert_loss_map_paths_agree(text), "{text:?}");
+        }
+        // Quotes, a no-break space, a lone carriage return: the reader's path (which accepts
+        // them all).
+        let quoted = GOOD.replace("3,80,1000,100,5", "3,80,1000,\"100\",5");
+        let nbsp = GOOD.replace("3,80,1000,100,5", "3,80,1000,\u{a0}100,5");
+        let lone_cr = GOOD.replace("3,80,1000,100,5\n", "3,80,1000,100,5\r");
+        // A blank row of more commas than the header has cells.
+        let wide_blank = GOOD.replace("3,80,1000,-100,3\n", "3,80,1000,-100,3\n,,,,,,\n");
+        for text in [&quoted, &nbsp, &lone_cr, &wide_blank] {
+            assert!(!assert_loss_map_paths_agree(text), "{text:?}");
+        }
+        // Each refusal of the tests above, through both paths.
+        for text in [
+            GOOD.replace("3,80,1000,100,5", "3,80,1000,100,abc"),
+            GOOD.replace("4,80,2000", "4.5,80,2000"),
+            GOOD.replace("3,20,1000,100,8", "3,20,1000,100,inf"),
+            GOOD.replace("speed_rpm", "speed"),
+            GOOD.replace("3,80,1000,100,5", "3,80,1000,100"),
+            GOOD.replace("3,80,1000,100,5", "3,80,1000,100,5,7"),
+            GOOD.replace("3,20,1000,100,8", "3,20,1000,-100,8"),
+            GOOD.replace("3,20,1000,100,8\n", ""),
+            "gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm\n".to_string(),
+            String::new(),
+        ] {
+            assert!(!assert_loss_map_paths_agree(&text), "{text:?}");
+        }
+        let e = parse_loss_map(
+            "gearbox_loss.csv",
+            &GOOD.replace("3,20,1000,100,8", "3,20,1000,100,1e999"),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            r#"gearbox_loss.csv:3: column "loss_Nm": expected a finite number, found "1e999""#
+        );
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn random_tables_parse_the_same_by_both_paths(
+            gears in proptest::collection::btree_set(-1i32..9, 1..4),
+            temps in proptest::collection::btree_set(-3000i32..15000, 1..4),
+            speeds in proptest::collection::btree_set(0i32..80000, 1..4),
+            torques in proptest::collection::btree_set(-6000i32..15000, 1..5),
+            losses in proptest::collection::vec(-1e4f64..1e4, 80),
+            decimals in 0usize..19,
+            crlf: bool,
+            drop_row in proptest::option::of(0usize..200),
+        ) {
+            // Axis values with up to two decimals, losses with `decimals` of them (beyond
+            // 2^53 significant digits the plain path hands over to `str::parse`).
+            let mut text = LOSS_MAP_HEADER.join(",");
+            text.push('\n');
+            let mut k = 0;
+            for g in &gears {
+                for t in &temps {
+                    for w in &speeds {
+                        for q in &torques {
+                            if drop_row != Some(k) {
+                                let loss = losses[k % losses.len()];
+                                text.push_str(&format!(
+                                    "{g},{},{},{},{loss:.decimals$}\n",
+                                    f64::from(*t) / 100.0,
+                                    f64::from(*w) / 10.0,
+                                    f64::from(*q) / 10.0,
+                                ));
+                            }
+                            k += 1;
+                        }
+                    }
+                }
+            }
+            if crlf {
+                text = text.replace('\n', "\r\n");
+            }
+            assert_loss_map_paths_agree(&text);
+        }
+
+        #[test]
+        fn plain_decimals_are_what_str_parse_reads(
+            text in "[+-]?[0-9]{0,20}(\\.[0-9]{0,25})?",
+        ) {
+            match parse_plain_decimal(text.as_bytes()) {
+                Some(v) => {
+                    let expected: f64 = text.parse().expect("str::parse accepts it");
+                    proptest::prop_assert_eq!(v.to_bits(), expected.to_bits(), "{}", text);
+                }
+                None => {
+                    // Refused only when out of the fast path's reach or invalid.
+                    let digits = text.bytes().filter(u8::is_ascii_digit).count();
+                    let fraction = text.split('.').nth(1).map_or(0, str::len);
+                    proptest::prop_assert!(
+                        digits == 0 || digits > 15 || fraction > 22,
+                        "{} refused",
+                        text
+                    );
+                }
+            }
+        }
+
+        #[test]
+        fn arbitrary_text_is_never_read_otherwise(text in "[-+.0-9eE ]{0,12}") {
+            if let Some(v) = parse_plain_decimal(text.as_bytes()) {
+                let expected: f64 = text.parse().expect("str::parse accepts it");
+                proptest::prop_assert_eq!(v.to_bits(), expected.to_bits(), "{}", text);
+            }
+        }
+
+        #[test]
+        fn fixed_decimals_of_any_value_read_back_as_str_parse_does(
+            v in proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL | proptest::num::f64::ZERO,
+            decimals in 0usize..23,
+        ) {
+            let text = format!("{v:.decimals$}");
+            if let Some(parsed) = parse_plain_decimal(text.as_bytes()) {
+                let expected: f64 = text.parse().expect("str::parse accepts it");
+                proptest::prop_assert_eq!(parsed.to_bits(), expected.to_bits(), "{}", text);
             }
         }
     }
