@@ -1,6 +1,10 @@
 //! `cargo xtask fmus`: builds every FMU in release mode and packages it as
 //! `target/fmus/<modelIdentifier>.fmu`.
 //!
+//! The cargo profile is `release` (no debug info, so the binaries stay small) unless
+//! `CRANKCHECK_FMU_PROFILE` names another, e.g. `profiling` (the release code with line tables,
+//! for callgrind).
+//!
 //! Every directory `fmus/<Name>/` is an FMU crate whose interface is
 //! `modelDescription/<Name>.xml` (`<Name>` = modelIdentifier). An FMU without its XML yet is
 //! skipped with a message. The archive holds
@@ -10,7 +14,9 @@
 //! * `resources/`: the FMU crate's own `fmus/<Name>/resources/`, plus for the DVM the demo
 //!   vehicle's tables `examples/vehicle/*.csv`.
 //!
-//! Archives are deterministic: sorted entries, fixed timestamps (1980-01-01) and modes.
+//! Archives are deterministic: sorted entries, fixed timestamps (1980-01-01) and modes. The
+//! shared library is stored uncompressed (an importer then unpacks it by copying instead of
+//! inflating it, the larger part of unpacking an FMU); the other files are deflated.
 
 use crate::util::{cargo, root, run as run_command};
 use anyhow::{Context, Result, bail};
@@ -152,6 +158,7 @@ fn write_fmu(target: &Path, files: &BTreeMap<String, PathBuf>) -> Result<()> {
     let base = SimpleFileOptions::default()
         .compression_method(CompressionMethod::Deflated)
         .last_modified_time(DateTime::default());
+    let stored = base.compression_method(CompressionMethod::Stored);
     let mut directories: Vec<String> = Vec::new();
     for archive_path in files.keys() {
         let mut prefix = String::new();
@@ -180,12 +187,12 @@ fn write_fmu(target: &Path, files: &BTreeMap<String, PathBuf>) -> Result<()> {
     for (archive_path, source) in files {
         let bytes =
             std::fs::read(source).with_context(|| format!("reading {}", source.display()))?;
-        let mode = if archive_path.ends_with(".so") {
-            0o755
+        let options = if archive_path.ends_with(".so") {
+            stored.unix_permissions(0o755)
         } else {
-            0o644
+            base.unix_permissions(0o644)
         };
-        zip.start_file(archive_path.as_str(), base.unix_permissions(mode))?;
+        zip.start_file(archive_path.as_str(), options)?;
         zip.write_all(&bytes)?;
     }
     zip.finish()?;
@@ -199,8 +206,12 @@ pub fn run() -> Result<Vec<PathBuf>> {
     if crates.is_empty() {
         bail!("no FMU crate with a modelDescription/<Name>.xml under fmus/");
     }
+    let profile = match std::env::var("CRANKCHECK_FMU_PROFILE") {
+        Ok(p) if !p.is_empty() => p,
+        _ => "release".to_owned(),
+    };
     let mut build = cargo();
-    build.args(["build", "--release", "--locked"]);
+    build.args(["build", "--profile", &profile, "--locked"]);
     for c in &crates {
         build.args(["-p", &c.package]);
     }
@@ -215,7 +226,7 @@ pub fn run() -> Result<Vec<PathBuf>> {
             "modelDescription.xml".to_owned(),
             c.model_description.clone(),
         );
-        let library = target.join("release").join(format!("lib{}.so", c.lib));
+        let library = target.join(&profile).join(format!("lib{}.so", c.lib));
         if !library.is_file() {
             bail!(
                 "{}: the build did not produce {}",
