@@ -36,6 +36,35 @@ pub fn safe_relative_path(name: &str) -> Result<PathBuf, &'static str> {
 
 /// Unpacks `archive` into the existing folder `target`.
 pub fn unpack_into(archive: &Path, target: &Path) -> Result<(), ImportError> {
+    unpack_selected(archive, target, |_| true)
+}
+
+/// Whether an FMU running on `platform` can need the entry at `relative` (a checked path):
+/// `modelDescription.xml`, everything under `resources/` (the only folder an FMI 2.0 FMU is given
+/// at run time, as `fmuResourceLocation`) and under `binaries/<platform>/` (its shared library
+/// and the libraries that one may load beside it). Sources, documentation, the icon and the
+/// binaries of other platforms are not needed to run it.
+pub fn fmu_needs(relative: &Path, platform: &str) -> bool {
+    let mut parts = relative.components().map(|c| c.as_os_str());
+    match parts.next().and_then(|p| p.to_str()) {
+        Some("modelDescription.xml") => parts.next().is_none(),
+        Some("resources") => true,
+        Some("binaries") => parts.next().is_none_or(|p| p == platform),
+        _ => false,
+    }
+}
+
+/// Unpacks the entries an FMU needs to run on `platform` (see [`fmu_needs`]) into the existing
+/// folder `target`. Every entry name is checked first, also of the entries left out.
+pub fn unpack_fmu_into(archive: &Path, target: &Path, platform: &str) -> Result<(), ImportError> {
+    unpack_selected(archive, target, |relative| fmu_needs(relative, platform))
+}
+
+fn unpack_selected(
+    archive: &Path,
+    target: &Path,
+    keep: impl Fn(&Path) -> bool,
+) -> Result<(), ImportError> {
     let io_err = |path: &Path, source: io::Error| ImportError::Io {
         path: path.to_path_buf(),
         source,
@@ -61,7 +90,7 @@ pub fn unpack_into(archive: &Path, target: &Path) -> Result<(), ImportError> {
             return Err(refuse("symbolic links are not unpacked"));
         }
         let relative = safe_relative_path(&name).map_err(refuse)?;
-        if relative.as_os_str().is_empty() {
+        if relative.as_os_str().is_empty() || !keep(&relative) {
             continue;
         }
         plan.push((i, relative, entry.is_dir()));
@@ -90,15 +119,30 @@ pub fn unpack_into(archive: &Path, target: &Path) -> Result<(), ImportError> {
 
 /// Unpacks `archive` into a fresh temporary folder, removed when the returned value drops.
 pub fn unpack_to_temp(archive: &Path) -> Result<tempfile::TempDir, ImportError> {
-    let dir = tempfile::Builder::new()
+    let dir = temp_folder()?;
+    unpack_into(archive, dir.path())?;
+    Ok(dir)
+}
+
+/// Unpacks what an FMU needs to run on `platform` (see [`fmu_needs`]) into a fresh temporary
+/// folder, removed when the returned value drops.
+pub fn unpack_fmu_to_temp(
+    archive: &Path,
+    platform: &str,
+) -> Result<tempfile::TempDir, ImportError> {
+    let dir = temp_folder()?;
+    unpack_fmu_into(archive, dir.path(), platform)?;
+    Ok(dir)
+}
+
+fn temp_folder() -> Result<tempfile::TempDir, ImportError> {
+    tempfile::Builder::new()
         .prefix("crankcheck-unpack-")
         .tempdir()
         .map_err(|e| ImportError::Io {
             path: std::env::temp_dir(),
             source: e,
-        })?;
-    unpack_into(archive, dir.path())?;
-    Ok(dir)
+        })
 }
 
 #[cfg(test)]
@@ -119,5 +163,32 @@ mod tests {
         assert!(safe_relative_path("\\x").is_err());
         assert!(safe_relative_path("C:/x").is_err());
         assert!(safe_relative_path("a\0b").is_err());
+    }
+
+    #[test]
+    fn an_fmu_needs_its_description_resources_and_own_platform_binaries() {
+        let needs = |name: &str| fmu_needs(&safe_relative_path(name).unwrap(), "linux64");
+        for kept in [
+            "modelDescription.xml",
+            "resources",
+            "resources/tables/a.csv",
+            "binaries",
+            "binaries/linux64",
+            "binaries/linux64/m.so",
+            "binaries/linux64/libdep.so.1",
+        ] {
+            assert!(needs(kept), "{kept}");
+        }
+        for left in [
+            "model.png",
+            "documentation/index.html",
+            "sources/model.c",
+            "binaries/win64/m.dll",
+            "binaries/darwin64/m.dylib",
+            "modelDescription.xml/x",
+            "extra/x",
+        ] {
+            assert!(!needs(left), "{left}");
+        }
     }
 }

@@ -108,13 +108,14 @@ impl std::fmt::Debug for Fmu {
 }
 
 impl Fmu {
-    /// Opens an `.fmu` archive (unpacked safely into a temporary folder removed on drop)
-    /// or an already unpacked FMU folder.
+    /// Opens an `.fmu` archive (unpacked safely into a temporary folder removed on drop;
+    /// only what the FMU needs to run here, see [`archive::fmu_needs`]) or an already unpacked
+    /// FMU folder.
     pub fn open(path: &Path) -> Result<Self, ImportError> {
         let folder = if path.is_dir() {
             Folder::Given(path.to_path_buf())
         } else {
-            Folder::Temporary(archive::unpack_to_temp(path)?)
+            Folder::Temporary(archive::unpack_fmu_to_temp(path, PLATFORM)?)
         };
         Self::load(path, folder)
     }
