@@ -82,6 +82,9 @@ fn parse_cell(text: &str) -> Option<f64> {
 
 impl InputTable {
     /// Reads an input CSV file.
+    ///
+    /// Cells are read as bytes into one reused record; each is trimmed (like `str::trim`) and
+    /// parsed on its own, so no row allocates.
     pub fn read(path: &Path) -> Result<Self, InputError> {
         let read_err = |message: String| InputError::Read {
             path: path.to_path_buf(),
@@ -89,14 +92,13 @@ impl InputTable {
         };
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
-            .trim(csv::Trim::All)
             .from_path(path)
             .map_err(|e| read_err(e.to_string()))?;
         let headers: Vec<String> = reader
             .headers()
             .map_err(|e| read_err(e.to_string()))?
             .iter()
-            .map(str::to_string)
+            .map(|h| h.trim().to_string())
             .collect();
         if headers.len() < 2 {
             return Err(read_err(
@@ -108,17 +110,23 @@ impl InputTable {
             .iter()
             .map(|h| (h.clone(), Vec::new()))
             .collect();
-        for record in reader.records() {
-            let record = record.map_err(|e| read_err(e.to_string()))?;
+        let mut record = csv::ByteRecord::new();
+        while reader
+            .read_byte_record(&mut record)
+            .map_err(|e| read_err(e.to_string()))?
+        {
             let line = record.position().map_or(0, |p| p.line());
             for (i, cell) in record.iter().enumerate() {
-                let value = parse_cell(cell).ok_or_else(|| InputError::Cell {
-                    path: path.to_path_buf(),
-                    line,
-                    column: i + 1,
-                    name: headers[i].clone(),
-                    text: cell.to_string(),
-                })?;
+                let value = std::str::from_utf8(cell)
+                    .ok()
+                    .and_then(parse_cell)
+                    .ok_or_else(|| InputError::Cell {
+                        path: path.to_path_buf(),
+                        line,
+                        column: i + 1,
+                        name: headers[i].clone(),
+                        text: String::from_utf8_lossy(cell).trim().to_string(),
+                    })?;
                 if i == 0 {
                     let previous = time.last().copied().unwrap_or(f64::NEG_INFINITY);
                     if !value.is_finite() || value < previous {
