@@ -11,4 +11,5 @@
 pub mod cli;
 pub mod input;
 pub mod master;
+mod record;
 pub mod ssp;

@@ -47,7 +47,9 @@
 //!
 //! # Performance
 //! Value references and buffers are resolved once; the stepping loop does not allocate; each
-//! component gets at most one batched `fmi2Set*`/`fmi2Get*` call per type and step.
+//! component gets at most one batched `fmi2Set*`/`fmi2Get*` call per type and step. The loop
+//! only copies each row's values; a writer thread formats and writes them (`record`), so the
+//! text formatting overlaps the stepping when a second core is free.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -60,6 +62,7 @@ use crankcheck_fmi2_import::model_description::{
 use crankcheck_fmi2_import::{CallError, Fmu, ImportError, Instance, LogRecord, Logger, Status};
 
 use crate::input::{InputTable, Interpolation, isclose, sample};
+use crate::record::{Batch, CellKind, Exchange, RowFormatter};
 use crate::ssp::{
     Connector, ConnectorKind, ConnectorType, Origin, Parameter, ParameterValue, SystemConnection,
     SystemDescription,
@@ -592,7 +595,7 @@ fn split_name(comps: &[Comp], name: &str, single: bool) -> Option<(usize, String
 pub fn run(
     system: &SystemSpec,
     options: &RunOptions,
-    out: &mut dyn Write,
+    out: &mut (dyn Write + Send),
     out_path: &Path,
 ) -> Result<RunReport, MasterError> {
     let (t0, stop, h) = (options.start_time, options.stop_time, options.step);
@@ -1077,42 +1080,68 @@ pub fn run(
     let mut out = std::io::BufWriter::with_capacity(1 << 16, out);
     let header_line: Vec<String> = header.iter().map(|h| csv_escape(h)).collect();
     writeln!(out, "{}", header_line.join(",")).map_err(io)?;
-    write_row(&mut out, t0, &comps, &columns, worst.code()).map_err(io)?;
+    let kinds: Vec<CellKind> = columns
+        .iter()
+        .map(|c| match c.kind {
+            Kind::Real => CellKind::Real,
+            Kind::Integer => CellKind::Integer,
+            Kind::Boolean => CellKind::Boolean,
+        })
+        .collect();
+    let (exchange, mut batch) = Exchange::new(&kinds);
+    record_row(&mut batch, t0, &comps, &columns, worst.code());
     let mut rows = 1u64;
 
     // --- Stepping --------------------------------------------------------------------------
+    // The rows are formatted and written by a writer thread while the loop steps on
+    // (`record`); the loop's time includes waiting for the writer to finish.
     let started = Instant::now();
     let tick = (planned_steps / 200).max(1);
     let mut stopped: Option<Stop> = None;
+    let mut stop_row: Option<(f64, i32)> = None;
     let mut done = 0u64;
-    for n in 0..planned_steps {
-        let t = t0 + n as f64 * h;
-        let t_next = t0 + (n + 1) as f64 * h;
-        let step = t_next - t;
-        let result = match options.algorithm {
-            Algorithm::Jacobi => jacobi_step(&mut comps, &options.inputs, t, step),
-            Algorithm::GaussSeidel => {
-                gauss_seidel_step(&mut comps, &options.inputs, &order, t, step)
-            }
-        };
-        match result {
-            Ok(status) => {
-                write_row(&mut out, t_next, &comps, &columns, status.code()).map_err(io)?;
-                rows += 1;
-                done += 1;
-            }
-            Err(error) => {
-                write_stop_row(&mut out, t_next, columns.len(), error.status.code()).map_err(io)?;
-                stopped = Some(Stop { time: t, error });
+    let written = std::thread::scope(|scope| {
+        let writer = scope.spawn(|| exchange.writer(RowFormatter::new(kinds), &mut out));
+        for n in 0..planned_steps {
+            if !exchange.row_done(&mut batch) {
                 break;
             }
+            let t = t0 + n as f64 * h;
+            let t_next = t0 + (n + 1) as f64 * h;
+            let step = t_next - t;
+            let result = match options.algorithm {
+                Algorithm::Jacobi => jacobi_step(&mut comps, &options.inputs, t, step),
+                Algorithm::GaussSeidel => {
+                    gauss_seidel_step(&mut comps, &options.inputs, &order, t, step)
+                }
+            };
+            match result {
+                Ok(status) => {
+                    record_row(&mut batch, t_next, &comps, &columns, status.code());
+                    rows += 1;
+                    done += 1;
+                }
+                Err(error) => {
+                    stop_row = Some((t_next, error.status.code()));
+                    stopped = Some(Stop { time: t, error });
+                    break;
+                }
+            }
+            if (n + 1) % tick == 0 {
+                progress.set_position(n + 1);
+            }
         }
-        if (n + 1) % tick == 0 {
-            progress.set_position(n + 1);
-        }
+        exchange.close(batch);
+        writer
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+    });
+    written.map_err(io)?;
+    if let Some((t, status)) = stop_row {
+        write_stop_row(&mut out, t, columns.len(), status).map_err(io)?;
     }
-    let loop_time = started.elapsed();
     out.flush().map_err(io)?;
+    let loop_time = started.elapsed();
     progress.finish_and_clear();
 
     // --- Termination -------------------------------------------------------------------------
@@ -1231,27 +1260,18 @@ fn gauss_seidel_step(
     Ok(worst)
 }
 
-fn write_row(
-    out: &mut impl Write,
-    t: f64,
-    comps: &[Comp],
-    columns: &[Column],
-    status: i32,
-) -> std::io::Result<()> {
-    write_real(out, t)?;
+/// Copies one row's values into the batch the writer thread formats.
+fn record_row(batch: &mut Batch, t: f64, comps: &[Comp], columns: &[Column], status: i32) {
+    batch.start_row(t);
     for c in columns {
-        out.write_all(b",")?;
         let b = &comps[c.comp].outputs;
         match c.kind {
-            Kind::Real => write_real(out, b.real[c.slot])?,
-            Kind::Integer => {
-                let mut buffer = itoa::Buffer::new();
-                out.write_all(buffer.format(b.int[c.slot]).as_bytes())?;
-            }
-            Kind::Boolean => out.write_all(if b.boolean[c.slot] { b"1" } else { b"0" })?,
+            Kind::Real => batch.real(b.real[c.slot]),
+            Kind::Integer => batch.integer(b.int[c.slot]),
+            Kind::Boolean => batch.boolean(b.boolean[c.slot]),
         }
     }
-    writeln!(out, ",{status}")
+    batch.end_row(status);
 }
 
 fn write_stop_row(

@@ -1,0 +1,354 @@
+//! The result rows of a run: collected by the stepping loop, formatted and written by a writer
+//! thread.
+//!
+//! The stepping loop only copies each row's raw values (time, every recorded column, status)
+//! into a [`Batch`]; a full batch is handed to the writer thread, which formats its rows (Reals
+//! with `ryu`, the shortest text that reads back to the same `f64`; Integers with `itoa`;
+//! Booleans as `0`/`1`) while the loop goes on filling the other batch. Two batches are passed
+//! back and forth, so after the start neither side allocates. The rows reach the output in the
+//! order they were recorded, so the file is the same byte for byte as one written row by row.
+
+use std::io::Write;
+use std::sync::{Condvar, Mutex, MutexGuard};
+
+/// What a recorded column holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum CellKind {
+    /// A Real (`f64`).
+    Real,
+    /// An Integer or Enumeration (`i32`).
+    Integer,
+    /// A Boolean.
+    Boolean,
+}
+
+/// Rows per batch: large enough that handing a batch over is rare, small enough that the
+/// writer starts early.
+const ROWS_PER_BATCH: usize = 256;
+
+/// The raw values of up to [`ROWS_PER_BATCH`] rows, each kind in row-major order.
+pub(crate) struct Batch {
+    times: Vec<f64>,
+    status: Vec<i32>,
+    reals: Vec<f64>,
+    ints: Vec<i32>,
+    bools: Vec<bool>,
+}
+
+impl Batch {
+    fn new(kinds: &[CellKind]) -> Self {
+        let count = |k| kinds.iter().filter(|&&c| c == k).count() * ROWS_PER_BATCH;
+        Self {
+            times: Vec::with_capacity(ROWS_PER_BATCH),
+            status: Vec::with_capacity(ROWS_PER_BATCH),
+            reals: Vec::with_capacity(count(CellKind::Real)),
+            ints: Vec::with_capacity(count(CellKind::Integer)),
+            bools: Vec::with_capacity(count(CellKind::Boolean)),
+        }
+    }
+
+    /// Starts a row at `t`; its cells follow with [`Batch::real`], [`Batch::integer`] and
+    /// [`Batch::boolean`] in column order, then [`Batch::end_row`].
+    pub(crate) fn start_row(&mut self, t: f64) {
+        self.times.push(t);
+    }
+
+    pub(crate) fn real(&mut self, v: f64) {
+        self.reals.push(v);
+    }
+
+    pub(crate) fn integer(&mut self, v: i32) {
+        self.ints.push(v);
+    }
+
+    pub(crate) fn boolean(&mut self, v: bool) {
+        self.bools.push(v);
+    }
+
+    /// Ends the row with its status code.
+    pub(crate) fn end_row(&mut self, status: i32) {
+        self.status.push(status);
+    }
+
+    fn is_full(&self) -> bool {
+        self.times.len() >= ROWS_PER_BATCH
+    }
+
+    fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+
+    fn clear(&mut self) {
+        self.times.clear();
+        self.status.clear();
+        self.reals.clear();
+        self.ints.clear();
+        self.bools.clear();
+    }
+}
+
+/// Formats the rows of batches into one reused line buffer.
+pub(crate) struct RowFormatter {
+    kinds: Vec<CellKind>,
+    line: Vec<u8>,
+}
+
+impl RowFormatter {
+    pub(crate) fn new(kinds: Vec<CellKind>) -> Self {
+        let line = Vec::with_capacity(32 * (kinds.len() + 2));
+        Self { kinds, line }
+    }
+
+    /// Writes every row of `batch`: `time,cell,…,cell,status\n`.
+    fn write(&mut self, batch: &Batch, out: &mut impl Write) -> std::io::Result<()> {
+        let (mut r, mut i, mut b) = (0, 0, 0);
+        for (&t, &status) in batch.times.iter().zip(&batch.status) {
+            let line = &mut self.line;
+            line.clear();
+            line.extend_from_slice(ryu::Buffer::new().format(t).as_bytes());
+            for kind in &self.kinds {
+                line.push(b',');
+                match kind {
+                    CellKind::Real => {
+                        line.extend_from_slice(
+                            ryu::Buffer::new().format(batch.reals[r]).as_bytes(),
+                        );
+                        r += 1;
+                    }
+                    CellKind::Integer => {
+                        line.extend_from_slice(
+                            itoa::Buffer::new().format(batch.ints[i]).as_bytes(),
+                        );
+                        i += 1;
+                    }
+                    CellKind::Boolean => {
+                        line.push(if batch.bools[b] { b'1' } else { b'0' });
+                        b += 1;
+                    }
+                }
+            }
+            line.push(b',');
+            line.extend_from_slice(itoa::Buffer::new().format(status).as_bytes());
+            line.push(b'\n');
+            out.write_all(line)?;
+        }
+        Ok(())
+    }
+}
+
+/// The two batches' meeting point between the stepping loop and the writer thread.
+#[derive(Default)]
+struct Slots {
+    /// A filled batch for the writer.
+    full: Option<Batch>,
+    /// A written (cleared) batch for the stepping loop.
+    empty: Option<Batch>,
+    /// The stepping loop has handed over its last batch.
+    closed: bool,
+    /// The writer stopped on an error.
+    failed: bool,
+}
+
+/// The hand-over of batches between the stepping loop and the writer thread.
+pub(crate) struct Exchange {
+    slots: Mutex<Slots>,
+    changed: Condvar,
+}
+
+impl Exchange {
+    /// A hand-over holding the spare batch, and the batch the stepping loop fills first.
+    pub(crate) fn new(kinds: &[CellKind]) -> (Self, Batch) {
+        let exchange = Self {
+            slots: Mutex::new(Slots {
+                empty: Some(Batch::new(kinds)),
+                ..Slots::default()
+            }),
+            changed: Condvar::new(),
+        };
+        (exchange, Batch::new(kinds))
+    }
+
+    fn lock(&self) -> MutexGuard<'_, Slots> {
+        // A poisoned lock only means the other side panicked; its panic is reported by `join`.
+        self.slots.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn wait<'a>(&self, guard: MutexGuard<'a, Slots>) -> MutexGuard<'a, Slots> {
+        self.changed.wait(guard).unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Called after each row: hands `batch` to the writer once it is full and takes the
+    /// writer's empty one instead. `false` when the writer has failed (its error is returned
+    /// by [`Exchange::writer`]); the stepping loop then stops.
+    pub(crate) fn row_done(&self, batch: &mut Batch) -> bool {
+        if !batch.is_full() {
+            return true;
+        }
+        self.hand_over(batch)
+    }
+
+    fn hand_over(&self, batch: &mut Batch) -> bool {
+        let mut slots = self.lock();
+        while slots.full.is_some() && !slots.failed {
+            slots = self.wait(slots);
+        }
+        if slots.failed {
+            return false;
+        }
+        while slots.empty.is_none() && !slots.failed {
+            slots = self.wait(slots);
+        }
+        let Some(empty) = slots.empty.take() else {
+            return false;
+        };
+        slots.full = Some(std::mem::replace(batch, empty));
+        self.changed.notify_all();
+        true
+    }
+
+    /// Hands over the last, partly filled batch and tells the writer to finish.
+    pub(crate) fn close(&self, mut batch: Batch) {
+        if !batch.is_empty() {
+            self.hand_over(&mut batch);
+        }
+        let mut slots = self.lock();
+        slots.closed = true;
+        self.changed.notify_all();
+    }
+
+    /// The writer thread's work: formats and writes every batch handed over until
+    /// [`Exchange::close`]; stops at the first error.
+    pub(crate) fn writer(
+        &self,
+        mut formatter: RowFormatter,
+        out: &mut impl Write,
+    ) -> std::io::Result<()> {
+        let mut slots = self.lock();
+        loop {
+            if let Some(mut batch) = slots.full.take() {
+                drop(slots);
+                let written = formatter.write(&batch, out);
+                batch.clear();
+                slots = self.lock();
+                if let Err(e) = written {
+                    slots.failed = true;
+                    self.changed.notify_all();
+                    return Err(e);
+                }
+                slots.empty = Some(batch);
+                self.changed.notify_all();
+            } else if slots.closed {
+                return Ok(());
+            } else {
+                slots = self.wait(slots);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rows(n: usize, kinds: &[CellKind]) -> Vec<u8> {
+        let (exchange, mut batch) = Exchange::new(kinds);
+        let mut out = Vec::new();
+        std::thread::scope(|s| {
+            let writer = s.spawn(|| exchange.writer(RowFormatter::new(kinds.to_vec()), &mut out));
+            for k in 0..n {
+                batch.start_row(k as f64 * 0.1);
+                for (c, kind) in kinds.iter().enumerate() {
+                    match kind {
+                        CellKind::Real => batch.real(1.0 / (k + c + 1) as f64),
+                        CellKind::Integer => batch.integer(k as i32 - 3),
+                        CellKind::Boolean => batch.boolean(k % 2 == 1),
+                    }
+                }
+                batch.end_row(i32::from(k == 2));
+                assert!(exchange.row_done(&mut batch));
+            }
+            exchange.close(batch);
+            writer.join().unwrap().unwrap();
+        });
+        out
+    }
+
+    #[test]
+    fn rows_are_written_in_order_as_formatted_one_by_one() {
+        let kinds = [
+            CellKind::Real,
+            CellKind::Integer,
+            CellKind::Boolean,
+            CellKind::Real,
+        ];
+        // Three rows written out by hand: 1/(k+c+1) for Reals, k − 3, k odd, status 1 at k = 2.
+        let text = String::from_utf8(rows(3, &kinds)).unwrap();
+        assert_eq!(
+            text,
+            "0.0,1.0,-3,0,0.25,0\n\
+             0.1,0.5,-2,1,0.2,0\n\
+             0.2,0.3333333333333333,-1,0,0.16666666666666666,1\n"
+        );
+        // Several batches: every row once, in order, each as it would be formatted alone.
+        let n = 3 * ROWS_PER_BATCH + 7;
+        let text = String::from_utf8(rows(n, &kinds)).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), n);
+        for (k, line) in lines.iter().enumerate() {
+            let cells: Vec<&str> = line.split(',').collect();
+            assert_eq!(cells[0].parse::<f64>().unwrap(), k as f64 * 0.1, "{line}");
+            assert_eq!(
+                cells[1].parse::<f64>().unwrap(),
+                1.0 / (k + 1) as f64,
+                "{line}"
+            );
+            assert_eq!(cells[2], (k as i32 - 3).to_string(), "{line}");
+            assert_eq!(cells[3], if k % 2 == 1 { "1" } else { "0" }, "{line}");
+            assert_eq!(
+                cells[4].parse::<f64>().unwrap(),
+                1.0 / (k + 4) as f64,
+                "{line}"
+            );
+        }
+    }
+
+    struct Failing(usize);
+
+    impl Write for Failing {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.0 == 0 {
+                return Err(std::io::Error::other("disk full"));
+            }
+            self.0 -= 1;
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_write_error_stops_the_stepping_loop_and_is_returned() {
+        let kinds = [CellKind::Real];
+        let (exchange, mut batch) = Exchange::new(&kinds);
+        let mut out = Failing(10);
+        let (accepted, result) = std::thread::scope(|s| {
+            let writer = s.spawn(|| exchange.writer(RowFormatter::new(kinds.to_vec()), &mut out));
+            let mut accepted = 0usize;
+            for k in 0..100 * ROWS_PER_BATCH {
+                batch.start_row(k as f64);
+                batch.real(1.0);
+                batch.end_row(0);
+                if !exchange.row_done(&mut batch) {
+                    break;
+                }
+                accepted += 1;
+            }
+            exchange.close(batch);
+            (accepted, writer.join().unwrap())
+        });
+        assert_eq!(result.unwrap_err().to_string(), "disk full");
+        // The loop learns of the error at a hand-over, long before all rows are recorded.
+        assert!(accepted < 100 * ROWS_PER_BATCH, "{accepted}");
+    }
+}
