@@ -187,8 +187,28 @@ impl Axis {
     /// when the coordinate lies in that cell or one of its two neighbours. The cell of an
     /// interior coordinate is unique (`p[lower] ≤ x < p[lower + 1]`), so any hint gives
     /// the result of [`Axis::locate`].
-    #[inline]
+    #[inline(always)]
     fn locate_from(&self, x: f64, hint: usize) -> Position {
+        let p = &self.points;
+        let n = p.len();
+        // The hinted cell first: `p[h] ≤ x < p[h + 1]` (false for NaN). For `x = p[0]` this
+        // gives `lower = 0, fraction = +0`, as the end case of `locate` does.
+        if let (Some(&lo), Some(&hi)) = (p.get(hint), p.get(hint.wrapping_add(1)))
+            && lo <= x
+            && x < hi
+        {
+            return Position {
+                lower: hint,
+                fraction: (x - lo) / (hi - lo),
+                clamped: false,
+            };
+        }
+        self.locate_near(x, hint)
+    }
+
+    /// [`Axis::locate_from`] when `x` is not in the hinted cell.
+    #[inline(never)]
+    fn locate_near(&self, x: f64, hint: usize) -> Position {
         let p = &self.points;
         let n = p.len();
         if n == 1 || x.is_nan() || x <= p[0] || x >= p[n - 1] {
