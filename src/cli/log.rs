@@ -176,25 +176,158 @@ pub fn check_time(columns: &Columns, index: usize) -> Result<Vec<String>, InputE
     Ok(warnings)
 }
 
+/// A progress bar over the bytes of a log of `size` bytes (hidden for small logs).
+fn progress_bar(path: &Path, size: u64) -> ProgressBar {
+    if size < PROGRESS_MIN_BYTES {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(size);
+    if let Ok(style) =
+        ProgressStyle::with_template("{msg} {wide_bar} {bytes}/{total_bytes} ({eta})")
+    {
+        bar.set_style(style);
+    }
+    bar.set_message(format!("reading {}", path.display()));
+    bar
+}
+
 /// Reads the requested columns of a CSV log with a header row.
+///
+/// A plain log (see [`read_plain`]) is split by this module itself; any other, and any log
+/// with a problem, is read by the `csv` crate, which also words every error. Both give the
+/// same columns bit for bit.
 pub fn read_columns(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, InputError> {
+    match read_plain(path, requests) {
+        Some(columns) => Ok(columns),
+        None => read_with_csv(path, requests),
+    }
+}
+
+/// The columns of a plain log, `None` for any other log and for any problem (the `csv`
+/// reader then reads it again and reports the problem). Plain: printable ASCII and tabs
+/// without quotes, `\n` or `\r\n` line ends, the header first, as many cells in every
+/// non-empty line as in the header, every nominated cell readable, at least one data row.
+/// Empty lines are skipped, as the `csv` reader does; lines are numbered as it numbers them.
+fn read_plain(path: &Path, requests: &[ColumnRequest]) -> Option<Columns> {
+    let file = std::fs::File::open(path).ok()?;
+    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let progress = progress_bar(path, size);
+    let columns = split_plain(path, requests, size, progress.wrap_read(file));
+    progress.finish_and_clear();
+    columns
+}
+
+/// [`read_plain`] of the log text `log` (from `path`, `size` bytes).
+fn split_plain(
+    path: &Path,
+    requests: &[ColumnRequest],
+    size: u64,
+    log: impl std::io::Read,
+) -> Option<Columns> {
+    use std::io::BufRead;
+    let mut reader = std::io::BufReader::with_capacity(1 << 16, log);
+    let mut text: Vec<u8> = Vec::with_capacity(256);
+    // Where each cell of the current line ends (the index of its comma or the line's end).
+    let mut cell_ends: Vec<usize> = Vec::with_capacity(64);
+    // Per request: its cell index; the number of cells of the header.
+    let mut indices: Vec<usize> = Vec::new();
+    let mut header_cells = 0;
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); requests.len()];
+    let mut line_number = 0u64;
+    let mut first_data_line = 0;
+    let mut data_rows = 0usize;
+    loop {
+        text.clear();
+        if reader.read_until(b'\n', &mut text).ok()? == 0 {
+            break;
+        }
+        line_number += 1;
+        let mut line = text.as_slice();
+        let mut crlf = false;
+        if let Some(rest) = line.strip_suffix(b"\n") {
+            line = rest;
+            if let Some(rest) = line.strip_suffix(b"\r") {
+                line = rest;
+                crlf = true;
+            }
+        }
+        if line.is_empty() {
+            continue;
+        }
+        // One pass without early exit (vectorized) checks the line is plain, a second finds
+        // the commas.
+        let plain = line.iter().fold(true, |plain, &b| {
+            plain & (b == b'\t' || (b' '..0x7f).contains(&b))
+        });
+        if !plain || line.contains(&b'"') {
+            return None;
+        }
+        cell_ends.clear();
+        cell_ends.extend(
+            line.iter()
+                .enumerate()
+                .filter(|&(_, &b)| b == b',')
+                .map(|(k, _)| k),
+        );
+        cell_ends.push(line.len());
+        let cell = |i: usize| {
+            let start = if i == 0 { 0 } else { cell_ends[i - 1] + 1 };
+            &line[start..cell_ends[i]]
+        };
+        if header_cells == 0 {
+            // The `csv` reader numbers a record by the line ends it has consumed when it starts
+            // reading it: the header's `\n`, but of a `\r\n` only the `\r`. So the first data
+            // row is "line" `header + 1` after a `\n` and `header` after a `\r\n`, whatever
+            // empty lines follow.
+            first_data_line = line_number + u64::from(!crlf);
+            // ASCII only, so trimming ASCII white space is `str::trim`.
+            header_cells = cell_ends.len();
+            for request in requests {
+                let wanted = request.column.as_bytes();
+                indices.push((0..header_cells).position(|i| cell(i).trim_ascii() == wanted)?);
+            }
+            continue;
+        }
+        if cell_ends.len() != header_cells {
+            return None;
+        }
+        if data_rows == 0 {
+            // Room for as many rows as lines of this length fit in the log (given back below).
+            let rows = usize::try_from(size / text.len() as u64).unwrap_or(0) + 16;
+            for column in &mut values {
+                column.reserve(rows);
+            }
+        }
+        data_rows += 1;
+        for ((request, &index), column) in requests.iter().zip(&indices).zip(values.iter_mut()) {
+            let value = parse_cell_bytes(cell(index), request.flag)?;
+            column.push(match request.unit {
+                Some(unit) => unit.to_si(value),
+                None => value,
+            });
+        }
+    }
+    if data_rows == 0 {
+        return None;
+    }
+    for column in &mut values {
+        column.shrink_to_fit();
+    }
+    Some(Columns {
+        path: path.to_path_buf(),
+        values,
+        first_data_line,
+    })
+}
+
+/// [`read_columns`] through the `csv` reader alone.
+fn read_with_csv(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, InputError> {
     let file = std::fs::File::open(path).map_err(|source| InputError::Read {
         path: path.to_path_buf(),
         source,
     })?;
     let size = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let progress = if size >= PROGRESS_MIN_BYTES {
-        let bar = ProgressBar::new(size);
-        if let Ok(style) =
-            ProgressStyle::with_template("{msg} {wide_bar} {bytes}/{total_bytes} ({eta})")
-        {
-            bar.set_style(style);
-        }
-        bar.set_message(format!("reading {}", path.display()));
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
+    let progress = progress_bar(path, size);
     let reader = progress.wrap_read(file);
     // Fields are read as bytes and only the nominated cells are trimmed and parsed.
     let mut csv = csv::ReaderBuilder::new()
@@ -314,8 +447,13 @@ fn csv_message(error: &csv::Error) -> String {
 
 /// A cell's value from its bytes: surrounding ASCII white space is skipped; a cell that does
 /// not parse so is tried again as UTF-8 text trimmed of any Unicode white space.
+/// Plain decimals (`12.5`, `-3`) are read without `str::parse`, to the same value.
 fn parse_cell_bytes(raw: &[u8], flag: bool) -> Option<f64> {
-    let parsed = std::str::from_utf8(raw.trim_ascii())
+    let trimmed = raw.trim_ascii();
+    if let Some(value) = crate::table::csv::parse_plain_decimal(trimmed) {
+        return Some(value);
+    }
+    let parsed = std::str::from_utf8(trimmed)
         .ok()
         .and_then(|cell| parse_cell(cell, flag));
     parsed.or_else(|| {
@@ -372,6 +510,7 @@ pub fn close_matches_hint(wanted: &str, headers: &[String]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::any;
     use std::io::Write;
 
     fn write(text: &str) -> tempfile::NamedTempFile {
@@ -471,6 +610,119 @@ mod tests {
             .to_string();
         assert!(message.contains(":3: column 2 `a`"), "{message}");
         assert!(message.contains("empty cell"), "{message}");
+    }
+
+    /// Both readers on the log `text`: the same columns bit for bit (or the `csv` reader's
+    /// error); returns whether the plain reader read it.
+    fn assert_readers_agree(text: &str, requests: &[ColumnRequest]) -> bool {
+        let file = write(text);
+        let by_csv = read_with_csv(file.path(), requests);
+        let plain = read_plain(file.path(), requests);
+        let read = read_columns(file.path(), requests);
+        match (&by_csv, &read) {
+            (Ok(a), Ok(b)) => {
+                let bits = |c: &Columns| -> Vec<Vec<u64>> {
+                    c.values
+                        .iter()
+                        .map(|v| v.iter().map(|x| x.to_bits()).collect())
+                        .collect()
+                };
+                assert_eq!(bits(a), bits(b), "{text:?}");
+                assert_eq!(a.first_data_line, b.first_data_line, "{text:?}");
+            }
+            (a, b) => assert_eq!(
+                a.as_ref().map_err(ToString::to_string).err(),
+                b.as_ref().map_err(ToString::to_string).err(),
+                "{text:?}"
+            ),
+        }
+        if let Some(columns) = &plain {
+            assert!(
+                by_csv.is_ok(),
+                "the plain reader read what the csv reader refuses"
+            );
+            assert_eq!(columns.values.len(), requests.len());
+        }
+        plain.is_some()
+    }
+
+    fn log_requests() -> Vec<ColumnRequest> {
+        let mut flag = request("lu", None);
+        flag.flag = true;
+        vec![
+            request("n", Some(Unit::Rpm)),
+            request("time", None),
+            flag,
+            request("T", Some(Unit::DegC)),
+        ]
+    }
+
+    #[test]
+    fn plain_logs_read_as_the_csv_reader_reads_them() {
+        let requests = log_requests();
+        for text in [
+            "time,n,lu,T\n0.00,3000,1,82.5\n0.01,1500.25,0,-3\n",
+            // CRLF, no final line end, padded cells and header names, empty lines.
+            "time , n,lu,\tT\r\n\r\n0.00, 3000 ,1,82.5\r\n\n0.01,1e3,0,+7",
+            "\n\ntime,n,lu,T\n0.00,3000,1,82.5\n\n\n0.01,-0,0,0.000000000000000000001\n",
+            // Cells `str::parse` reads but the plain decimals do not: exponents, long digits.
+            "time,n,lu,T\n1e-3,12345678901234567890,1,inf\n0.002,NaN,0,-1.5E2\n",
+            // Flags as words.
+            "time,n,lu,T\n0.00,3000,true,82\n0.01,3000,FALSE,82\n",
+            // Line numbers as the csv reader counts them after a CRLF header and empty lines.
+            "\r\n\ntime,n,lu,T\r\n\r\n\n0.00,3000,1,82\r\n",
+            "\n\ntime,n,lu,T\n\r\n\n0.00,3000,1,82\r\n",
+        ] {
+            assert!(assert_readers_agree(text, &requests), "{text:?}");
+        }
+    }
+
+    #[test]
+    fn other_logs_are_left_to_the_csv_reader() {
+        let requests = log_requests();
+        for text in [
+            // Quotes, a no-break space, a lone CR, a bad cell, a short row,
+            // a missing column, no data rows, an empty file.
+            "time,n,lu,T\n\"0.00\",3000,1,82\n",
+            "time,n,lu,T\n0.00,\u{a0}3000,1,82\n",
+            "time,n,lu,T\r0.00,3000,1,82\r",
+            "time,n,lu,T\n0.00,3000,1,82\n0.01,abc,1,82\n",
+            "time,n,lu,T\n0.00,3000,1,82\n0.01,3000,1\n",
+            "time,N,lu,T\n0.00,3000,1,82\n",
+            "time,n,lu,T\n",
+            "",
+        ] {
+            assert!(!assert_readers_agree(text, &requests), "{text:?}");
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn random_logs_read_alike(
+            rows in proptest::collection::vec(
+                (proptest::collection::vec(-1e5f64..1e5, 4), 0usize..6, any::<bool>()),
+                1..40,
+            ),
+            crlf: bool,
+            blank_every in 2usize..9,
+        ) {
+            let end = if crlf { "\r\n" } else { "\n" };
+            let mut text = format!("x,time,n, lu ,T{end}");
+            for (k, (cells, decimals, flag)) in rows.iter().enumerate() {
+                let d = *decimals;
+                text.push_str(&format!(
+                    "{:.d$},{k},{:.d$},{},{:e}{end}",
+                    cells[0],
+                    cells[1],
+                    u8::from(*flag),
+                    cells[2],
+                ));
+                if k % blank_every == 0 {
+                    text.push_str(end);
+                }
+            }
+            proptest::prop_assert!(assert_readers_agree(&text, &log_requests()));
+        }
     }
 
     #[test]

@@ -328,33 +328,33 @@ const EXACT_POWERS_OF_TEN: [f64; 23] = [
 /// (exponents, more digits, `inf`, white space, anything invalid): parse those with
 /// `str::parse`. Measurement logs and tables written with fixed decimals take this path.
 pub fn parse_plain_decimal(cell: &[u8]) -> Option<f64> {
-    let (negative, digits) = match cell.split_first() {
+    let (negative, text) = match cell.split_first() {
         Some((b'-', rest)) => (true, rest),
         Some((b'+', rest)) => (false, rest),
         _ => (false, cell),
     };
-    let mut mantissa: u64 = 0;
-    let mut any_digit = false;
-    let mut point = false;
-    let mut fraction_digits = 0usize;
-    for &c in digits {
-        match c {
-            b'0'..=b'9' => {
-                // At most 2^53 before, so this cannot overflow.
-                mantissa = mantissa * 10 + u64::from(c - b'0');
-                if mantissa > 1 << 53 {
-                    return None;
-                }
-                any_digit = true;
-                fraction_digits += usize::from(point);
-            }
-            b'.' if !point => point = true,
-            _ => return None,
-        }
-    }
-    if !any_digit {
+    // Up to 19 digits fit in a u64 (< 10^19 < 2^64); the limit 2^53 is checked after.
+    if text.len() > 20 {
         return None;
     }
+    let mut mantissa: u64 = 0;
+    let mut digits = 0usize;
+    let mut digits_before_point = None;
+    for &c in text {
+        let d = c.wrapping_sub(b'0');
+        if d < 10 {
+            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(d));
+            digits += 1;
+        } else if c == b'.' && digits_before_point.is_none() {
+            digits_before_point = Some(digits);
+        } else {
+            return None;
+        }
+    }
+    if digits == 0 || digits > 19 || mantissa > 1 << 53 {
+        return None;
+    }
+    let fraction_digits = digits - digits_before_point.unwrap_or(digits);
     let scale = EXACT_POWERS_OF_TEN.get(fraction_digits)?;
     // `mantissa` ≤ 2^53 converts exactly.
     let magnitude = mantissa as f64 / scale;
