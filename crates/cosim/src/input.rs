@@ -71,8 +71,16 @@ pub struct InputTable {
     pub columns: Vec<(String, Vec<f64>)>,
 }
 
+/// `text.trim()`, without the Unicode scan when both ends are printable ASCII (a number's are).
+fn trim(text: &str) -> &str {
+    match (text.as_bytes().first(), text.as_bytes().last()) {
+        (Some(a), Some(b)) if a.is_ascii_graphic() && b.is_ascii_graphic() => text,
+        _ => text.trim(),
+    }
+}
+
 fn parse_cell(text: &str) -> Option<f64> {
-    let t = text.trim();
+    let t = trim(text);
     match t {
         "true" | "True" | "TRUE" => Some(1.0),
         "false" | "False" | "FALSE" => Some(0.0),
@@ -116,17 +124,21 @@ impl InputTable {
             .map_err(|e| read_err(e.to_string()))?
         {
             let line = record.position().map_or(0, |p| p.line());
+            // One UTF-8 check per row; a cell is then a slice of the row's text (`None` where a
+            // cell is not valid UTF-8 on its own).
+            let row = std::str::from_utf8(record.as_slice()).ok();
             for (i, cell) in record.iter().enumerate() {
-                let value = std::str::from_utf8(cell)
-                    .ok()
-                    .and_then(parse_cell)
-                    .ok_or_else(|| InputError::Cell {
-                        path: path.to_path_buf(),
-                        line,
-                        column: i + 1,
-                        name: headers[i].clone(),
-                        text: String::from_utf8_lossy(cell).trim().to_string(),
-                    })?;
+                let text = match (row, record.range(i)) {
+                    (Some(row), Some(range)) => row.get(range),
+                    _ => std::str::from_utf8(cell).ok(),
+                };
+                let value = text.and_then(parse_cell).ok_or_else(|| InputError::Cell {
+                    path: path.to_path_buf(),
+                    line,
+                    column: i + 1,
+                    name: headers[i].clone(),
+                    text: String::from_utf8_lossy(cell).trim().to_string(),
+                })?;
                 if i == 0 {
                     let previous = time.last().copied().unwrap_or(f64::NEG_INFINITY);
                     if !value.is_finite() || value < previous {
@@ -249,6 +261,20 @@ mod tests {
         assert_eq!(t.time, [0.0, 0.1]);
         assert_eq!(t.columns[0], ("a.u".to_string(), vec![1.5, 2.0]));
         assert_eq!(t.columns[1].1, [1.0, 0.0]);
+
+        // Headers and cells are trimmed (also inside quotes and of Unicode white space).
+        std::fs::write(
+            &p,
+            " time , a.u ,\"b.v\"\n 0 ,\" 1.5\t\",\u{a0}2\u{2003}\n0.5,-3e-1 ,\u{0b}7\u{0b}\n",
+        )
+        .unwrap();
+        let t = InputTable::read(&p).unwrap();
+        assert_eq!(t.time, [0.0, 0.5]);
+        assert_eq!(t.columns[0], ("a.u".to_string(), vec![1.5, -0.3]));
+        assert_eq!(t.columns[1], ("b.v".to_string(), vec![2.0, 7.0]));
+        assert_eq!(trim(" x "), "x");
+        assert_eq!(trim("1.5"), "1.5");
+        assert_eq!(trim(""), "");
 
         std::fs::write(&p, "time,a.u\n0,1\n0.1,x\n").unwrap();
         let msg = InputTable::read(&p).unwrap_err().to_string();

@@ -62,7 +62,7 @@ use crankcheck_fmi2_import::model_description::{
 use crankcheck_fmi2_import::{CallError, Fmu, ImportError, Instance, LogRecord, Logger, Status};
 
 use crate::input::{InputTable, Interpolation, isclose, sample};
-use crate::record::{Batch, CellKind, Exchange, RowFormatter};
+use crate::record::{Batch, CellKind, Exchange, RowFormatter, RowWidth};
 use crate::ssp::{
     Connector, ConnectorKind, ConnectorType, Origin, Parameter, ParameterValue, SystemConnection,
     SystemDescription,
@@ -1080,16 +1080,28 @@ pub fn run(
     let mut out = std::io::BufWriter::with_capacity(1 << 16, out);
     let header_line: Vec<String> = header.iter().map(|h| csv_escape(h)).collect();
     writeln!(out, "{}", header_line.join(",")).map_err(io)?;
-    let kinds: Vec<CellKind> = columns
+    // A row's values are every component's output buffers, one after another.
+    let mut width = RowWidth::default();
+    let mut starts = Vec::with_capacity(comps.len());
+    for c in &comps {
+        starts.push(width);
+        width.reals += c.outputs.real.len();
+        width.ints += c.outputs.int.len();
+        width.bools += c.outputs.boolean.len();
+    }
+    let cells: Vec<CellKind> = columns
         .iter()
-        .map(|c| match c.kind {
-            Kind::Real => CellKind::Real,
-            Kind::Integer => CellKind::Integer,
-            Kind::Boolean => CellKind::Boolean,
+        .map(|c| {
+            let start = starts[c.comp];
+            match c.kind {
+                Kind::Real => CellKind::Real(start.reals + c.slot),
+                Kind::Integer => CellKind::Integer(start.ints + c.slot),
+                Kind::Boolean => CellKind::Boolean(start.bools + c.slot),
+            }
         })
         .collect();
-    let (exchange, mut batch) = Exchange::new(&kinds);
-    record_row(&mut batch, t0, &comps, &columns, worst.code());
+    let (exchange, mut batch) = Exchange::new(width);
+    record_row(&mut batch, t0, &comps, worst.code());
     let mut rows = 1u64;
 
     // --- Stepping --------------------------------------------------------------------------
@@ -1101,7 +1113,7 @@ pub fn run(
     let mut stop_row: Option<(f64, i32)> = None;
     let mut done = 0u64;
     let written = std::thread::scope(|scope| {
-        let writer = scope.spawn(|| exchange.writer(RowFormatter::new(kinds), &mut out));
+        let writer = scope.spawn(|| exchange.writer(RowFormatter::new(cells, width), &mut out));
         for n in 0..planned_steps {
             if !exchange.row_done(&mut batch) {
                 break;
@@ -1117,7 +1129,7 @@ pub fn run(
             };
             match result {
                 Ok(status) => {
-                    record_row(&mut batch, t_next, &comps, &columns, status.code());
+                    record_row(&mut batch, t_next, &comps, status.code());
                     rows += 1;
                     done += 1;
                 }
@@ -1260,16 +1272,14 @@ fn gauss_seidel_step(
     Ok(worst)
 }
 
-/// Copies one row's values into the batch the writer thread formats.
-fn record_row(batch: &mut Batch, t: f64, comps: &[Comp], columns: &[Column], status: i32) {
+/// Copies one row's values (every component's output buffers) into the batch the writer
+/// thread formats.
+fn record_row(batch: &mut Batch, t: f64, comps: &[Comp], status: i32) {
     batch.start_row(t);
-    for c in columns {
-        let b = &comps[c.comp].outputs;
-        match c.kind {
-            Kind::Real => batch.real(b.real[c.slot]),
-            Kind::Integer => batch.integer(b.int[c.slot]),
-            Kind::Boolean => batch.boolean(b.boolean[c.slot]),
-        }
+    for c in comps {
+        batch.reals(&c.outputs.real);
+        batch.integers(&c.outputs.int);
+        batch.booleans(&c.outputs.boolean);
     }
     batch.end_row(status);
 }

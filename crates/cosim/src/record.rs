@@ -11,22 +11,34 @@
 use std::io::Write;
 use std::sync::{Condvar, Mutex, MutexGuard};
 
-/// What a recorded column holds.
+/// What a recorded column holds and where it is among a row's values of its kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum CellKind {
-    /// A Real (`f64`).
-    Real,
-    /// An Integer or Enumeration (`i32`).
-    Integer,
-    /// A Boolean.
-    Boolean,
+    /// A Real (`f64`): index into the row's Reals.
+    Real(usize),
+    /// An Integer or Enumeration (`i32`): index into the row's Integers.
+    Integer(usize),
+    /// A Boolean: index into the row's Booleans.
+    Boolean(usize),
+}
+
+/// How many values of each kind one row holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) struct RowWidth {
+    /// Reals per row.
+    pub(crate) reals: usize,
+    /// Integers per row.
+    pub(crate) ints: usize,
+    /// Booleans per row.
+    pub(crate) bools: usize,
 }
 
 /// Rows per batch: large enough that handing a batch over is rare, small enough that the
 /// writer starts early.
 const ROWS_PER_BATCH: usize = 256;
 
-/// The raw values of up to [`ROWS_PER_BATCH`] rows, each kind in row-major order.
+/// The raw values of up to [`ROWS_PER_BATCH`] rows, each kind in row-major order (a row's
+/// values are whole output buffers, copied as they are; the columns pick from them).
 pub(crate) struct Batch {
     times: Vec<f64>,
     status: Vec<i32>,
@@ -36,33 +48,33 @@ pub(crate) struct Batch {
 }
 
 impl Batch {
-    fn new(kinds: &[CellKind]) -> Self {
-        let count = |k| kinds.iter().filter(|&&c| c == k).count() * ROWS_PER_BATCH;
+    fn new(width: RowWidth) -> Self {
         Self {
             times: Vec::with_capacity(ROWS_PER_BATCH),
             status: Vec::with_capacity(ROWS_PER_BATCH),
-            reals: Vec::with_capacity(count(CellKind::Real)),
-            ints: Vec::with_capacity(count(CellKind::Integer)),
-            bools: Vec::with_capacity(count(CellKind::Boolean)),
+            reals: Vec::with_capacity(width.reals * ROWS_PER_BATCH),
+            ints: Vec::with_capacity(width.ints * ROWS_PER_BATCH),
+            bools: Vec::with_capacity(width.bools * ROWS_PER_BATCH),
         }
     }
 
-    /// Starts a row at `t`; its cells follow with [`Batch::real`], [`Batch::integer`] and
-    /// [`Batch::boolean`] in column order, then [`Batch::end_row`].
+    /// Starts a row at `t`; its values follow with [`Batch::reals`], [`Batch::integers`] and
+    /// [`Batch::booleans`] (as many of each kind as the [`RowWidth`] says), then
+    /// [`Batch::end_row`].
     pub(crate) fn start_row(&mut self, t: f64) {
         self.times.push(t);
     }
 
-    pub(crate) fn real(&mut self, v: f64) {
-        self.reals.push(v);
+    pub(crate) fn reals(&mut self, v: &[f64]) {
+        self.reals.extend_from_slice(v);
     }
 
-    pub(crate) fn integer(&mut self, v: i32) {
-        self.ints.push(v);
+    pub(crate) fn integers(&mut self, v: &[i32]) {
+        self.ints.extend_from_slice(v);
     }
 
-    pub(crate) fn boolean(&mut self, v: bool) {
-        self.bools.push(v);
+    pub(crate) fn booleans(&mut self, v: &[bool]) {
+        self.bools.extend_from_slice(v);
     }
 
     /// Ends the row with its status code.
@@ -89,42 +101,42 @@ impl Batch {
 
 /// Formats the rows of batches into one reused line buffer.
 pub(crate) struct RowFormatter {
-    kinds: Vec<CellKind>,
+    columns: Vec<CellKind>,
+    width: RowWidth,
     line: Vec<u8>,
 }
 
 impl RowFormatter {
-    pub(crate) fn new(kinds: Vec<CellKind>) -> Self {
-        let line = Vec::with_capacity(32 * (kinds.len() + 2));
-        Self { kinds, line }
+    /// A formatter of rows `width` wide whose cells are `columns`.
+    pub(crate) fn new(columns: Vec<CellKind>, width: RowWidth) -> Self {
+        let line = Vec::with_capacity(32 * (columns.len() + 2));
+        Self {
+            columns,
+            width,
+            line,
+        }
     }
 
     /// Writes every row of `batch`: `time,cell,…,cell,status\n`.
     fn write(&mut self, batch: &Batch, out: &mut impl Write) -> std::io::Result<()> {
-        let (mut r, mut i, mut b) = (0, 0, 0);
-        for (&t, &status) in batch.times.iter().zip(&batch.status) {
+        let w = self.width;
+        for (row, (&t, &status)) in batch.times.iter().zip(&batch.status).enumerate() {
+            let reals = &batch.reals[row * w.reals..(row + 1) * w.reals];
+            let ints = &batch.ints[row * w.ints..(row + 1) * w.ints];
+            let bools = &batch.bools[row * w.bools..(row + 1) * w.bools];
             let line = &mut self.line;
             line.clear();
             line.extend_from_slice(ryu::Buffer::new().format(t).as_bytes());
-            for kind in &self.kinds {
+            for column in &self.columns {
                 line.push(b',');
-                match kind {
-                    CellKind::Real => {
-                        line.extend_from_slice(
-                            ryu::Buffer::new().format(batch.reals[r]).as_bytes(),
-                        );
-                        r += 1;
+                match *column {
+                    CellKind::Real(k) => {
+                        line.extend_from_slice(ryu::Buffer::new().format(reals[k]).as_bytes())
                     }
-                    CellKind::Integer => {
-                        line.extend_from_slice(
-                            itoa::Buffer::new().format(batch.ints[i]).as_bytes(),
-                        );
-                        i += 1;
+                    CellKind::Integer(k) => {
+                        line.extend_from_slice(itoa::Buffer::new().format(ints[k]).as_bytes())
                     }
-                    CellKind::Boolean => {
-                        line.push(if batch.bools[b] { b'1' } else { b'0' });
-                        b += 1;
-                    }
+                    CellKind::Boolean(k) => line.push(if bools[k] { b'1' } else { b'0' }),
                 }
             }
             line.push(b',');
@@ -157,15 +169,15 @@ pub(crate) struct Exchange {
 
 impl Exchange {
     /// A hand-over holding the spare batch, and the batch the stepping loop fills first.
-    pub(crate) fn new(kinds: &[CellKind]) -> (Self, Batch) {
+    pub(crate) fn new(width: RowWidth) -> (Self, Batch) {
         let exchange = Self {
             slots: Mutex::new(Slots {
-                empty: Some(Batch::new(kinds)),
+                empty: Some(Batch::new(width)),
                 ..Slots::default()
             }),
             changed: Condvar::new(),
         };
-        (exchange, Batch::new(kinds))
+        (exchange, Batch::new(width))
     }
 
     fn lock(&self) -> MutexGuard<'_, Slots> {
@@ -250,20 +262,31 @@ impl Exchange {
 mod tests {
     use super::*;
 
-    fn rows(n: usize, kinds: &[CellKind]) -> Vec<u8> {
-        let (exchange, mut batch) = Exchange::new(kinds);
+    /// Columns of the tests: a Real, an Integer, a Boolean and another Real, picked out of rows
+    /// of 3 Reals (the third not recorded), 1 Integer and 1 Boolean.
+    const COLUMNS: [CellKind; 4] = [
+        CellKind::Real(1),
+        CellKind::Integer(0),
+        CellKind::Boolean(0),
+        CellKind::Real(0),
+    ];
+    const WIDTH: RowWidth = RowWidth {
+        reals: 3,
+        ints: 1,
+        bools: 1,
+    };
+
+    fn rows(n: usize) -> Vec<u8> {
+        let (exchange, mut batch) = Exchange::new(WIDTH);
         let mut out = Vec::new();
         std::thread::scope(|s| {
-            let writer = s.spawn(|| exchange.writer(RowFormatter::new(kinds.to_vec()), &mut out));
+            let writer =
+                s.spawn(|| exchange.writer(RowFormatter::new(COLUMNS.to_vec(), WIDTH), &mut out));
             for k in 0..n {
                 batch.start_row(k as f64 * 0.1);
-                for (c, kind) in kinds.iter().enumerate() {
-                    match kind {
-                        CellKind::Real => batch.real(1.0 / (k + c + 1) as f64),
-                        CellKind::Integer => batch.integer(k as i32 - 3),
-                        CellKind::Boolean => batch.boolean(k % 2 == 1),
-                    }
-                }
+                batch.reals(&[1.0 / (k + 4) as f64, 1.0 / (k + 1) as f64, -7.0]);
+                batch.integers(&[k as i32 - 3]);
+                batch.booleans(&[k % 2 == 1]);
                 batch.end_row(i32::from(k == 2));
                 assert!(exchange.row_done(&mut batch));
             }
@@ -275,14 +298,8 @@ mod tests {
 
     #[test]
     fn rows_are_written_in_order_as_formatted_one_by_one() {
-        let kinds = [
-            CellKind::Real,
-            CellKind::Integer,
-            CellKind::Boolean,
-            CellKind::Real,
-        ];
-        // Three rows written out by hand: 1/(k+c+1) for Reals, k − 3, k odd, status 1 at k = 2.
-        let text = String::from_utf8(rows(3, &kinds)).unwrap();
+        // Three rows written out by hand: 1/(k+1), k − 3, k odd, 1/(k+4), status 1 at k = 2.
+        let text = String::from_utf8(rows(3)).unwrap();
         assert_eq!(
             text,
             "0.0,1.0,-3,0,0.25,0\n\
@@ -291,11 +308,12 @@ mod tests {
         );
         // Several batches: every row once, in order, each as it would be formatted alone.
         let n = 3 * ROWS_PER_BATCH + 7;
-        let text = String::from_utf8(rows(n, &kinds)).unwrap();
+        let text = String::from_utf8(rows(n)).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), n);
         for (k, line) in lines.iter().enumerate() {
             let cells: Vec<&str> = line.split(',').collect();
+            assert_eq!(cells.len(), 6, "{line}");
             assert_eq!(cells[0].parse::<f64>().unwrap(), k as f64 * 0.1, "{line}");
             assert_eq!(
                 cells[1].parse::<f64>().unwrap(),
@@ -309,6 +327,7 @@ mod tests {
                 1.0 / (k + 4) as f64,
                 "{line}"
             );
+            assert_eq!(cells[5], if k == 2 { "1" } else { "0" }, "{line}");
         }
     }
 
@@ -329,15 +348,20 @@ mod tests {
 
     #[test]
     fn a_write_error_stops_the_stepping_loop_and_is_returned() {
-        let kinds = [CellKind::Real];
-        let (exchange, mut batch) = Exchange::new(&kinds);
+        let width = RowWidth {
+            reals: 1,
+            ..RowWidth::default()
+        };
+        let (exchange, mut batch) = Exchange::new(width);
         let mut out = Failing(10);
         let (accepted, result) = std::thread::scope(|s| {
-            let writer = s.spawn(|| exchange.writer(RowFormatter::new(kinds.to_vec()), &mut out));
+            let writer = s.spawn(|| {
+                exchange.writer(RowFormatter::new(vec![CellKind::Real(0)], width), &mut out)
+            });
             let mut accepted = 0usize;
             for k in 0..100 * ROWS_PER_BATCH {
                 batch.start_row(k as f64);
-                batch.real(1.0);
+                batch.reals(&[1.0]);
                 batch.end_row(0);
                 if !exchange.row_done(&mut batch) {
                     break;
