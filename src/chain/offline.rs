@@ -153,12 +153,15 @@ pub fn run_offline_with<E>(
         (Some(sos), FilterMode::ZeroPhase) => sos.padlen(),
         _ => 0,
     };
-    let mut rows = vec![[0.0; FILTERED]; n + 2 * edge];
+    // The extensions' room is written by the filter; the signal rows are pushed (no zero
+    // fill of the whole buffer).
+    let mut rows = Vec::with_capacity(n + 2 * edge);
+    rows.resize(edge, [0.0; FILTERED]);
     let mut held = INITIAL_HELD;
-    for (k, row) in rows[edge..edge + n].iter_mut().enumerate() {
+    rows.extend((0..n).map(|k| {
         let mut x = sample(k);
         hold_inputs(&mut x, &mut held);
-        *row = [
+        [
             conditioning::wheel_sum(
                 &params.wheel,
                 x.wheel_torque_left_nm,
@@ -168,8 +171,9 @@ pub fn run_offline_with<E>(
             x.turbine_speed_rad_s,
             x.gearbox_output_speed_rad_s,
             x.reference_torque_nm,
-        ];
-    }
+        ]
+    }));
+    rows.resize(n + 2 * edge, [0.0; FILTERED]);
     if let Some(sos) = &sos {
         match mode {
             FilterMode::ZeroPhase => sos.filtfilt_rows(&mut rows).map_err(ChainError::from)?,

@@ -434,10 +434,11 @@ impl Kept {
             ]) {
                 c.push(v);
             }
-            for (c, v) in self.accelerations.iter_mut().zip([
-                x.engine_acceleration_rad_s2,
-                x.turbine_acceleration_rad_s2,
-            ]) {
+            for (c, v) in self
+                .accelerations
+                .iter_mut()
+                .zip([x.engine_acceleration_rad_s2, x.turbine_acceleration_rad_s2])
+            {
                 c.push(v);
             }
         }
@@ -722,7 +723,9 @@ fn plateau_figure(
         Series::line(
             "",
             time,
-            column(&outputs, move |o| -tolerance * o.reference_filtered_nm.abs()),
+            column(&outputs, move |o| {
+                -tolerance * o.reference_filtered_nm.abs()
+            }),
             colors::RED,
         ),
     ];

@@ -64,11 +64,13 @@ pub fn gearbox_mesh_torque_from(
 ) -> Result<Inversion, UnknownGear> {
     // Temperature and speed are fixed during the inversion: locate them once; the torque
     // cell is searched from the previous one and its two break-point values kept.
-    let mut slice = map
-        .table(gear)?
-        .slice(oil_temperature_k, turbine_speed_rad_s, hints);
+    let mut slice = map.table_from(gear, hints.gear_mut())?.slice(
+        oil_temperature_k,
+        turbine_speed_rad_s,
+        hints,
+    );
     let result = invert_loss(output_torque_nm / gear_ratio, settings, |t| slice.lookup(t));
-    *hints = slice.hints();
+    *hints = hints.with_cells_of(&slice);
     Ok(result)
 }
 

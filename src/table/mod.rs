@@ -190,7 +190,6 @@ impl Axis {
     #[inline(always)]
     fn locate_from(&self, x: f64, hint: usize) -> Position {
         let p = &self.points;
-        let n = p.len();
         // The hinted cell first: `p[h] ≤ x < p[h + 1]` (false for NaN). For `x = p[0]` this
         // gives `lower = 0, fraction = +0`, as the end case of `locate` does.
         if let (Some(&lo), Some(&hi)) = (p.get(hint), p.get(hint.wrapping_add(1)))
@@ -247,6 +246,8 @@ pub struct GridTable {
     values: Vec<f64>,
     /// `strides[d]`: distance in `values` between neighbours along axis `d`.
     strides: Vec<usize>,
+    /// `steps[d]`: distance to the upper neighbour along axis `d` (0 for a one-point axis).
+    steps: [usize; MAX_DIMENSIONS],
 }
 
 impl GridTable {
@@ -269,10 +270,15 @@ impl GridTable {
         for d in (0..axes.len().saturating_sub(1)).rev() {
             strides[d] = strides[d + 1] * axes[d + 1].len();
         }
+        let mut steps = [0; MAX_DIMENSIONS];
+        for (d, step) in steps.iter_mut().enumerate().take(axes.len()) {
+            *step = if axes[d].len() > 1 { strides[d] } else { 0 };
+        }
         Ok(Self {
             axes,
             values,
             strides,
+            steps,
         })
     }
 
@@ -416,12 +422,9 @@ impl GridTable {
     }
 
     /// Distance in `values` to the upper neighbour along axis `d` (0 for a one-point axis).
+    #[inline(always)]
     fn step(&self, d: usize) -> usize {
-        if self.axes[d].len() > 1 {
-            self.strides[d]
-        } else {
-            0
-        }
+        self.steps[d]
     }
 
     /// [`GridTable::lookup`] of a 1-D table (the same arithmetic as the n-D case).
@@ -555,6 +558,8 @@ impl LeadingFixed<'_> {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct CellHints {
     cells: [usize; 3],
+    /// Position of the previous gear in a [`LossMap`] ([`LossMap::table_from`]).
+    gear: usize,
 }
 
 /// A 3-D [`GridTable`] with its first two coordinates fixed, for repeated lookups along the
@@ -577,7 +582,7 @@ impl TorqueSlice<'_> {
     /// The interpolated value at the fixed leading coordinates and `x2` on the last axis,
     /// clamped at the axis ends (the clamp flag covers all three coordinates); bit for bit
     /// [`LeadingFixed::lookup`].
-    #[inline]
+    #[inline(always)]
     pub fn lookup(&mut self, x2: f64) -> Lookup {
         let Some(axis) = self.fixed.last else {
             return Lookup {
@@ -606,6 +611,22 @@ impl TorqueSlice<'_> {
     pub fn hints(&self) -> CellHints {
         CellHints {
             cells: [self.leading[0], self.leading[1], self.hint],
+            gear: 0,
+        }
+    }
+}
+
+impl CellHints {
+    /// The position hint for [`LossMap::table_from`].
+    pub fn gear_mut(&mut self) -> &mut usize {
+        &mut self.gear
+    }
+
+    /// These hints with the cells of `slice` (the gear position kept).
+    pub fn with_cells_of(self, slice: &TorqueSlice<'_>) -> Self {
+        Self {
+            cells: slice.hints().cells,
+            gear: self.gear,
         }
     }
 }
@@ -676,6 +697,23 @@ impl LossMap {
     /// The gears held, increasing.
     pub fn gears(&self) -> impl Iterator<Item = i32> + '_ {
         self.gears.iter().map(|(g, _)| *g)
+    }
+
+    /// [`LossMap::table`], tried first at the position `hint` (updated) where the previous
+    /// sample's gear was found: the same result for any hint.
+    #[inline]
+    pub fn table_from(&self, gear: i32, hint: &mut usize) -> Result<&GridTable, UnknownGear> {
+        if let Some((g, table)) = self.gears.get(*hint)
+            && *g == gear
+        {
+            return Ok(table);
+        }
+        let i = self
+            .gears
+            .binary_search_by_key(&gear, |(g, _)| *g)
+            .map_err(|_| UnknownGear { gear })?;
+        *hint = i;
+        Ok(&self.gears[i].1)
     }
 
     /// The grid of `gear`.
@@ -1007,7 +1045,7 @@ mod tests {
                 1..6,
             ),
         ) {
-            let mut hints = CellHints { cells: start };
+            let mut hints = CellHints { cells: start, gear: 0 };
             for (x0, x1, x2) in &samples {
                 let mut slice = t.slice(*x0, *x1, &hints);
                 for &z in x2 {
