@@ -1,6 +1,6 @@
 """crankcheck against the other tools, side by side in one run, on the same work.
 
-    .venv/bin/python benches/compare.py [--repeat N] [--no-build] [--quick]
+    .venv/bin/python benches/compare.py [--repeat N] [--no-build] [--quick] [--only dvm,system,...]
 
 Every workload runs the same FMUs, inputs, step size and stop time in each tool; each figure
 is the median over ``--repeat`` rounds (default 3; in each round every tool of the workload
@@ -30,7 +30,8 @@ Workloads:
 5. when ``cargo bench --bench fmu_step`` has been run: the importer's cost per DVM step
    against the chain's in process (criterion's estimates).
 
-The targets of the benchmark issue are printed beside the measured ratios.
+The targets of the benchmark issue are printed beside the measured ratios. ``--only dvm,system``
+(any of ``dvm``, ``system``, ``verify``, ``batch``) runs only those workloads.
 """
 
 from __future__ import annotations
@@ -346,7 +347,13 @@ def main() -> None:
     ap.add_argument("--system-stop", type=float, default=None, help="stop time of the demo system [s]")
     ap.add_argument("--work", type=Path, default=None, help="folder for the generated files (default: temporary)")
     ap.add_argument("--json", type=Path, default=None, help="also write the figures as JSON")
+    ap.add_argument("--only", default="dvm,system,verify,batch",
+                    help="comma-separated workloads to run: dvm, system, verify, batch (default: all)")
     opts = ap.parse_args()
+    only = {w.strip() for w in opts.only.split(",") if w.strip()}
+    unknown = only - {"dvm", "system", "verify", "batch"}
+    if unknown:
+        raise SystemExit(f"--only: unknown workloads {sorted(unknown)} (dvm, system, verify, batch)")
 
     sys.stdout.reconfigure(line_buffering=True)
     n = opts.repeat
@@ -356,7 +363,7 @@ def main() -> None:
         cargo("xtask", "fmus")
         cargo("build", "--release", "--bin", "crankcheck")
     exe = tdir / "release" / "crankcheck"
-    inproc = inproc_exe()
+    inproc = inproc_exe() if only & {"verify", "batch"} else None
     fmu_dir = tdir / "fmus"
     for f in FMUS:
         if not (fmu_dir / f"{f}.fmu").is_file():
@@ -366,7 +373,34 @@ def main() -> None:
     work.mkdir(parents=True, exist_ok=True)
     print(f"work folder: {work}; {os.cpu_count()} CPUs; load average {os.getloadavg()}")
 
-    # 1. The DVM FMU alone on a 10^5-sample input file.
+    if "dvm" in only:
+        dvm_workload(opts, n, exe, fmu_dir, work)
+    if "system" in only:
+        system_workload(opts, n, exe, fmu_dir, work)
+    if "verify" in only:
+        verify_workload(opts, n, exe, inproc, work)
+    if "batch" in only:
+        batch_workload(opts, n, exe, work)
+    print(f"  load average after the runs: {os.getloadavg()}")
+
+    # 5. criterion: importer against the chain in process.
+    a, b = criterion_estimate("dvm_step", "importer"), criterion_estimate("dvm_step", "in_process")
+    print("\nDVM per communication step (criterion medians of `cargo bench --bench fmu_step`)")
+    if a and b:
+        print(f"  importer {a * 1e9:.0f} ns, in process {b * 1e9:.0f} ns: ratio {a / b:.2f} (target ≤ 2)")
+    else:
+        print("  no criterion estimates: run `cargo bench --bench fmu_step` first")
+
+    if opts.json:
+        opts.json.write_text(json.dumps(
+            {"rows": [dict(zip(["workload", "tool", "seconds", "rss_mib", "ratio", "target", "note"], r))
+                      for r in ROWS], "per_step": PER_STEP}, indent=1))
+    print("\nratios are times relative to the first line of each workload (crankcheck); "
+          "absolute times on a shared machine are noise")
+
+
+def dvm_workload(opts, n: int, exe: Path, fmu_dir: Path, work: Path) -> None:
+    """1. The DVM FMU alone on a 10^5-sample input file."""
     rows = 10_000 if opts.quick else 100_000
     stop = round((rows - 1) * H, 10)
     inp = dvm_input_csv(rows, work / "dvm_input.csv")
@@ -383,7 +417,9 @@ def main() -> None:
     report(w, "crankcheck cosim", ours, ours, note=f"stepping loop {per_step_us(ours['last']['stdout']):.2f} µs/step")
     report(w, "fmpy.simulate_fmu", m["fmpy"], ours, "fmpy ≥ 100x crankcheck")
 
-    # 2. The demo system.
+
+def system_workload(opts, n: int, exe: Path, fmu_dir: Path, work: Path) -> None:
+    """2. The demo system."""
     ssd = ROOT / "examples/thesis/thesis.ssd"
     ssp = pack_ssp(ssd, fmu_dir, work / "thesis.ssp")
     sstop = opts.system_stop or (20.0 if opts.quick else 196.3)
@@ -443,18 +479,19 @@ def main() -> None:
         report(w, "fmucontainer FMU run by fmpy.simulate_fmu", fc, ours_s, "container ≥ 1x crankcheck", note)
         report(w, "the same container FMU in crankcheck cosim", m["container-ours"], ours_s)
 
-    # 3. verify on a one-hour log.
-    hour_rows = 36_000 if opts.quick else 360_000
+
+def hour_rows_of(opts) -> int:
+    return 36_000 if opts.quick else 360_000
+
+
+def verify_workload(opts, n: int, exe: Path, inproc: Path, work: Path) -> None:
+    """3. verify on a one-hour log."""
+    hour_rows = hour_rows_of(opts)
     hour = tiled_log(hour_rows, work / "hour.csv")
     half = tiled_log(hour_rows // 2, work / "half.csv")
     vehicle = ROOT / "examples/vehicle/vehicle.toml"
     w = f"verify, {hour_rows} rows at 100 Hz"
     print(f"\n{w}")
-
-    def verify(log, out, env=None):
-        shutil.rmtree(out, ignore_errors=True)
-        return run_measured([exe, "verify", log, "--vehicle", vehicle, "--out", out, "--no-plots"],
-                            env=env, ok=(0, 1))
 
     def inproc_run():
         r = run_measured([inproc, "--log", hour, "--vehicle", vehicle, "--repeat", "5"])
@@ -462,8 +499,8 @@ def main() -> None:
         return r
 
     m = interleaved(n, {
-        "hour": lambda: verify(hour, work / "hour.dvm"),
-        "half": lambda: verify(half, work / "half.dvm"),
+        "hour": lambda: verify_run(exe, hour, work / "hour.dvm"),
+        "half": lambda: verify_run(exe, half, work / "half.dvm"),
         "inproc": inproc_run,
     })
     vh, vhalf, ip = m["hour"], m["half"], m["inproc"]
@@ -481,7 +518,19 @@ def main() -> None:
     report(w, f"crankcheck verify, half the log ({hour_rows // 2} rows)", vhalf, vh, "memory ~ columns",
            f"peak memory grows {per_row:.0f} B per row")
 
-    # 4. batch over a folder.
+
+def verify_run(exe: Path, log: Path, out: Path, env=None) -> dict:
+    shutil.rmtree(out, ignore_errors=True)
+    return run_measured([exe, "verify", log, "--vehicle", ROOT / "examples/vehicle/vehicle.toml", "--out", out,
+                         "--no-plots"], env=env, ok=(0, 1))
+
+
+def batch_workload(opts, n: int, exe: Path, work: Path) -> None:
+    """4. batch over a folder."""
+    hour_rows = hour_rows_of(opts)
+    half = work / "half.csv"
+    if not half.is_file():
+        tiled_log(hour_rows // 2, half)
     folder = work / "batch"
     shutil.rmtree(folder, ignore_errors=True)
     folder.mkdir()
@@ -490,27 +539,11 @@ def main() -> None:
     w = f"verify over a folder of 4 logs of {hour_rows // 2} rows"
     print(f"\n{w}")
     m = interleaved(n, {
-        "1": lambda: verify(folder, work / "batch.dvm", dict(os.environ, RAYON_NUM_THREADS="1")),
-        "2": lambda: verify(folder, work / "batch.dvm", dict(os.environ, RAYON_NUM_THREADS="2")),
+        "1": lambda: verify_run(exe, folder, work / "batch.dvm", dict(os.environ, RAYON_NUM_THREADS="1")),
+        "2": lambda: verify_run(exe, folder, work / "batch.dvm", dict(os.environ, RAYON_NUM_THREADS="2")),
     })
     report(w, "RAYON_NUM_THREADS=1", m["1"], m["1"])
     report(w, "RAYON_NUM_THREADS=2", m["2"], m["1"], "≈ 0.5x (near-linear)")
-    print(f"  load average after the runs: {os.getloadavg()}")
-
-    # 5. criterion: importer against the chain in process.
-    a, b = criterion_estimate("dvm_step", "importer"), criterion_estimate("dvm_step", "in_process")
-    print("\nDVM per communication step (criterion medians of `cargo bench --bench fmu_step`)")
-    if a and b:
-        print(f"  importer {a * 1e9:.0f} ns, in process {b * 1e9:.0f} ns: ratio {a / b:.2f} (target ≤ 2)")
-    else:
-        print("  no criterion estimates: run `cargo bench --bench fmu_step` first")
-
-    if opts.json:
-        opts.json.write_text(json.dumps(
-            {"rows": [dict(zip(["workload", "tool", "seconds", "rss_mib", "ratio", "target", "note"], r))
-                      for r in ROWS], "per_step": PER_STEP}, indent=1))
-    print("\nratios are times relative to the first line of each workload (crankcheck); "
-          "absolute times on a shared machine are noise")
 
 
 if __name__ == "__main__":

@@ -180,12 +180,34 @@ pub fn isclose(a: f64, b: f64) -> bool {
     a == b || (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
-/// Samples `values` (over `time`) at `t`; `cursor` remembers the position between calls with
-/// non-decreasing `t` (it is reset when `t` goes back).
-pub fn sample(time: &[f64], values: &[f64], t: f64, how: Interpolation, cursor: &mut usize) -> f64 {
+/// Where a time `t` falls in a time column: what [`sample`] needs of it, found once for every
+/// column of the same table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Position {
+    linear: Pick,
+    hold: Pick,
+}
+
+/// Which value, or which blend of two neighbours, a column gives at a [`Position`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Pick {
+    /// The first value (`NaN` for an empty column).
+    First,
+    /// The value at this index.
+    At(usize),
+    /// `w0·values[i − 1] + w1·values[i]`.
+    Blend { i: usize, w0: f64, w1: f64 },
+}
+
+/// Locates `t` in `time`; `cursor` remembers the position between calls with non-decreasing
+/// `t` (it is reset when `t` goes back).
+pub fn locate(time: &[f64], t: f64, cursor: &mut usize) -> Position {
     let n = time.len();
     if n < 2 {
-        return values.first().copied().unwrap_or(f64::NAN);
+        return Position {
+            linear: Pick::First,
+            hold: Pick::First,
+        };
     }
     // i0 = first index with time[i0] >= t (numpy.searchsorted, side='left').
     if *cursor > n || (*cursor > 0 && time[*cursor - 1] >= t) {
@@ -196,32 +218,54 @@ pub fn sample(time: &[f64], values: &[f64], t: f64, how: Interpolation, cursor: 
     }
     let mut i0 = *cursor;
     if i0 == 0 {
-        return values[0];
+        return Position {
+            linear: Pick::At(0),
+            hold: Pick::At(0),
+        };
     }
     if i0 == n {
-        return values[n - 1];
+        return Position {
+            linear: Pick::At(n - 1),
+            hold: Pick::At(n - 1),
+        };
     }
-    match how {
-        Interpolation::Hold => {
-            let mut i = i0 - 1;
-            while i + 1 < n && (time[i + 1] < t || isclose(t, time[i + 1])) {
-                i += 1;
-            }
-            values[i]
-        }
-        Interpolation::Linear => {
-            if isclose(t, time[i0]) && i0 < n - 1 && isclose(time[i0], time[i0 + 1]) {
-                while i0 < n - 1 && isclose(time[i0], time[i0 + 1]) {
-                    i0 += 1;
-                }
-                return values[i0];
-            }
-            let (t0, t1) = (time[i0 - 1], time[i0]);
-            let w0 = (t1 - t) / (t1 - t0);
-            let w1 = 1.0 - w0;
-            w0 * values[i0 - 1] + w1 * values[i0]
-        }
+    let mut i = i0 - 1;
+    while i + 1 < n && (time[i + 1] < t || isclose(t, time[i + 1])) {
+        i += 1;
     }
+    let hold = Pick::At(i);
+    let linear = if isclose(t, time[i0]) && i0 < n - 1 && isclose(time[i0], time[i0 + 1]) {
+        while i0 < n - 1 && isclose(time[i0], time[i0 + 1]) {
+            i0 += 1;
+        }
+        Pick::At(i0)
+    } else {
+        let (t0, t1) = (time[i0 - 1], time[i0]);
+        let w0 = (t1 - t) / (t1 - t0);
+        let w1 = 1.0 - w0;
+        Pick::Blend { i: i0, w0, w1 }
+    };
+    Position { linear, hold }
+}
+
+/// The value of the column `values` at `position` (found by [`locate`] in its table's time
+/// column).
+pub fn value_at(values: &[f64], position: &Position, how: Interpolation) -> f64 {
+    let pick = match how {
+        Interpolation::Linear => position.linear,
+        Interpolation::Hold => position.hold,
+    };
+    match pick {
+        Pick::First => values.first().copied().unwrap_or(f64::NAN),
+        Pick::At(i) => values[i],
+        Pick::Blend { i, w0, w1 } => w0 * values[i - 1] + w1 * values[i],
+    }
+}
+
+/// Samples `values` (over `time`) at `t`; `cursor` remembers the position between calls with
+/// non-decreasing `t` (it is reset when `t` goes back).
+pub fn sample(time: &[f64], values: &[f64], t: f64, how: Interpolation, cursor: &mut usize) -> f64 {
+    value_at(values, &locate(time, t, cursor), how)
 }
 
 #[cfg(test)]

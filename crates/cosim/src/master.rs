@@ -61,7 +61,7 @@ use crankcheck_fmi2_import::model_description::{
 };
 use crankcheck_fmi2_import::{CallError, Fmu, ImportError, Instance, LogRecord, Logger, Status};
 
-use crate::input::{InputTable, Interpolation, isclose, sample};
+use crate::input::{InputTable, Interpolation, Position, isclose, locate, value_at};
 use crate::record::{Batch, CellKind, Exchange, RowFormatter, RowWidth};
 use crate::ssp::{
     Connector, ConnectorKind, ConnectorType, Origin, Parameter, ParameterValue, SystemConnection,
@@ -386,7 +386,6 @@ struct CsvFeed {
     table: usize,
     column: usize,
     how: Interpolation,
-    cursor: usize,
     kind: Kind,
     slot: usize,
     factor: f64,
@@ -866,7 +865,6 @@ pub fn run(
                         table: ti,
                         column: ci,
                         how,
-                        cursor: 0,
                         kind,
                         slot,
                         factor,
@@ -920,7 +918,6 @@ pub fn run(
                 table: ti,
                 column: ci,
                 how,
-                cursor: 0,
                 kind,
                 slot,
                 factor: 1.0,
@@ -1059,8 +1056,9 @@ pub fn run(
     for c in comps.iter_mut() {
         c.get_outputs().map_err(init)?;
     }
+    let mut located = Located::new(&options.inputs);
     for &k in &order {
-        apply_feeds(&mut comps, &options.inputs, k, t0);
+        apply_feeds(&mut comps, &mut located, k, t0);
         comps[k].set_inputs().map_err(init)?;
         comps[k].get_outputs().map_err(init)?;
     }
@@ -1122,9 +1120,9 @@ pub fn run(
             let t_next = t0 + (n + 1) as f64 * h;
             let step = t_next - t;
             let result = match options.algorithm {
-                Algorithm::Jacobi => jacobi_step(&mut comps, &options.inputs, t, step),
+                Algorithm::Jacobi => jacobi_step(&mut comps, &mut located, t, step),
                 Algorithm::GaussSeidel => {
-                    gauss_seidel_step(&mut comps, &options.inputs, &order, t, step)
+                    gauss_seidel_step(&mut comps, &mut located, &order, t, step)
                 }
             };
             match result {
@@ -1204,7 +1202,37 @@ fn system_output_slot(
     Ok((kind, slot, k))
 }
 
-fn apply_feeds(comps: &mut [Comp], tables: &[InputTable], k: usize, t: f64) {
+/// The input tables and where the current communication point falls in each: located once per
+/// point and table, for every column of it.
+struct Located<'a> {
+    tables: &'a [InputTable],
+    cursors: Vec<usize>,
+    /// `(t.to_bits(), position)` of the last point located in each table.
+    last: Vec<Option<(u64, Position)>>,
+}
+
+impl<'a> Located<'a> {
+    fn new(tables: &'a [InputTable]) -> Self {
+        Self {
+            tables,
+            cursors: vec![0; tables.len()],
+            last: vec![None; tables.len()],
+        }
+    }
+
+    fn position(&mut self, table: usize, t: f64) -> Position {
+        match self.last[table] {
+            Some((bits, position)) if bits == t.to_bits() => position,
+            _ => {
+                let position = locate(&self.tables[table].time, t, &mut self.cursors[table]);
+                self.last[table] = Some((t.to_bits(), position));
+                position
+            }
+        }
+    }
+}
+
+fn apply_feeds(comps: &mut [Comp], located: &mut Located<'_>, k: usize, t: f64) {
     for l in 0..comps[k].links.len() {
         let link = comps[k].links[l];
         let v = comps[link.source]
@@ -1218,15 +1246,10 @@ fn apply_feeds(comps: &mut [Comp], tables: &[InputTable], k: usize, t: f64) {
         comps[k].inputs.put(link.kind, link.slot, v);
     }
     let comp = &mut comps[k];
-    for feed in comp.feeds.iter_mut() {
-        let table = &tables[feed.table];
-        let v = sample(
-            &table.time,
-            &table.columns[feed.column].1,
-            t,
-            feed.how,
-            &mut feed.cursor,
-        );
+    for feed in &comp.feeds {
+        let position = located.position(feed.table, t);
+        let values = &located.tables[feed.table].columns[feed.column].1;
+        let v = value_at(values, &position, feed.how);
         let v = if feed.kind == Kind::Real {
             feed.factor * v + feed.offset
         } else {
@@ -1238,14 +1261,14 @@ fn apply_feeds(comps: &mut [Comp], tables: &[InputTable], k: usize, t: f64) {
 
 fn jacobi_step(
     comps: &mut [Comp],
-    tables: &[InputTable],
+    located: &mut Located<'_>,
     t: f64,
     step: f64,
 ) -> Result<Status, CallError> {
     let mut worst = Status::Ok;
     for k in 0..comps.len() {
         // Outputs are re-read only after every component has stepped, so every link reads t_n.
-        apply_feeds(comps, tables, k, t);
+        apply_feeds(comps, located, k, t);
         worst = worst.max(comps[k].set_inputs()?);
         worst = worst.max(comps[k].instance.do_step(t, step)?);
     }
@@ -1257,14 +1280,14 @@ fn jacobi_step(
 
 fn gauss_seidel_step(
     comps: &mut [Comp],
-    tables: &[InputTable],
+    located: &mut Located<'_>,
     order: &[usize],
     t: f64,
     step: f64,
 ) -> Result<Status, CallError> {
     let mut worst = Status::Ok;
     for &k in order {
-        apply_feeds(comps, tables, k, t);
+        apply_feeds(comps, located, k, t);
         worst = worst.max(comps[k].set_inputs()?);
         worst = worst.max(comps[k].instance.do_step(t, step)?);
         worst = worst.max(comps[k].get_outputs()?);
