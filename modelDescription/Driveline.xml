@@ -226,8 +226,8 @@
       <Real start="60" unit="N.m.s/rad"/>
     </ScalarVariable>
     <!-- 37 -->
-    <ScalarVariable name="solver.maxStepSize" valueReference="36" causality="parameter" variability="fixed" description="Largest internal RK4 step; each communication step is cut into equal sub-steps">
-      <Real start="0.001" unit="s"/>
+    <ScalarVariable name="solver.maxStepSize" valueReference="36" causality="parameter" variability="fixed" description="Largest internal RK4 step (smaller where the half-shaft mode of the gear needs it, at most 0.5/omega); each communication step is cut into equal sub-steps">
+      <Real start="0.01" unit="s"/>
     </ScalarVariable>
     <!-- 38 -->
     <ScalarVariable name="table.gearboxLoss" valueReference="37" causality="parameter" variability="fixed" description="True gearbox loss table under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)">

@@ -26,8 +26,17 @@
 //! Given the state, `τ_s` is known, so these equations fix `α`:
 //! `J_eq·α = τ_c − τ_acc − s_p·L_p − s_g·L_g − T_fd(τ_s)/i_g`, `J_eq = J_e + J_conv + J_gb + J_o/i_g²`,
 //! `T_fd(τ_s) = τ_s/(i_fd·η)` driving, `τ_s·η/i_fd` coasting. The losses depend on `α` through
-//! their torque arguments; the equation is solved by fixed-point iteration (a contraction: the
-//! loss slopes are a few per cent) to 1e-13 relative.
+//! their torque arguments. At a fixed temperature and speed each loss table is piecewise linear
+//! in its torque (linear in each torque cell, constant where clamped), so within one pair of
+//! cells, `L_p = a_p + b_p·τ_oil` and `L_g = a_g + b_g·τ_m`, the equation is linear in `α`:
+//! with `k_p = s_p·tanh(ω_e)`, `k_g = s_g·tanh(ω_e)`,
+//! `P₀ = k_p·(a_p + b_p·D)`, `P₁ = k_p·b_p·J_front`, `M₀ = D − P₀`, `M₁ = J_front + J_gb − P₁`,
+//! `G₀ = k_g·(a_g + b_g·M₀)`, `G₁ = k_g·b_g·M₁` (`D = τ_c − τ_acc`, `J_front = J_e + J_conv`):
+//! `α = (D − P₀ − G₀ − T_fd/i_g)/(J_eq − P₁ − G₁)`.
+//! It is solved exactly in the cells of a first guess (no losses); if the torques it gives lie
+//! in other cells, it is solved again in those (a Newton step on the piecewise-linear
+//! equation: the loss slopes are a few per cent, so one or two cell changes at most). Should
+//! that not settle, a fixed-point iteration on `α` (a contraction) finishes to 1e-13 relative.
 //! Losses are multiplied by `tanh(ω_e/1 rad/s)` so they vanish at standstill; at engine speeds
 //! above 40 rad/s this factor is exactly 1 in f64, so the tables act unchanged.
 //!
@@ -51,15 +60,22 @@
 //!
 //! # Integration
 //!
-//! Classic fixed-step RK4 with `n = ⌈h/solver.maxStepSize⌉` equal sub-steps per
-//! communication step `h`, the inputs held over the step; no allocation per step.
+//! Classic fixed-step RK4 with `n = ⌈h/h_max⌉` equal sub-steps per communication step `h`, the
+//! inputs held over the step; no allocation per step. `h_max = min(solver.maxStepSize, 0.5/ω)`,
+//! `ω` the faster rate of the half-shaft mode in the engaged gear (the larger of
+//! `√(k·(1/J_up + 1/J_v))` and `c·(1/J_up + 1/J_v)`, `J_up = J_eq·(i_g·i_fd)²·η`): RK4 is
+//! stable up to `ω·h ≈ 2.8`, and at `ω·h ≤ 0.5` its error in the mode's frequency is below
+//! `(ω·h)⁴/120 ≈ 5e-4`. With the demo vehicle `0.5/ω` is 17.8 ms in 3rd gear and 7.1 ms in 8th,
+//! so the default `solver.maxStepSize` of 10 ms gives one sub-step per 10 ms communication step
+//! in 3rd gear; over scenario 1 that run stays within 0.03 N·m of the shaft torque and 1e-3
+//! rad/s of the engine speed of one with 0.1 ms sub-steps (a test checks it against 1 ms).
 //!
 //! Only a closed lock-up clutch and a fixed gear are modeled: the gear and the lock-up state are
 //! taken from the inputs at initialization; a later change of `gearRequest` or `lockupCommand`
 //! is reported by [`Driveline::ignored_commands`] and has no effect.
 
 use crate::noise::GaussianNoise;
-use crate::table::LossTable;
+use crate::table::{LossPiece, LossSlice, LossTable, SliceHint};
 use crate::vehicle_data as vd;
 use crate::{PlantError, check};
 
@@ -173,7 +189,7 @@ impl Default for DrivelineParams {
             oil_heat_capacity_j_per_k: 30_000.0,
             oil_heat_conductance_w_per_k: 25.0,
             sensor: SensorParams::default(),
-            max_sub_step_s: 1e-3,
+            max_sub_step_s: 0.01,
         }
     }
 }
@@ -364,9 +380,34 @@ impl DrivelineParams {
         j_front + j_gb + j_o / (gear_ratio * gear_ratio)
     }
 
+    /// The faster rate of the half-shaft mode in a gear [rad/s]: the larger of its undamped
+    /// angular frequency `√(k·(1/J_up + 1/J_v))` and its damping rate `c·(1/J_up + 1/J_v)`,
+    /// with `J_up = J_eq·(i_g·i_fd)²·η` the engine side referred to the differential.
+    pub fn half_shaft_rate_rad_s(&self, gear_ratio: f64) -> f64 {
+        let overall = gear_ratio * self.final_drive_ratio;
+        let j_up = self.engine_side_inertia_kgm2(gear_ratio)
+            * overall
+            * overall
+            * self.final_drive_efficiency;
+        let compliance = 1.0 / j_up + 1.0 / self.road_side_inertia_kgm2();
+        (self.halfshaft_stiffness_nm_per_rad * compliance)
+            .sqrt()
+            .max(self.halfshaft_damping_nms_per_rad * compliance)
+    }
+
     /// Road-load force \[N\] at vehicle speed `v`.
     pub fn road_force_n(&self, speed_m_s: f64) -> f64 {
         RoadLoad::new(self).force_n(speed_m_s)
+    }
+}
+
+/// `tanh(x)`, without evaluating it where it is ±1 in f64 (`|x| ≥ 20`; `tanh(x)` rounds to 1
+/// from `x ≈ 19.06`), so the result is the same.
+fn saturated_tanh(x: f64) -> f64 {
+    if x.abs() >= 20.0 {
+        1.0f64.copysign(x)
+    } else {
+        x.tanh()
     }
 }
 
@@ -396,7 +437,7 @@ impl RoadLoad {
     }
 
     fn force_n(&self, speed_m_s: f64) -> f64 {
-        self.weight_n * (self.rolling_cos * (speed_m_s / 0.01).tanh() + self.grade_sin)
+        self.weight_n * (self.rolling_cos * saturated_tanh(speed_m_s / 0.01) + self.grade_sin)
             + self.half_rho_cda_kg_m * speed_m_s * speed_m_s.abs()
     }
 }
@@ -416,6 +457,9 @@ struct Derived {
     /// `J_v` [kg·m²].
     road_side_inertia_kgm2: f64,
     road: RoadLoad,
+    /// `0.5/ω_max` [s], `ω_max` the faster of the half-shaft mode's rates (module doc,
+    /// Integration).
+    stable_sub_step_s: f64,
 }
 
 impl Derived {
@@ -428,6 +472,7 @@ impl Derived {
             overall_ratio: gear_ratio * p.final_drive_ratio,
             road_side_inertia_kgm2: p.road_side_inertia_kgm2(),
             road: RoadLoad::new(p),
+            stable_sub_step_s: 0.5 / p.half_shaft_rate_rad_s(gear_ratio),
         }
     }
 }
@@ -574,6 +619,9 @@ pub struct Driveline {
     gear: i32,
     gear_ratio: f64,
     derived: Derived,
+    /// Both tables have the same temperature and speed axes in the engaged gear, so one
+    /// location serves both slices of a solve.
+    shared_axes: bool,
     state: DrivelineState,
     time_s: f64,
     noise: GaussianNoise,
@@ -582,9 +630,34 @@ pub struct Driveline {
     ignored: IgnoredCommands,
 }
 
-/// Gauss–Seidel tolerance of the acceleration solve.
+/// Cell changes of the direct acceleration solve before the fixed-point iteration takes over.
+const PIECE_MAX_CHANGES: usize = 8;
+/// Relative widening of a cell when checking that a solved torque lies in it: covers the
+/// rounding of a solution that falls on a cell boundary (the loss is continuous there).
+const PIECE_TOLERANCE: f64 = 1e-13;
+/// Tolerance of the fallback fixed-point iteration.
 const ALPHA_TOLERANCE: f64 = 1e-13;
 const ALPHA_MAX_ITERATIONS: usize = 60;
+
+/// Where the loss-table searches of the previous acceleration solve ended (search starts only;
+/// the results do not depend on them).
+#[derive(Debug, Clone, Copy, Default)]
+struct SolveHints {
+    pump: SliceHint,
+    gear: SliceHint,
+}
+
+/// The piece of `slice` at `torque_nm`; a table without the gear has no loss.
+fn piece_of(slice: &mut Option<LossSlice<'_>>, torque_nm: f64) -> LossPiece {
+    slice
+        .as_mut()
+        .map_or(LossPiece::ZERO, |s| s.piece(torque_nm))
+}
+
+/// Whether a lookup at `torque_nm` clamps (a table without the gear counts as clamped).
+fn clamped_at(slice: &Option<LossSlice<'_>>, torque_nm: f64) -> bool {
+    slice.as_ref().is_none_or(|s| s.clamped_at(torque_nm))
+}
 
 impl Driveline {
     /// Builds the plant at `start_time_s`: the gear and lock-up state come from `inputs`; the
@@ -638,32 +711,12 @@ impl Driveline {
             });
         }
         let overall = gear_ratio * params.final_drive_ratio;
-        // RK4 is accurate and stable only well below its limit ω·h ≈ 2.8: require ω·h ≤ 0.5
-        // for the shuffle mode and for the damping rate of the lumped two-inertia model.
-        let j_up = params.engine_side_inertia_kgm2(gear_ratio)
-            * overall
-            * overall
-            * params.final_drive_efficiency;
-        let compliance = 1.0 / j_up + 1.0 / params.road_side_inertia_kgm2();
-        let fastest = (params.halfshaft_stiffness_nm_per_rad * compliance)
-            .sqrt()
-            .max(params.halfshaft_damping_nms_per_rad * compliance);
-        if params.max_sub_step_s * fastest > 0.5 {
-            return Err(PlantError::Parameter {
-                name: "solver.maxStepSize",
-                expected: "at most 0.5/ω of the half-shaft mode (ω = the faster of √(k/J) and c/J)",
-                actual: format!(
-                    "{} s with ω = {fastest:.1} rad/s in gear {gear} (limit {:.2e} s)",
-                    params.max_sub_step_s,
-                    0.5 / fastest
-                ),
-            });
-        }
         let wheel_speed = params.initial_vehicle_speed_m_s / params.tyre_radius_m;
         let mut plant = Self {
             gear,
             gear_ratio,
             derived: Derived::new(&params, gear_ratio),
+            shared_axes: tables.gearbox_loss.same_axes(&tables.oil_pump_loss, gear),
             state: DrivelineState {
                 engine_speed_rad_s: wheel_speed * overall,
                 twist_rad: 0.0,
@@ -742,8 +795,9 @@ impl Driveline {
         let j_v = self.params.road_side_inertia_kgm2();
         let r = self.params.tyre_radius_m;
         let v = x[2] * r;
-        let mismatch = |tau_s: f64| {
-            let (alpha, _) = self.solve_acceleration(x, tau_c, tau_s);
+        let mut hints = SolveHints::default();
+        let mut mismatch = |tau_s: f64| {
+            let (alpha, _) = self.solve_acceleration(x, tau_c, tau_s, &mut hints);
             alpha / overall - (tau_s - r * self.params.road_force_n(v)) / j_v
         };
         let (mut lo, mut hi) = (-1e6, 1e6);
@@ -761,77 +815,127 @@ impl Driveline {
         0.5 * (lo + hi) / self.params.halfshaft_stiffness_nm_per_rad
     }
 
-    /// Solves the engine-side equation for α given the state and the shaft torque.
-    fn solve_acceleration(&self, x: [f64; 4], tau_c: f64, tau_s: f64) -> (f64, Internals) {
+    /// Solves the engine-side equation for α given the state and the shaft torque (module
+    /// doc: exactly within a pair of loss-table cells).
+    fn solve_acceleration(
+        &self,
+        x: [f64; 4],
+        tau_c: f64,
+        tau_s: f64,
+        hints: &mut SolveHints,
+    ) -> (f64, Internals) {
         let p = &self.params;
         let d = &self.derived;
         let (j_front, j_gb, j_eq) = (d.j_front_kgm2, d.j_gearbox_kgm2, d.j_eq_kgm2);
         let i_g = self.gear_ratio;
         let (i_fd, eta) = (p.final_drive_ratio, p.final_drive_efficiency);
         let (omega_e, theta) = (x[0], x[3]);
-        let speed_factor = omega_e.tanh();
+        let speed_factor = saturated_tanh(omega_e);
+        let (k_pump, k_gear) = (
+            p.oil_pump_loss_scale * speed_factor,
+            p.gearbox_loss_scale * speed_factor,
+        );
         let t_fd = if tau_s >= 0.0 {
             tau_s / (i_fd * eta)
         } else {
             tau_s * eta / i_fd
         };
         let drive = tau_c - p.accessory_torque_nm;
-        let mut alpha = (drive - t_fd / i_g) / j_eq;
-        // Temperature and speed are fixed during the iteration: locate them once per table.
-        let mut pump_table = self.tables.oil_pump_loss.slice(self.gear, theta, omega_e);
-        let mut gear_table = self.tables.gearbox_loss.slice(self.gear, theta, omega_e);
-        let (mut pump_loss, mut gear_loss, mut clamped) = (0.0, 0.0, false);
-        for _ in 0..ALPHA_MAX_ITERATIONS {
+        let load = t_fd / i_g;
+        // Temperature and speed are fixed during the solve: locate them once per table.
+        let mut pump_table = self
+            .tables
+            .oil_pump_loss
+            .slice_near(self.gear, theta, omega_e, hints.pump);
+        let gearbox = &self.tables.gearbox_loss;
+        let mut gear_table = match &pump_table {
+            Some(pump) if self.shared_axes => {
+                gearbox.slice_located(self.gear, pump.location(), hints.gear)
+            }
+            _ => gearbox.slice_near(self.gear, theta, omega_e, hints.gear),
+        };
+        // First guess: no losses.
+        let mut alpha = (drive - load) / j_eq;
+        let mut pump = piece_of(&mut pump_table, drive - j_front * alpha);
+        let mut gear = piece_of(&mut gear_table, drive - (j_front + j_gb) * alpha);
+        let mut solved = false;
+        for _ in 0..PIECE_MAX_CHANGES {
+            let pump0 = k_pump * pump.value_at(drive);
+            let pump1 = k_pump * pump.slope * j_front;
+            let (mesh0, mesh1) = (drive - pump0, j_front + j_gb - pump1);
+            let gear0 = k_gear * gear.value_at(mesh0);
+            let gear1 = k_gear * gear.slope * mesh1;
+            alpha = (drive - pump0 - gear0 - load) / (j_eq - pump1 - gear1);
             let tau_oil = drive - j_front * alpha;
-            let pump = pump_table.as_mut().map(|s| s.at(tau_oil));
-            let pump_clamped;
-            (pump_loss, pump_clamped) = pump.map_or((0.0, true), |l| {
-                (l.value_nm * p.oil_pump_loss_scale * speed_factor, l.clamped)
-            });
-            let tau_in = tau_oil - pump_loss;
-            let tau_m = tau_in - j_gb * alpha;
-            let gearbox = gear_table.as_mut().map(|s| s.at(tau_m));
-            let gear_clamped;
-            (gear_loss, gear_clamped) = gearbox.map_or((0.0, true), |l| {
-                (l.value_nm * p.gearbox_loss_scale * speed_factor, l.clamped)
-            });
-            clamped = pump_clamped || gear_clamped;
-            let next = (drive - pump_loss - gear_loss - t_fd / i_g) / j_eq;
-            let converged = (next - alpha).abs() <= ALPHA_TOLERANCE * (1.0 + alpha.abs());
-            alpha = next;
-            if converged {
+            let tau_m = tau_oil - k_pump * pump.value_at(tau_oil) - j_gb * alpha;
+            let pump_holds = pump.holds(tau_oil, PIECE_TOLERANCE * (1.0 + tau_oil.abs()));
+            let gear_holds = gear.holds(tau_m, PIECE_TOLERANCE * (1.0 + tau_m.abs()));
+            if pump_holds && gear_holds {
+                solved = true;
                 break;
             }
+            if !pump_holds {
+                pump = piece_of(&mut pump_table, tau_oil);
+            }
+            if !gear_holds {
+                gear = piece_of(&mut gear_table, tau_m);
+            }
         }
-        let mut internals = Internals {
+        let (pump_loss, gear_loss) = if solved {
+            let tau_oil = drive - j_front * alpha;
+            let pump_loss = k_pump * pump.value_at(tau_oil);
+            let tau_m = tau_oil - pump_loss - j_gb * alpha;
+            (pump_loss, k_gear * gear.value_at(tau_m))
+        } else {
+            let losses;
+            (alpha, losses) = fixed_point_acceleration(
+                alpha,
+                [drive, load, j_front, j_gb, j_eq, k_pump, k_gear],
+                &mut pump_table,
+                &mut gear_table,
+            );
+            losses
+        };
+        if let Some(s) = &pump_table {
+            hints.pump = s.hint();
+        }
+        if let Some(s) = &gear_table {
+            hints.gear = s.hint();
+        }
+        // The torques at the final α, so that they satisfy the path exactly.
+        let tau_oil = drive - j_front * alpha;
+        let tau_in = tau_oil - pump_loss;
+        let tau_m = tau_in - j_gb * alpha;
+        let internals = Internals {
+            engine_acceleration_rad_s2: alpha,
+            oil_pump_input_torque_nm: tau_oil,
             oil_pump_loss_nm: pump_loss,
+            gearbox_input_torque_nm: tau_in,
+            gearbox_mesh_torque_nm: tau_m,
             gearbox_loss_nm: gear_loss,
+            gearbox_output_torque_nm: (tau_m - gear_loss) * i_g,
             wheel_torque_nm: tau_s,
             final_drive_loss_power_w: t_fd * omega_e / i_g - tau_s * omega_e / (i_g * i_fd),
-            table_clamped: clamped,
+            table_clamped: clamped_at(&pump_table, tau_oil) || clamped_at(&gear_table, tau_m),
             ..Internals::default()
         };
-        // Re-evaluate the torques at the final α so that they satisfy the path exactly.
-        let tau_oil = drive - j_front * alpha;
-        let tau_in = tau_oil - internals.oil_pump_loss_nm;
-        let tau_m = tau_in - j_gb * alpha;
-        internals.engine_acceleration_rad_s2 = alpha;
-        internals.oil_pump_input_torque_nm = tau_oil;
-        internals.gearbox_input_torque_nm = tau_in;
-        internals.gearbox_mesh_torque_nm = tau_m;
-        internals.gearbox_output_torque_nm = (tau_m - internals.gearbox_loss_nm) * i_g;
         (alpha, internals)
     }
 
     /// State derivative and the internals at `x` under crankshaft torque `tau_c`.
-    fn derivatives(&self, x: [f64; 4], tau_c: f64) -> ([f64; 4], Internals) {
+    fn derivatives(
+        &self,
+        x: [f64; 4],
+        tau_c: f64,
+        hints: &mut SolveHints,
+    ) -> ([f64; 4], Internals) {
         let p = &self.params;
         let d = &self.derived;
         let omega_d = x[0] / d.overall_ratio;
         let relative = omega_d - x[2];
         let tau_s =
             p.halfshaft_stiffness_nm_per_rad * x[1] + p.halfshaft_damping_nms_per_rad * relative;
-        let (alpha, mut internals) = self.solve_acceleration(x, tau_c, tau_s);
+        let (alpha, mut internals) = self.solve_acceleration(x, tau_c, tau_s, hints);
         let v = x[2] * p.tyre_radius_m;
         let force = d.road.force_n(v);
         let wheel_acceleration = (tau_s - p.tyre_radius_m * force) / d.road_side_inertia_kgm2;
@@ -860,6 +964,14 @@ impl Driveline {
         }
     }
 
+    /// The largest RK4 sub-step [s]: `solver.maxStepSize`, or less where the half-shaft mode
+    /// of the engaged gear needs it (module doc, Integration).
+    pub fn largest_sub_step_s(&self) -> f64 {
+        self.params
+            .max_sub_step_s
+            .min(self.derived.stable_sub_step_s)
+    }
+
     /// Advances by `step_s` with the inputs held (RK4 sub-steps), then samples the sensors.
     pub fn do_step(&mut self, inputs: DrivelineInputs, step_s: f64) -> Result<(), PlantError> {
         check("communicationStepSize", step_s, "> 0", |v| v > 0.0)?;
@@ -871,14 +983,15 @@ impl Driveline {
         )?;
         self.note_commands(inputs);
         let tau_c = inputs.true_crankshaft_torque_nm;
-        let count = (step_s / self.params.max_sub_step_s - 1e-9).ceil().max(1.0);
+        let count = (step_s / self.largest_sub_step_s() - 1e-9).ceil().max(1.0);
         let h = step_s / count;
         let mut x = self.state.to_array();
+        let mut hints = SolveHints::default();
         for _ in 0..(count as u64) {
-            let (k1, _) = self.derivatives(x, tau_c);
-            let (k2, _) = self.derivatives(axpy(x, 0.5 * h, k1), tau_c);
-            let (k3, _) = self.derivatives(axpy(x, 0.5 * h, k2), tau_c);
-            let (k4, _) = self.derivatives(axpy(x, h, k3), tau_c);
+            let (k1, _) = self.derivatives(x, tau_c, &mut hints);
+            let (k2, _) = self.derivatives(axpy(x, 0.5 * h, k1), tau_c, &mut hints);
+            let (k3, _) = self.derivatives(axpy(x, 0.5 * h, k2), tau_c, &mut hints);
+            let (k4, _) = self.derivatives(axpy(x, h, k3), tau_c, &mut hints);
             for i in 0..4 {
                 x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
@@ -892,7 +1005,8 @@ impl Driveline {
     /// The true internal torques at the current state under `tau_c` (direct feedthrough of
     /// the crankshaft torque into α and the torques upstream of the shaft).
     pub fn internals(&self, tau_c: f64) -> Internals {
-        self.derivatives(self.state.to_array(), tau_c).1
+        self.derivatives(self.state.to_array(), tau_c, &mut SolveHints::default())
+            .1
     }
 
     /// The half-shaft torque `τ_s` [N·m] (a function of the state only).
@@ -921,6 +1035,38 @@ impl Driveline {
             internals: self.internals(tau_c),
         }
     }
+}
+
+/// The fallback of the acceleration solve: the fixed-point iteration
+/// `α ← (D − k_p·L_p(D − J_front·α) − k_g·L_g(τ_m) − T_fd/i_g)/J_eq` from `alpha` to
+/// [`ALPHA_TOLERANCE`] relative (a contraction: the loss slopes are a few per cent). `c` holds
+/// `[D, T_fd/i_g, J_front, J_gb, J_eq, k_p, k_g]`. Returns α and the (pump, gearbox) losses
+/// [N·m] of the last iteration.
+fn fixed_point_acceleration(
+    mut alpha: f64,
+    c: [f64; 7],
+    pump_table: &mut Option<LossSlice<'_>>,
+    gear_table: &mut Option<LossSlice<'_>>,
+) -> (f64, (f64, f64)) {
+    let [drive, load, j_front, j_gb, j_eq, k_pump, k_gear] = c;
+    let (mut pump_loss, mut gear_loss) = (0.0, 0.0);
+    for _ in 0..ALPHA_MAX_ITERATIONS {
+        let tau_oil = drive - j_front * alpha;
+        pump_loss = pump_table
+            .as_mut()
+            .map_or(0.0, |s| s.at(tau_oil).value_nm * k_pump);
+        let tau_m = tau_oil - pump_loss - j_gb * alpha;
+        gear_loss = gear_table
+            .as_mut()
+            .map_or(0.0, |s| s.at(tau_m).value_nm * k_gear);
+        let next = (drive - pump_loss - gear_loss - load) / j_eq;
+        let converged = (next - alpha).abs() <= ALPHA_TOLERANCE * (1.0 + alpha.abs());
+        alpha = next;
+        if converged {
+            break;
+        }
+    }
+    (alpha, (pump_loss, gear_loss))
 }
 
 fn axpy(x: [f64; 4], a: f64, k: [f64; 4]) -> [f64; 4] {
@@ -1235,6 +1381,205 @@ mod tests {
         )
         .internals(200.0);
         assert!(accessory.wheel_torque_nm < base.wheel_torque_nm - 20.0);
+    }
+
+    #[test]
+    fn saturated_tanh_is_tanh() {
+        // Dense around the switch at 20 and out to where tanh is long saturated, both signs.
+        for k in 0..=400_000 {
+            let x = 15.0 + k as f64 * 1e-4;
+            for x in [x, -x, 30.0 * x, -30.0 * x] {
+                assert_eq!(saturated_tanh(x).to_bits(), x.tanh().to_bits(), "{x}");
+            }
+        }
+        assert_eq!(saturated_tanh(0.5), 0.5f64.tanh());
+    }
+
+    /// A fixed pseudo-random sequence (xorshift64) of uniform numbers in `[lo, hi)`.
+    fn uniform_source(mut state: u64) -> impl FnMut(f64, f64) -> f64 {
+        move |lo, hi| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The direct solve satisfies the implicit equation of α written out with the trilinear
+    /// table lookups (not the cell pieces), and agrees with the fixed-point iteration, over
+    /// random states inside and beyond the table axes (clamped temperatures, speeds and
+    /// torques), driving and coasting, with scaled losses and an accessory load.
+    #[test]
+    fn direct_acceleration_solve_satisfies_the_implicit_equation() {
+        let tables = DrivelineTables::nominal().unwrap();
+        let mut uniform = uniform_source(0x2545_f491_4f6c_dd1d);
+        let mut d = plant(DrivelineParams::default(), 100.0, 3);
+        for case in 0..3000 {
+            if case % 100 == 0 {
+                let params = DrivelineParams {
+                    gearbox_loss_scale: uniform(0.0, 2.0),
+                    oil_pump_loss_scale: uniform(0.0, 2.0),
+                    accessory_torque_nm: uniform(-5.0, 20.0),
+                    ..Default::default()
+                };
+                d = Driveline::new(params, tables.clone(), 0.0, inputs(100.0, 3)).unwrap();
+            }
+            let p = d.params();
+            let (s_g, s_p, acc) = (
+                p.gearbox_loss_scale,
+                p.oil_pump_loss_scale,
+                p.accessory_torque_nm,
+            );
+            // Crankshaft torques across the whole torque axis (−200…500 N·m) and beyond;
+            // the shaft torque such that α stays within what the car can do.
+            let tau_c = uniform(-260.0, 560.0);
+            let tau_s = uniform(-2500.0, 9000.0);
+            let omega_e = if case % 10 == 0 {
+                uniform(-5.0, 5.0) // around standstill, where tanh(ω_e) matters
+            } else {
+                rpm_to_rad_s(uniform(-100.0, 7600.0))
+            };
+            let theta = degc_to_k(uniform(0.0, 140.0));
+            let x = [omega_e, 0.0, 0.0, theta];
+            let (alpha, i) = d.solve_acceleration(x, tau_c, tau_s, &mut SolveHints::default());
+            // By hand: 3rd gear, the demo inertias, final drive 3.075, η 0.97.
+            let (i_g, i_fd, eta) = (1.95, 3.075, 0.97);
+            let (j_front, j_gb) = (0.18 + 0.12, 0.035);
+            let j_eq = j_front + j_gb + 0.05 / (i_g * i_g);
+            let t_fd = if tau_s >= 0.0 {
+                tau_s / (i_fd * eta)
+            } else {
+                tau_s * eta / i_fd
+            };
+            let f = omega_e.tanh();
+            let drive = tau_c - acc;
+            let tau_oil = drive - j_front * alpha;
+            let pump = tables
+                .oil_pump_loss
+                .lookup(3, theta, omega_e, tau_oil)
+                .unwrap();
+            let pump_loss = s_p * f * pump.value_nm;
+            let tau_m = tau_oil - pump_loss - j_gb * alpha;
+            let gear = tables
+                .gearbox_loss
+                .lookup(3, theta, omega_e, tau_m)
+                .unwrap();
+            let gear_loss = s_g * f * gear.value_nm;
+            let residual = j_eq * alpha - (drive - pump_loss - gear_loss - t_fd / i_g);
+            let scale = 1.0 + drive.abs() + (t_fd / i_g).abs();
+            assert!(
+                residual.abs() <= 1e-13 * scale,
+                "case {case}: residual {residual} N.m (α = {alpha})"
+            );
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
+            assert!(close(i.oil_pump_loss_nm, pump_loss), "case {case}");
+            assert!(close(i.gearbox_loss_nm, gear_loss), "case {case}");
+            assert!(close(i.gearbox_mesh_torque_nm, tau_m), "case {case}");
+            assert_eq!(
+                i.table_clamped,
+                pump.clamped || gear.clamped,
+                "case {case}: {tau_oil} {tau_m} {theta} {omega_e}"
+            );
+            // The fixed-point iteration (the fallback) converges to the same α.
+            let mut pump_slice = tables.oil_pump_loss.slice(3, theta, omega_e);
+            let mut gear_slice = tables.gearbox_loss.slice(3, theta, omega_e);
+            let (fixed, _) = fixed_point_acceleration(
+                (drive - t_fd / i_g) / j_eq,
+                [drive, t_fd / i_g, j_front, j_gb, j_eq, s_p * f, s_g * f],
+                &mut pump_slice,
+                &mut gear_slice,
+            );
+            assert!(
+                (alpha - fixed).abs() <= 1e-12 * (1.0 + alpha.abs()),
+                "case {case}: direct {alpha}, fixed point {fixed}"
+            );
+        }
+    }
+
+    #[test]
+    fn sub_steps_follow_the_half_shaft_mode() {
+        // 0.5/ω by hand (the demo vehicle): J_up = J_eq·(i_g·i_fd)²·η, J_v = m·r² + 2·J_wheel,
+        // ω = √(k·(1/J_up + 1/J_v)) (larger than the damping rate c·(1/J_up + 1/J_v) here).
+        let limit_s = |i_g: f64| {
+            let j_eq = 0.18 + 0.12 + 0.035 + 0.05 / (i_g * i_g);
+            let j_up = j_eq * (i_g * 3.075) * (i_g * 3.075) * 0.97;
+            let j_v = 1700.0 * 0.32 * 0.32 + 2.0 * 0.78;
+            0.5 / (9000.0 * (1.0 / j_up + 1.0 / j_v)).sqrt()
+        };
+        assert!((limit_s(1.95) - 17.76e-3).abs() < 0.01e-3);
+        assert!((limit_s(0.673) - 7.13e-3).abs() < 0.01e-3);
+        // 3rd gear: the default 10 ms is below the limit and is used as it is.
+        let third = plant(DrivelineParams::default(), 100.0, 3);
+        assert_eq!(third.largest_sub_step_s(), 0.01);
+        // 8th gear: the half-shaft mode limits the sub-step.
+        let eighth = plant(DrivelineParams::default(), 100.0, 8);
+        let h8 = eighth.largest_sub_step_s();
+        assert!((h8 - limit_s(0.673)).abs() < 1e-12, "{h8}");
+        // A smaller solver.maxStepSize is used as it is.
+        let fine = DrivelineParams {
+            max_sub_step_s: 1e-3,
+            ..Default::default()
+        };
+        assert_eq!(plant(fine.clone(), 100.0, 8).largest_sub_step_s(), 1e-3);
+        // With even the largest solver.maxStepSize, 8th gear integrates the shuffle as 1 ms
+        // sub-steps do: a torque step excites it, and 2 s later the runs agree.
+        let coarse = DrivelineParams {
+            max_sub_step_s: 0.1,
+            initial_vehicle_speed_m_s: 30.0,
+            ..Default::default()
+        };
+        let fine = DrivelineParams {
+            initial_vehicle_speed_m_s: 30.0,
+            ..fine
+        };
+        let mut a = plant(coarse, 50.0, 8);
+        let mut b = plant(fine, 50.0, 8);
+        let mut worst: f64 = 0.0;
+        for _ in 0..200 {
+            a.do_step(inputs(250.0, 8), 0.01).unwrap();
+            b.do_step(inputs(250.0, 8), 0.01).unwrap();
+            worst = worst.max((a.shaft_torque_nm() - b.shaft_torque_nm()).abs());
+        }
+        assert!(b.shaft_torque_nm() > 300.0, "{}", b.shaft_torque_nm());
+        assert!(worst < 0.2, "shaft torque differs by up to {worst} N.m");
+    }
+
+    /// Scenario 1 with the default sub-steps (one per 10 ms step in 3rd gear) against 1 ms
+    /// sub-steps: the difference is far below the sensor noise (σ = 0.5 N·m per sensor).
+    #[test]
+    fn default_sub_steps_agree_with_fine_ones_over_the_scenario() {
+        let run = |max_sub_step_s: f64| {
+            crate::coupled::run(
+                1,
+                crate::engine_ecm::EngineEcmParams::default(),
+                DrivelineParams {
+                    max_sub_step_s,
+                    ..Default::default()
+                },
+                DrivelineTables::nominal().unwrap(),
+                0.01,
+                196.3,
+            )
+            .unwrap()
+        };
+        let coarse = run(DrivelineParams::default().max_sub_step_s);
+        let fine = run(1e-3);
+        let (mut torque, mut speed, mut alpha): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for (c, f) in coarse.iter().zip(&fine) {
+            let (c, f) = (&c.outputs, &f.outputs);
+            torque = torque.max((c.internals.wheel_torque_nm - f.internals.wheel_torque_nm).abs());
+            speed = speed.max((c.engine_speed_rad_s - f.engine_speed_rad_s).abs());
+            alpha = alpha.max(
+                (c.internals.engine_acceleration_rad_s2 - f.internals.engine_acceleration_rad_s2)
+                    .abs(),
+            );
+        }
+        eprintln!(
+            "10 ms vs 1 ms sub-steps: shaft torque {torque:.2e} N.m, engine speed {speed:.2e} rad/s, α {alpha:.2e} rad/s²"
+        );
+        assert!(torque < 0.05, "{torque}");
+        assert!(speed < 2e-3, "{speed}");
+        assert!(alpha < 0.05, "{alpha}");
     }
 
     #[test]

@@ -81,15 +81,63 @@ pub struct LossSlice<'a> {
     weights: [f64; 4],
     /// The temperature or the speed was outside its axis.
     clamped: bool,
-    /// Torque cell of the previous lookup.
-    hint: usize,
+    /// Where this slice was found and the torque cell of the previous lookup.
+    hint: SliceHint,
+    location: SliceLocation,
+}
+
+/// Where a slice was last found (gear grid, temperature, speed and torque cells): a place for
+/// the next search to start. Only the search time depends on it, never a result.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SliceHint {
+    grid: usize,
+    temperature: usize,
+    speed: usize,
+    torque: usize,
+}
+
+/// One linear piece of a slice's loss over the torque:
+/// `L(τ) = value_nm + slope·(τ − anchor_nm)` for `lower_nm ≤ τ ≤ upper_nm`.
+///
+/// Inside the torque axis a piece is one cell `[τ_k, τ_{k+1}]` (the trilinear interpolation is
+/// linear in the torque there); below and above the axis the clamped loss is constant
+/// (`slope = 0`, an infinite bound). A one-point torque axis is one constant piece.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LossPiece {
+    pub lower_nm: f64,
+    pub upper_nm: f64,
+    pub anchor_nm: f64,
+    pub value_nm: f64,
+    /// `dL/dτ` \[1\].
+    pub slope: f64,
+}
+
+impl LossPiece {
+    /// The piece of a table that has no data: zero everywhere.
+    pub const ZERO: Self = Self {
+        lower_nm: f64::NEG_INFINITY,
+        upper_nm: f64::INFINITY,
+        anchor_nm: 0.0,
+        value_nm: 0.0,
+        slope: 0.0,
+    };
+
+    /// The loss of this piece's line at `torque_nm` (its extension outside the piece).
+    pub fn value_at(&self, torque_nm: f64) -> f64 {
+        self.value_nm + self.slope * (torque_nm - self.anchor_nm)
+    }
+
+    /// `torque_nm` lies in the piece, its bounds widened by `tolerance_nm`.
+    pub fn holds(&self, torque_nm: f64, tolerance_nm: f64) -> bool {
+        torque_nm >= self.lower_nm - tolerance_nm && torque_nm <= self.upper_nm + tolerance_nm
+    }
 }
 
 impl LossSlice<'_> {
     /// The loss at `torque_nm`.
     pub fn at(&mut self, torque_nm: f64) -> Lookup {
-        let (k, wk, ck) = axis_position(self.torques_nm, torque_nm, self.hint);
-        self.hint = k;
+        let (k, wk, ck) = axis_position(self.torques_nm, torque_nm, self.hint.torque);
+        self.hint.torque = k;
         let top = self.torques_nm.len() - 1;
         let columns = [(k, 1.0 - wk), ((k + 1).min(top), wk)];
         // Corners of weight 0 add ±0 (the values are finite), which leaves the sum as it is:
@@ -107,6 +155,75 @@ impl LossSlice<'_> {
             clamped: self.clamped || ck,
         }
     }
+
+    /// The loss at torque grid point `k`: `Σ f_temperature·f_speed·L[row, k]` over the four
+    /// corner rows.
+    fn column(&self, k: usize) -> f64 {
+        let mut sum = 0.0;
+        for (row, w) in self.rows.into_iter().zip(self.weights) {
+            sum += w * self.values_nm[row + k];
+        }
+        sum
+    }
+
+    /// The linear piece of the loss that holds `torque_nm` (see [`LossPiece`]); its line
+    /// agrees with [`LossSlice::at`] inside the piece to rounding. A NaN torque gives the
+    /// first cell.
+    pub fn piece(&mut self, torque_nm: f64) -> LossPiece {
+        let q = self.torques_nm;
+        let last = q.len() - 1;
+        let constant = |lower_nm, upper_nm, k: usize| LossPiece {
+            lower_nm,
+            upper_nm,
+            anchor_nm: q[k],
+            value_nm: self.column(k),
+            slope: 0.0,
+        };
+        if last == 0 {
+            return constant(f64::NEG_INFINITY, f64::INFINITY, 0);
+        }
+        if torque_nm < q[0] {
+            return constant(f64::NEG_INFINITY, q[0], 0);
+        }
+        if torque_nm > q[last] {
+            return constant(q[last], f64::INFINITY, last);
+        }
+        let (k, _, _) = axis_position(q, torque_nm, self.hint.torque);
+        self.hint.torque = k;
+        let (low, high) = (self.column(k), self.column(k + 1));
+        LossPiece {
+            lower_nm: q[k],
+            upper_nm: q[k + 1],
+            anchor_nm: q[k],
+            value_nm: low,
+            slope: (high - low) / (q[k + 1] - q[k]),
+        }
+    }
+
+    /// Whether a lookup at `torque_nm` is clamped (as [`Lookup::clamped`] of [`LossSlice::at`]).
+    pub fn clamped_at(&self, torque_nm: f64) -> bool {
+        let q = self.torques_nm;
+        self.clamped || torque_nm < q[0] || torque_nm > q[q.len() - 1]
+    }
+
+    /// Where this slice lies in its table, for the next [`LossTable::slice_near`].
+    pub fn hint(&self) -> SliceHint {
+        self.hint
+    }
+
+    /// The temperature and speed position of this slice, for [`LossTable::slice_located`].
+    pub fn location(&self) -> SliceLocation {
+        self.location
+    }
+}
+
+/// A slice's position on the temperature and speed axes (cells and weights), to take the
+/// slice of another table on the same axes without locating them again.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SliceLocation {
+    temperature: (usize, f64),
+    speed: (usize, f64),
+    clamped: bool,
 }
 
 impl LossTable {
@@ -231,24 +348,98 @@ impl LossTable {
     /// The table of `gear` at a fixed temperature and speed, for repeated lookups over the
     /// torque; `None` if the gear is not in the table.
     pub fn slice(&self, gear: i32, temperature_k: f64, speed_rad_s: f64) -> Option<LossSlice<'_>> {
-        let grid = self.grids.iter().find(|g| g.gear == gear)?;
-        let (i, wi, ci) = axis_position(&grid.temperatures_k, temperature_k, 0);
-        let (j, wj, cj) = axis_position(&grid.speeds_rad_s, speed_rad_s, 0);
+        self.slice_near(gear, temperature_k, speed_rad_s, SliceHint::default())
+    }
+
+    /// [`LossTable::slice`], its searches starting at `hint` (usually the [`LossSlice::hint`]
+    /// of a slice at a nearby temperature and speed); the result does not depend on `hint`.
+    pub fn slice_near(
+        &self,
+        gear: i32,
+        temperature_k: f64,
+        speed_rad_s: f64,
+        hint: SliceHint,
+    ) -> Option<LossSlice<'_>> {
+        let index = match self.grids.get(hint.grid) {
+            Some(g) if g.gear == gear => hint.grid,
+            _ => self.grids.iter().position(|g| g.gear == gear)?,
+        };
+        let grid = &self.grids[index];
+        let (i, wi, ci) = axis_position(&grid.temperatures_k, temperature_k, hint.temperature);
+        let (j, wj, cj) = axis_position(&grid.speeds_rad_s, speed_rad_s, hint.speed);
+        let location = SliceLocation {
+            temperature: (i, wi),
+            speed: (j, wj),
+            clamped: ci || cj,
+        };
+        Some(Self::slice_in(grid, index, location, hint.torque))
+    }
+
+    /// The slice of `gear` at `location`, a position found by a slice of a table with the same
+    /// temperature and speed axes as this one (see [`LossTable::same_axes`]); the result is
+    /// then bit for bit that of [`LossTable::slice`] at the same temperature and speed.
+    /// `None` if the gear is not in the table.
+    pub fn slice_located(
+        &self,
+        gear: i32,
+        location: SliceLocation,
+        hint: SliceHint,
+    ) -> Option<LossSlice<'_>> {
+        let index = match self.grids.get(hint.grid) {
+            Some(g) if g.gear == gear => hint.grid,
+            _ => self.grids.iter().position(|g| g.gear == gear)?,
+        };
+        Some(Self::slice_in(
+            &self.grids[index],
+            index,
+            location,
+            hint.torque,
+        ))
+    }
+
+    /// Whether `gear` has the same temperature and speed axes in both tables (then a
+    /// [`LossSlice::location`] of one is valid in the other).
+    pub fn same_axes(&self, other: &LossTable, gear: i32) -> bool {
+        fn find(t: &LossTable, gear: i32) -> Option<&GearGrid> {
+            t.grids.iter().find(|g| g.gear == gear)
+        }
+        match (find(self, gear), find(other, gear)) {
+            (Some(a), Some(b)) => {
+                a.temperatures_k == b.temperatures_k && a.speeds_rad_s == b.speeds_rad_s
+            }
+            _ => false,
+        }
+    }
+
+    fn slice_in(
+        grid: &GearGrid,
+        index: usize,
+        location: SliceLocation,
+        torque_hint: usize,
+    ) -> LossSlice<'_> {
+        let ((i, wi), (j, wj)) = (location.temperature, location.speed);
         let (nt, ns, nq) = (
             grid.temperatures_k.len(),
             grid.speeds_rad_s.len(),
             grid.torques_nm.len(),
         );
+        // The clamps keep every row inside the grid even for a location from other axes.
         let row = |a: usize, b: usize| (a.min(nt - 1) * ns + b.min(ns - 1)) * nq;
         let (fa, fb) = ([1.0 - wi, wi], [1.0 - wj, wj]);
-        Some(LossSlice {
+        LossSlice {
             torques_nm: &grid.torques_nm,
             values_nm: &grid.values_nm,
             rows: [row(i, j), row(i, j + 1), row(i + 1, j), row(i + 1, j + 1)],
             weights: [fa[0] * fb[0], fa[0] * fb[1], fa[1] * fb[0], fa[1] * fb[1]],
-            clamped: ci || cj,
-            hint: 0,
-        })
+            clamped: location.clamped,
+            hint: SliceHint {
+                grid: index,
+                temperature: i,
+                speed: j,
+                torque: torque_hint,
+            },
+            location,
+        }
     }
 }
 
@@ -357,6 +548,82 @@ mod tests {
             }
         }
         assert!(table.slice(9, 300.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn a_location_carries_over_to_a_table_on_the_same_axes() {
+        use crate::vehicle_data::{gearbox_loss_csv, oil_pump_loss_csv};
+        let gearbox = LossTable::parse(&gearbox_loss_csv(), "gearbox_loss.csv").unwrap();
+        let pump = LossTable::parse(&oil_pump_loss_csv(), "oil_pump_loss.csv").unwrap();
+        let small = LossTable::parse(SMALL, "small.csv").unwrap();
+        assert!(gearbox.same_axes(&pump, 3) && pump.same_axes(&gearbox, 8));
+        assert!(!gearbox.same_axes(&small, 3), "other axes");
+        assert!(!gearbox.same_axes(&small, 4), "a gear missing in one");
+        for (t, w) in [
+            (20.0, 0.0),
+            (85.0, 2345.0),
+            (-10.0, 8000.0),
+            (120.0, 7000.0),
+        ] {
+            let (t, w) = (degc_to_k(t), rpm_to_rad_s(w));
+            let located = gearbox.slice(3, t, w).unwrap().location();
+            let mut carried = pump
+                .slice_located(3, located, SliceHint::default())
+                .unwrap();
+            let mut own = pump.slice(3, t, w).unwrap();
+            for q in [-250.0, -100.0, 0.0, 37.5, 333.0, 600.0] {
+                assert_eq!(carried.at(q), own.at(q), "{t} {w} {q}");
+            }
+            assert!(
+                pump.slice_located(9, located, SliceHint::default())
+                    .is_none()
+            );
+        }
+    }
+
+    #[test]
+    fn pieces_are_the_lines_of_the_lookup() {
+        use crate::vehicle_data::gearbox_loss_csv;
+        let table = LossTable::parse(&gearbox_loss_csv(), "gearbox_loss.csv").unwrap();
+        let mut slice = table
+            .slice(3, degc_to_k(85.0), rpm_to_rad_s(2345.0))
+            .unwrap();
+        let torques = [-200.0, -150.0, -100.0, -50.0, 0.0, 50.0, 100.0, 150.0];
+        for q in [
+            -700.0, -200.0, -123.0, 0.0, 49.9, 50.0, 250.0, 499.0, 500.0, 800.0,
+        ] {
+            let piece = slice.piece(q);
+            assert!(piece.holds(q, 0.0), "{q}: {piece:?}");
+            // Inside its bounds the piece's line is the lookup, to rounding.
+            let (lo, hi) = (piece.lower_nm.max(-900.0), piece.upper_nm.min(900.0));
+            for x in [lo, 0.3 * lo + 0.7 * hi, 0.5 * (lo + hi), hi] {
+                let looked = slice.at(x).value_nm;
+                assert!((piece.value_at(x) - looked).abs() < 1e-12, "{q} {x}");
+            }
+            if !(-200.0..=500.0).contains(&q) {
+                assert_eq!(piece.slope, 0.0, "clamped beyond the axis");
+                assert!(slice.clamped_at(q));
+            } else {
+                assert!(piece.upper_nm - piece.lower_nm == 50.0, "one 50 N.m cell");
+                assert!(!slice.clamped_at(q));
+            }
+        }
+        // Pieces meet at the grid points (the loss is continuous).
+        for q in torques {
+            let below = slice.piece(q - 1e-9);
+            let above = slice.piece(q + 1e-9);
+            assert!((below.value_at(q) - above.value_at(q)).abs() < 1e-12, "{q}");
+        }
+        // A one-point torque axis is one constant piece.
+        let flat = LossTable::parse(
+            "gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm\n3,20,0,0,4\n3,80,0,0,2\n",
+            "flat.csv",
+        )
+        .unwrap();
+        let mut s = flat.slice(3, degc_to_k(50.0), 0.0).unwrap();
+        let piece = s.piece(123.0);
+        assert_eq!((piece.slope, piece.value_nm), (0.0, 3.0));
+        assert!(piece.lower_nm == f64::NEG_INFINITY && piece.upper_nm == f64::INFINITY);
     }
 
     #[test]

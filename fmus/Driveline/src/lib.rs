@@ -147,6 +147,59 @@ impl DrivelineFmu {
         Ok(outputs)
     }
 
+    /// The Real variable `vr`; the outputs are computed (or taken from the cache) at most
+    /// once into `outputs`, which a caller reading several variables keeps between calls.
+    fn real(&mut self, vr: u32, outputs: &mut Option<DrivelineOutputs>) -> Result<f64, ModelError> {
+        if vr == v::TRUE_CRANKSHAFT_TORQUE {
+            return Ok(self.inputs.true_crankshaft_torque_nm);
+        }
+        if let Some(x) = v::real_parameter(&mut self.params, vr) {
+            return Ok(*x);
+        }
+        let o = match outputs {
+            Some(o) => o,
+            None => outputs.insert(self.outputs()?),
+        };
+        let i = &o.internals;
+        Ok(match vr {
+            v::WHEEL_TORQUE_LEFT => o.wheel_torque_left_nm,
+            v::WHEEL_TORQUE_RIGHT => o.wheel_torque_right_nm,
+            v::ENGINE_SPEED => o.engine_speed_rad_s,
+            v::TURBINE_SPEED => o.turbine_speed_rad_s,
+            v::GEARBOX_OUTPUT_SPEED => o.gearbox_output_speed_rad_s,
+            v::OIL_TEMPERATURE => o.oil_temperature_k,
+            v::VEHICLE_SPEED => o.vehicle_speed_m_s,
+            v::TRUE_ENGINE_ACCELERATION => i.engine_acceleration_rad_s2,
+            v::TRUE_OIL_PUMP_INPUT_TORQUE => i.oil_pump_input_torque_nm,
+            v::TRUE_OIL_PUMP_LOSS => i.oil_pump_loss_nm,
+            v::TRUE_GEARBOX_INPUT_TORQUE => i.gearbox_input_torque_nm,
+            v::TRUE_GEARBOX_LOSS => i.gearbox_loss_nm,
+            v::TRUE_GEARBOX_OUTPUT_TORQUE => i.gearbox_output_torque_nm,
+            v::TRUE_WHEEL_TORQUE => i.wheel_torque_nm,
+            other => return Err(ModelError::UnknownValueReference(other)),
+        })
+    }
+
+    /// The Boolean variable `vr`, the outputs computed at most once into `outputs`.
+    fn boolean(
+        &mut self,
+        vr: u32,
+        outputs: &mut Option<DrivelineOutputs>,
+    ) -> Result<bool, ModelError> {
+        if vr == v::LOCKUP_COMMAND {
+            return Ok(self.inputs.lockup_command);
+        }
+        let o = match outputs {
+            Some(o) => o,
+            None => outputs.insert(self.outputs()?),
+        };
+        match vr {
+            v::LOCKUP_CLOSED => Ok(o.lockup_closed),
+            v::TRUE_TABLE_CLAMPED => Ok(o.internals.table_clamped),
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
     /// The plant, or (during initialization) one built from the current values.
     fn current(&mut self) -> Result<std::borrow::Cow<'_, Driveline>, ModelError> {
         if self.plant.is_some() {
@@ -196,31 +249,16 @@ impl Model for DrivelineFmu {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, ModelError> {
-        if vr == v::TRUE_CRANKSHAFT_TORQUE {
-            return Ok(self.inputs.true_crankshaft_torque_nm);
+        self.real(vr, &mut None)
+    }
+
+    /// One evaluation of the outputs for every variable of the call.
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
+        let mut outputs = None;
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            *value = self.real(*vr, &mut outputs)?;
         }
-        if let Some(x) = v::real_parameter(&mut self.params, vr) {
-            return Ok(*x);
-        }
-        let o = self.outputs()?;
-        let i = o.internals;
-        Ok(match vr {
-            v::WHEEL_TORQUE_LEFT => o.wheel_torque_left_nm,
-            v::WHEEL_TORQUE_RIGHT => o.wheel_torque_right_nm,
-            v::ENGINE_SPEED => o.engine_speed_rad_s,
-            v::TURBINE_SPEED => o.turbine_speed_rad_s,
-            v::GEARBOX_OUTPUT_SPEED => o.gearbox_output_speed_rad_s,
-            v::OIL_TEMPERATURE => o.oil_temperature_k,
-            v::VEHICLE_SPEED => o.vehicle_speed_m_s,
-            v::TRUE_ENGINE_ACCELERATION => i.engine_acceleration_rad_s2,
-            v::TRUE_OIL_PUMP_INPUT_TORQUE => i.oil_pump_input_torque_nm,
-            v::TRUE_OIL_PUMP_LOSS => i.oil_pump_loss_nm,
-            v::TRUE_GEARBOX_INPUT_TORQUE => i.gearbox_input_torque_nm,
-            v::TRUE_GEARBOX_LOSS => i.gearbox_loss_nm,
-            v::TRUE_GEARBOX_OUTPUT_TORQUE => i.gearbox_output_torque_nm,
-            v::TRUE_WHEEL_TORQUE => i.wheel_torque_nm,
-            other => return Err(ModelError::UnknownValueReference(other)),
-        })
+        Ok(())
     }
 
     fn set_real(&mut self, vr: u32, value: f64, _log: &Logger) -> Result<(), ModelError> {
@@ -261,12 +299,15 @@ impl Model for DrivelineFmu {
     }
 
     fn get_boolean(&mut self, vr: u32) -> Result<bool, ModelError> {
-        match vr {
-            v::LOCKUP_COMMAND => Ok(self.inputs.lockup_command),
-            v::LOCKUP_CLOSED => Ok(self.outputs()?.lockup_closed),
-            v::TRUE_TABLE_CLAMPED => Ok(self.outputs()?.internals.table_clamped),
-            other => Err(ModelError::UnknownValueReference(other)),
+        self.boolean(vr, &mut None)
+    }
+
+    fn get_booleans(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), ModelError> {
+        let mut outputs = None;
+        for (vr, value) in vrs.iter().zip(values.iter_mut()) {
+            *value = self.boolean(*vr, &mut outputs)?;
         }
+        Ok(())
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool, _log: &Logger) -> Result<(), ModelError> {

@@ -118,7 +118,7 @@ pub const REAL_PARAMETERS: [(u32, &str, Option<&str>, &str); 37] = [
         36,
         "solver.maxStepSize",
         Some("s"),
-        "Largest internal RK4 step; each communication step is cut into equal sub-steps",
+        "Largest internal RK4 step (smaller where the half-shaft mode of the gear needs it, at most 0.5/omega); each communication step is cut into equal sub-steps",
     ),
     (39, "finalDriveRatio", Some("1"), "Final drive ratio"),
     (
