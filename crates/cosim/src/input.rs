@@ -88,36 +88,153 @@ fn parse_cell(text: &str) -> Option<f64> {
     }
 }
 
+/// The columns being read, with the checks of every cell.
+struct Columns<'a> {
+    path: &'a Path,
+    headers: Vec<String>,
+    time: Vec<f64>,
+    columns: Vec<(String, Vec<f64>)>,
+}
+
+impl<'a> Columns<'a> {
+    fn new(path: &'a Path, headers: Vec<String>) -> Result<Self, InputError> {
+        if headers.len() < 2 {
+            return Err(InputError::Read {
+                path: path.to_path_buf(),
+                message: "expected a time column and at least one input column in the header"
+                    .into(),
+            });
+        }
+        let columns = headers[1..]
+            .iter()
+            .map(|h| (h.clone(), Vec::new()))
+            .collect();
+        Ok(Self {
+            path,
+            headers,
+            time: Vec::new(),
+            columns,
+        })
+    }
+
+    /// Takes cell `i` (0 = time) of the row on `line`; `text` is `None` when the cell is not
+    /// valid UTF-8, `raw` is the cell as read (for the error).
+    fn cell(
+        &mut self,
+        line: u64,
+        i: usize,
+        text: Option<&str>,
+        raw: &[u8],
+    ) -> Result<(), InputError> {
+        let value = text.and_then(parse_cell).ok_or_else(|| InputError::Cell {
+            path: self.path.to_path_buf(),
+            line,
+            column: i + 1,
+            name: self.headers[i].clone(),
+            text: String::from_utf8_lossy(raw).trim().to_string(),
+        })?;
+        if i == 0 {
+            let previous = self.time.last().copied().unwrap_or(f64::NEG_INFINITY);
+            if !value.is_finite() || value < previous {
+                return Err(InputError::Time {
+                    path: self.path.to_path_buf(),
+                    line,
+                    time: value,
+                    previous,
+                });
+            }
+            self.time.push(value);
+        } else {
+            self.columns[i - 1].1.push(value);
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<InputTable, InputError> {
+        if self.time.is_empty() {
+            return Err(InputError::Read {
+                path: self.path.to_path_buf(),
+                message: "the file has no data rows".into(),
+            });
+        }
+        Ok(InputTable {
+            path: self.path.to_path_buf(),
+            time: self.time,
+            columns: self.columns,
+        })
+    }
+}
+
 impl InputTable {
     /// Reads an input CSV file.
     ///
-    /// Cells are read as bytes into one reused record; each is trimmed (like `str::trim`) and
-    /// parsed on its own, so no row allocates.
+    /// A plain file (valid UTF-8 without quotes, carriage returns or a byte-order mark) is
+    /// split at `\n` and `,` directly, with empty lines skipped as the CSV reader skips them;
+    /// any other file goes through the `csv` crate's reader. Either way each cell is trimmed
+    /// (like `str::trim`) and parsed on its own, and no row allocates.
     pub fn read(path: &Path) -> Result<Self, InputError> {
+        let bytes = std::fs::read(path).map_err(|e| InputError::Read {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        match std::str::from_utf8(&bytes) {
+            Ok(text)
+                if !text.contains(['"', '\r', '\u{feff}'])
+                    && !text.starts_with('\n')
+                    && !text.is_empty() =>
+            {
+                Self::read_plain(path, text)
+            }
+            _ => Self::read_csv(path, &bytes),
+        }
+    }
+
+    fn read_plain(path: &Path, text: &str) -> Result<Self, InputError> {
+        let mut lines = text.split('\n');
+        let header = lines.next().unwrap_or_default();
+        let headers = header.split(',').map(|h| h.trim().to_string()).collect();
+        let mut columns = Columns::new(path, headers)?;
+        let width = columns.headers.len();
+        for (index, row) in lines.enumerate() {
+            if row.is_empty() {
+                continue;
+            }
+            // The header is line 1.
+            let line = index as u64 + 2;
+            let mut count = 0;
+            for (i, cell) in row.split(',').enumerate() {
+                if i < width {
+                    columns.cell(line, i, Some(cell), cell.as_bytes())?;
+                }
+                count += 1;
+            }
+            if count != width {
+                return Err(InputError::Read {
+                    path: path.to_path_buf(),
+                    message: format!(
+                        "line {line}: found a record with {count} fields, but the header has {width}"
+                    ),
+                });
+            }
+        }
+        columns.finish()
+    }
+
+    fn read_csv(path: &Path, bytes: &[u8]) -> Result<Self, InputError> {
         let read_err = |message: String| InputError::Read {
             path: path.to_path_buf(),
             message,
         };
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
-            .from_path(path)
-            .map_err(|e| read_err(e.to_string()))?;
-        let headers: Vec<String> = reader
+            .from_reader(bytes);
+        let headers = reader
             .headers()
             .map_err(|e| read_err(e.to_string()))?
             .iter()
             .map(|h| h.trim().to_string())
             .collect();
-        if headers.len() < 2 {
-            return Err(read_err(
-                "expected a time column and at least one input column in the header".into(),
-            ));
-        }
-        let mut time = Vec::new();
-        let mut columns: Vec<(String, Vec<f64>)> = headers[1..]
-            .iter()
-            .map(|h| (h.clone(), Vec::new()))
-            .collect();
+        let mut columns = Columns::new(path, headers)?;
         let mut record = csv::ByteRecord::new();
         while reader
             .read_byte_record(&mut record)
@@ -132,37 +249,10 @@ impl InputTable {
                     (Some(row), Some(range)) => row.get(range),
                     _ => std::str::from_utf8(cell).ok(),
                 };
-                let value = text.and_then(parse_cell).ok_or_else(|| InputError::Cell {
-                    path: path.to_path_buf(),
-                    line,
-                    column: i + 1,
-                    name: headers[i].clone(),
-                    text: String::from_utf8_lossy(cell).trim().to_string(),
-                })?;
-                if i == 0 {
-                    let previous = time.last().copied().unwrap_or(f64::NEG_INFINITY);
-                    if !value.is_finite() || value < previous {
-                        return Err(InputError::Time {
-                            path: path.to_path_buf(),
-                            line,
-                            time: value,
-                            previous,
-                        });
-                    }
-                    time.push(value);
-                } else {
-                    columns[i - 1].1.push(value);
-                }
+                columns.cell(line, i, text, cell)?;
             }
         }
-        if time.is_empty() {
-            return Err(read_err("the file has no data rows".into()));
-        }
-        Ok(Self {
-            path: path.to_path_buf(),
-            time,
-            columns,
-        })
+        columns.finish()
     }
 }
 
@@ -319,6 +409,31 @@ mod tests {
         assert_eq!(trim(" x "), "x");
         assert_eq!(trim("1.5"), "1.5");
         assert_eq!(trim(""), "");
+
+        // The plain reader and the CSV reader agree (the second file has a quote, so it goes
+        // through the csv crate), blank lines skipped by both, line numbers of the file.
+        std::fs::write(&p, "time,a.u\n\n0, 1.5\n0.25,-2e-3\n\n0.5,7\n").unwrap();
+        let plain = InputTable::read(&p).unwrap();
+        std::fs::write(&p, "time,\"a.u\"\n\n0, 1.5\n0.25,-2e-3\n\n0.5,7\n").unwrap();
+        let quoted = InputTable::read(&p).unwrap();
+        assert_eq!(plain.time, [0.0, 0.25, 0.5]);
+        assert_eq!(plain.columns, [("a.u".to_string(), vec![1.5, -0.002, 7.0])]);
+        assert_eq!(quoted.time, plain.time);
+        assert_eq!(quoted.columns, plain.columns);
+        for text in ["time,a.u\n\n0,1\n0.1,x\n", "time,\"a.u\"\n\n0,1\n0.1,x\n"] {
+            std::fs::write(&p, text).unwrap();
+            let msg = InputTable::read(&p).unwrap_err().to_string();
+            assert!(
+                msg.contains("line 4, column 2 (\"a.u\")"),
+                "{text:?}: {msg}"
+            );
+        }
+        std::fs::write(&p, "time,a.u\n0,1\n0.1,2,3\n").unwrap();
+        let msg = InputTable::read(&p).unwrap_err().to_string();
+        assert!(msg.contains("line 3") && msg.contains("3 fields"), "{msg}");
+        std::fs::write(&p, "time,a.u\n0,1\n0.1\n").unwrap();
+        let msg = InputTable::read(&p).unwrap_err().to_string();
+        assert!(msg.contains("line 3") && msg.contains("1 fields"), "{msg}");
 
         std::fs::write(&p, "time,a.u\n0,1\n0.1,x\n").unwrap();
         let msg = InputTable::read(&p).unwrap_err().to_string();
