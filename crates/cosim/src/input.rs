@@ -88,6 +88,17 @@ fn parse_cell(text: &str) -> Option<f64> {
     }
 }
 
+/// A file the plain reader takes: not empty, no empty first line, no byte-order mark, and no
+/// quote or carriage return anywhere (those need the CSV reader's rules).
+fn is_plain(bytes: &[u8]) -> bool {
+    let special = bytes.chunks(64).any(|chunk| {
+        chunk
+            .iter()
+            .fold(false, |seen, &c| seen | (c == b'"') | (c == b'\r'))
+    });
+    !bytes.is_empty() && bytes[0] != b'\n' && !bytes.starts_with(b"\xef\xbb\xbf") && !special
+}
+
 /// The columns being read, with the checks of every cell.
 struct Columns<'a> {
     path: &'a Path,
@@ -178,44 +189,58 @@ impl InputTable {
             message: e.to_string(),
         })?;
         match std::str::from_utf8(&bytes) {
-            Ok(text)
-                if !text.contains(['"', '\r', '\u{feff}'])
-                    && !text.starts_with('\n')
-                    && !text.is_empty() =>
-            {
-                Self::read_plain(path, text)
-            }
+            Ok(text) if is_plain(&bytes) => Self::read_plain(path, text),
             _ => Self::read_csv(path, &bytes),
         }
     }
 
     fn read_plain(path: &Path, text: &str) -> Result<Self, InputError> {
-        let mut lines = text.split('\n');
-        let header = lines.next().unwrap_or_default();
-        let headers = header.split(',').map(|h| h.trim().to_string()).collect();
+        let bytes = text.as_bytes();
+        // Offsets of the next separator in bytes[from..to] (or `to`); `,` and `\n` are ASCII,
+        // so every line and cell is a slice of `text` at character boundaries.
+        let next = |from: usize, to: usize, separator: u8| {
+            bytes[from..to]
+                .iter()
+                .position(|&c| c == separator)
+                .map_or(to, |k| from + k)
+        };
+        let header_end = next(0, bytes.len(), b'\n');
+        let headers = text[..header_end]
+            .split(',')
+            .map(|h| h.trim().to_string())
+            .collect();
         let mut columns = Columns::new(path, headers)?;
         let width = columns.headers.len();
-        for (index, row) in lines.enumerate() {
-            if row.is_empty() {
-                continue;
-            }
-            // The header is line 1.
-            let line = index as u64 + 2;
-            let mut count = 0;
-            for (i, cell) in row.split(',').enumerate() {
-                if i < width {
-                    columns.cell(line, i, Some(cell), cell.as_bytes())?;
+        let mut line = 1u64;
+        let mut start = header_end + 1;
+        while start < bytes.len() {
+            let end = next(start, bytes.len(), b'\n');
+            line += 1;
+            if end > start {
+                let mut count = 0;
+                let mut from = start;
+                loop {
+                    let to = next(from, end, b',');
+                    if count < width {
+                        let cell = text.get(from..to);
+                        columns.cell(line, count, cell, &bytes[from..to])?;
+                    }
+                    count += 1;
+                    if to == end {
+                        break;
+                    }
+                    from = to + 1;
                 }
-                count += 1;
+                if count != width {
+                    return Err(InputError::Read {
+                        path: path.to_path_buf(),
+                        message: format!(
+                            "line {line}: found a record with {count} fields, but the header has {width}"
+                        ),
+                    });
+                }
             }
-            if count != width {
-                return Err(InputError::Read {
-                    path: path.to_path_buf(),
-                    message: format!(
-                        "line {line}: found a record with {count} fields, but the header has {width}"
-                    ),
-                });
-            }
+            start = end + 1;
         }
         columns.finish()
     }
@@ -428,6 +453,13 @@ mod tests {
                 "{text:?}: {msg}"
             );
         }
+        // The last line needs no newline.
+        std::fs::write(&p, "time,a.u\n0,1\n0.5,2").unwrap();
+        let t = InputTable::read(&p).unwrap();
+        assert_eq!(
+            (t.time, &t.columns[0].1[..]),
+            (vec![0.0, 0.5], &[1.0, 2.0][..])
+        );
         std::fs::write(&p, "time,a.u\n0,1\n0.1,2,3\n").unwrap();
         let msg = InputTable::read(&p).unwrap_err().to_string();
         assert!(msg.contains("line 3") && msg.contains("3 fields"), "{msg}");
