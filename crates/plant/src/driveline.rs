@@ -628,6 +628,8 @@ pub struct Driveline {
     noise_left_nm: f64,
     noise_right_nm: f64,
     ignored: IgnoredCommands,
+    /// Where the last step's table searches ended, for the next step's to start from.
+    hints: SolveHints,
 }
 
 /// Cell changes of the direct acceleration solve before the fixed-point iteration takes over.
@@ -640,11 +642,17 @@ const ALPHA_TOLERANCE: f64 = 1e-13;
 const ALPHA_MAX_ITERATIONS: usize = 60;
 
 /// Where the loss-table searches of the previous acceleration solve ended (search starts only;
-/// the results do not depend on them).
+/// the results do not depend on them, so every two compare equal).
 #[derive(Debug, Clone, Copy, Default)]
 struct SolveHints {
     pump: SliceHint,
     gear: SliceHint,
+}
+
+impl PartialEq for SolveHints {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
 }
 
 /// The piece of `slice` at `torque_nm`; a table without the gear has no loss.
@@ -728,6 +736,7 @@ impl Driveline {
             noise_left_nm: 0.0,
             noise_right_nm: 0.0,
             ignored: IgnoredCommands::default(),
+            hints: SolveHints::default(),
             params,
             tables,
         };
@@ -817,6 +826,7 @@ impl Driveline {
 
     /// Solves the engine-side equation for α given the state and the shaft torque (module
     /// doc: exactly within a pair of loss-table cells).
+    #[inline(always)]
     fn solve_acceleration(
         &self,
         x: [f64; 4],
@@ -923,6 +933,7 @@ impl Driveline {
     }
 
     /// State derivative and the internals at `x` under crankshaft torque `tau_c`.
+    #[inline(always)]
     fn derivatives(
         &self,
         x: [f64; 4],
@@ -986,16 +997,26 @@ impl Driveline {
         let count = (step_s / self.largest_sub_step_s() - 1e-9).ceil().max(1.0);
         let h = step_s / count;
         let mut x = self.state.to_array();
-        let mut hints = SolveHints::default();
+        let mut hints = self.hints;
         for _ in 0..(count as u64) {
-            let (k1, _) = self.derivatives(x, tau_c, &mut hints);
-            let (k2, _) = self.derivatives(axpy(x, 0.5 * h, k1), tau_c, &mut hints);
-            let (k3, _) = self.derivatives(axpy(x, 0.5 * h, k2), tau_c, &mut hints);
-            let (k4, _) = self.derivatives(axpy(x, h, k3), tau_c, &mut hints);
+            // The four stages through one call site, so that the solve is inlined once and
+            // the internals the stages do not use are never stored.
+            let mut k = [[0.0; 4]; 4];
+            for stage in 0..4 {
+                let at = match stage {
+                    0 => x,
+                    1 => axpy(x, 0.5 * h, k[0]),
+                    2 => axpy(x, 0.5 * h, k[1]),
+                    _ => axpy(x, h, k[2]),
+                };
+                k[stage] = self.derivatives(at, tau_c, &mut hints).0;
+            }
+            let [k1, k2, k3, k4] = k;
             for i in 0..4 {
                 x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
         }
+        self.hints = hints;
         self.state = DrivelineState::from_array(x);
         self.time_s += step_s;
         self.draw_noise();
@@ -1005,8 +1026,8 @@ impl Driveline {
     /// The true internal torques at the current state under `tau_c` (direct feedthrough of
     /// the crankshaft torque into α and the torques upstream of the shaft).
     pub fn internals(&self, tau_c: f64) -> Internals {
-        self.derivatives(self.state.to_array(), tau_c, &mut SolveHints::default())
-            .1
+        let mut hints = self.hints;
+        self.derivatives(self.state.to_array(), tau_c, &mut hints).1
     }
 
     /// The half-shaft torque `τ_s` [N·m] (a function of the state only).

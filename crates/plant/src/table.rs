@@ -44,7 +44,20 @@ const HEADER: [&str; 5] = [
 /// The cell of `x` on a strictly increasing `axis`: `(i, w, clamped)` with
 /// `x = axis[i] + w·(axis[i + 1] − axis[i])`, `w ∈ [0, 1]`. `hint` is a cell to try first (the
 /// previous lookup's); the result does not depend on it, only the search time does.
+#[inline]
 fn axis_position(axis: &[f64], x: f64, hint: usize) -> (usize, f64, bool) {
+    // The hinted cell axis[hint] <= x < axis[hint + 1] first: what the general case below
+    // finds for such an x (at x = axis[0] too: w = +0).
+    if hint + 1 < axis.len() && axis[hint] <= x && x < axis[hint + 1] {
+        let w = (x - axis[hint]) / (axis[hint + 1] - axis[hint]);
+        return (hint, w, false);
+    }
+    axis_position_searched(axis, x)
+}
+
+/// [`axis_position`] without a usable hint.
+#[inline(never)]
+fn axis_position_searched(axis: &[f64], x: f64) -> (usize, f64, bool) {
     let last = axis.len() - 1;
     if last == 0 {
         return (0, 0.0, x != axis[0]);
@@ -55,12 +68,8 @@ fn axis_position(axis: &[f64], x: f64, hint: usize) -> (usize, f64, bool) {
     if x >= axis[last] {
         return (last - 1, 1.0, x > axis[last]);
     }
-    // The cell axis[i] <= x < axis[i + 1]: the hint if it holds x, else a binary search.
-    let i = if hint < last && axis[hint] <= x && x < axis[hint + 1] {
-        hint
-    } else {
-        axis.partition_point(|&a| a <= x).saturating_sub(1)
-    };
+    // The cell axis[i] <= x < axis[i + 1].
+    let i = axis.partition_point(|&a| a <= x).saturating_sub(1);
     let w = (x - axis[i]) / (axis[i + 1] - axis[i]);
     (i, w, false)
 }
@@ -166,6 +175,18 @@ impl LossSlice<'_> {
         sum
     }
 
+    /// [`LossSlice::column`] at `k` and `k + 1` (`k + 1` a grid point), summed alike.
+    fn columns(&self, k: usize) -> (f64, f64) {
+        let (mut low, mut high) = (0.0, 0.0);
+        for (row, w) in self.rows.into_iter().zip(self.weights) {
+            if let [a, b, ..] = self.values_nm[row + k..] {
+                low += w * a;
+                high += w * b;
+            }
+        }
+        (low, high)
+    }
+
     /// The linear piece of the loss that holds `torque_nm` (see [`LossPiece`]); its line
     /// agrees with [`LossSlice::at`] inside the piece to rounding. A NaN torque gives the
     /// first cell.
@@ -188,9 +209,18 @@ impl LossSlice<'_> {
         if torque_nm > q[last] {
             return constant(q[last], f64::INFINITY, last);
         }
-        let (k, _, _) = axis_position(q, torque_nm, self.hint.torque);
+        // q[0] <= torque <= q[last] (or NaN): the cell q[k] <= torque < q[k + 1], the last
+        // one at q[last].
+        let hint = self.hint.torque;
+        let k = if hint < last && q[hint] <= torque_nm && torque_nm < q[hint + 1] {
+            hint
+        } else {
+            q.partition_point(|&a| a <= torque_nm)
+                .saturating_sub(1)
+                .min(last - 1)
+        };
         self.hint.torque = k;
-        let (low, high) = (self.column(k), self.column(k + 1));
+        let (low, high) = self.columns(k);
         LossPiece {
             lower_nm: q[k],
             upper_nm: q[k + 1],
