@@ -254,21 +254,22 @@ fn split_plain(
         if line.is_empty() {
             continue;
         }
-        // One pass without early exit (vectorized) checks the line is plain, a second finds
-        // the commas.
+        // One pass without early exit (vectorized) checks the line is plain, a second, free
+        // of branches, records where each cell ends: every index is written, and the count
+        // moves on at a comma.
         let plain = line.iter().fold(true, |plain, &b| {
-            plain & (b == b'\t' || (b' '..0x7f).contains(&b))
+            plain & (b == b'\t' || ((b' '..0x7f).contains(&b) && b != b'"'))
         });
-        if !plain || line.contains(&b'"') {
+        if !plain {
             return None;
         }
-        cell_ends.clear();
-        cell_ends.extend(
-            line.iter()
-                .enumerate()
-                .filter(|&(_, &b)| b == b',')
-                .map(|(k, _)| k),
-        );
+        cell_ends.resize(line.len() + 1, 0);
+        let mut cells = 0;
+        for (k, &b) in line.iter().enumerate() {
+            cell_ends[cells] = k;
+            cells += usize::from(b == b',');
+        }
+        cell_ends.truncate(cells);
         cell_ends.push(line.len());
         let cell = |i: usize| {
             let start = if i == 0 { 0 } else { cell_ends[i - 1] + 1 };
@@ -300,7 +301,9 @@ fn split_plain(
         }
         data_rows += 1;
         for ((request, &index), column) in requests.iter().zip(&indices).zip(values.iter_mut()) {
-            let value = parse_cell_bytes(cell(index), request.flag)?;
+            let raw = cell(index);
+            let value = crate::table::csv::parse_plain_decimal(raw.trim_ascii())
+                .or_else(|| parse_cell_bytes(raw, request.flag))?;
             column.push(match request.unit {
                 Some(unit) => unit.to_si(value),
                 None => value,

@@ -246,37 +246,57 @@ fn simple_rows<'t, const N: usize>(
     header: &[&str; N],
 ) -> Option<Vec<(u64, [&'t str; N])>> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let plain = |b: &u8| matches!(b, b'\t' | b'\n' | b'\r' | b' ' | b'!' | b'#'..=b'~');
-    if !text.as_bytes().iter().all(plain) {
+    let bytes = text.as_bytes();
+    // One pass without early exit (vectorized): printable ASCII but `"`, tabs, line ends.
+    let plain = bytes.iter().fold(true, |plain, &b| {
+        plain & (matches!(b, b'\t' | b'\n' | b'\r') || ((b' '..=b'~').contains(&b) && b != b'"'))
+    });
+    if !plain {
         return None;
     }
-    let mut rows = Vec::with_capacity(text.bytes().filter(|&b| b == b'\n').count());
+    let mut rows = Vec::with_capacity(bytes.iter().filter(|&&b| b == b'\n').count());
     let mut saw_header = false;
-    for (index, line) in text.split('\n').enumerate() {
-        let line = line.strip_suffix('\r').unwrap_or(line);
-        if line.contains('\r') {
-            return None;
-        }
-        let mut cells = [""; N];
-        let mut count = 0;
-        for cell in line.split(',') {
-            *cells.get_mut(count)? = cell.trim_matches([' ', '\t']);
+    let mut cells = [""; N];
+    let mut count = 0;
+    let mut start = 0;
+    let mut line = 1u64;
+    let mut k = 0;
+    // The text is ASCII: every index is a character boundary, and within a line trimming
+    // ASCII white space trims spaces and tabs. Past the end, a line end closes the last line.
+    while k <= bytes.len() {
+        let b = bytes.get(k).copied().unwrap_or(b'\n');
+        if b == b',' {
+            *cells.get_mut(count)? = text.get(start..k)?.trim_ascii();
             count += 1;
-        }
-        if cells.iter().all(|c| c.is_empty()) {
-            continue;
-        }
-        if count != N {
-            return None;
-        }
-        if !saw_header {
-            if cells != *header {
-                return None;
+            start = k + 1;
+        } else if b == b'\n' || b == b'\r' {
+            *cells.get_mut(count)? = text.get(start..k)?.trim_ascii();
+            count += 1;
+            if b == b'\r' {
+                // Only as part of `\r\n`.
+                if bytes.get(k + 1) != Some(&b'\n') {
+                    return None;
+                }
+                k += 1;
             }
-            saw_header = true;
-            continue;
+            if cells.iter().any(|c| !c.is_empty()) {
+                if count != N {
+                    return None;
+                }
+                if saw_header {
+                    rows.push((line, cells));
+                } else if cells == *header {
+                    saw_header = true;
+                } else {
+                    return None;
+                }
+            }
+            cells = [""; N];
+            count = 0;
+            start = k + 1;
+            line += 1;
         }
-        rows.push((index as u64 + 1, cells));
+        k += 1;
     }
     (!rows.is_empty()).then_some(rows)
 }
@@ -327,6 +347,7 @@ const EXACT_POWERS_OF_TEN: [f64; 23] = [
 /// correctly rounded value, the one `str::parse::<f64>` gives. `None` for every other text
 /// (exponents, more digits, `inf`, white space, anything invalid): parse those with
 /// `str::parse`. Measurement logs and tables written with fixed decimals take this path.
+#[inline]
 pub fn parse_plain_decimal(cell: &[u8]) -> Option<f64> {
     let (negative, text) = match cell.split_first() {
         Some((b'-', rest)) => (true, rest),
