@@ -731,3 +731,41 @@ fn a_cosimulation_stop_row_of_nan_is_held_not_refused() {
     assert_eq!(last[col("evaluationValid")], 0.0);
     assert_eq!(rows[399][col("inputValid")], 1.0);
 }
+
+#[test]
+fn quoted_crlf_and_exponent_logs_give_the_same_processed_csv() {
+    // One log three ways: plain decimals; every cell quoted with CRLF line ends (read by the
+    // csv reader); every number in exponent notation (read by `str::parse`). The cells hold
+    // the same `f64` values, so `processed.csv` must be the same byte for byte.
+    let dir = vehicle_dir();
+    let plain = dir.path().join("plain.csv");
+    write_log(&plain, 600, 1500.0, 500.0, |_| 300.0, |_| 300.0);
+    let text = std::fs::read_to_string(&plain).unwrap();
+    let quoted: String = text
+        .lines()
+        .map(|line| {
+            let cells: Vec<String> = line.split(',').map(|c| format!("\"{c}\"")).collect();
+            cells.join(",") + "\r\n"
+        })
+        .collect();
+    std::fs::write(dir.path().join("quoted.csv"), quoted).unwrap();
+    let mut lines = text.lines();
+    let mut exponent = format!("{}\n", lines.next().unwrap());
+    for line in lines {
+        let cells: Vec<String> = line
+            .split(',')
+            .map(|c| format!("{:e}", c.parse::<f64>().unwrap()))
+            .collect();
+        exponent.push_str(&(cells.join(",") + "\n"));
+    }
+    std::fs::write(dir.path().join("exponent.csv"), exponent).unwrap();
+    let mut outputs = Vec::new();
+    for log in ["plain.csv", "quoted.csv", "exponent.csv"] {
+        let (code, stdout, stderr) = verify_no_plots(log, dir.path());
+        assert_eq!(code, 0, "{log}: {stdout}\n{stderr}");
+        outputs.push(std::fs::read(dir.path().join("out/processed.csv")).unwrap());
+    }
+    assert!(outputs[0].len() > 500 * 20);
+    assert!(outputs[1] == outputs[0], "the quoted CRLF log differs");
+    assert!(outputs[2] == outputs[0], "the exponent log differs");
+}
