@@ -174,10 +174,22 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
         tolerance: params.tolerance,
         ..CompareSettings::default()
     };
-    let unaligned = cmp::compare(time, crank, reference, valid, &settings)
+    // Beyond the plateaus only the aligned deviations are used (by a figure): the other
+    // per-sample results are dropped as soon as they are made.
+    let mut unaligned = cmp::compare(time, crank, reference, valid, &settings)
         .with_context(|| format!("{}: comparison", job.log.display()))?;
-    let aligned = cmp::compare(time, crank, &aligned_reference, valid, &settings)
+    unaligned.samples = Vec::new();
+    unaligned.usable = Vec::new();
+    let mut aligned = cmp::compare(time, crank, &aligned_reference, valid, &settings)
         .with_context(|| format!("{}: aligned comparison", job.log.display()))?;
+    drop(aligned_reference);
+    aligned.usable = Vec::new();
+    let aligned_deviation: Vec<f64> = if config.plots {
+        aligned.samples.iter().map(|a| a.deviation_nm).collect()
+    } else {
+        Vec::new()
+    };
+    aligned.samples = Vec::new();
 
     let failed = unaligned.plateaus.iter().filter(|r| !r.passed).count();
     let exit_code = match unaligned.verdict {
@@ -259,7 +271,6 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             .zip(log.get(Input::WheelTorqueRight))
             .map(|(&l, &r)| conditioning::wheel_sum(&params.wheel, l, r))
             .collect();
-        let aligned_deviation: Vec<f64> = aligned.samples.iter().map(|a| a.deviation_nm).collect();
         type Draw<'a> = Box<dyn Fn(&Path) -> Result<(), plot::PlotError> + 'a>;
         let figure_list: [(&str, &str, Draw); 4] = [
             (
