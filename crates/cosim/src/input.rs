@@ -88,178 +88,36 @@ fn parse_cell(text: &str) -> Option<f64> {
     }
 }
 
-/// A file the plain reader takes: not empty, no empty first line, no byte-order mark, and no
-/// quote or carriage return anywhere (those need the CSV reader's rules).
-fn is_plain(bytes: &[u8]) -> bool {
-    let special = bytes.chunks(64).any(|chunk| {
-        chunk
-            .iter()
-            .fold(false, |seen, &c| seen | (c == b'"') | (c == b'\r'))
-    });
-    !bytes.is_empty() && bytes[0] != b'\n' && !bytes.starts_with(b"\xef\xbb\xbf") && !special
-}
-
-/// The columns being read, with the checks of every cell.
-struct Columns<'a> {
-    path: &'a Path,
-    headers: Vec<String>,
-    time: Vec<f64>,
-    columns: Vec<(String, Vec<f64>)>,
-}
-
-impl<'a> Columns<'a> {
-    fn new(path: &'a Path, headers: Vec<String>) -> Result<Self, InputError> {
-        if headers.len() < 2 {
-            return Err(InputError::Read {
-                path: path.to_path_buf(),
-                message: "expected a time column and at least one input column in the header"
-                    .into(),
-            });
-        }
-        let columns = headers[1..]
-            .iter()
-            .map(|h| (h.clone(), Vec::new()))
-            .collect();
-        Ok(Self {
-            path,
-            headers,
-            time: Vec::new(),
-            columns,
-        })
-    }
-
-    /// Takes cell `i` (0 = time) of the row on `line`; `text` is `None` when the cell is not
-    /// valid UTF-8, `raw` is the cell as read (for the error).
-    fn cell(
-        &mut self,
-        line: u64,
-        i: usize,
-        text: Option<&str>,
-        raw: &[u8],
-    ) -> Result<(), InputError> {
-        let value = text.and_then(parse_cell).ok_or_else(|| InputError::Cell {
-            path: self.path.to_path_buf(),
-            line,
-            column: i + 1,
-            name: self.headers[i].clone(),
-            text: String::from_utf8_lossy(raw).trim().to_string(),
-        })?;
-        if i == 0 {
-            let previous = self.time.last().copied().unwrap_or(f64::NEG_INFINITY);
-            if !value.is_finite() || value < previous {
-                return Err(InputError::Time {
-                    path: self.path.to_path_buf(),
-                    line,
-                    time: value,
-                    previous,
-                });
-            }
-            self.time.push(value);
-        } else {
-            self.columns[i - 1].1.push(value);
-        }
-        Ok(())
-    }
-
-    fn finish(self) -> Result<InputTable, InputError> {
-        if self.time.is_empty() {
-            return Err(InputError::Read {
-                path: self.path.to_path_buf(),
-                message: "the file has no data rows".into(),
-            });
-        }
-        Ok(InputTable {
-            path: self.path.to_path_buf(),
-            time: self.time,
-            columns: self.columns,
-        })
-    }
-}
-
 impl InputTable {
     /// Reads an input CSV file.
     ///
-    /// A plain file (valid UTF-8 without quotes, carriage returns or a byte-order mark) is
-    /// split at `\n` and `,` directly, with empty lines skipped as the CSV reader skips them;
-    /// any other file goes through the `csv` crate's reader. Either way each cell is trimmed
-    /// (like `str::trim`) and parsed on its own, and no row allocates.
+    /// Cells are read as bytes into one reused record; each is trimmed (like `str::trim`) and
+    /// parsed on its own, so no row allocates.
     pub fn read(path: &Path) -> Result<Self, InputError> {
-        let bytes = std::fs::read(path).map_err(|e| InputError::Read {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        match std::str::from_utf8(&bytes) {
-            Ok(text) if is_plain(&bytes) => Self::read_plain(path, text),
-            _ => Self::read_csv(path, &bytes),
-        }
-    }
-
-    fn read_plain(path: &Path, text: &str) -> Result<Self, InputError> {
-        let bytes = text.as_bytes();
-        // Offsets of the next separator in bytes[from..to] (or `to`); `,` and `\n` are ASCII,
-        // so every line and cell is a slice of `text` at character boundaries.
-        let next = |from: usize, to: usize, separator: u8| {
-            bytes[from..to]
-                .iter()
-                .position(|&c| c == separator)
-                .map_or(to, |k| from + k)
-        };
-        let header_end = next(0, bytes.len(), b'\n');
-        let headers = text[..header_end]
-            .split(',')
-            .map(|h| h.trim().to_string())
-            .collect();
-        let mut columns = Columns::new(path, headers)?;
-        let width = columns.headers.len();
-        let mut line = 1u64;
-        let mut start = header_end + 1;
-        while start < bytes.len() {
-            let end = next(start, bytes.len(), b'\n');
-            line += 1;
-            if end > start {
-                let mut count = 0;
-                let mut from = start;
-                loop {
-                    let to = next(from, end, b',');
-                    if count < width {
-                        let cell = text.get(from..to);
-                        columns.cell(line, count, cell, &bytes[from..to])?;
-                    }
-                    count += 1;
-                    if to == end {
-                        break;
-                    }
-                    from = to + 1;
-                }
-                if count != width {
-                    return Err(InputError::Read {
-                        path: path.to_path_buf(),
-                        message: format!(
-                            "line {line}: found a record with {count} fields, but the header has {width}"
-                        ),
-                    });
-                }
-            }
-            start = end + 1;
-        }
-        columns.finish()
-    }
-
-    fn read_csv(path: &Path, bytes: &[u8]) -> Result<Self, InputError> {
         let read_err = |message: String| InputError::Read {
             path: path.to_path_buf(),
             message,
         };
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
-            .from_reader(bytes);
-        let headers = reader
+            .from_path(path)
+            .map_err(|e| read_err(e.to_string()))?;
+        let headers: Vec<String> = reader
             .headers()
             .map_err(|e| read_err(e.to_string()))?
             .iter()
             .map(|h| h.trim().to_string())
             .collect();
-        let mut columns = Columns::new(path, headers)?;
+        if headers.len() < 2 {
+            return Err(read_err(
+                "expected a time column and at least one input column in the header".into(),
+            ));
+        }
+        let mut time = Vec::new();
+        let mut columns: Vec<(String, Vec<f64>)> = headers[1..]
+            .iter()
+            .map(|h| (h.clone(), Vec::new()))
+            .collect();
         let mut record = csv::ByteRecord::new();
         while reader
             .read_byte_record(&mut record)
@@ -274,10 +132,37 @@ impl InputTable {
                     (Some(row), Some(range)) => row.get(range),
                     _ => std::str::from_utf8(cell).ok(),
                 };
-                columns.cell(line, i, text, cell)?;
+                let value = text.and_then(parse_cell).ok_or_else(|| InputError::Cell {
+                    path: path.to_path_buf(),
+                    line,
+                    column: i + 1,
+                    name: headers[i].clone(),
+                    text: String::from_utf8_lossy(cell).trim().to_string(),
+                })?;
+                if i == 0 {
+                    let previous = time.last().copied().unwrap_or(f64::NEG_INFINITY);
+                    if !value.is_finite() || value < previous {
+                        return Err(InputError::Time {
+                            path: path.to_path_buf(),
+                            line,
+                            time: value,
+                            previous,
+                        });
+                    }
+                    time.push(value);
+                } else {
+                    columns[i - 1].1.push(value);
+                }
             }
         }
-        columns.finish()
+        if time.is_empty() {
+            return Err(read_err("the file has no data rows".into()));
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            time,
+            columns,
+        })
     }
 }
 
@@ -435,37 +320,22 @@ mod tests {
         assert_eq!(trim("1.5"), "1.5");
         assert_eq!(trim(""), "");
 
-        // The plain reader and the CSV reader agree (the second file has a quote, so it goes
-        // through the csv crate), blank lines skipped by both, line numbers of the file.
-        std::fs::write(&p, "time,a.u\n\n0, 1.5\n0.25,-2e-3\n\n0.5,7\n").unwrap();
+        // Blank lines are skipped, quoted cells read like plain ones, line numbers are the
+        // file's, and so is the last line without a newline.
+        std::fs::write(&p, "time,a.u\n\n0, 1.5\n0.25,-2e-3\n\n0.5,7").unwrap();
         let plain = InputTable::read(&p).unwrap();
-        std::fs::write(&p, "time,\"a.u\"\n\n0, 1.5\n0.25,-2e-3\n\n0.5,7\n").unwrap();
+        std::fs::write(&p, "time,\"a.u\"\n\n0, 1.5\n0.25,\"-2e-3\"\n\n0.5,7\n").unwrap();
         let quoted = InputTable::read(&p).unwrap();
         assert_eq!(plain.time, [0.0, 0.25, 0.5]);
         assert_eq!(plain.columns, [("a.u".to_string(), vec![1.5, -0.002, 7.0])]);
         assert_eq!(quoted.time, plain.time);
         assert_eq!(quoted.columns, plain.columns);
-        for text in ["time,a.u\n\n0,1\n0.1,x\n", "time,\"a.u\"\n\n0,1\n0.1,x\n"] {
-            std::fs::write(&p, text).unwrap();
-            let msg = InputTable::read(&p).unwrap_err().to_string();
-            assert!(
-                msg.contains("line 4, column 2 (\"a.u\")"),
-                "{text:?}: {msg}"
-            );
-        }
-        // The last line needs no newline.
-        std::fs::write(&p, "time,a.u\n0,1\n0.5,2").unwrap();
-        let t = InputTable::read(&p).unwrap();
-        assert_eq!(
-            (t.time, &t.columns[0].1[..]),
-            (vec![0.0, 0.5], &[1.0, 2.0][..])
-        );
+        std::fs::write(&p, "time,a.u\n\n0,1\n0.1,x\n").unwrap();
+        let msg = InputTable::read(&p).unwrap_err().to_string();
+        assert!(msg.contains("line 4, column 2 (\"a.u\")"), "{msg}");
         std::fs::write(&p, "time,a.u\n0,1\n0.1,2,3\n").unwrap();
         let msg = InputTable::read(&p).unwrap_err().to_string();
-        assert!(msg.contains("line 3") && msg.contains("3 fields"), "{msg}");
-        std::fs::write(&p, "time,a.u\n0,1\n0.1\n").unwrap();
-        let msg = InputTable::read(&p).unwrap_err().to_string();
-        assert!(msg.contains("line 3") && msg.contains("1 fields"), "{msg}");
+        assert!(msg.contains("line: 3") && msg.contains("3 fields"), "{msg}");
 
         std::fs::write(&p, "time,a.u\n0,1\n0.1,x\n").unwrap();
         let msg = InputTable::read(&p).unwrap_err().to_string();
