@@ -486,7 +486,22 @@ fn gate(params: &ChainParameters, x: &RawSample, time_since_gear_change_s: f64) 
 
 /// Replaces non-finite real inputs by the last finite ones (`held`, updated in place).
 /// Returns whether every input was finite. The time is not touched.
+#[inline]
 fn hold_inputs(x: &mut RawSample, held: &mut [f64; HELD_INPUTS]) -> bool {
+    let values = [
+        x.wheel_torque_left_nm,
+        x.wheel_torque_right_nm,
+        x.engine_speed_rad_s,
+        x.turbine_speed_rad_s,
+        x.gearbox_output_speed_rad_s,
+        x.oil_temperature_k,
+        x.reference_torque_nm,
+    ];
+    // The common case: every input finite, all of them become the held values.
+    if values.iter().fold(true, |all, v| all & v.is_finite()) {
+        *held = values;
+        return true;
+    }
     let mut fields = [
         &mut x.wheel_torque_left_nm,
         &mut x.wheel_torque_right_nm,

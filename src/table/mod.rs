@@ -394,7 +394,7 @@ impl GridTable {
     /// order.
     pub fn slice(&self, x0: f64, x1: f64, hints: &CellHints) -> TorqueSlice<'_> {
         let [h0, h1, h2] = hints.cells;
-        if self.axes.len() != 3 {
+        let ([a0, a1, a2], [s0, s1, _]) = (self.axes.as_slice(), self.strides.as_slice()) else {
             return TorqueSlice {
                 fixed: self.fix_leading(x0, x1),
                 leading: [h0, h1],
@@ -402,15 +402,15 @@ impl GridTable {
                 cell: usize::MAX,
                 corners: [f64::NAN; 2],
             };
-        }
-        let p0 = self.axes[0].locate_from(x0, h0);
-        let p1 = self.axes[1].locate_from(x1, h1);
+        };
+        let p0 = a0.locate_from(x0, h0);
+        let p1 = a1.locate_from(x1, h1);
         TorqueSlice {
             fixed: LeadingFixed {
                 values: &self.values,
-                last: Some(&self.axes[2]),
-                base: p0.lower * self.strides[0] + p1.lower * self.strides[1],
-                step: [self.step(0), self.step(1), self.step(2)],
+                last: Some(a2),
+                base: p0.lower * s0 + p1.lower * s1,
+                step: [self.steps[0], self.steps[1], self.steps[2]],
                 fraction: [p0.fraction, p1.fraction],
                 clamped: p0.clamped | p1.clamped,
             },
