@@ -10,7 +10,7 @@ use crankcheck_fmi2_export::{
     Variability, Variable, Warnings, Writer, export_fmi2,
 };
 use crankcheck_plant::PlantError;
-use crankcheck_plant::driver::Scenario;
+use crankcheck_plant::driver::{DriverCommands, Scenario};
 
 /// The GUID of modelDescription/DriverScenario.xml.
 pub const GUID: &str = "{e7a4b2c9-6d13-4f80-b5e2-9c3a1f7d0e58}";
@@ -26,6 +26,9 @@ pub struct DriverScenarioFmu {
     number: i32,
     start_time_s: f64,
     time_s: f64,
+    /// The commands of the last query and the (scenario, time) they are for: the outputs of
+    /// one communication point are read by up to three calls.
+    cached: Option<(i32, f64, DriverCommands)>,
 }
 
 fn scenario(number: i32) -> Result<Scenario, ModelError> {
@@ -40,8 +43,25 @@ fn scenario(number: i32) -> Result<Scenario, ModelError> {
 }
 
 impl DriverScenarioFmu {
-    fn commands(&self) -> Result<crankcheck_plant::driver::DriverCommands, ModelError> {
-        Ok(scenario(self.number)?.commands(self.time_s - self.start_time_s))
+    fn fresh(number: i32, start_time_s: f64, time_s: f64) -> Self {
+        Self {
+            number,
+            start_time_s,
+            time_s,
+            cached: None,
+        }
+    }
+
+    fn commands(&mut self) -> Result<DriverCommands, ModelError> {
+        if let Some((number, time_s, commands)) = self.cached
+            && number == self.number
+            && time_s.to_bits() == self.time_s.to_bits()
+        {
+            return Ok(commands);
+        }
+        let commands = scenario(self.number)?.commands(self.time_s - self.start_time_s);
+        self.cached = Some((self.number, self.time_s, commands));
+        Ok(commands)
     }
 }
 
@@ -86,11 +106,7 @@ impl Model for DriverScenarioFmu {
     }
 
     fn instantiate(_context: &InstantiateContext<'_>, _log: &Logger) -> Result<Self, ModelError> {
-        Ok(Self {
-            number: 1,
-            start_time_s: 0.0,
-            time_s: 0.0,
-        })
+        Ok(Self::fresh(1, 0.0, 0.0))
     }
 
     fn setup_experiment(
@@ -101,6 +117,7 @@ impl Model for DriverScenarioFmu {
     ) -> Result<(), ModelError> {
         self.start_time_s = start_time;
         self.time_s = start_time;
+        self.cached = None;
         Ok(())
     }
 
@@ -152,11 +169,7 @@ impl Model for DriverScenarioFmu {
     }
 
     fn reset(&mut self) -> Result<(), ModelError> {
-        *self = Self {
-            number: 1,
-            start_time_s: 0.0,
-            time_s: 0.0,
-        };
+        *self = Self::fresh(1, 0.0, 0.0);
         Ok(())
     }
 
@@ -174,11 +187,7 @@ impl Model for DriverScenarioFmu {
         let start_time_s = r.f64("the start time").map_err(ModelError::Other)?;
         let time_s = r.f64("the time").map_err(ModelError::Other)?;
         r.finish().map_err(ModelError::Other)?;
-        *self = Self {
-            number,
-            start_time_s,
-            time_s,
-        };
+        *self = Self::fresh(number, start_time_s, time_s);
         Ok(())
     }
 }
