@@ -922,6 +922,21 @@ mod tests {
             map.lookup(2, 320.0, 50.0, 0.0),
             Err(UnknownGear { gear: 2 })
         );
+        // From any position hint: the same table, and the hint moves to the gear's position.
+        for start in [0, 1, 7] {
+            let mut hint = start;
+            assert!(std::ptr::eq(
+                map.table_from(3, &mut hint).unwrap(),
+                map.table(3).unwrap()
+            ));
+            assert_eq!(hint, 1);
+            assert!(std::ptr::eq(
+                map.table_from(1, &mut hint).unwrap(),
+                map.table(1).unwrap()
+            ));
+            assert_eq!(hint, 0);
+            assert_eq!(map.table_from(2, &mut hint), Err(UnknownGear { gear: 2 }));
+        }
         assert!(LossMap::new(vec![]).is_err());
     }
 
