@@ -3,6 +3,9 @@
 //! * `chain/offline_zero_phase`: `run_offline` (zero-phase filtering, central differences,
 //!   stages 3–10, comparison) over the example log repeated to 10⁵ samples (1000 s at 100 Hz);
 //!   the throughput line is samples per second.
+//! * `chain/offline_zero_phase_streamed`: the same through `run_offline_with`, each sample's
+//!   outputs handed to a sink that keeps one number (what `crankcheck verify` does, without
+//!   collecting a `Vec<ChainOutputs>`).
 //! * `chain/offline_causal`: the same signal with causal filtering.
 //! * `chain/causal_evaluate_commit`: one `CausalChain::evaluate` + `commit` (what the FMU does
 //!   per communication step), cycling over the same signal.
@@ -16,7 +19,7 @@ use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
-use crankcheck::chain::{CausalChain, FilterMode, run_offline};
+use crankcheck::chain::{CausalChain, FilterMode, run_offline, run_offline_with};
 
 fn chain(c: &mut Criterion) {
     let n = if support::benchmarking() {
@@ -33,6 +36,25 @@ fn chain(c: &mut Criterion) {
         b.iter(|| {
             run_offline(&params, &tables, black_box(&samples), FilterMode::ZeroPhase)
                 .expect("the example signal runs")
+        })
+    });
+    group.bench_function("offline_zero_phase_streamed", |b| {
+        b.iter(|| {
+            let mut sum = 0.0;
+            let input = black_box(&samples);
+            run_offline_with(
+                &params,
+                &tables,
+                input.len(),
+                |k| input[k],
+                FilterMode::ZeroPhase,
+                |_, o| {
+                    sum += o.stages.crankshaft_torque_nm;
+                    Ok::<(), ()>(())
+                },
+            )
+            .expect("the example signal runs");
+            sum
         })
     });
     group.bench_function("offline_causal", |b| {
