@@ -25,6 +25,9 @@ fn push_f64(out: &mut Vec<u8>, v: f64) {
 fn push_row(out: &mut Vec<u8>, t: f64, o: &ChainOutputs) {
     let s = &o.stages;
     push_f64(out, t);
+    // (bits, text in `out`) of the column before and of the first torque column.
+    let mut previous: Option<(u64, std::ops::Range<usize>)> = None;
+    let mut first: Option<(u64, std::ops::Range<usize>)> = None;
     for v in [
         s.crankshaft_torque_nm,
         s.wheel_sum_nm,
@@ -42,7 +45,24 @@ fn push_row(out: &mut Vec<u8>, t: f64, o: &ChainOutputs) {
         o.relative_deviation,
     ] {
         out.push(b',');
-        push_f64(out, v);
+        // Several columns repeat another (a variant is the chosen torque, the converter
+        // torque is variant 1 …): a value bit-identical to the column before or to the first
+        // torque column is copied as text, which is the text it would be written as.
+        let bits = v.to_bits();
+        let start = out.len();
+        let same = [&previous, &first]
+            .into_iter()
+            .flatten()
+            .find(|(b, _)| *b == bits)
+            .map(|(_, text)| text.clone());
+        match same {
+            Some(text) => out.extend_from_within(text),
+            None => push_f64(out, v),
+        }
+        previous = Some((bits, start..out.len()));
+        if first.is_none() {
+            first = previous.clone();
+        }
     }
     for flag in [
         o.within_tolerance,
@@ -427,6 +447,30 @@ mod tests {
             "-7.5,0,1,0,1,12\n",
         );
         assert_eq!(text, expected);
+    }
+
+    #[test]
+    fn repeated_values_are_written_as_the_value_itself() {
+        // Variants 1, 2 equal to the converter torque, 3, 4 to the chosen torque, the
+        // efficiency term to the gearbox input, and a deviation of −0 after a +0 reference
+        // (equal as numbers, not as bits); NaN repeated.
+        let mut o = outputs_with(0.1, [true, true, false, true], 3);
+        o.stages.crankshaft_torque_nm = 123.456;
+        o.stages.gearbox_input_nm = f64::NAN;
+        o.stages.converter_efficiency_nm = f64::NAN;
+        o.stages.converter_nm = 1e-7;
+        o.stages.variants_nm = [1e-7, 1e-7, 123.456, 123.456];
+        o.reference_filtered_nm = 0.0;
+        o.deviation_nm = -0.0;
+        o.relative_deviation = -0.0;
+        let mut line = Vec::new();
+        push_row(&mut line, 2.5, &o);
+        let text = String::from_utf8(line).expect("ASCII");
+        // wheelSum 1.1 and gearboxOutput 2.1 and oilPump 5.1 are `outputs_with`'s.
+        assert_eq!(
+            text,
+            "2.5,123.456,1.1,2.1,NaN,NaN,5.1,1e-7,1e-7,1e-7,123.456,123.456,0.0,-0.0,-0.0,1,1,0,1,3"
+        );
     }
 
     /// A destination that refuses every write.
