@@ -565,11 +565,13 @@ fn csv_escape(name: &str) -> String {
     }
 }
 
-/// Writes a real in the shortest form that reads back to the same `f64` (`ryu`; `NaN`, `inf`
-/// and `-inf` for non-finite values, which Python, numpy and pandas read).
+/// Writes a real in the shortest form that reads back to the same `f64` (`NaN`, `inf` and
+/// `-inf` for non-finite values, which Python, numpy and pandas read); see
+/// [`crate::record::push_real`].
 fn write_real(out: &mut impl Write, v: f64) -> std::io::Result<()> {
-    let mut buffer = ryu::Buffer::new();
-    out.write_all(buffer.format(v).as_bytes())
+    let mut text = Vec::with_capacity(24);
+    crate::record::push_real(&mut text, v);
+    out.write_all(&text)
 }
 
 /// Finds the component and variable a `component.variable` name means.

@@ -3,13 +3,29 @@
 //!
 //! The stepping loop only copies each row's raw values (time, every recorded column, status)
 //! into a [`Batch`]; a full batch is handed to the writer thread, which formats its rows (Reals
-//! with `ryu`, the shortest text that reads back to the same `f64`; Integers with `itoa`;
-//! Booleans as `0`/`1`) while the loop goes on filling the other batch. Two batches are passed
+//! in the shortest text that reads back to the same `f64`, see [`push_real`]; Integers with
+//! `itoa`; Booleans as `0`/`1`) while the loop goes on filling the other batch. Two batches are passed
 //! back and forth, so after the start neither side allocates. The rows reach the output in the
 //! order they were recorded, so the file is the same byte for byte as one written row by row.
 
 use std::io::Write;
 use std::sync::{Condvar, Mutex, MutexGuard};
+
+/// Appends `v` in the shortest text that reads back to the same `f64`, as `ryu` writes it
+/// (`0.1`, `1.0`, `1e-7`, `1e16`, `NaN`, `inf`, `-inf`). The digits come from `zmij` (about
+/// three times cheaper than `ryu`); the one difference in its text, the `+` of a positive
+/// exponent (`1e+16`), is left out.
+pub(crate) fn push_real(line: &mut Vec<u8>, v: f64) {
+    let mut buffer = zmij::Buffer::new();
+    let text = buffer.format(v).as_bytes();
+    match text.iter().position(|&c| c == b'+') {
+        None => line.extend_from_slice(text),
+        Some(i) => {
+            line.extend_from_slice(&text[..i]);
+            line.extend_from_slice(&text[i + 1..]);
+        }
+    }
+}
 
 /// What a recorded column holds and where it is among a row's values of its kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,13 +142,11 @@ impl RowFormatter {
             let bools = &batch.bools[row * w.bools..(row + 1) * w.bools];
             let line = &mut self.line;
             line.clear();
-            line.extend_from_slice(ryu::Buffer::new().format(t).as_bytes());
+            push_real(line, t);
             for column in &self.columns {
                 line.push(b',');
                 match *column {
-                    CellKind::Real(k) => {
-                        line.extend_from_slice(ryu::Buffer::new().format(reals[k]).as_bytes())
-                    }
+                    CellKind::Real(k) => push_real(line, reals[k]),
                     CellKind::Integer(k) => {
                         line.extend_from_slice(itoa::Buffer::new().format(ints[k]).as_bytes())
                     }
@@ -261,6 +275,57 @@ impl Exchange {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `push_real` writes `ryu`'s text: for special values, the powers of ten around the
+    /// switches to exponent notation, and random bit patterns and values of the usual size.
+    #[test]
+    fn reals_are_written_as_ryu_writes_them() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            f64::MIN,
+            f64::EPSILON,
+            0.1,
+            1.0 / 3.0,
+            123456.789,
+            -2.5e-310,
+        ];
+        for e in -30..=30 {
+            let p = 10f64.powi(e);
+            values.extend([
+                p,
+                -p,
+                p * 1.5,
+                p * 0.999_999_999,
+                p.next_up(),
+                p.next_down(),
+            ]);
+        }
+        let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..300_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            values.push(f64::from_bits(x));
+            values.push((x >> 11) as f64 / (1u64 << 53) as f64 * 1000.0 - 500.0);
+        }
+        let mut line = Vec::new();
+        for v in values {
+            line.clear();
+            push_real(&mut line, v);
+            assert_eq!(
+                std::str::from_utf8(&line).unwrap(),
+                ryu::Buffer::new().format(v),
+                "{v:e}"
+            );
+        }
+    }
 
     /// Columns of the tests: a Real, an Integer, a Boolean and another Real, picked out of rows
     /// of 3 Reals (the third not recorded), 1 Integer and 1 Boolean.
