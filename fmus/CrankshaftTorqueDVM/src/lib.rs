@@ -126,6 +126,9 @@ pub struct Dvm {
     stepped_is_pending: bool,
     /// Built on first use in initialization mode or at its exit, from `settings`.
     chain: Option<CausalChain>,
+    /// The tables last parsed and the files they came from: a rebuild with the same files
+    /// (initialization mode, then its exit) parses them once.
+    parsed_tables: Option<([String; 4], Tables)>,
     /// Outputs of the pending sample, while no input changed.
     cached: Option<ChainOutputs>,
     /// A non-finite input has been reported to the log.
@@ -179,14 +182,22 @@ impl Dvm {
             stepped: None,
             stepped_is_pending: false,
             chain: None,
+            parsed_tables: None,
             cached: None,
             non_finite_logged: false,
         }
     }
 
-    fn build_chain(&self) -> Result<CausalChain, ModelError> {
+    fn build_chain(&mut self) -> Result<CausalChain, ModelError> {
         let params = self.settings.chain_parameters()?;
-        let tables = load_tables(self.resources.as_deref(), &self.settings.tables)?;
+        let tables = match &self.parsed_tables {
+            Some((files, tables)) if *files == self.settings.tables => tables.clone(),
+            _ => {
+                let tables = load_tables(self.resources.as_deref(), &self.settings.tables)?;
+                self.parsed_tables = Some((self.settings.tables.clone(), tables.clone()));
+                tables
+            }
+        };
         CausalChain::new(params, tables).map_err(chain_error)
     }
 
