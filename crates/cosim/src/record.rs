@@ -18,11 +18,13 @@ use std::sync::{Condvar, Mutex, MutexGuard};
 pub(crate) fn push_real(line: &mut Vec<u8>, v: f64) {
     let mut buffer = zmij::Buffer::new();
     let text = buffer.format(v).as_bytes();
-    match text.iter().position(|&c| c == b'+') {
+    // A `+` can only be that of an exponent, `e+N` to `e+NNN` at the end.
+    let tail = text.len().saturating_sub(4);
+    match text[tail..].iter().position(|&c| c == b'+') {
         None => line.extend_from_slice(text),
         Some(i) => {
-            line.extend_from_slice(&text[..i]);
-            line.extend_from_slice(&text[i + 1..]);
+            line.extend_from_slice(&text[..tail + i]);
+            line.extend_from_slice(&text[tail + i + 1..]);
         }
     }
 }
