@@ -284,12 +284,20 @@ impl LossTable {
             if line.trim().is_empty() {
                 continue;
             }
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-            if cells.len() != 5 {
+            // The five cells into a fixed array (no allocation per row of a large table).
+            let mut cells = [""; 5];
+            let mut count = 0usize;
+            for cell in line.split(',') {
+                if let Some(slot) = cells.get_mut(count) {
+                    *slot = cell.trim();
+                }
+                count += 1;
+            }
+            if count != 5 {
                 return Err(error(
                     number,
-                    cells.len().min(5) + 1,
-                    format!("expected 5 columns, got {}", cells.len()),
+                    count.min(5) + 1,
+                    format!("expected 5 columns, got {count}"),
                 ));
             }
             let gear: i32 = cells[0]
@@ -672,6 +680,23 @@ mod tests {
             LossTable::parse("a,b\n", "t.csv"),
             Err(PlantError::Table { line: 1, .. })
         ));
+        // A row with a missing and one with an extra cell: the column after the last expected
+        // cell (or the sixth) is named, with the count found.
+        for (row, column, found) in [("3,80,0,100", 5, "got 4"), ("3,80,0,100,1,9", 6, "got 6")] {
+            let text = SMALL.replace("3,80,0,100,1", row);
+            match LossTable::parse(&text, "t.csv") {
+                Err(PlantError::Table {
+                    line,
+                    column: c,
+                    message,
+                    ..
+                }) => {
+                    assert_eq!((line, c), (7, column), "{row}");
+                    assert!(message.contains(found), "{message}");
+                }
+                other => panic!("{row}: {other:?}"),
+            }
+        }
     }
 
     #[test]
