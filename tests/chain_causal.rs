@@ -507,3 +507,49 @@ fn offline_refuses_bad_signals() {
         Err(ChainError::EmptySignal)
     );
 }
+
+/// Far from t = 0 the times `t_0 + k·h` jitter by an ulp of `t` (1.2e-10 s at 10⁶ s, a
+/// relative 1.2e-8 of a 10 ms step, above `STEP_REUSE_TOLERANCE`): the filters keep the design
+/// of the first step instead of being redesigned on almost every sample. A step that really
+/// changes (10 ms → 20 ms) still redesigns.
+#[test]
+fn time_rounding_far_from_zero_keeps_the_filter_design() {
+    let t0 = 1.0e6;
+    let h = 0.01;
+    let mut chain = CausalChain::new(ChainParameters::default(), tables()).unwrap();
+    let base = signal(1, h)[0];
+    let mut first_design = None;
+    let mut jittered = 0;
+    for k in 0..2000 {
+        let mut s = base;
+        s.time_s = t0 + k as f64 * h;
+        if k >= 2 {
+            let step = s.time_s - (t0 + (k - 1) as f64 * h);
+            let designed: f64 = first_design.unwrap();
+            if (step - designed).abs() > 1e-9 * designed {
+                jittered += 1;
+            }
+        }
+        chain.step(&s).unwrap();
+        if k == 1 {
+            first_design = Some(chain.state().design_step_s());
+        }
+        if k >= 1 {
+            assert_eq!(
+                chain.state().design_step_s(),
+                first_design.unwrap(),
+                "redesigned at sample {k}"
+            );
+        }
+    }
+    // The jitter is really there (the relative tolerance alone would redesign) …
+    assert!(jittered > 100, "only {jittered} steps jitter beyond 1e-9");
+    // … and the design stays the first step's.
+    assert_eq!(chain.state().design_step_s(), first_design.unwrap());
+    let last = t0 + 1999.0 * h;
+    let mut s = base;
+    s.time_s = last + 2.0 * h;
+    chain.step(&s).unwrap();
+    let redesigned = chain.state().design_step_s();
+    assert!((redesigned - 2.0 * h).abs() < 1e-9, "{redesigned}");
+}

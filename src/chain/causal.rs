@@ -9,8 +9,10 @@
 //! * Filters: the Butterworth low-pass of `filter.order` / `filter.cutoffFrequency`
 //!   designed for the actual interval `h_k = t_k − t_{k−1}` (variable steps allowed). The
 //!   design is kept while later steps agree with the designed step to
-//!   [`STEP_REUSE_TOLERANCE`] (relative: `t_k = k·h` computed in floating point jitters in
-//!   the last bits); a different step redesigns and keeps the section states as they are.
+//!   [`STEP_REUSE_TOLERANCE`] relative, or to the rounding of the times themselves
+//!   ([`TIME_ROUNDING_ULPS`] units in the last place of `t_k`: `t_k = t_0 + k·h` computed in
+//!   floating point jitters in its last bits, which after 10⁵ s of 10 ms steps exceeds the
+//!   relative tolerance); a different step redesigns and keeps the section states as they are.
 //!   The designed step is part of the state, so a restored state filters exactly as the
 //!   original would. Each filter starts in the steady state of its first sample
 //!   (`sosfilt_zi · x_0`), so a constant input gives a constant output from the first step;
@@ -45,6 +47,10 @@ use crate::stages::conditioning;
 
 /// A cached filter design is reused for steps within this relative difference.
 pub const STEP_REUSE_TOLERANCE: f64 = 1e-9;
+
+/// A cached filter design is also reused for steps that differ from it by at most this many
+/// machine epsilons of the sample time (the rounding of `t_k` and `t_{k−1}`).
+pub const TIME_ROUNDING_ULPS: f64 = 4.0;
 
 /// Filtered signals, in this order: wheel torque sum, engine, turbine and output speed,
 /// reference torque.
@@ -160,6 +166,11 @@ impl CausalState {
     /// Samples committed so far.
     pub fn committed(&self) -> u64 {
         self.committed
+    }
+
+    /// The step \[s\] the filters are designed for (0 before the first step).
+    pub fn design_step_s(&self) -> f64 {
+        self.design_step_s
     }
 
     /// The state as bytes: magic `CRKDVMST`, version (u32 LE), body length (u64 LE), body
@@ -416,12 +427,14 @@ impl CausalChain {
         // Keep the committed design while the step agrees with it (the design is part of
         // the state, so a restored state filters exactly as the original would).
         let designed = self.state.design_step_s;
-        let design_step_s =
-            if designed > 0.0 && (step - designed).abs() <= STEP_REUSE_TOLERANCE * designed {
-                designed
-            } else {
-                step
-            };
+        let design_step_s = if designed > 0.0
+            && (step - designed).abs()
+                <= STEP_REUSE_TOLERANCE * designed + TIME_ROUNDING_ULPS * f64::EPSILON * t.abs()
+        {
+            designed
+        } else {
+            step
+        };
         if index > 0 {
             let first = self.state.first_inputs;
             let needs_setup = self.state.filters.is_empty();
