@@ -330,10 +330,16 @@ def container_fmu(ssd: Path, fmu_dir: Path, work: Path) -> Path:
 
 
 def criterion_estimate(group: str, bench: str) -> float | None:
-    path = target_dir() / "criterion" / group / bench / "new" / "estimates.json"
+    """Seconds per element (criterion's median per iteration over its throughput elements)."""
+    folder = target_dir() / "criterion" / group / bench / "new"
+    path = folder / "estimates.json"
     if not path.is_file():
         return None
-    return json.loads(path.read_text())["median"]["point_estimate"] * 1e-9
+    per_iteration = json.loads(path.read_text())["median"]["point_estimate"] * 1e-9
+    meta = folder / "benchmark.json"
+    throughput = json.loads(meta.read_text()).get("throughput") if meta.is_file() else None
+    elements = (throughput or {}).get("Elements") or 1
+    return per_iteration / elements
 
 
 # --------------------------------------------------------------------------------------------
