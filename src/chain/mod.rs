@@ -231,6 +231,13 @@ pub const OUTPUT_NAMES: [&str; 19] = [
     "gearboxLossIterations",
 ];
 
+/// How many of [`OUTPUT_NAMES`] are Reals ([`ChainOutputs::real_outputs`]), then flags
+/// ([`ChainOutputs::flag_outputs`]); the last name is the iteration count.
+pub const REAL_OUTPUT_COUNT: usize = 14;
+/// See [`REAL_OUTPUT_COUNT`].
+pub const FLAG_OUTPUT_COUNT: usize = 4;
+const _: () = assert!(REAL_OUTPUT_COUNT + FLAG_OUTPUT_COUNT + 1 == OUTPUT_NAMES.len());
+
 /// The chain's result for one sample: the stages plus the comparison (spec §5 outputs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChainOutputs {
@@ -252,6 +259,40 @@ pub struct ChainOutputs {
     /// `inputValid`: every real input of this sample was finite (non-finite ones were
     /// replaced by their last finite value).
     pub input_valid: bool,
+}
+
+impl ChainOutputs {
+    /// The Real outputs, in the order of the first [`REAL_OUTPUT_COUNT`] [`OUTPUT_NAMES`].
+    pub fn real_outputs(&self) -> [f64; REAL_OUTPUT_COUNT] {
+        let s = &self.stages;
+        [
+            s.crankshaft_torque_nm,
+            s.wheel_sum_nm,
+            s.gearbox_output_nm,
+            s.gearbox_input_nm,
+            s.converter_efficiency_nm,
+            s.oil_pump_nm,
+            s.converter_nm,
+            s.variants_nm[0],
+            s.variants_nm[1],
+            s.variants_nm[2],
+            s.variants_nm[3],
+            self.reference_filtered_nm,
+            self.deviation_nm,
+            self.relative_deviation,
+        ]
+    }
+
+    /// The Boolean outputs, in the order of the [`FLAG_OUTPUT_COUNT`] [`OUTPUT_NAMES`] after
+    /// the Reals.
+    pub fn flag_outputs(&self) -> [bool; FLAG_OUTPUT_COUNT] {
+        [
+            self.within_tolerance,
+            self.evaluation_valid,
+            self.stages.table_clamped,
+            self.input_valid,
+        ]
+    }
 }
 
 /// Guard of the relative deviation [N·m]: below this reference magnitude the deviation is

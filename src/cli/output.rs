@@ -28,22 +28,7 @@ fn push_row(out: &mut Vec<u8>, t: f64, o: &ChainOutputs) {
     // (bits, text in `out`) of the column before and of the first torque column.
     let mut previous: Option<(u64, std::ops::Range<usize>)> = None;
     let mut first: Option<(u64, std::ops::Range<usize>)> = None;
-    for v in [
-        s.crankshaft_torque_nm,
-        s.wheel_sum_nm,
-        s.gearbox_output_nm,
-        s.gearbox_input_nm,
-        s.converter_efficiency_nm,
-        s.oil_pump_nm,
-        s.converter_nm,
-        s.variants_nm[0],
-        s.variants_nm[1],
-        s.variants_nm[2],
-        s.variants_nm[3],
-        o.reference_filtered_nm,
-        o.deviation_nm,
-        o.relative_deviation,
-    ] {
+    for v in o.real_outputs() {
         out.push(b',');
         // Several columns repeat another (a variant is the chosen torque, the converter
         // torque is variant 1 …): a value bit-identical to the column before or to the first
@@ -64,12 +49,7 @@ fn push_row(out: &mut Vec<u8>, t: f64, o: &ChainOutputs) {
             first = previous.clone();
         }
     }
-    for flag in [
-        o.within_tolerance,
-        o.evaluation_valid,
-        s.table_clamped,
-        o.input_valid,
-    ] {
+    for flag in o.flag_outputs() {
         out.extend_from_slice(if flag { b",1" } else { b",0" });
     }
     out.push(b',');

@@ -161,34 +161,10 @@ fn read_samples(path: &Path) -> Result<Vec<RawSample>> {
 const OUTPUTS: [&str; 19] = crankcheck::chain::OUTPUT_NAMES;
 
 fn row(time: f64, o: &ChainOutputs) -> Vec<String> {
-    let s = &o.stages;
-    let reals = [
-        time,
-        s.crankshaft_torque_nm,
-        s.wheel_sum_nm,
-        s.gearbox_output_nm,
-        s.gearbox_input_nm,
-        s.converter_efficiency_nm,
-        s.oil_pump_nm,
-        s.converter_nm,
-        s.variants_nm[0],
-        s.variants_nm[1],
-        s.variants_nm[2],
-        s.variants_nm[3],
-        o.reference_filtered_nm,
-        o.deviation_nm,
-        o.relative_deviation,
-    ];
-    let mut fields: Vec<String> = reals.iter().map(|x| format!("{x:e}")).collect();
-    for flag in [
-        o.within_tolerance,
-        o.evaluation_valid,
-        s.table_clamped,
-        o.input_valid,
-    ] {
-        fields.push(u8::from(flag).to_string());
-    }
-    fields.push(s.gearbox_loss_iterations.to_string());
+    let mut fields = vec![format!("{time:e}")];
+    fields.extend(o.real_outputs().iter().map(|x| format!("{x:e}")));
+    fields.extend(o.flag_outputs().map(|flag| u8::from(flag).to_string()));
+    fields.push(o.stages.gearbox_loss_iterations.to_string());
     fields
 }
 
