@@ -6,6 +6,7 @@
 //! Internally the axes are SI: K, rad/s, N·m.
 
 use crate::{PlantError, degc_to_k, rpm_to_rad_s};
+use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
 /// One gear's grid.
@@ -40,6 +41,185 @@ const HEADER: [&str; 5] = [
     "torque_Nm",
     "loss_Nm",
 ];
+
+/// `10^k` for `k ≤ 22`: every one exact in f64.
+const POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Reads the digits at the start of `rest` into `mantissa` (`mantissa·10 + d` per digit,
+/// wrapping: the caller refuses more than 19 digits, below which nothing wraps). Returns the
+/// number of digits and the rest after them.
+#[inline(always)]
+fn digits<'a>(mut rest: &'a [u8], mantissa: &mut u64) -> (usize, &'a [u8]) {
+    let start = rest.len();
+    while let [b, tail @ ..] = rest {
+        let d = b.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        *mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(d));
+        rest = tail;
+    }
+    (start - rest.len(), rest)
+}
+
+/// Reads a plain decimal `[-]digits[.digits]` at the start of `rest`: its value and the rest
+/// after it. `None` (the caller then reads the cell with `str::parse`) for any other form and
+/// for numbers outside the exact range below.
+///
+/// With `m` the digits as an integer and `f` the number of fraction digits, the value is
+/// `m / 10^f`. For `m ≤ 2^53` and `f ≤ 22` both are exact in f64, so the one division rounds
+/// the exact decimal value correctly: the number `str::parse::<f64>` gives, bit for bit
+/// (`-0` included).
+#[inline(always)]
+fn plain_decimal(rest: &[u8]) -> Option<(f64, &[u8])> {
+    let (negative, rest) = match rest {
+        [b'-', tail @ ..] => (true, tail),
+        _ => (false, rest),
+    };
+    let mut mantissa = 0u64;
+    let (integer, mut rest) = digits(rest, &mut mantissa);
+    let mut fraction = 0;
+    if let [b'.', tail @ ..] = rest {
+        (fraction, rest) = digits(tail, &mut mantissa);
+        if fraction == 0 {
+            return None;
+        }
+    }
+    if integer == 0 || integer + fraction > 19 || mantissa > 1 << 53 {
+        return None;
+    }
+    let magnitude = mantissa as f64 / *POWERS_OF_TEN.get(fraction)?;
+    Some((if negative { -magnitude } else { magnitude }, rest))
+}
+
+/// Reads the row at the start of `line` if it is plain: `gear,θ,ω,τ,L` with a gear of at
+/// most nine digits, four plain decimals ([`plain_decimal`]) and the line's end (`\n`,
+/// `\r\n` or the end of the text). Returns the gear, the four values and the text after the
+/// line; `None` for any other line (blank lines included).
+#[inline]
+fn plain_row(line: &[u8]) -> Option<(i32, [f64; 4], &[u8])> {
+    let mut gear = 0u64;
+    let (count, rest) = digits(line, &mut gear);
+    let [b',', tail @ ..] = rest else {
+        return None;
+    };
+    let mut rest = tail;
+    if count == 0 || count > 9 {
+        return None;
+    }
+    let mut values = [0.0; 4];
+    for (k, value) in values.iter_mut().enumerate() {
+        let (v, after) = plain_decimal(rest)?;
+        *value = v;
+        rest = match after {
+            [b',', tail @ ..] if k < 3 => tail,
+            _ if k < 3 => return None,
+            _ => after,
+        };
+    }
+    let rest = match rest {
+        [] => rest,
+        [b'\n', tail @ ..] | [b'\r', b'\n', tail @ ..] => tail,
+        _ => return None,
+    };
+    // Nine digits are below 2^31.
+    Some((gear as i32, values, rest))
+}
+
+/// Reads one data line (without its line end) of any form: cells trimmed, numbers through
+/// `str::parse`, every problem an error naming line `number` and the column. `None` for a
+/// blank line.
+fn general_row(
+    line: &str,
+    number: usize,
+    error: &impl Fn(usize, usize, String) -> PlantError,
+) -> Result<Option<(i32, [f64; 4])>, PlantError> {
+    if line.trim().is_empty() {
+        return Ok(None);
+    }
+    // The five cells into a fixed array (no allocation per row).
+    let mut cells = [""; 5];
+    let mut count = 0usize;
+    for cell in line.split(',') {
+        if let Some(slot) = cells.get_mut(count) {
+            *slot = cell.trim();
+        }
+        count += 1;
+    }
+    if count != 5 {
+        return Err(error(
+            number,
+            count.min(5) + 1,
+            format!("expected 5 columns, got {count}"),
+        ));
+    }
+    let gear: i32 = cells[0]
+        .parse()
+        .map_err(|_| error(number, 1, format!("`{}` is not an integer gear", cells[0])))?;
+    let mut values = [0.0; 4];
+    for (k, cell) in cells[1..].iter().enumerate() {
+        let value: f64 = cell
+            .parse()
+            .map_err(|_| error(number, k + 2, format!("`{cell}` is not a number")))?;
+        if !value.is_finite() {
+            return Err(error(number, k + 2, format!("`{cell}` is not finite")));
+        }
+        values[k] = value;
+    }
+    Ok(Some((gear, values)))
+}
+
+/// The distinct values of column `k` of `points` in increasing order: what sorting the column
+/// by `f64::total_cmp` and removing repeats (`dedup`) gives, of `−0` and `+0` the `−0` if
+/// there is one. The values are finite.
+fn axis(points: &[[f64; 4]], k: usize) -> Vec<f64> {
+    let mut axis: Vec<f64> = Vec::new();
+    let mut last = f64::NAN;
+    // The index after the last value's: a grid in row order repeats its axes in order.
+    let mut next = 0;
+    let same = |a: Option<&f64>, x: f64| a.is_some_and(|a| a.to_bits() == x.to_bits());
+    for p in points {
+        let x = p[k];
+        if x.to_bits() == last.to_bits() {
+            continue;
+        }
+        last = x;
+        if same(axis.get(next), x) {
+            next += 1;
+            continue;
+        }
+        if same(axis.first(), x) {
+            next = 1;
+            continue;
+        }
+        let order = |a: &f64| {
+            if *a < x {
+                Ordering::Less
+            } else if *a > x {
+                Ordering::Greater
+            } else {
+                Ordering::Equal
+            }
+        };
+        next = match axis.binary_search_by(order) {
+            // Equal values are equal bit for bit, but for the two zeros.
+            Ok(i) => {
+                if x.is_sign_negative() {
+                    axis[i] = x;
+                }
+                i + 1
+            }
+            Err(i) => {
+                axis.insert(i, x);
+                i + 1
+            }
+        };
+    }
+    axis
+}
 
 /// The cell of `x` on a strictly increasing `axis`: `(i, w, clamped)` with
 /// `x = axis[i] + w·(axis[i + 1] − axis[i])`, `w ∈ [0, 1]`. `hint` is a cell to try first (the
@@ -258,6 +438,13 @@ pub struct SliceLocation {
 
 impl LossTable {
     /// Parses the CSV text; `source_name` (usually the file name) appears in every error.
+    ///
+    /// A row in the plain form the table generators write (`3,20,0,-200,15.562500`: a gear of
+    /// digits and four decimals `[-]digits[.digits]`, no blanks, signs `+`, exponents or
+    /// quotes) is read in one pass over its bytes ([`plain_row`]); any other row, and any row
+    /// with a problem, is read by [`general_row`], which trims the cells, takes every number
+    /// `str::parse` takes and words every error with the line and column. Both readers give
+    /// the same values bit for bit.
     pub fn parse(text: &str, source_name: &str) -> Result<Self, PlantError> {
         let error = |line: usize, column: usize, message: String| PlantError::Table {
             source_name: source_name.to_string(),
@@ -265,73 +452,65 @@ impl LossTable {
             column,
             message,
         };
-        let mut lines = text.lines().enumerate();
-        let header = lines
+        let header = text
+            .lines()
             .next()
             .ok_or_else(|| error(1, 1, "empty table, expected a header row".into()))?;
-        let fields: Vec<&str> = header.1.split(',').map(str::trim).collect();
+        let fields: Vec<&str> = header.split(',').map(str::trim).collect();
         if fields != HEADER {
             return Err(error(
                 1,
                 1,
-                format!("expected header `{}`, got `{}`", HEADER.join(","), header.1),
+                format!("expected header `{}`, got `{}`", HEADER.join(","), header),
             ));
         }
-        // gear -> (temperature, speed, torque) keyed by bit patterns -> value
+        // gear -> rows (temperature, speed, torque, value)
         let mut rows: BTreeMap<i32, Vec<[f64; 4]>> = BTreeMap::new();
-        for (index, line) in lines {
-            let number = index + 1;
-            if line.trim().is_empty() {
-                continue;
-            }
-            // The five cells into a fixed array (no allocation per row of a large table).
-            let mut cells = [""; 5];
-            let mut count = 0usize;
-            for cell in line.split(',') {
-                if let Some(slot) = cells.get_mut(count) {
-                    *slot = cell.trim();
+        let bytes = text.as_bytes();
+        // The lines after the header, numbered from 2, as `str::lines` splits them.
+        let mut start = text.find('\n').map_or(text.len(), |at| at + 1);
+        let mut number = 1;
+        while start < bytes.len() {
+            number += 1;
+            let (row, next) = match plain_row(&bytes[start..]) {
+                Some((gear, values, rest)) => (Some((gear, values)), bytes.len() - rest.len()),
+                None => {
+                    let end = bytes[start..]
+                        .iter()
+                        .position(|&b| b == b'\n')
+                        .map_or(bytes.len(), |at| start + at);
+                    let mut line = &text[start..end];
+                    if end < bytes.len() {
+                        line = line.strip_suffix('\r').unwrap_or(line);
+                    }
+                    (general_row(line, number, &error)?, end + 1)
                 }
-                count += 1;
+            };
+            if let Some((gear, values)) = row {
+                rows.entry(gear).or_default().push(values);
             }
-            if count != 5 {
-                return Err(error(
-                    number,
-                    count.min(5) + 1,
-                    format!("expected 5 columns, got {count}"),
-                ));
-            }
-            let gear: i32 = cells[0]
-                .parse()
-                .map_err(|_| error(number, 1, format!("`{}` is not an integer gear", cells[0])))?;
-            let mut values = [0.0; 4];
-            for (k, cell) in cells[1..].iter().enumerate() {
-                let value: f64 = cell
-                    .parse()
-                    .map_err(|_| error(number, k + 2, format!("`{cell}` is not a number")))?;
-                if !value.is_finite() {
-                    return Err(error(number, k + 2, format!("`{cell}` is not finite")));
-                }
-                values[k] = value;
-            }
-            rows.entry(gear).or_default().push(values);
+            start = next;
         }
         if rows.is_empty() {
             return Err(error(2, 1, "the table has no data rows".into()));
         }
         let mut grids = Vec::with_capacity(rows.len());
         for (gear, points) in rows {
-            let axis = |k: usize| {
-                let mut a: Vec<f64> = points.iter().map(|p| p[k]).collect();
-                a.sort_by(f64::total_cmp);
-                a.dedup();
-                a
-            };
-            let (t, s, q) = (axis(0), axis(1), axis(2));
+            let (t, s, q) = (axis(&points, 0), axis(&points, 1), axis(&points, 2));
             let size = t.len() * s.len() * q.len();
             let mut values = vec![f64::NAN; size];
+            // The index of `x` on `axis` (it is there), trying the previous point's first.
+            let find = |axis: &[f64], x: f64, hint: &mut usize| {
+                if axis.get(*hint) != Some(&x) {
+                    *hint = axis.partition_point(|&v| v < x);
+                }
+                *hint
+            };
+            let mut hints = [0usize; 3];
             for p in &points {
-                let find = |a: &[f64], x: f64| a.partition_point(|&v| v < x);
-                let (i, j, k) = (find(&t, p[0]), find(&s, p[1]), find(&q, p[2]));
+                let i = find(&t, p[0], &mut hints[0]);
+                let j = find(&s, p[1], &mut hints[1]);
+                let k = find(&q, p[2], &mut hints[2]);
                 let at = (i * s.len() + j) * q.len() + k;
                 if !values[at].is_nan() {
                     return Err(PlantError::TableGrid {
@@ -709,5 +888,197 @@ mod tests {
         let looked = table.lookup(3, t, w, q).unwrap().value_nm;
         let formula = gearbox_loss_nm(3, t, w, q).unwrap();
         assert!((looked - formula).abs() < 2e-6, "{looked} vs {formula}");
+    }
+
+    /// Every axis and value of a table as bit patterns.
+    fn bits(table: &LossTable) -> Vec<(i32, [Vec<u64>; 4])> {
+        let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        table
+            .grids
+            .iter()
+            .map(|g| {
+                (
+                    g.gear,
+                    [
+                        b(&g.temperatures_k),
+                        b(&g.speeds_rad_s),
+                        b(&g.torques_nm),
+                        b(&g.values_nm),
+                    ],
+                )
+            })
+            .collect()
+    }
+
+    /// The table text with every data row in a form only the general reader takes (blanks
+    /// around the cells), so that it alone reads the values.
+    fn general_form(text: &str) -> String {
+        let mut lines = text.lines();
+        let mut out = format!("{}\n", lines.next().unwrap());
+        for line in lines {
+            out.push_str(&format!(" {}\n", line.replace(',', " , ")));
+        }
+        out
+    }
+
+    #[test]
+    fn plain_rows_read_as_the_general_reader_reads_them() {
+        use crate::vehicle_data::{gearbox_loss_csv, oil_pump_loss_csv};
+        for text in [gearbox_loss_csv(), oil_pump_loss_csv()] {
+            let expected = bits(&LossTable::parse(&general_form(&text), "t.csv").unwrap());
+            let plain = LossTable::parse(&text, "t.csv").unwrap();
+            assert_eq!(bits(&plain), expected);
+            // CRLF line ends, blank lines, rows of both forms and no line end at the end.
+            let mut mixed = String::new();
+            for (n, line) in text.lines().enumerate() {
+                match n % 7 {
+                    3 => mixed.push_str(&format!("{line}\r\n")),
+                    4 => mixed.push_str(&format!("{}\n\n", line.replace(',', ", "))),
+                    _ => mixed.push_str(&format!("{line}\n")),
+                }
+            }
+            let mixed = mixed.trim_end();
+            assert_eq!(bits(&LossTable::parse(mixed, "t.csv").unwrap()), expected);
+        }
+    }
+
+    #[test]
+    fn forms_beyond_the_plain_one_go_through_the_general_reader() {
+        // Each row's loss cell, as `str::parse` reads it.
+        for (row, loss) in [
+            ("3,20,0,+100,1", "1"),
+            ("3,20,0,1e2,1", "1"),
+            ("3,20,0,100.,1", "1"),
+            ("3,20,0,100,.5e1", ".5e1"),
+            (
+                "3,20,0,100,12345678901234567890e-19",
+                "12345678901234567890e-19",
+            ),
+            ("3,20,0,100,12345678901234567.5", "12345678901234567.5"),
+            ("+3,20,0,100,1", "1"),
+            ("3 ,20,0,100,1", "1"),
+            ("3,20,0,100,1 ", "1"),
+        ] {
+            assert!(plain_row(row.as_bytes()).is_none(), "{row}");
+            let text = SMALL.replace("3,20,0,100,3", row);
+            let table = LossTable::parse(&text, "t.csv").unwrap();
+            let expected: f64 = loss.parse().unwrap();
+            assert_eq!(
+                table.grids[0].values_nm[1].to_bits(),
+                expected.to_bits(),
+                "{row}"
+            );
+        }
+        for row in ["3,20,0,100,3", "3,20,0,100,3\n", "3,20,0,100,3\r\n"] {
+            let (gear, values, rest) = plain_row(row.as_bytes()).unwrap();
+            assert_eq!((gear, values, rest.len()), (3, [20.0, 0.0, 100.0, 3.0], 0));
+        }
+        assert!(
+            plain_row(b"1234567890,20,0,100,3").is_none(),
+            "a gear beyond i32"
+        );
+        let (_, _, rest) = plain_row(b"3,20,0,100,3\n4,").unwrap();
+        assert_eq!(rest, b"4,");
+        assert!(plain_row(b"3,20,0,100,3\r").is_none());
+    }
+
+    #[test]
+    fn errors_name_line_and_column_in_any_line_form() {
+        let at = |text: &str| match LossTable::parse(text, "t.csv") {
+            Err(PlantError::Table {
+                source_name,
+                line,
+                column,
+                message,
+            }) => {
+                assert_eq!(source_name, "t.csv");
+                (line, column, message)
+            }
+            other => panic!("{other:?}"),
+        };
+        let crlf = SMALL.replace('\n', "\r\n");
+        // A row that starts plain and fails in its fourth cell; CRLF; blank lines before.
+        let (line, column, message) = at(&crlf.replace("3,80,0,100,1", "3,80,0,1e,1"));
+        assert_eq!((line, column), (7, 4));
+        assert_eq!(message, "`1e` is not a number");
+        let spaced = SMALL.replace("3,20,0,0,1\n", "3,20,0,0,1\n\n  \n");
+        let (line, column, _) = at(&spaced.replace("3,80,0,100,1", "3,80,0,100,x"));
+        assert_eq!((line, column), (9, 5));
+        // The last line, without a line end.
+        let (line, column, message) = at(&format!("{}3,90,0,0,inf", SMALL));
+        assert_eq!(
+            (line, column, message.as_str()),
+            (10, 5, "`inf` is not finite")
+        );
+        let (line, column, message) = at(&format!("{}99999999999,90,0,0,1", SMALL));
+        assert_eq!((line, column), (10, 1));
+        assert_eq!(message, "`99999999999` is not an integer gear");
+        let (line, column, _) = at(&format!("{}3,90,0,0,1,\r\n", SMALL));
+        assert_eq!((line, column), (10, 6));
+    }
+
+    proptest::proptest! {
+        /// Plain decimals read bit for bit as `str::parse` reads them, and every plain decimal
+        /// of up to 15 digits is read by the plain path.
+        #[test]
+        fn plain_decimals_are_str_parse(
+            negative in proptest::bool::ANY,
+            integer in "[0-9]{1,20}",
+            fraction in proptest::option::of("[0-9]{0,24}"),
+        ) {
+            let mut text = String::new();
+            if negative {
+                text.push('-');
+            }
+            text.push_str(&integer);
+            if let Some(f) = &fraction {
+                text.push('.');
+                text.push_str(f);
+            }
+            let expected: Option<f64> = text.parse().ok();
+            let with_end = format!("{text},");
+            match plain_decimal(with_end.as_bytes()) {
+                Some((value, rest)) => {
+                    proptest::prop_assert_eq!(rest, b",");
+                    let expected = expected.expect("str::parse takes every plain decimal");
+                    proptest::prop_assert_eq!(value.to_bits(), expected.to_bits(), "{}", text);
+                }
+                None => {
+                    let digits = integer.len() + fraction.as_ref().map_or(0, String::len);
+                    let empty_fraction = fraction.as_ref().is_some_and(String::is_empty);
+                    proptest::prop_assert!(digits > 15 || empty_fraction, "{}", text);
+                }
+            }
+        }
+
+        /// Decimals as the generators print them (`{:.6}`) and shortest round trips (`{}`).
+        #[test]
+        fn printed_numbers_are_str_parse(x in -1e6f64..1e6, e in -12i32..12) {
+            let x = x * 10f64.powi(e);
+            for text in [format!("{x:.6}"), format!("{x}")] {
+                if let Some((value, rest)) = plain_decimal(text.as_bytes()) {
+                    proptest::prop_assert!(rest.is_empty());
+                    let parsed: f64 = text.parse().unwrap();
+                    proptest::prop_assert_eq!(value.to_bits(), parsed.to_bits(), "{}", text);
+                }
+            }
+            let six = format!("{:.6}", x.clamp(-1e9, 1e9));
+            proptest::prop_assert!(plain_decimal(six.as_bytes()).is_some(), "{}", six);
+        }
+
+        /// The axes are what sorting by `total_cmp` and `dedup` give, zeros included.
+        #[test]
+        fn axes_are_sorted_distinct_values(
+            picks in proptest::collection::vec(0usize..8, 1..60),
+        ) {
+            const VALUES: [f64; 8] = [-0.0, 0.0, -5.5, 1.0, 2.5, 100.0, -200.0, 7.25];
+            let points: Vec<[f64; 4]> = picks.iter().map(|&k| [VALUES[k], 0.0, 0.0, 0.0]).collect();
+            let mut reference: Vec<f64> = points.iter().map(|p| p[0]).collect();
+            reference.sort_by(f64::total_cmp);
+            reference.dedup();
+            let got: Vec<u64> = axis(&points, 0).iter().map(|x| x.to_bits()).collect();
+            let want: Vec<u64> = reference.iter().map(|x| x.to_bits()).collect();
+            proptest::prop_assert_eq!(got, want);
+        }
     }
 }
