@@ -356,6 +356,7 @@ impl LossSlice<'_> {
     }
 
     /// [`LossSlice::column`] at `k` and `k + 1` (`k + 1` a grid point), summed alike.
+    #[inline(always)]
     fn columns(&self, k: usize) -> (f64, f64) {
         let (mut low, mut high) = (0.0, 0.0);
         for (row, w) in self.rows.into_iter().zip(self.weights) {
@@ -370,7 +371,37 @@ impl LossSlice<'_> {
     /// The linear piece of the loss that holds `torque_nm` (see [`LossPiece`]); its line
     /// agrees with [`LossSlice::at`] inside the piece to rounding. A NaN torque gives the
     /// first cell.
+    #[inline]
     pub fn piece(&mut self, torque_nm: f64) -> LossPiece {
+        let q = self.torques_nm;
+        // The cell of the previous call first: q[k] <= torque < q[k + 1] is the cell the
+        // search below finds for such a torque.
+        let hint = self.hint.torque;
+        if let (Some(&lower), Some(&upper)) = (q.get(hint), q.get(hint + 1))
+            && lower <= torque_nm
+            && torque_nm < upper
+        {
+            return self.cell_piece(hint, lower, upper);
+        }
+        self.piece_searched(torque_nm)
+    }
+
+    /// The piece of cell `k` (`q[k] = lower_nm`, `q[k + 1] = upper_nm`).
+    #[inline(always)]
+    fn cell_piece(&self, k: usize, lower_nm: f64, upper_nm: f64) -> LossPiece {
+        let (low, high) = self.columns(k);
+        LossPiece {
+            lower_nm,
+            upper_nm,
+            anchor_nm: lower_nm,
+            value_nm: low,
+            slope: (high - low) / (upper_nm - lower_nm),
+        }
+    }
+
+    /// [`LossSlice::piece`] away from the previous call's cell.
+    #[inline(never)]
+    fn piece_searched(&mut self, torque_nm: f64) -> LossPiece {
         let q = self.torques_nm;
         let last = q.len() - 1;
         let constant = |lower_nm, upper_nm, k: usize| LossPiece {
@@ -391,37 +422,29 @@ impl LossSlice<'_> {
         }
         // q[0] <= torque <= q[last] (or NaN): the cell q[k] <= torque < q[k + 1], the last
         // one at q[last].
-        let hint = self.hint.torque;
-        let k = if hint < last && q[hint] <= torque_nm && torque_nm < q[hint + 1] {
-            hint
-        } else {
-            q.partition_point(|&a| a <= torque_nm)
-                .saturating_sub(1)
-                .min(last - 1)
-        };
+        let k = q
+            .partition_point(|&a| a <= torque_nm)
+            .saturating_sub(1)
+            .min(last - 1);
         self.hint.torque = k;
-        let (low, high) = self.columns(k);
-        LossPiece {
-            lower_nm: q[k],
-            upper_nm: q[k + 1],
-            anchor_nm: q[k],
-            value_nm: low,
-            slope: (high - low) / (q[k + 1] - q[k]),
-        }
+        self.cell_piece(k, q[k], q[k + 1])
     }
 
     /// Whether a lookup at `torque_nm` is clamped (as [`Lookup::clamped`] of [`LossSlice::at`]).
+    #[inline(always)]
     pub fn clamped_at(&self, torque_nm: f64) -> bool {
         let q = self.torques_nm;
         self.clamped || torque_nm < q[0] || torque_nm > q[q.len() - 1]
     }
 
     /// Where this slice lies in its table, for the next [`LossTable::slice_near`].
+    #[inline(always)]
     pub fn hint(&self) -> SliceHint {
         self.hint
     }
 
     /// The temperature and speed position of this slice, for [`LossTable::slice_located`].
+    #[inline(always)]
     pub fn location(&self) -> SliceLocation {
         self.location
     }
@@ -570,6 +593,7 @@ impl LossTable {
 
     /// [`LossTable::slice`], its searches starting at `hint` (usually the [`LossSlice::hint`]
     /// of a slice at a nearby temperature and speed); the result does not depend on `hint`.
+    #[inline(always)]
     pub fn slice_near(
         &self,
         gear: i32,
@@ -596,6 +620,7 @@ impl LossTable {
     /// temperature and speed axes as this one (see [`LossTable::same_axes`]); the result is
     /// then bit for bit that of [`LossTable::slice`] at the same temperature and speed.
     /// `None` if the gear is not in the table.
+    #[inline(always)]
     pub fn slice_located(
         &self,
         gear: i32,
@@ -628,6 +653,7 @@ impl LossTable {
         }
     }
 
+    #[inline(always)]
     fn slice_in(
         grid: &GearGrid,
         index: usize,

@@ -44,9 +44,77 @@ pub struct DrivelineFmu {
     loaded: Option<([String; 2], DrivelineTables)>,
     start_time_s: f64,
     warned: IgnoredCommands,
-    /// Outputs of the running plant for the crankshaft torque they were computed with;
-    /// cleared whenever the state or an input changes.
-    cached: Option<(u64, DrivelineOutputs)>,
+    /// The outputs for the crankshaft torque they were computed with; cleared whenever the
+    /// state, an input or a parameter changes (every `set_*`, `fmi2DoStep`, the end of
+    /// initialization, a reset, a restored state).
+    cached: Option<OutputValues>,
+}
+
+/// Every output at one state and crankshaft torque, laid out by value reference, so that a
+/// read of many outputs is one evaluation of the plant and one index per variable.
+#[derive(Debug, Clone, Copy)]
+struct OutputValues {
+    /// `trueCrankshaftTorque` (its bits) the values were computed with.
+    torque_bits: u64,
+    /// The Real outputs at their value references (3..=18; 8 and 10 unused).
+    reals: [f64; REAL_SLOTS],
+    gear: i32,
+    lockup_closed: bool,
+    table_clamped: bool,
+}
+
+/// Value references below this one index [`OutputValues::reals`].
+const REAL_SLOTS: usize = v::TRUE_WHEEL_TORQUE as usize + 1;
+
+/// The value references of the Real outputs, one bit each.
+const REAL_OUTPUTS: u32 = {
+    let mut mask = 0u32;
+    let mut vr = v::WHEEL_TORQUE_LEFT;
+    while vr <= v::TRUE_WHEEL_TORQUE {
+        if vr != v::GEAR && vr != v::LOCKUP_CLOSED {
+            mask |= 1 << vr;
+        }
+        vr += 1;
+    }
+    mask
+};
+
+/// The slot of a Real output in [`OutputValues::reals`].
+#[inline(always)]
+fn real_output_slot(vr: u32) -> Option<usize> {
+    (vr < u32::BITS && REAL_OUTPUTS >> vr & 1 == 1).then_some(vr as usize)
+}
+
+impl OutputValues {
+    fn new(torque_bits: u64, o: &DrivelineOutputs) -> Self {
+        let i = &o.internals;
+        let mut reals = [0.0; REAL_SLOTS];
+        for (vr, value) in [
+            (v::WHEEL_TORQUE_LEFT, o.wheel_torque_left_nm),
+            (v::WHEEL_TORQUE_RIGHT, o.wheel_torque_right_nm),
+            (v::ENGINE_SPEED, o.engine_speed_rad_s),
+            (v::TURBINE_SPEED, o.turbine_speed_rad_s),
+            (v::GEARBOX_OUTPUT_SPEED, o.gearbox_output_speed_rad_s),
+            (v::OIL_TEMPERATURE, o.oil_temperature_k),
+            (v::VEHICLE_SPEED, o.vehicle_speed_m_s),
+            (v::TRUE_ENGINE_ACCELERATION, i.engine_acceleration_rad_s2),
+            (v::TRUE_OIL_PUMP_INPUT_TORQUE, i.oil_pump_input_torque_nm),
+            (v::TRUE_OIL_PUMP_LOSS, i.oil_pump_loss_nm),
+            (v::TRUE_GEARBOX_INPUT_TORQUE, i.gearbox_input_torque_nm),
+            (v::TRUE_GEARBOX_LOSS, i.gearbox_loss_nm),
+            (v::TRUE_GEARBOX_OUTPUT_TORQUE, i.gearbox_output_torque_nm),
+            (v::TRUE_WHEEL_TORQUE, i.wheel_torque_nm),
+        ] {
+            reals[vr as usize] = value;
+        }
+        Self {
+            torque_bits,
+            reals,
+            gear: o.gear,
+            lockup_closed: o.lockup_closed,
+            table_clamped: i.table_clamped,
+        }
+    }
 }
 
 fn plant_error(error: PlantError) -> ModelError {
@@ -132,70 +200,45 @@ impl DrivelineFmu {
             .map_err(plant_error)
     }
 
-    /// The outputs at the current state and inputs (cached while nothing changes).
-    fn outputs(&mut self) -> Result<DrivelineOutputs, ModelError> {
-        let tau_c = self.inputs.true_crankshaft_torque_nm;
-        if let Some((bits, outputs)) = self.cached
-            && bits == tau_c.to_bits()
-        {
-            return Ok(outputs);
+    /// The outputs at the current state and inputs, computed into the cache unless it
+    /// holds them already.
+    #[inline(always)]
+    fn outputs(&mut self) -> Result<&OutputValues, ModelError> {
+        let bits = self.inputs.true_crankshaft_torque_nm.to_bits();
+        if self.cached.as_ref().is_none_or(|c| c.torque_bits != bits) {
+            self.compute_outputs()?;
         }
-        let outputs = self.current()?.outputs(tau_c);
-        if self.plant.is_some() {
-            self.cached = Some((tau_c.to_bits(), outputs));
-        }
-        Ok(outputs)
+        self.cached
+            .as_ref()
+            .ok_or_else(|| ModelError::other("no outputs"))
     }
 
-    /// The Real variable `vr`; the outputs are computed (or taken from the cache) at most
-    /// once into `outputs`, which a caller reading several variables keeps between calls.
-    fn real(&mut self, vr: u32, outputs: &mut Option<DrivelineOutputs>) -> Result<f64, ModelError> {
+    /// Fills the cache of [`DrivelineFmu::outputs`].
+    #[inline(never)]
+    fn compute_outputs(&mut self) -> Result<(), ModelError> {
+        let tau_c = self.inputs.true_crankshaft_torque_nm;
+        let outputs = OutputValues::new(tau_c.to_bits(), &self.current()?.outputs(tau_c));
+        self.cached = Some(outputs);
+        Ok(())
+    }
+
+    /// A Real variable other than an output: the input or a parameter.
+    fn input_or_parameter(&mut self, vr: u32) -> Result<f64, ModelError> {
         if vr == v::TRUE_CRANKSHAFT_TORQUE {
             return Ok(self.inputs.true_crankshaft_torque_nm);
         }
-        if let Some(x) = v::real_parameter(&mut self.params, vr) {
-            return Ok(*x);
+        match v::real_parameter(&mut self.params, vr) {
+            Some(x) => Ok(*x),
+            None => Err(ModelError::UnknownValueReference(vr)),
         }
-        let o = match outputs {
-            Some(o) => o,
-            None => outputs.insert(self.outputs()?),
-        };
-        let i = &o.internals;
-        Ok(match vr {
-            v::WHEEL_TORQUE_LEFT => o.wheel_torque_left_nm,
-            v::WHEEL_TORQUE_RIGHT => o.wheel_torque_right_nm,
-            v::ENGINE_SPEED => o.engine_speed_rad_s,
-            v::TURBINE_SPEED => o.turbine_speed_rad_s,
-            v::GEARBOX_OUTPUT_SPEED => o.gearbox_output_speed_rad_s,
-            v::OIL_TEMPERATURE => o.oil_temperature_k,
-            v::VEHICLE_SPEED => o.vehicle_speed_m_s,
-            v::TRUE_ENGINE_ACCELERATION => i.engine_acceleration_rad_s2,
-            v::TRUE_OIL_PUMP_INPUT_TORQUE => i.oil_pump_input_torque_nm,
-            v::TRUE_OIL_PUMP_LOSS => i.oil_pump_loss_nm,
-            v::TRUE_GEARBOX_INPUT_TORQUE => i.gearbox_input_torque_nm,
-            v::TRUE_GEARBOX_LOSS => i.gearbox_loss_nm,
-            v::TRUE_GEARBOX_OUTPUT_TORQUE => i.gearbox_output_torque_nm,
-            v::TRUE_WHEEL_TORQUE => i.wheel_torque_nm,
-            other => return Err(ModelError::UnknownValueReference(other)),
-        })
     }
 
-    /// The Boolean variable `vr`, the outputs computed at most once into `outputs`.
-    fn boolean(
-        &mut self,
-        vr: u32,
-        outputs: &mut Option<DrivelineOutputs>,
-    ) -> Result<bool, ModelError> {
-        if vr == v::LOCKUP_COMMAND {
-            return Ok(self.inputs.lockup_command);
-        }
-        let o = match outputs {
-            Some(o) => o,
-            None => outputs.insert(self.outputs()?),
-        };
+    /// The Boolean variable `vr`.
+    fn boolean(&mut self, vr: u32) -> Result<bool, ModelError> {
         match vr {
-            v::LOCKUP_CLOSED => Ok(o.lockup_closed),
-            v::TRUE_TABLE_CLAMPED => Ok(o.internals.table_clamped),
+            v::LOCKUP_COMMAND => Ok(self.inputs.lockup_command),
+            v::LOCKUP_CLOSED => Ok(self.outputs()?.lockup_closed),
+            v::TRUE_TABLE_CLAMPED => Ok(self.outputs()?.table_clamped),
             other => Err(ModelError::UnknownValueReference(other)),
         }
     }
@@ -232,6 +275,7 @@ impl Model for DrivelineFmu {
         _tolerance: Option<f64>,
     ) -> Result<(), ModelError> {
         self.start_time_s = start_time;
+        self.cached = None;
         Ok(())
     }
 
@@ -249,19 +293,26 @@ impl Model for DrivelineFmu {
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, ModelError> {
-        self.real(vr, &mut None)
+        match real_output_slot(vr) {
+            Some(slot) => Ok(self.outputs()?.reals[slot]),
+            None => self.input_or_parameter(vr),
+        }
     }
 
-    /// One evaluation of the outputs for every variable of the call.
+    /// At most one evaluation of the outputs for every variable of the call (none if they
+    /// are cached), then one index per output.
     fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
-        let mut outputs = None;
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            *value = self.real(*vr, &mut outputs)?;
+            *value = match real_output_slot(*vr) {
+                Some(slot) => self.outputs()?.reals[slot],
+                None => self.input_or_parameter(*vr)?,
+            };
         }
         Ok(())
     }
 
     fn set_real(&mut self, vr: u32, value: f64, _log: &Logger) -> Result<(), ModelError> {
+        self.cached = None;
         if vr == v::TRUE_CRANKSHAFT_TORQUE {
             if !value.is_finite() {
                 return Err(ModelError::other(format!(
@@ -284,12 +335,13 @@ impl Model for DrivelineFmu {
         match vr {
             v::GEAR_REQUEST => Ok(self.inputs.gear_request),
             v::SEED => Ok(self.seed),
-            v::GEAR => Ok(self.current()?.gear()),
+            v::GEAR => Ok(self.outputs()?.gear),
             other => Err(ModelError::UnknownValueReference(other)),
         }
     }
 
     fn set_integer(&mut self, vr: u32, value: i32, _log: &Logger) -> Result<(), ModelError> {
+        self.cached = None;
         match vr {
             v::GEAR_REQUEST => self.inputs.gear_request = value,
             v::SEED => self.seed = value,
@@ -299,18 +351,18 @@ impl Model for DrivelineFmu {
     }
 
     fn get_boolean(&mut self, vr: u32) -> Result<bool, ModelError> {
-        self.boolean(vr, &mut None)
+        self.boolean(vr)
     }
 
     fn get_booleans(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), ModelError> {
-        let mut outputs = None;
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            *value = self.boolean(*vr, &mut outputs)?;
+            *value = self.boolean(*vr)?;
         }
         Ok(())
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool, _log: &Logger) -> Result<(), ModelError> {
+        self.cached = None;
         match vr {
             v::LOCKUP_COMMAND => {
                 self.inputs.lockup_command = value;
@@ -329,6 +381,7 @@ impl Model for DrivelineFmu {
     }
 
     fn set_string(&mut self, vr: u32, value: &str, _log: &Logger) -> Result<(), ModelError> {
+        self.cached = None;
         match vr {
             v::TABLE_GEARBOX_LOSS => self.tables[0] = value.to_owned(),
             v::TABLE_OIL_PUMP_LOSS => self.tables[1] = value.to_owned(),

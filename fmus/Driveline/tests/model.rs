@@ -148,3 +148,133 @@ fn parameter_starts_are_the_plant_defaults() {
     assert_eq!(fmu.get_real(43).unwrap(), 1.95);
     assert_eq!(fmu.get_real(32).unwrap(), 1700.0);
 }
+
+/// Every Real output in one `get_reals` call, with an input and a parameter between them.
+const READ: [u32; 17] = [
+    v::WHEEL_TORQUE_LEFT,
+    v::WHEEL_TORQUE_RIGHT,
+    v::TRUE_CRANKSHAFT_TORQUE,
+    v::ENGINE_SPEED,
+    v::TURBINE_SPEED,
+    v::GEARBOX_OUTPUT_SPEED,
+    v::OIL_TEMPERATURE,
+    v::VEHICLE_SPEED,
+    27, // sensor.offsetLeft
+    v::TRUE_ENGINE_ACCELERATION,
+    v::TRUE_OIL_PUMP_INPUT_TORQUE,
+    v::TRUE_OIL_PUMP_LOSS,
+    v::TRUE_GEARBOX_INPUT_TORQUE,
+    v::TRUE_GEARBOX_LOSS,
+    v::TRUE_GEARBOX_OUTPUT_TORQUE,
+    v::TRUE_WHEEL_TORQUE,
+    v::TRUE_WHEEL_TORQUE,
+];
+
+/// What [`READ`] must return: the plant's outputs under `tau`, the input, the parameter.
+fn expected(plant: &Driveline, tau: f64, offset_left: f64) -> [f64; 17] {
+    let o = plant.outputs(tau);
+    let i = o.internals;
+    [
+        o.wheel_torque_left_nm,
+        o.wheel_torque_right_nm,
+        tau,
+        o.engine_speed_rad_s,
+        o.turbine_speed_rad_s,
+        o.gearbox_output_speed_rad_s,
+        o.oil_temperature_k,
+        o.vehicle_speed_m_s,
+        offset_left,
+        i.engine_acceleration_rad_s2,
+        i.oil_pump_input_torque_nm,
+        i.oil_pump_loss_nm,
+        i.gearbox_input_torque_nm,
+        i.gearbox_loss_nm,
+        i.gearbox_output_torque_nm,
+        i.wheel_torque_nm,
+        i.wheel_torque_nm,
+    ]
+}
+
+fn bits(values: &[f64]) -> Vec<u64> {
+    values.iter().map(|x| x.to_bits()).collect()
+}
+
+#[test]
+fn batched_reads_equal_the_plant_and_follow_every_change() {
+    let log = Logger::memory("test");
+    let mut fmu = instance();
+    let inputs = |tau: f64, gear: i32| DrivelineInputs {
+        true_crankshaft_torque_nm: tau,
+        gear_request: gear,
+        lockup_command: true,
+    };
+    let plant_with = |offset_left: f64, tau: f64, gear: i32| {
+        let params = DrivelineParams {
+            sensor: crankcheck_plant::driveline::SensorParams {
+                offset_left_nm: offset_left,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        Driveline::new(
+            params,
+            DrivelineTables::nominal().unwrap(),
+            0.0,
+            inputs(tau, gear),
+        )
+        .unwrap()
+    };
+    let mut values = [0.0; 17];
+    // Initialization mode: each read reflects the values set so far.
+    fmu.set_real(v::TRUE_CRANKSHAFT_TORQUE, 120.0, &log)
+        .unwrap();
+    fmu.get_reals(&READ, &mut values).unwrap();
+    assert_eq!(
+        bits(&values),
+        bits(&expected(&plant_with(0.0, 120.0, 3), 120.0, 0.0))
+    );
+    fmu.set_real(27, 5.0, &log).unwrap();
+    fmu.get_reals(&READ, &mut values).unwrap();
+    let offset = plant_with(5.0, 120.0, 3);
+    assert_eq!(bits(&values), bits(&expected(&offset, 120.0, 5.0)));
+    fmu.set_real(v::TRUE_CRANKSHAFT_TORQUE, 180.0, &log)
+        .unwrap();
+    fmu.get_reals(&READ, &mut values).unwrap();
+    assert_eq!(
+        bits(&values),
+        bits(&expected(&plant_with(5.0, 180.0, 3), 180.0, 5.0))
+    );
+    assert_eq!(fmu.get_integer(v::GEAR).unwrap(), 3);
+    fmu.set_integer(v::GEAR_REQUEST, 4, &log).unwrap();
+    assert_eq!(fmu.get_integer(v::GEAR).unwrap(), 4);
+    fmu.get_reals(&READ, &mut values).unwrap();
+    assert_eq!(
+        bits(&values),
+        bits(&expected(&plant_with(5.0, 180.0, 4), 180.0, 5.0))
+    );
+    fmu.set_integer(v::GEAR_REQUEST, 3, &log).unwrap();
+    fmu.exit_initialization_mode(&log).unwrap();
+    // Stepping: after each step and after a new torque without a step.
+    let mut plant = plant_with(5.0, 180.0, 3);
+    for k in 0..40 {
+        let tau = 180.0 + 3.0 * k as f64;
+        fmu.set_real(v::TRUE_CRANKSHAFT_TORQUE, tau, &log).unwrap();
+        fmu.do_step(k as f64 * 0.01, 0.01, &log).unwrap();
+        plant.do_step(inputs(tau, 3), 0.01).unwrap();
+        fmu.get_reals(&READ, &mut values).unwrap();
+        assert_eq!(bits(&values), bits(&expected(&plant, tau, 5.0)), "step {k}");
+        let single = fmu.get_real(v::TRUE_GEARBOX_LOSS).unwrap();
+        assert_eq!(single.to_bits(), values[13].to_bits());
+        let later = tau - 50.0;
+        fmu.set_real(v::TRUE_CRANKSHAFT_TORQUE, later, &log)
+            .unwrap();
+        fmu.get_reals(&READ, &mut values).unwrap();
+        assert_eq!(
+            bits(&values),
+            bits(&expected(&plant, later, 5.0)),
+            "step {k}"
+        );
+        let clamped = plant.outputs(later).internals.table_clamped;
+        assert_eq!(fmu.get_boolean(v::TRUE_TABLE_CLAMPED).unwrap(), clamped);
+    }
+}
