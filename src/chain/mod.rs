@@ -564,6 +564,25 @@ fn hold_inputs(x: &mut RawSample, held: &mut [f64; HELD_INPUTS]) -> bool {
     valid
 }
 
+/// Whether every real input [`hold_inputs`] guards is finite (what it returns).
+#[inline]
+fn inputs_finite(x: &RawSample) -> bool {
+    [
+        x.wheel_torque_left_nm,
+        x.wheel_torque_right_nm,
+        x.engine_speed_rad_s,
+        x.turbine_speed_rad_s,
+        x.gearbox_output_speed_rad_s,
+        x.oil_temperature_k,
+        x.reference_torque_nm,
+    ]
+    .iter()
+    .fold(true, |all, v| all & v.is_finite())
+}
+
+/// Position of the oil temperature among the inputs [`hold_inputs`] guards.
+const OIL_TEMPERATURE: usize = 5;
+
 /// Number of real inputs [`hold_inputs`] guards.
 const HELD_INPUTS: usize = 7;
 

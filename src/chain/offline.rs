@@ -23,8 +23,8 @@
 //! online form designs its filter for the first step, this one for the mean step).
 
 use super::{
-    ChainError, ChainOutputs, DelayLine, INITIAL_HELD, LookupHints, RawSample, StageInputs, Tables,
-    compare, compute_stages_from, gate, hold_inputs,
+    ChainError, ChainOutputs, DelayLine, INITIAL_HELD, LookupHints, OIL_TEMPERATURE, RawSample,
+    StageInputs, Tables, compare, compute_stages_from, gate, hold_inputs, inputs_finite,
 };
 use crate::params::ChainParameters;
 use crate::signal::filter::butter_lowpass;
@@ -213,7 +213,9 @@ pub fn run_offline_with<E>(
         }
     };
 
-    let mut held = INITIAL_HELD;
+    // Past the filter only the oil temperature of the held inputs is used (the gate and the
+    // loss maps); whether every input was finite is the only other thing to know.
+    let mut held_oil_temperature_k = INITIAL_HELD[OIL_TEMPERATURE];
     let mut hints = LookupHints::default();
     let mut delay = DelayLine::new();
     let mut last_gear_change = f64::NEG_INFINITY;
@@ -225,7 +227,12 @@ pub fn run_offline_with<E>(
         if k + 1 < n {
             next = sample(k + 1);
         }
-        let input_valid = hold_inputs(&mut s, &mut held);
+        let input_valid = inputs_finite(&s);
+        if s.oil_temperature_k.is_finite() {
+            held_oil_temperature_k = s.oil_temperature_k;
+        } else {
+            s.oil_temperature_k = held_oil_temperature_k;
+        }
         let t = s.time_s;
         let accel = acceleration(k, t_prev, t, next.time_s);
         let inputs = StageInputs {

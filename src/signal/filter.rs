@@ -515,8 +515,9 @@ impl Sos {
 /// column with its own cascade state (the same arithmetic as [`SosState::step`]).
 struct RowStates<'a, const C: usize> {
     sections: &'a [Section],
-    /// `[z0, z1]` per section and column.
-    z: Vec<[[f64; 2]; C]>,
+    /// `[z0 of every column, z1 of every column]` per section: the columns side by side, so
+    /// that a section steps all of them with the same instructions (vector lanes).
+    z: Vec<[[f64; C]; 2]>,
 }
 
 impl<'a, const C: usize> RowStates<'a, C> {
@@ -526,7 +527,7 @@ impl<'a, const C: usize> RowStates<'a, C> {
         let z = sos
             .steady_state()
             .iter()
-            .map(|zi| std::array::from_fn(|c| [zi[0] * x0[c], zi[1] * x0[c]]))
+            .map(|zi| [x0.map(|x| zi[0] * x), x0.map(|x| zi[1] * x)])
             .collect();
         Self {
             sections: &sos.sections,
@@ -534,18 +535,56 @@ impl<'a, const C: usize> RowStates<'a, C> {
         }
     }
 
-    /// Filters one row in place.
-    #[inline]
-    fn step(&mut self, row: &mut [f64; C]) {
-        for (s, z) in self.sections.iter().zip(self.z.iter_mut()) {
-            for (x, zc) in row.iter_mut().zip(z.iter_mut()) {
-                let x_cur = *x;
-                let x_new = s.b[0] * x_cur + zc[0];
-                zc[0] = s.b[1] * x_cur - s.a[1] * x_new + zc[1];
-                zc[1] = s.b[2] * x_cur - s.a[2] * x_new;
-                *x = x_new;
+    /// Filters the rows in the order given, in place.
+    fn run<'r>(&mut self, rows: impl Iterator<Item = &'r mut [f64; C]>) {
+        // The usual cascades (orders 1 to 6) with their states in locals for the whole run.
+        let sections = self.sections;
+        let z = self.z.as_mut_slice();
+        if let (Ok(s), Ok(z)) = (<&[Section; 1]>::try_from(sections), z.try_into()) {
+            run_fixed::<C, 1>(s, z, rows);
+        } else if let (Ok(s), Ok(z)) = (<&[Section; 2]>::try_from(sections), z.try_into()) {
+            run_fixed::<C, 2>(s, z, rows);
+        } else if let (Ok(s), Ok(z)) = (<&[Section; 3]>::try_from(sections), z.try_into()) {
+            run_fixed::<C, 3>(s, z, rows);
+        } else {
+            for row in rows {
+                for (s, z) in sections.iter().zip(z.iter_mut()) {
+                    section_step(s, z, row);
+                }
             }
         }
+    }
+}
+
+/// [`RowStates::run`] for a cascade of `S` sections.
+#[inline(always)]
+fn run_fixed<'r, const C: usize, const S: usize>(
+    sections: &[Section; S],
+    z: &mut [[[f64; C]; 2]; S],
+    rows: impl Iterator<Item = &'r mut [f64; C]>,
+) {
+    let mut state = *z;
+    for row in rows {
+        for (s, z) in sections.iter().zip(state.iter_mut()) {
+            section_step(s, z, row);
+        }
+    }
+    *z = state;
+}
+
+/// One section of the cascade on every column of a row (transposed direct form II, as
+/// [`SosState::step`]).
+#[inline(always)]
+fn section_step<const C: usize>(s: &Section, z: &mut [[f64; C]; 2], row: &mut [f64; C]) {
+    let [b0, b1, b2] = s.b;
+    let [_, a1, a2] = s.a;
+    let [z0, z1] = z;
+    for c in 0..C {
+        let x_cur = row[c];
+        let x_new = b0 * x_cur + z0[c];
+        z0[c] = b1 * x_cur - a1 * x_new + z1[c];
+        z1[c] = b2 * x_cur - a2 * x_new;
+        row[c] = x_new;
     }
 }
 
@@ -555,10 +594,7 @@ impl Sos {
         let Some(&first) = rows.first() else {
             return;
         };
-        let mut state = RowStates::steady(self, &first);
-        for row in rows.iter_mut() {
-            state.step(row);
-        }
+        RowStates::steady(self, &first).run(rows.iter_mut());
     }
 
     /// [`Sos::filtfilt`] of each of the `C` interleaved columns of `rows`, in place and
@@ -585,14 +621,8 @@ impl Sos {
             let inner = rows[edge + n - 1 - i];
             rows[edge + n - 1 + i] = std::array::from_fn(|c| 2.0 * last[c] - inner[c]);
         }
-        let mut state = RowStates::steady(self, &rows[0]);
-        for row in rows.iter_mut() {
-            state.step(row);
-        }
-        let mut state = RowStates::steady(self, &rows[rows.len() - 1]);
-        for row in rows.iter_mut().rev() {
-            state.step(row);
-        }
+        RowStates::steady(self, &rows[0]).run(rows.iter_mut());
+        RowStates::steady(self, &rows[rows.len() - 1]).run(rows.iter_mut().rev());
         Ok(())
     }
 }

@@ -28,11 +28,13 @@ pub enum AutoZeroError {
 }
 
 /// `τ_cal = g·(τ_raw − o)`.
+#[inline]
 pub fn calibrate(raw_nm: f64, gain: f64, offset_nm: f64) -> f64 {
     gain * (raw_nm - offset_nm)
 }
 
 /// `τ_w = s_L·g_L·(τ_L − o_L) + s_R·g_R·(τ_R − o_R)`.
+#[inline]
 pub fn wheel_sum(sensors: &WheelSensors, raw_left_nm: f64, raw_right_nm: f64) -> f64 {
     sensors.sign_left * calibrate(raw_left_nm, sensors.gain_left, sensors.offset_left_nm)
         + sensors.sign_right * calibrate(raw_right_nm, sensors.gain_right, sensors.offset_right_nm)

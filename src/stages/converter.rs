@@ -14,6 +14,7 @@ use crate::table::{Curve, Lookup};
 pub const MIN_ENGINE_SPEED_RAD_S: f64 = 1.0;
 
 /// `SR = ω_t / ω_e`, 0 when `|ω_e| < MIN_ENGINE_SPEED_RAD_S`.
+#[inline]
 pub fn speed_ratio(turbine_speed_rad_s: f64, engine_speed_rad_s: f64) -> f64 {
     if engine_speed_rad_s.abs() < MIN_ENGINE_SPEED_RAD_S {
         0.0
@@ -40,6 +41,7 @@ pub fn converter_output_torque(
 
 /// [`converter_output_torque`] with the table search started from the cell `hint` of the
 /// previous sample (updated): the same result for any hint.
+#[inline]
 pub fn converter_output_torque_from(
     gearbox_input_torque_nm: f64,
     factor: &Curve,

@@ -4,6 +4,7 @@
 //! inertia is accelerated at the engine acceleration `α_e` [rad/s²].
 
 /// Torque at the converter input [N·m] after its inertia.
+#[inline]
 pub fn converter_torque(
     oil_pump_torque_nm: f64,
     inertia_kgm2: f64,

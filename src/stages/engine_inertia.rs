@@ -4,6 +4,7 @@
 //! (engine + flexplate `J_e`), so this stage is switched by `compensateEngineInertia`.
 
 /// Crankshaft torque [N·m] including the engine inertia term, or `τ_unc` when off.
+#[inline]
 pub fn crankshaft_torque(
     torque_nm: f64,
     inertia_kgm2: f64,

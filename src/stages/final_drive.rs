@@ -9,6 +9,7 @@
 //! gearbox output shaft, `α_o` the gearbox output acceleration [rad/s²].
 
 /// The gearbox output torque [N·m] from the wheel torque sum `τ_w` [N·m].
+#[inline]
 pub fn gearbox_output_torque(
     wheel_torque_nm: f64,
     ratio: f64,

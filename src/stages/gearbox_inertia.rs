@@ -6,6 +6,7 @@
 //! ([`crate::params::Inertias::gearbox_for_gear`]).
 
 /// Gearbox input torque [N·m] from the mesh torque after loss compensation.
+#[inline]
 pub fn gearbox_input_torque(
     mesh_torque_nm: f64,
     inertia_kgm2: f64,

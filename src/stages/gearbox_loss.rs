@@ -51,6 +51,7 @@ pub fn gearbox_mesh_torque(
 
 /// [`gearbox_mesh_torque`] with the table searches started from the cells of the previous
 /// sample (`hints`, updated): the same result for any hints.
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn gearbox_mesh_torque_from(
     output_torque_nm: f64,
@@ -98,6 +99,7 @@ const MAX_BISECTIONS: u32 = 200;
 /// Solves `τ = base + L(τ)` as described in the module documentation.
 ///
 /// `max_iterations = 0` skips the fixed-point loop and goes straight to the fallback.
+#[inline(always)]
 pub fn invert_loss(
     base_nm: f64,
     settings: &LossIteration,
@@ -135,6 +137,8 @@ pub fn invert_loss(
 }
 
 /// Bisection on `g(τ) = τ − base − L(τ)`; returns `τ` and the lookup at it.
+#[inline(never)]
+#[cold]
 fn bracketed_root(
     base: f64,
     start: f64,

@@ -32,6 +32,7 @@ pub fn oil_pump_torque(
 
 /// [`oil_pump_torque`] with the table searches started from the cells of the previous
 /// sample (`hints`, updated): the same result for any hints.
+#[inline(always)]
 pub fn oil_pump_torque_from(
     converter_output_torque_nm: f64,
     map: &LossMap,

@@ -24,6 +24,7 @@ pub fn uncompensated_torque(
 
 /// [`uncompensated_torque`] with the table search started from the cell `hint` of the
 /// previous sample (updated): the same result for any hint.
+#[inline]
 pub fn uncompensated_torque_from(
     converter_torque_nm: f64,
     residual: &Curve,

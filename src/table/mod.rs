@@ -392,6 +392,10 @@ impl GridTable {
     /// `slice(x0, x1, h).lookup(x2)` equals `lookup(&[x0, x1, x2])` bit for bit for any
     /// hints: the same cells are found, and the same corners interpolated in the same
     /// order.
+    ///
+    /// The values of the hinted torque cell are computed here, so a first lookup in that
+    /// cell (the common case: the previous sample's torque) needs no search.
+    #[inline(always)]
     pub fn slice(&self, x0: f64, x1: f64, hints: &CellHints) -> TorqueSlice<'_> {
         let [h0, h1, h2] = hints.cells;
         let ([a0, a1, a2], [s0, s1, _]) = (self.axes.as_slice(), self.strides.as_slice()) else {
@@ -400,25 +404,38 @@ impl GridTable {
                 leading: [h0, h1],
                 hint: h2,
                 cell: usize::MAX,
+                bounds: [f64::NAN; 2],
                 corners: [f64::NAN; 2],
             };
         };
         let p0 = a0.locate_from(x0, h0);
         let p1 = a1.locate_from(x1, h1);
-        TorqueSlice {
-            fixed: LeadingFixed {
-                values: &self.values,
-                last: Some(a2),
-                base: p0.lower * s0 + p1.lower * s1,
-                step: [self.steps[0], self.steps[1], self.steps[2]],
-                fraction: [p0.fraction, p1.fraction],
-                clamped: p0.clamped | p1.clamped,
-            },
+        let fixed = LeadingFixed {
+            values: &self.values,
+            last: Some(a2),
+            base: p0.lower * s0 + p1.lower * s1,
+            step: [self.steps[0], self.steps[1], self.steps[2]],
+            fraction: [p0.fraction, p1.fraction],
+            clamped: p0.clamped | p1.clamped,
+        };
+        let mut slice = TorqueSlice {
+            fixed,
             leading: [p0.lower, p1.lower],
             hint: h2,
             cell: usize::MAX,
+            bounds: [f64::NAN; 2],
             corners: [0.0; 2],
+        };
+        // The hinted cell `p[h2] ≤ x < p[h2 + 1]` is what `Axis::locate_from` tries first.
+        let p = a2.points();
+        if let (Some(&lo), Some(&hi)) = (p.get(h2), p.get(h2.wrapping_add(1))) {
+            // The last axis varies fastest: its stride is 1.
+            let lower = fixed.base + h2;
+            slice.corners = [fixed.bilinear(lower), fixed.bilinear(lower + fixed.step[2])];
+            slice.cell = h2;
+            slice.bounds = [lo, hi];
         }
+        slice
     }
 
     /// Distance in `values` to the upper neighbour along axis `d` (0 for a one-point axis).
@@ -574,6 +591,9 @@ pub struct TorqueSlice<'a> {
     /// The last-axis cell whose two interpolated values `corners` holds (`usize::MAX`:
     /// none yet).
     cell: usize,
+    /// The break points `[p[cell], p[cell + 1]]` of the last axis (NaN while there is no
+    /// such cell): a coordinate `p[cell] ≤ x < p[cell + 1]` is looked up without a search.
+    bounds: [f64; 2],
     /// The bilinear values at the lower and upper torque break point of `cell`.
     corners: [f64; 2],
 }
@@ -582,8 +602,25 @@ impl TorqueSlice<'_> {
     /// The interpolated value at the fixed leading coordinates and `x2` on the last axis,
     /// clamped at the axis ends (the clamp flag covers all three coordinates); bit for bit
     /// [`LeadingFixed::lookup`].
+    ///
+    /// A coordinate in the cell of the previous lookup is one interpolation between the
+    /// kept values (what [`Axis::locate_from`] finds first from that cell); any other goes
+    /// through the search and computes the new cell's values.
     #[inline(always)]
     pub fn lookup(&mut self, x2: f64) -> Lookup {
+        let [lo, hi] = self.bounds;
+        if lo <= x2 && x2 < hi {
+            return Lookup {
+                value: lerp((x2 - lo) / (hi - lo), self.corners[0], self.corners[1]),
+                clamped: self.fixed.clamped,
+            };
+        }
+        self.lookup_in_new_cell(x2)
+    }
+
+    /// [`TorqueSlice::lookup`] of a coordinate outside the kept cell.
+    #[inline(never)]
+    fn lookup_in_new_cell(&mut self, x2: f64) -> Lookup {
         let Some(axis) = self.fixed.last else {
             return Lookup {
                 value: f64::NAN,
@@ -600,6 +637,11 @@ impl TorqueSlice<'_> {
                 self.fixed.bilinear(lower + self.fixed.step[2]),
             ];
             self.cell = p2.lower;
+            let p = axis.points();
+            self.bounds = match (p.get(p2.lower), p.get(p2.lower + 1)) {
+                (Some(&lo), Some(&hi)) => [lo, hi],
+                _ => [f64::NAN; 2],
+            };
         }
         Lookup {
             value: lerp(p2.fraction, self.corners[0], self.corners[1]),
@@ -817,7 +859,7 @@ impl Curve {
 
     /// [`Curve::lookup`] with the search started at the cell `hint` of a previous lookup,
     /// which is updated to this lookup's cell: the same result for any hint.
-    #[inline]
+    #[inline(always)]
     pub fn lookup_from(&self, x: f64, hint: &mut usize) -> Lookup {
         let t = &self.table;
         let p = t.axes[0].locate_from(x, *hint);
