@@ -16,7 +16,9 @@
 
 pub mod variables;
 
-use crankcheck::chain::{CausalChain, ChainError, ChainOutputs, RawSample, Tables};
+use crankcheck::chain::{
+    CausalChain, ChainError, ChainOutputs, FLAG_OUTPUT_COUNT, REAL_OUTPUT_COUNT, RawSample, Tables,
+};
 use crankcheck::params::ChainParameters;
 use crankcheck::table::csv::{parse_converter, parse_loss_map, parse_residual};
 use crankcheck_fmi2_export::{
@@ -112,12 +114,94 @@ impl Inputs {
     }
 }
 
+/// The outputs on show, in value-reference order: the Reals `crankshaftTorque` …
+/// `relativeDeviation` (100–113), the flags `withinTolerance` … `inputValid` (114–117) and
+/// `gearboxLossIterations` (118), taken from one evaluation of the chain.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Shown {
+    reals: [f64; REAL_OUTPUT_COUNT],
+    flags: [bool; FLAG_OUTPUT_COUNT],
+    iterations: i32,
+}
+
+impl Shown {
+    fn new(outputs: &ChainOutputs) -> Self {
+        Self {
+            reals: outputs.real_outputs(),
+            flags: outputs.flag_outputs(),
+            iterations: i32::try_from(outputs.stages.gearbox_loss_iterations).unwrap_or(i32::MAX),
+        }
+    }
+
+    fn real(&self, vr: u32) -> Option<f64> {
+        self.reals
+            .get(vr.checked_sub(v::CRANKSHAFT_TORQUE)? as usize)
+            .copied()
+    }
+
+    fn flag(&self, vr: u32) -> Option<bool> {
+        self.flags
+            .get(vr.checked_sub(v::WITHIN_TOLERANCE)? as usize)
+            .copied()
+    }
+}
+
+/// The communication points the importer steps through, to predict the next one.
+///
+/// Importers compute the next point either on a grid, `t₀ + n·h` (fmpy, `crankcheck cosim`),
+/// or as the sum `t + h`; the two differ in the last bit on some steps. The outputs read
+/// before `fmi2DoStep(t, h)` are those of a sample at the predicted `t`; if the importer then
+/// passes another `t`, the sample is evaluated again at that `t` (the memories see exactly the
+/// importer's times either way). The clock predicts with the form that matched last.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Clock {
+    /// The first point of the current run of equal steps, the step [s] and the steps since.
+    origin_s: f64,
+    step_s: f64,
+    steps: u64,
+    /// The importer's points were last on the grid and not the sum (the sum at first; kept
+    /// while both or neither match).
+    on_grid: bool,
+    /// The last predictions: on the grid, and the sum.
+    grid_next_s: f64,
+    sum_next_s: f64,
+}
+
+impl Clock {
+    /// After `fmi2DoStep(current_s, step_s)`: the predicted next communication point.
+    fn advance(&mut self, current_s: f64, step_s: f64) -> f64 {
+        let on_grid = current_s.to_bits() == self.grid_next_s.to_bits();
+        let on_sum = current_s.to_bits() == self.sum_next_s.to_bits();
+        if self.steps > 0 && on_grid != on_sum {
+            self.on_grid = on_grid;
+        }
+        // The same step, up to the rounding of an importer's `t₀+(n+1)·h − (t₀+n·h)`.
+        let same_step = (step_s - self.step_s).abs() <= 8.0 * f64::EPSILON * current_s.abs();
+        let continues = self.steps > 0 && on_grid && same_step;
+        if !continues {
+            self.origin_s = current_s;
+            self.step_s = step_s;
+            self.steps = 0;
+        }
+        self.steps += 1;
+        // `steps` counts communication steps; far below 2⁵³, so exact as f64.
+        self.grid_next_s = self.origin_s + self.steps as f64 * self.step_s;
+        self.sum_next_s = current_s + step_s;
+        if self.on_grid {
+            self.grid_next_s
+        } else {
+            self.sum_next_s
+        }
+    }
+}
+
 /// One instance of the FMU.
 pub struct Dvm {
     resources: Option<PathBuf>,
     settings: Settings,
     inputs: Inputs,
-    /// Time of the next sample [s] (the communication point reached).
+    /// Time of the next sample [s]: the communication point reached, as the importer is
+    /// expected to pass it to the next `fmi2DoStep` ([`Clock`]).
     time_s: f64,
     /// A sample stepped over by `fmi2DoStep` but not yet in the chain's memories: its time
     /// and inputs. Its outputs are shown until an input is set or the next step begins.
@@ -130,7 +214,12 @@ pub struct Dvm {
     /// (initialization mode, then its exit) parses them once.
     parsed_tables: Option<([String; 4], Tables)>,
     /// Outputs of the pending sample, while no input changed.
-    cached: Option<ChainOutputs>,
+    cached: Option<Shown>,
+    /// How the importer advances its communication points, to take the next sample at the
+    /// time it will pass to `fmi2DoStep`.
+    clock: Clock,
+    /// The communication step size (bits) last checked against the filter cutoff.
+    step_checked: Option<u64>,
     /// A non-finite input has been reported to the log.
     non_finite_logged: bool,
 }
@@ -184,6 +273,8 @@ impl Dvm {
             chain: None,
             parsed_tables: None,
             cached: None,
+            clock: Clock::default(),
+            step_checked: None,
             non_finite_logged: false,
         }
     }
@@ -213,23 +304,39 @@ impl Dvm {
     /// The outputs shown now: of the stepped sample, else of the sample at `time_s` with
     /// the current inputs. Evaluated once, then served by reference from the cache, so the
     /// many `fmi2Get*` calls of one step read the same outputs without copying them.
-    fn outputs(&mut self) -> Result<&ChainOutputs, ModelError> {
+    #[inline]
+    fn outputs(&mut self) -> Result<&Shown, ModelError> {
         if self.cached.is_none() {
-            let sample = match self.stepped {
-                Some((time_s, inputs)) => inputs.sample(time_s),
-                None => self.inputs.sample(self.time_s),
-            };
-            let outputs = self.chain()?.evaluate(&sample).map_err(chain_error)?;
-            self.stepped_is_pending = self.stepped.is_some();
-            return Ok(self.cached.insert(outputs));
+            return self.evaluate();
         }
         self.cached
             .as_ref()
             .ok_or_else(|| ModelError::other("the outputs are not evaluated"))
     }
 
+    /// Evaluates the sample on show ([`Dvm::outputs`]) and caches its outputs.
+    #[inline(never)]
+    fn evaluate(&mut self) -> Result<&Shown, ModelError> {
+        let sample = match self.stepped {
+            Some((time_s, inputs)) => inputs.sample(time_s),
+            None => self.inputs.sample(self.time_s),
+        };
+        let outputs = self.chain()?.evaluate(&sample).map_err(chain_error)?;
+        self.stepped_is_pending = self.stepped.is_some();
+        Ok(self.cached.insert(Shown::new(&outputs)))
+    }
+
     /// Commits the stepped sample, if any, to the chain's memories.
+    #[inline]
     fn settle(&mut self) -> Result<(), ModelError> {
+        if self.stepped.is_none() {
+            return Ok(());
+        }
+        self.commit_stepped()
+    }
+
+    #[inline(never)]
+    fn commit_stepped(&mut self) -> Result<(), ModelError> {
         let Some((time_s, inputs)) = self.stepped else {
             return Ok(());
         };
@@ -265,6 +372,7 @@ impl Dvm {
     fn parameter_changed(&mut self) {
         self.chain = None;
         self.cached = None;
+        self.step_checked = None;
     }
 }
 
@@ -306,21 +414,36 @@ impl Model for Dvm {
         if let Some(value) = self.real_input_or_parameter(vr) {
             return Ok(value);
         }
-        real_output(self.outputs()?, vr).ok_or(ModelError::UnknownValueReference(vr))
+        self.outputs()?
+            .real(vr)
+            .ok_or(ModelError::UnknownValueReference(vr))
     }
 
     /// One evaluation (or none, if no output is asked for) serves every output of the call.
     fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
-        if vrs.iter().any(|vr| is_real_output(*vr)) {
-            self.outputs()?;
+        // The outputs are copied out once: the loop then reads a local array.
+        let shown = if vrs.iter().any(|vr| is_real_output(*vr)) {
+            self.outputs()?.reals
+        } else {
+            [f64::NAN; REAL_OUTPUT_COUNT]
+        };
+        // A run of consecutive output references (an importer reading every output) is
+        // one copy.
+        let first = vrs
+            .first()
+            .map_or(0, |vr| vr.wrapping_sub(v::CRANKSHAFT_TORQUE) as usize);
+        if let Some(run) = shown.get(first..first + vrs.len())
+            && vrs
+                .iter()
+                .zip(v::CRANKSHAFT_TORQUE..)
+                .all(|(vr, expected)| *vr == expected + first as u32)
+        {
+            values.copy_from_slice(run);
+            return Ok(());
         }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            let output = match &self.cached {
-                Some(outputs) => real_output(outputs, *vr),
-                None => None,
-            };
-            *value = match output {
-                Some(x) => x,
+            *value = match shown.get(vr.wrapping_sub(v::CRANKSHAFT_TORQUE) as usize) {
+                Some(x) => *x,
                 None => self.get_real(*vr)?,
             };
         }
@@ -371,10 +494,7 @@ impl Model for Dvm {
             v::FILTER_ORDER => Ok(self.settings.filter_order),
             v::LOSS_MAX_ITERATIONS => Ok(self.settings.max_iterations),
             v::GATE_GEAR => Ok(self.settings.params.gate.gear),
-            v::GEARBOX_LOSS_ITERATIONS => {
-                let n = self.outputs()?.stages.gearbox_loss_iterations;
-                Ok(i32::try_from(n).unwrap_or(i32::MAX))
-            }
+            v::GEARBOX_LOSS_ITERATIONS => Ok(self.outputs()?.iterations),
             _ => Err(ModelError::UnknownValueReference(vr)),
         }
     }
@@ -397,19 +517,30 @@ impl Model for Dvm {
 
     /// One evaluation (or none) serves every boolean output of the call.
     fn get_booleans(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), ModelError> {
-        if vrs
+        let shown = if vrs
             .iter()
             .any(|vr| (v::WITHIN_TOLERANCE..=v::INPUT_VALID).contains(vr))
         {
-            self.outputs()?;
+            self.outputs()?.flags
+        } else {
+            [false; FLAG_OUTPUT_COUNT]
+        };
+        let first = vrs
+            .first()
+            .map_or(0, |vr| vr.wrapping_sub(v::WITHIN_TOLERANCE) as usize);
+        if let Some(run) = shown.get(first..first + vrs.len())
+            && vrs
+                .iter()
+                .zip(v::WITHIN_TOLERANCE..)
+                .all(|(vr, expected)| *vr == expected + first as u32)
+        {
+            values.copy_from_slice(run);
+            return Ok(());
         }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            *value = match (&self.cached, *vr) {
-                (Some(o), v::WITHIN_TOLERANCE) => o.within_tolerance,
-                (Some(o), v::EVALUATION_VALID) => o.evaluation_valid,
-                (Some(o), v::TABLE_CLAMPED) => o.stages.table_clamped,
-                (Some(o), v::INPUT_VALID) => o.input_valid,
-                _ => self.get_boolean(*vr)?,
+            *value = match shown.get(vr.wrapping_sub(v::WITHIN_TOLERANCE) as usize) {
+                Some(x) => *x,
+                None => self.get_boolean(*vr)?,
             };
         }
         Ok(())
@@ -423,14 +554,9 @@ impl Model for Dvm {
             v::COMPENSATE_RESIDUAL_LOSS => return Ok(p.compensate_residual_loss),
             _ => {}
         }
-        let o = self.outputs()?;
-        match vr {
-            v::WITHIN_TOLERANCE => Ok(o.within_tolerance),
-            v::EVALUATION_VALID => Ok(o.evaluation_valid),
-            v::TABLE_CLAMPED => Ok(o.stages.table_clamped),
-            v::INPUT_VALID => Ok(o.input_valid),
-            _ => Err(ModelError::UnknownValueReference(vr)),
-        }
+        self.outputs()?
+            .flag(vr)
+            .ok_or(ModelError::UnknownValueReference(vr))
     }
 
     fn set_boolean(&mut self, vr: u32, value: bool, _log: &Logger) -> Result<(), ModelError> {
@@ -478,16 +604,20 @@ impl Model for Dvm {
             self.cached = None;
         }
         // The next sample's filter is designed for this step: a cutoff at or above its
-        // Nyquist frequency is refused now, naming filter.cutoffFrequency.
-        self.chain()?
-            .params()
-            .validate_step(step)
-            .map_err(|e| ModelError::parameter(e.name.clone(), e.to_string()))?;
+        // Nyquist frequency is refused now, naming filter.cutoffFrequency (checked once per
+        // step size while the parameters stay).
+        if self.step_checked != Some(step.to_bits()) {
+            self.chain()?
+                .params()
+                .validate_step(step)
+                .map_err(|e| ModelError::parameter(e.name.clone(), e.to_string()))?;
+            self.step_checked = Some(step.to_bits());
+        }
         self.outputs()?;
         // Sample k is stepped over; its outputs stay visible (the cache) until an input is set.
         self.stepped = Some((self.time_s, self.inputs));
         self.stepped_is_pending = true;
-        self.time_s = current_time + step;
+        self.time_s = self.clock.advance(current_time, step);
         Ok(StepOutcome::Complete)
     }
 
@@ -519,6 +649,13 @@ impl Model for Dvm {
         };
         inputs(&mut w, &self.inputs);
         w.f64(self.time_s).bool(self.non_finite_logged);
+        let c = &self.clock;
+        w.f64(c.origin_s)
+            .f64(c.step_s)
+            .u64(c.steps)
+            .bool(c.on_grid)
+            .f64(c.grid_next_s)
+            .f64(c.sum_next_s);
         match &self.stepped {
             Some((time_s, stepped)) => {
                 w.bool(true).f64(*time_s);
@@ -574,6 +711,14 @@ impl Model for Dvm {
         let inputs = read_inputs(&mut r)?;
         let time_s = r.f64("the time").map_err(bad)?;
         let non_finite_logged = r.bool("the log flag").map_err(bad)?;
+        let clock = Clock {
+            origin_s: r.f64("the clock's origin").map_err(bad)?,
+            step_s: r.f64("the clock's step").map_err(bad)?,
+            steps: r.u64("the clock's steps").map_err(bad)?,
+            on_grid: r.bool("the clock's form").map_err(bad)?,
+            grid_next_s: r.f64("the clock's grid point").map_err(bad)?,
+            sum_next_s: r.f64("the clock's sum").map_err(bad)?,
+        };
         let stepped = if r.bool("the stepped flag").map_err(bad)? {
             let time_s = r.f64("the stepped time").map_err(bad)?;
             Some((time_s, read_inputs(&mut r)?))
@@ -596,6 +741,8 @@ impl Model for Dvm {
         self.stepped = stepped;
         self.stepped_is_pending = false;
         self.cached = None;
+        self.clock = clock;
+        self.step_checked = None;
         match chain_bytes {
             Some(bytes) => {
                 if !same_settings {
@@ -616,27 +763,7 @@ fn is_real_output(vr: u32) -> bool {
     (v::CRANKSHAFT_TORQUE..=v::RELATIVE_DEVIATION).contains(&vr)
 }
 
-/// The Real output `vr` of the evaluated sample; `None` if `vr` is not a Real output.
-fn real_output(o: &ChainOutputs, vr: u32) -> Option<f64> {
-    let s = &o.stages;
-    Some(match vr {
-        v::CRANKSHAFT_TORQUE => s.crankshaft_torque_nm,
-        v::TORQUE_WHEEL_SUM => s.wheel_sum_nm,
-        v::TORQUE_GEARBOX_OUTPUT => s.gearbox_output_nm,
-        v::TORQUE_GEARBOX_INPUT => s.gearbox_input_nm,
-        v::TORQUE_CONVERTER_EFFICIENCY => s.converter_efficiency_nm,
-        v::TORQUE_OIL_PUMP => s.oil_pump_nm,
-        v::TORQUE_CONVERTER => s.converter_nm,
-        vr if (v::VARIANT_1..v::VARIANT_1 + 4).contains(&vr) => {
-            s.variants_nm[(vr - v::VARIANT_1) as usize]
-        }
-        v::REFERENCE_TORQUE_FILTERED => o.reference_filtered_nm,
-        v::DEVIATION => o.deviation_nm,
-        v::RELATIVE_DEVIATION => o.relative_deviation,
-        _ => return None,
-    })
-}
-
+/// The index of the table parameter `vr` (`tables.*`, 230–233).
 fn table_index(vr: u32) -> Option<usize> {
     (v::TABLE_GEARBOX_LOSS..v::TABLE_GEARBOX_LOSS + 4)
         .contains(&vr)

@@ -109,8 +109,42 @@ fn run(f: &mut Fixture, samples: &[RawSample], h: f64) -> Vec<[f64; 3]> {
 
 #[test]
 fn outputs_equal_the_causal_chain_bit_for_bit() {
+    // The importer's points are on the grid t_k = k·h (as fmpy and `crankcheck cosim` compute
+    // them); the outputs read before fmi2DoStep(t_k) are those of sample k at exactly t_k.
     let h = 0.01;
     let samples = signal(300, h);
+    let mut f = fixture();
+    let got = run(&mut f, &samples, h);
+    let expected = run_causal(&ChainParameters::default(), &tables(), &samples).unwrap();
+    // The grid differs from the running sum t_(k-1) + h on some steps, so the prediction
+    // is put to the test.
+    let sums_differ = (1..samples.len())
+        .filter(|&k| (samples[k - 1].time_s + h).to_bits() != samples[k].time_s.to_bits())
+        .count();
+    assert!(sums_differ > 10, "{sums_differ}");
+    for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
+        let want = [
+            e.stages.crankshaft_torque_nm,
+            e.reference_filtered_nm,
+            e.stages.gearbox_input_nm,
+        ];
+        assert_eq!(
+            g.map(f64::to_bits),
+            want.map(f64::to_bits),
+            "sample {k}: {g:?} vs {want:?}"
+        );
+    }
+}
+
+#[test]
+fn an_importer_that_sums_its_steps_is_followed_too() {
+    // Communication points t_k = t_(k-1) + h: the outputs read before each step are those
+    // of the causal chain run on exactly these times.
+    let h = 0.01;
+    let mut samples = signal(300, h);
+    for k in 1..samples.len() {
+        samples[k].time_s = samples[k - 1].time_s + h;
+    }
     let mut f = fixture();
     let got = run(&mut f, &samples, h);
     let expected = run_causal(&ChainParameters::default(), &tables(), &samples).unwrap();
@@ -120,14 +154,11 @@ fn outputs_equal_the_causal_chain_bit_for_bit() {
             e.reference_filtered_nm,
             e.stages.gearbox_input_nm,
         ];
-        // The pending sample's time is t_(k-1) + h until fmi2DoStep(t_k) names t_k: equal to
-        // the grid up to rounding, so the outputs agree to rounding.
-        for (a, b) in g.iter().zip(want) {
-            assert!(
-                (a - b).abs() <= 1e-12 * b.abs().max(1.0),
-                "sample {k}: {g:?} vs {want:?}"
-            );
-        }
+        assert_eq!(
+            g.map(f64::to_bits),
+            want.map(f64::to_bits),
+            "sample {k}: {g:?} vs {want:?}"
+        );
     }
 }
 
