@@ -30,6 +30,9 @@ pub struct Instance<M: Model> {
     /// every reference is below [`DENSE_LIMIT`] (else empty), so that a call resolves each
     /// reference with one load instead of a search.
     dense: [Vec<u32>; 4],
+    /// Per type, beside [`Instance::dense`]: the states in which `fmi2Set…` may change the
+    /// variable at index value reference (none for a reference without a variable).
+    dense_settable: [Vec<States>; 4],
     /// Per row of `variables`: the states in which `fmi2Set…` may change it.
     settable: Vec<States>,
     pub(crate) time: f64,
@@ -86,7 +89,16 @@ impl<M: Model> Instance<M> {
                 }
             }
         }
-        let settable = variables.iter().map(settable_states).collect();
+        let settable: Vec<States> = variables.iter().map(settable_states).collect();
+        let dense_settable = dense.each_ref().map(|table| {
+            table
+                .iter()
+                .map(|&row| match settable.get(row as usize) {
+                    Some(states) => *states,
+                    None => States::NONE,
+                })
+                .collect()
+        });
         Self {
             logger,
             state: FmiState::Instantiated,
@@ -94,6 +106,7 @@ impl<M: Model> Instance<M> {
             variables,
             index,
             dense,
+            dense_settable,
             settable,
             time: 0.0,
             start_time: 0.0,
@@ -132,7 +145,15 @@ impl<M: Model> Instance<M> {
     }
 
     /// How many leading references of `vr` are `ty` variables (all: `vr.len()`).
+    #[inline]
     fn known_prefix(&self, ty: VarType, vr: &[u32]) -> usize {
+        let dense = &self.dense[ty as usize];
+        if !dense.is_empty() || self.index[ty as usize].is_empty() {
+            return vr
+                .iter()
+                .position(|reference| dense.get(*reference as usize).is_none_or(|r| *r == NO_ROW))
+                .unwrap_or(vr.len());
+        }
         vr.iter()
             .position(|reference| self.row(ty, *reference).is_none())
             .unwrap_or(vr.len())
@@ -140,11 +161,24 @@ impl<M: Model> Instance<M> {
 
     /// How many leading references of `vr` are `ty` variables that `fmi2Set…` may change
     /// in the current state (all: `vr.len()`).
+    #[inline]
     fn settable_prefix(&self, ty: VarType, vr: &[u32]) -> usize {
+        let dense = &self.dense_settable[ty as usize];
+        let state = self.state;
+        if !dense.is_empty() || self.index[ty as usize].is_empty() {
+            return vr
+                .iter()
+                .position(|reference| {
+                    dense
+                        .get(*reference as usize)
+                        .is_none_or(|states| !states.contains(state))
+                })
+                .unwrap_or(vr.len());
+        }
         vr.iter()
             .position(|reference| {
                 self.row(ty, *reference)
-                    .is_none_or(|row| !self.settable[row].contains(self.state))
+                    .is_none_or(|row| !self.settable[row].contains(state))
             })
             .unwrap_or(vr.len())
     }
@@ -207,13 +241,36 @@ unsafe fn with_instance<M: Model>(
     // `Instance<M>` in `instantiate` and is exclusively ours for the duration of the call.
     let instance = unsafe { &mut *component.cast::<Instance<M>>() };
     if let Err(message) = call.check(instance.state) {
-        instance.logger.error(&message);
-        if instance.state != FmiState::Fatal {
-            instance.state = FmiState::Error;
-        }
-        return fmi2Status::fmi2Error;
+        return refused(instance, &message);
     }
     let result = catch_unwind(AssertUnwindSafe(|| body(instance)));
+    match result {
+        Ok(Ok(status)) => status,
+        failed => failure(instance, call, failed),
+    }
+}
+
+/// A call refused in the instance's state: logged, and the instance goes to the error state
+/// (a fatal one stays fatal).
+#[cold]
+#[inline(never)]
+fn refused<M: Model>(instance: &mut Instance<M>, message: &str) -> fmi2Status {
+    instance.logger.error(message);
+    if instance.state != FmiState::Fatal {
+        instance.state = FmiState::Error;
+    }
+    fmi2Status::fmi2Error
+}
+
+/// A call that failed or panicked: logged with the function name, and the instance goes to
+/// the error or fatal state.
+#[cold]
+#[inline(never)]
+fn failure<M: Model>(
+    instance: &mut Instance<M>,
+    call: Call,
+    result: std::thread::Result<CallResult>,
+) -> fmi2Status {
     match result {
         Ok(Ok(status)) => status,
         Ok(Err(Failure::Error(message))) => {
@@ -267,14 +324,13 @@ unsafe fn c_str<'a>(text: ffi::fmi2String) -> Option<&'a CStr> {
 ///
 /// # Safety
 /// If non-null, `pointer` points to `n` initialized elements valid for the call.
+#[inline]
 unsafe fn slice<'a, T>(pointer: *const T, n: usize, what: &str) -> Result<&'a [T], Failure> {
     if n == 0 {
         return Ok(&[]);
     }
     if pointer.is_null() {
-        return Err(Failure::Error(format!(
-            "{what} is NULL but {n} values were asked for"
-        )));
+        return Err(null_buffer(what, n));
     }
     // SAFETY: non-null, and the importer guarantees `n` elements (FMI calling contract).
     Ok(unsafe { std::slice::from_raw_parts(pointer, n) })
@@ -282,17 +338,22 @@ unsafe fn slice<'a, T>(pointer: *const T, n: usize, what: &str) -> Result<&'a [T
 
 /// # Safety
 /// If non-null, `pointer` points to `n` writable elements valid for the call.
+#[inline]
 unsafe fn slice_mut<'a, T>(pointer: *mut T, n: usize, what: &str) -> Result<&'a mut [T], Failure> {
     if n == 0 {
         return Ok(&mut []);
     }
     if pointer.is_null() {
-        return Err(Failure::Error(format!(
-            "{what} is NULL but {n} values were asked for"
-        )));
+        return Err(null_buffer(what, n));
     }
     // SAFETY: non-null, and the importer guarantees `n` writable elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(pointer, n) })
+}
+
+#[cold]
+#[inline(never)]
+fn null_buffer(what: &str, n: usize) -> Failure {
+    Failure::Error(format!("{what} is NULL but {n} values were asked for"))
 }
 
 pub fn get_types_platform() -> ffi::fmi2String {
@@ -672,7 +733,7 @@ fn get_booleans_as_c<M: Model>(
     vr: &[u32],
     values: &mut [ffi::fmi2Boolean],
 ) -> Result<(), ModelError> {
-    const CHUNK: usize = 64;
+    const CHUNK: usize = 16;
     let mut buffer = [false; CHUNK];
     for (vr, values) in vr.chunks(CHUNK).zip(values.chunks_mut(CHUNK)) {
         let buffer = &mut buffer[..vr.len()];

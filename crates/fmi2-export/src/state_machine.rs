@@ -69,6 +69,9 @@ impl FmiState {
 pub struct States(u16);
 
 impl States {
+    /// No state.
+    pub const NONE: States = States(0);
+
     pub const fn contains(self, state: FmiState) -> bool {
         self.0 & state.bit() != 0
     }
@@ -300,19 +303,27 @@ impl Call {
     }
 
     /// `Ok` if the call is allowed in `state`, else the message to log.
+    #[inline]
     pub fn check(self, state: FmiState) -> Result<(), String> {
         let rule = self.rule();
         if rule.allowed.contains(state) {
             Ok(())
         } else {
-            Err(format!(
-                "{}: expected state {}, was {}",
-                rule.name,
-                rule.allowed.describe(),
-                state.name()
-            ))
+            Err(refused(rule, state))
         }
     }
+}
+
+/// The message for a call refused in `state`.
+#[cold]
+#[inline(never)]
+fn refused(rule: &Rule, state: FmiState) -> String {
+    format!(
+        "{}: expected state {}, was {}",
+        rule.name,
+        rule.allowed.describe(),
+        state.name()
+    )
 }
 
 /// Whether `fmi2Set…` may change `variable` in `state` (the standard's notes 1, 3 and 6 to

@@ -7,6 +7,9 @@ use std::sync::Arc;
 use crate::error::{CallError, ImportError};
 use crate::ffi::{self, Api, CallbackFunctions, Component, FmiBoolean, FmiString};
 
+/// Up to this many Booleans per call are converted on the stack, more in a kept buffer.
+const SMALL_BOOLEANS: usize = 16;
+
 /// `fmi2Status`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Status {
@@ -255,31 +258,44 @@ impl Instance {
         &self.name
     }
 
+    #[inline]
     fn check(&mut self, function: &'static str, raw: c_int) -> Result<Status, CallError> {
         match Status::from_raw(raw) {
             s @ (Status::Ok | Status::Warning) => Ok(s),
-            status => {
-                if status == Status::Fatal {
-                    self.fatal = true;
-                }
-                Err(CallError {
-                    instance: self.name.clone(),
-                    function,
-                    status,
-                })
-            }
+            status => Err(self.failed(function, status)),
         }
     }
 
+    /// The error of a call that returned `status` (the instance is unusable after fatal).
+    #[cold]
+    #[inline(never)]
+    fn failed(&mut self, function: &'static str, status: Status) -> CallError {
+        if status == Status::Fatal {
+            self.fatal = true;
+        }
+        CallError {
+            instance: self.name.clone(),
+            function,
+            status,
+        }
+    }
+
+    #[inline]
     fn refuse_after_fatal(&self, function: &'static str) -> Result<(), CallError> {
         if self.fatal {
-            Err(CallError {
-                instance: self.name.clone(),
-                function,
-                status: Status::Fatal,
-            })
+            Err(self.refused(function))
         } else {
             Ok(())
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refused(&self, function: &'static str) -> CallError {
+        CallError {
+            instance: self.name.clone(),
+            function,
+            status: Status::Fatal,
         }
     }
 
@@ -349,13 +365,21 @@ impl Instance {
     }
 
     /// Equal lengths are a contract of the caller (like slice indexing), not user data.
+    #[inline]
     fn lengths(&self, function: &'static str, a: usize, b: usize) -> Result<(), CallError> {
-        assert_eq!(
-            a, b,
+        if a != b {
+            self.unequal_lengths(function, a, b);
+        }
+        Ok(())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn unequal_lengths(&self, function: &'static str, a: usize, b: usize) -> ! {
+        panic!(
             "{function} on \"{}\": {a} value references but {b} values",
             self.name
-        );
-        Ok(())
+        )
     }
 
     /// `fmi2GetReal`: `values[i]` receives the value of `vrs[i]` (equal lengths required).
@@ -406,22 +430,23 @@ impl Instance {
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<Status, CallError> {
         self.refuse_after_fatal("fmi2GetBoolean")?;
         self.lengths("fmi2GetBoolean", vrs.len(), values.len())?;
-        let mut scratch = std::mem::take(&mut self.bool_scratch);
-        scratch.clear();
-        scratch.resize(vrs.len(), 0);
+        // A few flags go through the stack, more through the kept buffer.
+        let mut small = [0 as FmiBoolean; SMALL_BOOLEANS];
+        let buffer: &mut [FmiBoolean] = match small.get_mut(..vrs.len()) {
+            Some(buffer) => buffer,
+            None => {
+                self.bool_scratch.clear();
+                self.bool_scratch.resize(vrs.len(), 0);
+                &mut self.bool_scratch
+            }
+        };
         // SAFETY: both buffers hold `vrs.len()` elements and outlive the call.
         let raw = unsafe {
-            (self.api.get_boolean)(
-                self.component,
-                vrs.as_ptr(),
-                vrs.len(),
-                scratch.as_mut_ptr(),
-            )
+            (self.api.get_boolean)(self.component, vrs.as_ptr(), vrs.len(), buffer.as_mut_ptr())
         };
-        for (out, &b) in values.iter_mut().zip(&scratch) {
+        for (out, &b) in values.iter_mut().zip(buffer.iter()) {
             *out = b != 0;
         }
-        self.bool_scratch = scratch;
         self.check("fmi2GetBoolean", raw)
     }
 
@@ -429,14 +454,25 @@ impl Instance {
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<Status, CallError> {
         self.refuse_after_fatal("fmi2SetBoolean")?;
         self.lengths("fmi2SetBoolean", vrs.len(), values.len())?;
-        let mut scratch = std::mem::take(&mut self.bool_scratch);
-        scratch.clear();
-        scratch.extend(values.iter().map(|&b| FmiBoolean::from(b)));
+        let mut small = [0 as FmiBoolean; SMALL_BOOLEANS];
+        let buffer: &[FmiBoolean] = match small.get_mut(..vrs.len()) {
+            Some(buffer) => {
+                for (flag, &b) in buffer.iter_mut().zip(values) {
+                    *flag = FmiBoolean::from(b);
+                }
+                buffer
+            }
+            None => {
+                self.bool_scratch.clear();
+                self.bool_scratch
+                    .extend(values.iter().map(|&b| FmiBoolean::from(b)));
+                &self.bool_scratch
+            }
+        };
         // SAFETY: both buffers hold `vrs.len()` elements and outlive the call.
         let raw = unsafe {
-            (self.api.set_boolean)(self.component, vrs.as_ptr(), vrs.len(), scratch.as_ptr())
+            (self.api.set_boolean)(self.component, vrs.as_ptr(), vrs.len(), buffer.as_ptr())
         };
-        self.bool_scratch = scratch;
         self.check("fmi2SetBoolean", raw)
     }
 
