@@ -139,20 +139,45 @@ impl Scenario {
 
     /// The commands at time `t_s`.
     pub fn commands(&self, t_s: f64) -> DriverCommands {
-        // The request the previous phase ended with, ramped towards the current one.
-        let mut torque = self.timeline.first().map_or(0.0, |p| p.torque_nm);
-        let mut held = torque;
-        for p in self.timeline {
-            if t_s < p.start_s {
-                break;
-            }
-            torque = if p.ramp_s > 0.0 && t_s < p.start_s + p.ramp_s {
-                held + (p.torque_nm - held) * (t_s - p.start_s) / p.ramp_s
-            } else {
-                p.torque_nm
-            };
-            held = p.torque_nm;
+        self.commands_near(t_s, &mut 0)
+    }
+
+    /// [`Scenario::commands`], the phase search starting at `phase_hint` (the previous call's
+    /// phase: communication points move forward one phase at a time) and leaving the phase
+    /// found there. The result does not depend on the hint.
+    ///
+    /// The commands at `t` come from the last phase that has started by `t` (the first
+    /// phase whose start lies after `t` ends the timeline for `t`; a NaN `t` passes every
+    /// phase) and the torque of the phase before it, which a ramp starts from.
+    pub fn commands_near(&self, t_s: f64, phase_hint: &mut usize) -> DriverCommands {
+        let timeline = self.timeline;
+        let count = timeline.len();
+        // `started` = the index of the first phase that has not started by t (or `count`).
+        // The starts do not decrease, so checking the neighbours of the hint is enough.
+        let waits = |k: usize| t_s < timeline[k].start_s;
+        let mut started = (*phase_hint).min(count);
+        if !((started == 0 || !waits(started - 1)) && (started == count || waits(started))) {
+            started = timeline
+                .iter()
+                .position(|p| t_s < p.start_s)
+                .unwrap_or(count);
         }
+        *phase_hint = started;
+        let first = timeline.first().map_or(0.0, |p| p.torque_nm);
+        let torque = match started.checked_sub(1).and_then(|k| timeline.get(k)) {
+            None => first,
+            Some(p) => {
+                let held = started
+                    .checked_sub(2)
+                    .and_then(|k| timeline.get(k))
+                    .map_or(first, |q| q.torque_nm);
+                if p.ramp_s > 0.0 && t_s < p.start_s + p.ramp_s {
+                    held + (p.torque_nm - held) * (t_s - p.start_s) / p.ramp_s
+                } else {
+                    p.torque_nm
+                }
+            }
+        };
         DriverCommands {
             torque_request_nm: torque,
             gear_request: self.gear,
@@ -177,6 +202,62 @@ mod tests {
         assert_eq!(s.commands(1e6).torque_request_nm, 0.0);
         let c = s.commands(3.0);
         assert_eq!((c.gear_request, c.lockup_command), (3, true));
+    }
+
+    /// The schedule as a scan of the whole timeline: each phase that has started replaces
+    /// the torque, a ramp starting from the torque of the phase before.
+    fn scanned(s: &Scenario, t_s: f64) -> f64 {
+        let mut torque = s.timeline().first().map_or(0.0, |p| p.torque_nm);
+        let mut held = torque;
+        for p in s.timeline() {
+            if t_s < p.start_s {
+                break;
+            }
+            torque = if p.ramp_s > 0.0 && t_s < p.start_s + p.ramp_s {
+                held + (p.torque_nm - held) * (t_s - p.start_s) / p.ramp_s
+            } else {
+                p.torque_nm
+            };
+            held = p.torque_nm;
+        }
+        torque
+    }
+
+    #[test]
+    fn the_phase_hint_changes_no_command() {
+        for number in [1, 2] {
+            let s = Scenario::new(number).unwrap();
+            let mut times: Vec<f64> = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0];
+            for p in s.timeline() {
+                for dt in [-1e-9, 0.0, 1e-9, 0.1] {
+                    times.push(p.start_s + dt);
+                    times.push(p.start_s + p.ramp_s + dt);
+                }
+            }
+            // Forward in 10 ms steps, then the same times in a shuffled order.
+            times.extend((0..20_000).map(|k| k as f64 * 0.01));
+            let shuffled: Vec<f64> = (0..times.len())
+                .map(|k| times[(k * 7919) % times.len()])
+                .collect();
+            let mut hint = 0;
+            for t in times.iter().chain(&shuffled).copied() {
+                let expected = scanned(&s, t);
+                for start in [hint, 0, 5, 13, 99] {
+                    let mut h = start;
+                    let c = s.commands_near(t, &mut h);
+                    assert_eq!(
+                        c.torque_request_nm.to_bits(),
+                        expected.to_bits(),
+                        "{t} {start}"
+                    );
+                }
+                s.commands_near(t, &mut hint);
+                assert_eq!(
+                    s.commands(t).torque_request_nm.to_bits(),
+                    expected.to_bits()
+                );
+            }
+        }
     }
 
     #[test]

@@ -111,6 +111,36 @@ pub struct EngineEcm {
     /// Samples `(t_j, r_j)` of the undelayed reference, oldest first; only those needed for
     /// `t − d` are kept.
     history: VecDeque<(f64, f64)>,
+    decay: StepDecay,
+}
+
+/// The lag's factor `exp(−h/T)` for the step size `h` of the last step, so that a run of equal
+/// steps evaluates the exponential once (the same number every time).
+#[derive(Debug, Clone, Copy, Default)]
+struct StepDecay {
+    /// The bits of `h` and `exp(−h/T)`.
+    last: Option<(u64, f64)>,
+}
+
+impl StepDecay {
+    fn factor(&mut self, step_s: f64, time_constant_s: f64) -> f64 {
+        match self.last {
+            Some((bits, decay)) if bits == step_s.to_bits() => decay,
+            _ => {
+                let decay = (-step_s / time_constant_s).exp();
+                self.last = Some((step_s.to_bits(), decay));
+                decay
+            }
+        }
+    }
+}
+
+/// A cache of a pure function of the step size and the (fixed) time constant: two models
+/// equal in everything else behave alike whatever it holds.
+impl PartialEq for StepDecay {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
 }
 
 impl EngineEcm {
@@ -127,6 +157,7 @@ impl EngineEcm {
             time_s: start_time_s,
             torque_nm,
             history: VecDeque::with_capacity(64),
+            decay: StepDecay::default(),
         };
         let r0 = model.undelayed_reference_nm(inputs);
         model.history.push_back((start_time_s, r0));
@@ -213,6 +244,7 @@ impl EngineEcm {
             time_s: snapshot.time_s,
             torque_nm: snapshot.torque_nm,
             history: snapshot.history.iter().copied().collect(),
+            decay: StepDecay::default(),
         })
     }
 
@@ -220,7 +252,7 @@ impl EngineEcm {
     pub fn do_step(&mut self, inputs: EngineEcmInputs, step_s: f64) -> Result<(), PlantError> {
         check("communicationStepSize", step_s, "> 0", |v| v > 0.0)?;
         let target = target_torque_nm(inputs);
-        let decay = (-step_s / self.params.time_constant_s).exp();
+        let decay = self.decay.factor(step_s, self.params.time_constant_s);
         self.torque_nm = target + (self.torque_nm - target) * decay;
         self.time_s += step_s;
         let r = self.undelayed_reference_nm(inputs);
@@ -301,6 +333,24 @@ mod tests {
         assert!((above.reference_torque_nm() - (210.0 + 2.0 - 4.0)).abs() < 1e-9);
         let cut = EngineEcm::new(params, 0.0, fired(0.0, 3500.0)).unwrap();
         assert_eq!(cut.reference_torque_nm(), cut.true_crankshaft_torque_nm());
+    }
+
+    #[test]
+    fn changing_step_sizes_use_their_own_decay() {
+        let params = EngineEcmParams::default();
+        let t = params.time_constant_s;
+        let mut e = EngineEcm::new(params, 0.0, fired(100.0, 2000.0)).unwrap();
+        // τ ← τ* + (τ − τ*)·exp(−h/T) by hand, τ* = 200 N.m (below full load at 2000 rpm).
+        let mut expected = 100.0;
+        for h in [0.01, 0.01, 0.02, 0.005, 0.005, 0.01, 0.02] {
+            e.do_step(fired(200.0, 2000.0), h).unwrap();
+            expected = 200.0 + (expected - 200.0) * (-h / t).exp();
+            assert_eq!(
+                e.true_crankshaft_torque_nm().to_bits(),
+                expected.to_bits(),
+                "{h}"
+            );
+        }
     }
 
     #[test]

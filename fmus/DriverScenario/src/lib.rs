@@ -29,6 +29,10 @@ pub struct DriverScenarioFmu {
     /// The commands of the last query and the (scenario, time) they are for: the outputs of
     /// one communication point are read by up to three calls.
     cached: Option<(i32, f64, DriverCommands)>,
+    /// The scenario of `number` once built, and the phase of the last commands (where the
+    /// next phase search starts; no result depends on it).
+    built: Option<(i32, Scenario)>,
+    phase_hint: usize,
 }
 
 fn scenario(number: i32) -> Result<Scenario, ModelError> {
@@ -49,6 +53,8 @@ impl DriverScenarioFmu {
             start_time_s,
             time_s,
             cached: None,
+            built: None,
+            phase_hint: 0,
         }
     }
 
@@ -59,7 +65,15 @@ impl DriverScenarioFmu {
         {
             return Ok(commands);
         }
-        let commands = scenario(self.number)?.commands(self.time_s - self.start_time_s);
+        let built = match self.built {
+            Some((number, built)) if number == self.number => built,
+            _ => {
+                let built = scenario(self.number)?;
+                self.built = Some((self.number, built));
+                built
+            }
+        };
+        let commands = built.commands_near(self.time_s - self.start_time_s, &mut self.phase_hint);
         self.cached = Some((self.number, self.time_s, commands));
         Ok(commands)
     }
