@@ -342,6 +342,7 @@ pub fn compute_stages(params: &ChainParameters, tables: &Tables, x: &StageInputs
 /// lookups fell (`hints`, updated for the next sample). Consecutive samples of a signal
 /// mostly fall into the same table cells, so a run over a signal carries one
 /// [`LookupHints`] from sample to sample; the outputs equal [`compute_stages`]'s bit for bit.
+#[inline(always)]
 pub fn compute_stages_from(
     params: &ChainParameters,
     tables: &Tables,
@@ -539,7 +540,7 @@ fn hold_inputs(x: &mut RawSample, held: &mut [f64; HELD_INPUTS]) -> bool {
         x.reference_torque_nm,
     ];
     // The common case: every input finite, all of them become the held values.
-    if values.iter().fold(true, |all, v| all & v.is_finite()) {
+    if all_finite(&values) {
         *held = values;
         return true;
     }
@@ -567,7 +568,7 @@ fn hold_inputs(x: &mut RawSample, held: &mut [f64; HELD_INPUTS]) -> bool {
 /// Whether every real input [`hold_inputs`] guards is finite (what it returns).
 #[inline]
 fn inputs_finite(x: &RawSample) -> bool {
-    [
+    all_finite(&[
         x.wheel_torque_left_nm,
         x.wheel_torque_right_nm,
         x.engine_speed_rad_s,
@@ -575,9 +576,14 @@ fn inputs_finite(x: &RawSample) -> bool {
         x.gearbox_output_speed_rad_s,
         x.oil_temperature_k,
         x.reference_torque_nm,
-    ]
-    .iter()
-    .fold(true, |all, v| all & v.is_finite())
+    ])
+}
+
+/// Whether every value is finite, in one sum: `v·0` is ±0 for a finite `v` and NaN for
+/// ±∞ and NaN, so the sum of the products is 0 exactly when every value is finite.
+#[inline(always)]
+fn all_finite<const N: usize>(values: &[f64; N]) -> bool {
+    values.iter().fold(0.0, |sum, v| sum + v * 0.0) == 0.0
 }
 
 /// Position of the oil temperature among the inputs [`hold_inputs`] guards.

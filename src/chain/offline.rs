@@ -63,14 +63,14 @@ pub fn run_offline(
     mode: FilterMode,
 ) -> Result<Vec<ChainOutputs>, ChainError> {
     let mut out = Vec::with_capacity(samples.len());
-    let result = run_offline_with(
+    let result = run(
         params,
         tables,
         samples.len(),
         |k| samples[k],
         mode,
         |_, o| {
-            out.push(*o);
+            out.push(o);
             Ok::<(), std::convert::Infallible>(())
         },
     );
@@ -99,6 +99,20 @@ pub fn run_offline_with<E>(
     sample: impl Fn(usize) -> RawSample,
     mode: FilterMode,
     mut sink: impl FnMut(usize, &ChainOutputs) -> Result<(), E>,
+) -> Result<(), OfflineError<E>> {
+    run(params, tables, n, sample, mode, |k, o| sink(k, &o))
+}
+
+/// [`run_offline_with`] with the outputs handed over by value (a collecting sink moves them
+/// into place).
+#[inline(always)]
+fn run<E>(
+    params: &ChainParameters,
+    tables: &Tables,
+    n: usize,
+    sample: impl Fn(usize) -> RawSample,
+    mode: FilterMode,
+    mut sink: impl FnMut(usize, ChainOutputs) -> Result<(), E>,
 ) -> Result<(), OfflineError<E>> {
     params.validate().map_err(ChainError::from)?;
     if n == 0 {
@@ -273,7 +287,7 @@ pub fn run_offline_with<E>(
             evaluation_valid: gate(params, &s, t - last_gear_change),
             input_valid,
         };
-        sink(k, &outputs).map_err(OfflineError::Sink)?;
+        sink(k, outputs).map_err(OfflineError::Sink)?;
         t_prev = t;
     }
     Ok(())

@@ -207,3 +207,44 @@ fn gearbox_inertia_per_gear_is_used() {
     let per_gear = compute_stages(&p, &t, &x);
     assert!((per_gear.gearbox_input_nm - base.gearbox_input_nm - 0.8).abs() < 1e-12);
 }
+
+#[test]
+fn non_finite_inputs_are_held_and_reported() {
+    let sample = |oil: f64, reference: f64| RawSample {
+        time_s: 0.0,
+        wheel_torque_left_nm: 300.0,
+        wheel_torque_right_nm: -290.0,
+        engine_speed_rad_s: 250.0,
+        turbine_speed_rad_s: 240.0,
+        gearbox_output_speed_rad_s: 120.0,
+        gear: 3,
+        oil_temperature_k: oil,
+        lockup_closed: true,
+        reference_torque_nm: reference,
+    };
+    let mut held = INITIAL_HELD;
+    // Finite extremes are finite: f64::MAX, the smallest subnormal, −0.
+    for (oil, reference) in [(f64::MAX, 5e-324), (-0.0, -f64::MAX)] {
+        let mut x = sample(oil, reference);
+        assert!(inputs_finite(&x));
+        assert!(hold_inputs(&mut x, &mut held));
+        assert_eq!(
+            (x.oil_temperature_k, x.reference_torque_nm),
+            (oil, reference)
+        );
+    }
+    let mut x = sample(350.0, 80.0);
+    assert!(hold_inputs(&mut x, &mut held));
+    // +∞, −∞ and NaN are replaced by the last finite value, each field by its own.
+    for (oil, reference) in [
+        (f64::INFINITY, 80.0),
+        (350.0, f64::NEG_INFINITY),
+        (f64::NAN, f64::NAN),
+    ] {
+        let mut x = sample(oil, reference);
+        assert!(!inputs_finite(&x), "{oil} {reference}");
+        assert!(!hold_inputs(&mut x, &mut held), "{oil} {reference}");
+        assert_eq!((x.oil_temperature_k, x.reference_torque_nm), (350.0, 80.0));
+        assert_eq!(x.wheel_torque_left_nm, 300.0);
+    }
+}

@@ -248,6 +248,59 @@ pub struct GridTable {
     strides: Vec<usize>,
     /// `steps[d]`: distance to the upper neighbour along axis `d` (0 for a one-point axis).
     steps: [usize; MAX_DIMENSIONS],
+    /// A 3-D table's values again, per cell of the two leading axes and torque break point
+    /// the four corners the bilinear interpolation over the leading axes needs, side by side
+    /// ([`Quads`]); empty for other tables.
+    quads: Quads,
+}
+
+/// The corners of [`GridTable::slice`]'s interpolations in one place: for the leading cell
+/// `(i, j)` and break point `k` of the last axis, `[v(i, j, k), v(i, j + 1, k),
+/// v(i + 1, j, k), v(i + 1, j + 1, k)]` (an upper neighbour along a one-point axis is the
+/// point itself), at `i·strides[0] + j·strides[1] + k`.
+#[derive(Debug, Clone, PartialEq)]
+struct Quads {
+    corners: Vec<[f64; 4]>,
+    strides: [usize; 2],
+}
+
+impl Quads {
+    /// The corners of a 3-D table (`values` row-major with `strides`; `steps` 0 along a
+    /// one-point axis).
+    fn new(lens: [usize; 3], values: &[f64], strides: [usize; 3], steps: [usize; 3]) -> Self {
+        // A cell's lower index along an axis of n points is below max(n − 1, 1).
+        let [c0, c1] = [
+            lens[0].saturating_sub(1).max(1),
+            lens[1].saturating_sub(1).max(1),
+        ];
+        let mut corners = Vec::with_capacity(c0 * c1 * lens[2]);
+        for i in 0..c0 {
+            for j in 0..c1 {
+                for k in 0..lens[2] {
+                    let o = i * strides[0] + j * strides[1] + k * strides[2];
+                    corners.push([
+                        values[o],
+                        values[o + steps[1]],
+                        values[o + steps[0]],
+                        values[o + steps[0] + steps[1]],
+                    ]);
+                }
+            }
+        }
+        Self {
+            corners,
+            strides: [c1 * lens[2], lens[2]],
+        }
+    }
+}
+
+/// The bilinear interpolation over the two leading axes of one [`Quads`] entry with the
+/// weights `t` of their upper neighbours: axis 0 first, then axis 1, the arithmetic of
+/// [`LeadingFixed::bilinear`].
+#[inline(always)]
+fn quad_bilinear(q: &[f64; 4], t: [f64; 2]) -> f64 {
+    let [t0, t1] = t;
+    lerp(t1, lerp(t0, q[0], q[2]), lerp(t0, q[1], q[3]))
 }
 
 impl GridTable {
@@ -274,11 +327,24 @@ impl GridTable {
         for (d, step) in steps.iter_mut().enumerate().take(axes.len()) {
             *step = if axes[d].len() > 1 { strides[d] } else { 0 };
         }
+        let quads = match (axes.as_slice(), strides.as_slice()) {
+            ([a0, a1, a2], &[s0, s1, s2]) => Quads::new(
+                [a0.len(), a1.len(), a2.len()],
+                &values,
+                [s0, s1, s2],
+                [steps[0], steps[1], steps[2]],
+            ),
+            _ => Quads {
+                corners: Vec::new(),
+                strides: [0; 2],
+            },
+        };
         Ok(Self {
             axes,
             values,
             strides,
             steps,
+            quads,
         })
     }
 
@@ -401,6 +467,8 @@ impl GridTable {
         let ([a0, a1, a2], [s0, s1, _]) = (self.axes.as_slice(), self.strides.as_slice()) else {
             return TorqueSlice {
                 fixed: self.fix_leading(x0, x1),
+                quads: &[],
+                quad_base: 0,
                 leading: [h0, h1],
                 hint: h2,
                 cell: usize::MAX,
@@ -418,8 +486,11 @@ impl GridTable {
             fraction: [p0.fraction, p1.fraction],
             clamped: p0.clamped | p1.clamped,
         };
+        let [q0, q1] = self.quads.strides;
         let mut slice = TorqueSlice {
             fixed,
+            quads: &self.quads.corners,
+            quad_base: p0.lower * q0 + p1.lower * q1,
             leading: [p0.lower, p1.lower],
             hint: h2,
             cell: usize::MAX,
@@ -429,9 +500,7 @@ impl GridTable {
         // The hinted cell `p[h2] ≤ x < p[h2 + 1]` is what `Axis::locate_from` tries first.
         let p = a2.points();
         if let (Some(&lo), Some(&hi)) = (p.get(h2), p.get(h2.wrapping_add(1))) {
-            // The last axis varies fastest: its stride is 1.
-            let lower = fixed.base + h2;
-            slice.corners = [fixed.bilinear(lower), fixed.bilinear(lower + fixed.step[2])];
+            slice.corners = slice.corners_of(h2);
             slice.cell = h2;
             slice.bounds = [lo, hi];
         }
@@ -531,21 +600,15 @@ impl LeadingFixed<'_> {
             };
         };
         let p2 = axis.locate(x2);
-        let [s0, s1, s2] = self.step;
-        let [t0, t1] = self.fraction;
-        let v = self.values;
         // Corner (i, j, k) at `base + i·s0 + j·s1 + k·s2`; axis 0 is interpolated first,
         // then axis 1, then axis 2, as in the n-D lookup.
         // The last axis varies fastest: its stride is 1.
         let lower = self.base + p2.lower;
-        let bilinear = |o: usize| {
-            lerp(
-                t1,
-                lerp(t0, v[o], v[o + s0]),
-                lerp(t0, v[o + s1], v[o + s1 + s0]),
-            )
-        };
-        let value = lerp(p2.fraction, bilinear(lower), bilinear(lower + s2));
+        let value = lerp(
+            p2.fraction,
+            self.bilinear(lower),
+            self.bilinear(lower + self.step[2]),
+        );
         Lookup {
             value,
             clamped: self.clamped | p2.clamped,
@@ -584,6 +647,10 @@ pub struct CellHints {
 #[derive(Debug, Clone, Copy)]
 pub struct TorqueSlice<'a> {
     fixed: LeadingFixed<'a>,
+    /// The table's [`Quads`] (empty when it is not 3-D) and the entry of the leading cell at
+    /// the first torque break point.
+    quads: &'a [[f64; 4]],
+    quad_base: usize,
     /// Cells of the two leading coordinates.
     leading: [usize; 2],
     /// Where the next search along the last axis starts.
@@ -630,12 +697,7 @@ impl TorqueSlice<'_> {
         let p2 = axis.locate_from(x2, self.hint);
         self.hint = p2.lower;
         if p2.lower != self.cell {
-            // The last axis varies fastest: its stride is 1.
-            let lower = self.fixed.base + p2.lower;
-            self.corners = [
-                self.fixed.bilinear(lower),
-                self.fixed.bilinear(lower + self.fixed.step[2]),
-            ];
+            self.corners = self.corners_of(p2.lower);
             self.cell = p2.lower;
             let p = axis.points();
             self.bounds = match (p.get(p2.lower), p.get(p2.lower + 1)) {
@@ -647,6 +709,19 @@ impl TorqueSlice<'_> {
             value: lerp(p2.fraction, self.corners[0], self.corners[1]),
             clamped: self.fixed.clamped | p2.clamped,
         }
+    }
+
+    /// The bilinear values at the lower and upper break point of the torque cell `cell`
+    /// (what [`LeadingFixed::bilinear`] gives at their offsets).
+    #[inline(always)]
+    fn corners_of(&self, cell: usize) -> [f64; 2] {
+        let q = self.quad_base + cell;
+        let t = self.fixed.fraction;
+        // The last axis varies fastest: the upper break point is the next entry.
+        [
+            quad_bilinear(&self.quads[q], t),
+            quad_bilinear(&self.quads[q + self.fixed.step[2]], t),
+        ]
     }
 
     /// The cells of the last lookups, to start the next sample's searches from.
