@@ -117,6 +117,21 @@ impl OutputValues {
     }
 }
 
+/// A Real variable other than an output: the input or a parameter.
+fn input_or_parameter(
+    inputs: &DrivelineInputs,
+    params: &mut DrivelineParams,
+    vr: u32,
+) -> Result<f64, ModelError> {
+    if vr == v::TRUE_CRANKSHAFT_TORQUE {
+        return Ok(inputs.true_crankshaft_torque_nm);
+    }
+    match v::real_parameter(params, vr) {
+        Some(x) => Ok(*x),
+        None => Err(ModelError::UnknownValueReference(vr)),
+    }
+}
+
 fn plant_error(error: PlantError) -> ModelError {
     match error {
         PlantError::Parameter {
@@ -222,17 +237,6 @@ impl DrivelineFmu {
         Ok(())
     }
 
-    /// A Real variable other than an output: the input or a parameter.
-    fn input_or_parameter(&mut self, vr: u32) -> Result<f64, ModelError> {
-        if vr == v::TRUE_CRANKSHAFT_TORQUE {
-            return Ok(self.inputs.true_crankshaft_torque_nm);
-        }
-        match v::real_parameter(&mut self.params, vr) {
-            Some(x) => Ok(*x),
-            None => Err(ModelError::UnknownValueReference(vr)),
-        }
-    }
-
     /// The Boolean variable `vr`.
     fn boolean(&mut self, vr: u32) -> Result<bool, ModelError> {
         match vr {
@@ -295,17 +299,27 @@ impl Model for DrivelineFmu {
     fn get_real(&mut self, vr: u32) -> Result<f64, ModelError> {
         match real_output_slot(vr) {
             Some(slot) => Ok(self.outputs()?.reals[slot]),
-            None => self.input_or_parameter(vr),
+            None => input_or_parameter(&self.inputs, &mut self.params, vr),
         }
     }
 
     /// At most one evaluation of the outputs for every variable of the call (none if they
     /// are cached), then one index per output.
     fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
+        if vrs.iter().any(|&vr| real_output_slot(vr).is_some()) {
+            self.outputs()?;
+        }
+        let Self {
+            cached,
+            inputs,
+            params,
+            ..
+        } = self;
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            *value = match real_output_slot(*vr) {
-                Some(slot) => self.outputs()?.reals[slot],
-                None => self.input_or_parameter(*vr)?,
+            *value = match (real_output_slot(*vr), cached.as_ref()) {
+                (Some(slot), Some(outputs)) => outputs.reals[slot],
+                (Some(_), None) => return Err(ModelError::other("no outputs")),
+                (None, _) => input_or_parameter(inputs, params, *vr)?,
             };
         }
         Ok(())
