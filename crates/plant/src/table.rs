@@ -8,6 +8,7 @@
 use crate::{PlantError, degc_to_k, rpm_to_rad_s};
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
+use std::collections::btree_map::Entry;
 
 /// One gear's grid.
 #[derive(Debug, Clone, PartialEq)]
@@ -489,6 +490,18 @@ impl LossTable {
         }
         // gear -> rows (temperature, speed, torque, value)
         let mut rows: BTreeMap<i32, Vec<[f64; 4]>> = BTreeMap::new();
+        // Consecutive rows of one gear gather here first (a table lists its gears one after
+        // another); each gear's rows keep the order of the file.
+        let mut run: (i32, Vec<[f64; 4]>) = (0, Vec::new());
+        let flush =
+            |rows: &mut BTreeMap<i32, Vec<[f64; 4]>>, (gear, points): (i32, Vec<_>)| match rows
+                .entry(gear)
+            {
+                Entry::Vacant(entry) => {
+                    entry.insert(points);
+                }
+                Entry::Occupied(mut entry) => entry.get_mut().extend(points),
+            };
         let bytes = text.as_bytes();
         // The lines after the header, numbered from 2, as `str::lines` splits them.
         let mut start = text.find('\n').map_or(text.len(), |at| at + 1);
@@ -510,9 +523,17 @@ impl LossTable {
                 }
             };
             if let Some((gear, values)) = row {
-                rows.entry(gear).or_default().push(values);
+                if gear != run.0 && !run.1.is_empty() {
+                    let next_run = (gear, Vec::with_capacity(run.1.len()));
+                    flush(&mut rows, std::mem::replace(&mut run, next_run));
+                }
+                run.0 = gear;
+                run.1.push(values);
             }
             start = next;
+        }
+        if !run.1.is_empty() {
+            flush(&mut rows, run);
         }
         if rows.is_empty() {
             return Err(error(2, 1, "the table has no data rows".into()));
@@ -966,6 +987,42 @@ mod tests {
             let mixed = mixed.trim_end();
             assert_eq!(bits(&LossTable::parse(mixed, "t.csv").unwrap()), expected);
         }
+    }
+
+    #[test]
+    fn interleaved_gears_read_as_grouped_ones() {
+        // Gear 4 = gear 3 + 10 N.m; the rows of both alternate, in runs of one and two.
+        let header = SMALL.lines().next().unwrap();
+        let three: Vec<&str> = SMALL.lines().skip(1).collect();
+        let four: Vec<String> = three
+            .iter()
+            .map(|row| {
+                let (head, loss) = row.rsplit_once(',').unwrap();
+                let loss: f64 = loss.parse().unwrap();
+                format!("{},{}", head.replacen('3', "4", 1), loss + 10.0)
+            })
+            .collect();
+        let grouped = format!("{header}\n{}\n{}\n", three.join("\n"), four.join("\n"));
+        let mut interleaved = format!("{header}\n");
+        for (k, (a, b)) in three.iter().zip(&four).enumerate() {
+            if k % 3 == 0 {
+                interleaved.push_str(&format!("{b}\n{a}\n"));
+            } else {
+                interleaved.push_str(&format!("{a}\n{b}\n"));
+            }
+        }
+        let expected = bits(&LossTable::parse(&grouped, "t.csv").unwrap());
+        assert_eq!(expected.len(), 2);
+        assert_eq!(
+            bits(&LossTable::parse(&interleaved, "t.csv").unwrap()),
+            expected
+        );
+        // A point repeated in a later run of its gear is found.
+        let repeated = format!("{interleaved}{}\n", three[2]);
+        assert!(matches!(
+            LossTable::parse(&repeated, "t.csv"),
+            Err(PlantError::TableGrid { message, .. }) if message.contains("appears twice")
+        ));
     }
 
     #[test]
