@@ -815,6 +815,40 @@ mod tests {
     }
 
     #[test]
+    fn pieces_do_not_depend_on_the_previous_cell() {
+        use crate::vehicle_data::gearbox_loss_csv;
+        let table = LossTable::parse(&gearbox_loss_csv(), "gearbox_loss.csv").unwrap();
+        let mut state = 0x853c_49e6_748f_ea9b_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let grid_points = [-200.0, -150.0, -100.0, -50.0, 0.0, 250.0, 500.0];
+        for case in 0..300 {
+            let (t, w) = (
+                degc_to_k(uniform(0.0, 140.0)),
+                rpm_to_rad_s(uniform(0.0, 7000.0)),
+            );
+            let mut walked = table.slice(3, t, w).unwrap();
+            for step in 0..20 {
+                let q = if step % 5 == 0 {
+                    grid_points[(uniform(0.0, 7.0) as usize).min(6)]
+                } else {
+                    uniform(-700.0, 700.0)
+                };
+                let fresh = table.slice(3, t, w).unwrap().piece(q);
+                let piece = walked.piece(q);
+                let b = |p: LossPiece| {
+                    [p.lower_nm, p.upper_nm, p.anchor_nm, p.value_nm, p.slope].map(f64::to_bits)
+                };
+                assert_eq!(b(piece), b(fresh), "case {case}, torque {q}");
+            }
+        }
+    }
+
+    #[test]
     fn a_location_carries_over_to_a_table_on_the_same_axes() {
         use crate::vehicle_data::{gearbox_loss_csv, oil_pump_loss_csv};
         let gearbox = LossTable::parse(&gearbox_loss_csv(), "gearbox_loss.csv").unwrap();
