@@ -35,10 +35,42 @@ pub struct Instance<M: Model> {
     dense_settable: [Vec<States>; 4],
     /// Per row of `variables`: the states in which `fmi2Set…` may change it.
     settable: Vec<States>,
+    /// Per type: the last list of references `fmi2Get…` found all known ([`Checked`]).
+    known: [Checked; 4],
+    /// Per type: the last list `fmi2Set…` found all settable, and the state it was checked in.
+    settable_in: [(Checked, FmiState); 4],
     pub(crate) time: f64,
     start_time: f64,
     /// Strings returned by the last `fmi2GetString`, kept alive until the next one.
     strings: Vec<CString>,
+}
+
+/// A list of value references checked in full before.
+///
+/// An importer passes the same lists step after step; comparing a list with the last one
+/// checked is cheaper than looking each reference up again. Short lists are looked up
+/// (comparing them would cost as much). The list grows to the longest one checked, so the
+/// calls do not allocate once the lists repeat.
+#[derive(Debug, Default)]
+struct Checked {
+    refs: Vec<u32>,
+}
+
+impl Checked {
+    /// Lists shorter than this are looked up every time.
+    const MIN_LEN: usize = 4;
+
+    fn holds(&self, vr: &[u32]) -> bool {
+        vr.len() >= Self::MIN_LEN && self.refs.as_slice() == vr
+    }
+
+    #[inline(always)]
+    fn remember(&mut self, vr: &[u32]) {
+        if vr.len() >= Self::MIN_LEN {
+            self.refs.clear();
+            self.refs.extend_from_slice(vr);
+        }
+    }
 }
 
 /// A failed call: logged by [`with_instance`], then the instance changes state.
@@ -108,6 +140,8 @@ impl<M: Model> Instance<M> {
             dense,
             dense_settable,
             settable,
+            known: Default::default(),
+            settable_in: std::array::from_fn(|_| (Checked::default(), FmiState::Instantiated)),
             time: 0.0,
             start_time: 0.0,
             strings: Vec::new(),
@@ -145,8 +179,19 @@ impl<M: Model> Instance<M> {
     }
 
     /// How many leading references of `vr` are `ty` variables (all: `vr.len()`).
-    #[inline]
-    fn known_prefix(&self, ty: VarType, vr: &[u32]) -> usize {
+    #[inline(always)]
+    fn known_prefix(&mut self, ty: VarType, vr: &[u32]) -> usize {
+        if self.known[ty as usize].holds(vr) {
+            return vr.len();
+        }
+        let known = self.look_up_known(ty, vr);
+        if known == vr.len() {
+            self.known[ty as usize].remember(vr);
+        }
+        known
+    }
+
+    fn look_up_known(&self, ty: VarType, vr: &[u32]) -> usize {
         let dense = &self.dense[ty as usize];
         if !dense.is_empty() || self.index[ty as usize].is_empty() {
             return vr
@@ -161,8 +206,22 @@ impl<M: Model> Instance<M> {
 
     /// How many leading references of `vr` are `ty` variables that `fmi2Set…` may change
     /// in the current state (all: `vr.len()`).
-    #[inline]
-    fn settable_prefix(&self, ty: VarType, vr: &[u32]) -> usize {
+    #[inline(always)]
+    fn settable_prefix(&mut self, ty: VarType, vr: &[u32]) -> usize {
+        let (checked, state) = &self.settable_in[ty as usize];
+        if *state == self.state && checked.holds(vr) {
+            return vr.len();
+        }
+        let settable = self.look_up_settable(ty, vr);
+        if settable == vr.len() {
+            let slot = &mut self.settable_in[ty as usize];
+            slot.0.remember(vr);
+            slot.1 = self.state;
+        }
+        settable
+    }
+
+    fn look_up_settable(&self, ty: VarType, vr: &[u32]) -> usize {
         let dense = &self.dense_settable[ty as usize];
         let state = self.state;
         if !dense.is_empty() || self.index[ty as usize].is_empty() {
@@ -1156,7 +1215,7 @@ mod tests {
 
     #[test]
     fn sparse_references_are_searched_and_dense_ones_indexed() {
-        let sparse = Instance::new(Sparse, Logger::memory("s"));
+        let mut sparse = Instance::new(Sparse, Logger::memory("s"));
         assert!(sparse.dense.iter().all(Vec::is_empty));
         assert_eq!(sparse.row(VarType::Real, 5), Some(0));
         assert_eq!(sparse.row(VarType::Real, 4_000_000_000), Some(1));
@@ -1184,5 +1243,29 @@ mod tests {
             message,
             "value reference 6 is not a Integer variable of Sparse"
         );
+    }
+
+    #[test]
+    fn a_list_checked_before_is_checked_again_when_it_or_the_state_changes() {
+        let mut sparse = Instance::new(Sparse, Logger::memory("s"));
+        let inputs = [5, 5, 5, 5];
+        // Known: the same list again, then one that differs in its last reference.
+        assert_eq!(sparse.known_prefix(VarType::Real, &inputs), 4);
+        assert_eq!(sparse.known_prefix(VarType::Real, &inputs), 4);
+        assert_eq!(sparse.known_prefix(VarType::Real, &[5, 5, 5, 6]), 3);
+        assert_eq!(sparse.known_prefix(VarType::Integer, &inputs), 4);
+        assert_eq!(sparse.known_prefix(VarType::Real, &[5, 5, 5, 5, 6]), 4);
+        // Settable: the input list twice in `instantiated`, refused once terminated, and an
+        // output at the end of a list that was settable before.
+        assert_eq!(sparse.settable_prefix(VarType::Real, &inputs), 4);
+        assert_eq!(sparse.settable_prefix(VarType::Real, &inputs), 4);
+        assert_eq!(
+            sparse.settable_prefix(VarType::Real, &[5, 5, 5, 4_000_000_000]),
+            3
+        );
+        sparse.state = FmiState::Terminated;
+        assert_eq!(sparse.settable_prefix(VarType::Real, &inputs), 0);
+        sparse.state = FmiState::StepComplete;
+        assert_eq!(sparse.settable_prefix(VarType::Real, &inputs), 4);
     }
 }

@@ -421,26 +421,18 @@ impl Model for Dvm {
 
     /// One evaluation (or none, if no output is asked for) serves every output of the call.
     fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), ModelError> {
+        // A run of consecutive output references (an importer reading every output) is
+        // one copy.
+        if let Some(run) = consecutive(vrs, v::CRANKSHAFT_TORQUE, REAL_OUTPUT_COUNT) {
+            values.copy_from_slice(&self.outputs()?.reals[run]);
+            return Ok(());
+        }
         // The outputs are copied out once: the loop then reads a local array.
         let shown = if vrs.iter().any(|vr| is_real_output(*vr)) {
             self.outputs()?.reals
         } else {
             [f64::NAN; REAL_OUTPUT_COUNT]
         };
-        // A run of consecutive output references (an importer reading every output) is
-        // one copy.
-        let first = vrs
-            .first()
-            .map_or(0, |vr| vr.wrapping_sub(v::CRANKSHAFT_TORQUE) as usize);
-        if let Some(run) = shown.get(first..first + vrs.len())
-            && vrs
-                .iter()
-                .zip(v::CRANKSHAFT_TORQUE..)
-                .all(|(vr, expected)| *vr == expected + first as u32)
-        {
-            values.copy_from_slice(run);
-            return Ok(());
-        }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = match shown.get(vr.wrapping_sub(v::CRANKSHAFT_TORQUE) as usize) {
                 Some(x) => *x,
@@ -452,15 +444,27 @@ impl Model for Dvm {
 
     /// The stepped sample is settled once for all the inputs of the call.
     fn set_reals(&mut self, vrs: &[u32], values: &[f64], log: &Logger) -> Result<(), ModelError> {
-        for (vr, value) in vrs.iter().zip(values) {
-            let is_input = (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(vr);
-            if is_input && value.is_finite() && self.stepped.is_none() {
-                // What `set_real` does for a finite input with nothing to settle.
-                self.cached = None;
-                self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize] = *value;
-            } else {
-                self.set_real(*vr, *value, log)?;
+        // Setting an input first settles the stepped sample (`set_real`); then every finite
+        // input is stored, as `set_real` would, until something else comes.
+        if vrs.first().is_some_and(|vr| is_real_input(*vr)) {
+            self.input_set()?;
+        }
+        let mut stored = 0;
+        if self.stepped.is_none() {
+            for (vr, value) in vrs.iter().zip(values) {
+                match self
+                    .inputs
+                    .reals
+                    .get_mut(vr.wrapping_sub(v::WHEEL_TORQUE_LEFT) as usize)
+                {
+                    Some(slot) if value.is_finite() => *slot = *value,
+                    _ => break,
+                }
+                stored += 1;
             }
+        }
+        for (vr, value) in vrs.iter().zip(values).skip(stored) {
+            self.set_real(*vr, *value, log)?;
         }
         Ok(())
     }
@@ -517,6 +521,10 @@ impl Model for Dvm {
 
     /// One evaluation (or none) serves every boolean output of the call.
     fn get_booleans(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), ModelError> {
+        if let Some(run) = consecutive(vrs, v::WITHIN_TOLERANCE, FLAG_OUTPUT_COUNT) {
+            values.copy_from_slice(&self.outputs()?.flags[run]);
+            return Ok(());
+        }
         let shown = if vrs
             .iter()
             .any(|vr| (v::WITHIN_TOLERANCE..=v::INPUT_VALID).contains(vr))
@@ -525,18 +533,6 @@ impl Model for Dvm {
         } else {
             [false; FLAG_OUTPUT_COUNT]
         };
-        let first = vrs
-            .first()
-            .map_or(0, |vr| vr.wrapping_sub(v::WITHIN_TOLERANCE) as usize);
-        if let Some(run) = shown.get(first..first + vrs.len())
-            && vrs
-                .iter()
-                .zip(v::WITHIN_TOLERANCE..)
-                .all(|(vr, expected)| *vr == expected + first as u32)
-        {
-            values.copy_from_slice(run);
-            return Ok(());
-        }
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
             *value = match shown.get(vr.wrapping_sub(v::WITHIN_TOLERANCE) as usize) {
                 Some(x) => *x,
@@ -756,6 +752,23 @@ impl Model for Dvm {
         }
         Ok(())
     }
+}
+
+/// The indices `first..first + vrs.len()` if `vrs` is a non-empty run of consecutive
+/// references within the `count` outputs numbered from `base`.
+fn consecutive(vrs: &[u32], base: u32, count: usize) -> Option<std::ops::Range<usize>> {
+    let first = vrs.first()?.checked_sub(base)? as usize;
+    let end = first.checked_add(vrs.len()).filter(|end| *end <= count)?;
+    let in_order = vrs
+        .iter()
+        .zip(vrs[0]..)
+        .all(|(vr, expected)| *vr == expected);
+    in_order.then_some(first..end)
+}
+
+/// Whether `vr` is one of the Real inputs (value references 1–7).
+fn is_real_input(vr: u32) -> bool {
+    (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(&vr)
 }
 
 /// Whether `vr` is one of the Real outputs (value references 100–113).

@@ -559,3 +559,48 @@ fn one_get_reals_call_serves_every_real_output_as_the_chain_computes_them() {
         Err(ModelError::UnknownValueReference(v::WITHIN_TOLERANCE))
     );
 }
+
+#[test]
+fn runs_of_consecutive_references_read_what_single_reads_give() {
+    let h = 0.01;
+    let samples = signal(40, h);
+    let mut f = fixture();
+    f.dvm.setup_experiment(0.0, None, None).unwrap();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    let lists: [Vec<u32>; 5] = [
+        (v::CRANKSHAFT_TORQUE..=v::RELATIVE_DEVIATION).collect(),
+        (v::TORQUE_OIL_PUMP..=v::DEVIATION).collect(),
+        vec![v::RELATIVE_DEVIATION],
+        vec![v::DEVIATION, v::RELATIVE_DEVIATION],
+        vec![v::DEVIATION, v::DEVIATION],
+    ];
+    for (k, s) in samples.iter().enumerate() {
+        set_inputs(&mut f, s);
+        for vrs in &lists {
+            let mut values = vec![f64::NAN; vrs.len()];
+            f.dvm.get_reals(vrs, &mut values).unwrap();
+            for (vr, value) in vrs.iter().zip(&values) {
+                let single = f.dvm.get_real(*vr).unwrap();
+                assert_eq!(single.to_bits(), value.to_bits(), "sample {k}, vr {vr}");
+            }
+        }
+        // A run past the last Real output: the flag after it is not a Real.
+        let mut two = [0.0; 2];
+        assert!(
+            f.dvm
+                .get_reals(&[v::RELATIVE_DEVIATION, v::WITHIN_TOLERANCE], &mut two)
+                .is_err()
+        );
+        let flag_vrs: Vec<u32> = (v::WITHIN_TOLERANCE..=v::INPUT_VALID).collect();
+        let mut flags = [false; 4];
+        f.dvm.get_booleans(&flag_vrs[1..], &mut flags[..3]).unwrap();
+        for (vr, flag) in flag_vrs[1..].iter().zip(&flags) {
+            assert_eq!(
+                f.dvm.get_boolean(*vr).unwrap(),
+                *flag,
+                "sample {k}, vr {vr}"
+            );
+        }
+        f.dvm.do_step(s.time_s, h, &f.log).unwrap();
+    }
+}
