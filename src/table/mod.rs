@@ -248,9 +248,9 @@ pub struct GridTable {
     strides: Vec<usize>,
     /// `steps[d]`: distance to the upper neighbour along axis `d` (0 for a one-point axis).
     steps: [usize; MAX_DIMENSIONS],
-    /// A 3-D table's values again, per cell of the two leading axes and torque break point
-    /// the four corners the bilinear interpolation over the leading axes needs, side by side
-    /// ([`Quads`]); empty for other tables.
+    /// A 3-D table's values rearranged for [`GridTable::slice`]: per cell of the two leading
+    /// axes and break point of the last, the four values its bilinear interpolation over
+    /// the leading axes takes, side by side ([`Quads`]); empty for other tables.
     quads: Quads,
 }
 
