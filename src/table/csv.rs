@@ -387,38 +387,43 @@ fn parse_f64(cell: &str) -> Option<f64> {
     parse_plain_decimal(cell.as_bytes()).or_else(|| cell.parse().ok())
 }
 
+#[inline]
 fn number(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str) -> Result<f64, CsvError> {
-    let value: f64 = parse_f64(cell).ok_or_else(|| {
-        ctx.err(
-            Some(line),
-            Some(column),
-            CsvErrorKind::NotANumber {
-                found: cell.to_string(),
-            },
-        )
-    })?;
-    if !value.is_finite() {
-        return Err(ctx.err(
-            Some(line),
-            Some(column),
-            CsvErrorKind::NotFinite {
-                found: cell.to_string(),
-            },
-        ));
+    match parse_f64(cell) {
+        Some(value) if value.is_finite() => Ok(value),
+        other => Err(not_a_number(ctx, line, column, cell, other.is_some())),
     }
-    Ok(value)
 }
 
+/// The error of a cell that is no finite number (`parsed`: it is a number, not finite).
+#[cold]
+#[inline(never)]
+fn not_a_number(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str, parsed: bool) -> CsvError {
+    let found = cell.to_string();
+    let kind = if parsed {
+        CsvErrorKind::NotFinite { found }
+    } else {
+        CsvErrorKind::NotANumber { found }
+    };
+    ctx.err(Some(line), Some(column), kind)
+}
+
+#[inline]
 fn integer(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str) -> Result<i32, CsvError> {
-    cell.parse().map_err(|_| {
-        ctx.err(
-            Some(line),
-            Some(column),
-            CsvErrorKind::NotAnInteger {
-                found: cell.to_string(),
-            },
-        )
-    })
+    cell.parse()
+        .map_err(|_| not_an_integer(ctx, line, column, cell))
+}
+
+#[cold]
+#[inline(never)]
+fn not_an_integer(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str) -> CsvError {
+    ctx.err(
+        Some(line),
+        Some(column),
+        CsvErrorKind::NotAnInteger {
+            found: cell.to_string(),
+        },
+    )
 }
 
 /// Parses a 1-D table `x,y` with `x` strictly increasing; `x_to_si` converts the axis.
@@ -552,6 +557,10 @@ fn loss_map_from_rows(ctx: &Ctx<'_>, rows: &[(u64, [&str; 5])]) -> Result<LossMa
 
     let mut tables = Vec::with_capacity(blocks.len());
     for (gear, block) in blocks {
+        if let Some((axes, values)) = complete_grid(&block) {
+            tables.push((gear, grid_table(ctx, &block, &axes, values)?));
+            continue;
+        }
         // The axes are the distinct values seen for this gear, increasing.
         let mut axes: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
         for row in &block {
@@ -601,21 +610,68 @@ fn loss_map_from_rows(ctx: &Ctx<'_>, rows: &[(u64, [&str; 5])]) -> Result<LossMa
                 }
             }
         }
-        let si_axes = vec![
-            axes[0].iter().map(|t| t + KELVIN_AT_0_DEGC).collect(),
-            axes[1].iter().map(|w| w * RAD_S_PER_RPM).collect(),
-            axes[2].clone(),
-        ];
-        let table = GridTable::from_points(si_axes, values).map_err(|e| {
-            ctx.err(
-                Some(block[0].line),
-                None,
-                CsvErrorKind::Syntax(e.to_string()),
-            )
-        })?;
-        tables.push((gear, table));
+        tables.push((gear, grid_table(ctx, &block, &axes, values)?));
     }
     LossMap::new(tables).map_err(|e| ctx.err(None, None, CsvErrorKind::Syntax(e.to_string())))
+}
+
+/// The axes and values of one gear's rows when they are exactly the grid points in order,
+/// as the rows of a complete table are: the temperatures as they come, the speeds of the
+/// first temperature, the torques of the first speed, every row checked bit for bit against
+/// its grid point. `None` for any other block (the general code then finds the first
+/// missing point). The axes are those the distinct values of each column give, increasing.
+fn complete_grid(block: &[LossRow]) -> Option<([Vec<f64>; 3], Vec<f64>)> {
+    let first = block.first()?;
+    let mut axes: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    for row in block {
+        if axes[0].last() != Some(&row.key[0]) {
+            axes[0].push(row.key[0]);
+        }
+    }
+    for row in block.iter().take_while(|r| r.key[0] == first.key[0]) {
+        if axes[1].last() != Some(&row.key[1]) {
+            axes[1].push(row.key[1]);
+        }
+    }
+    axes[2] = block
+        .iter()
+        .take_while(|r| r.key[0] == first.key[0] && r.key[1] == first.key[1])
+        .map(|r| r.key[2])
+        .collect();
+    let (n_w, n_q) = (axes[1].len(), axes[2].len());
+    if block.len() != axes[0].len() * n_w * n_q {
+        return None;
+    }
+    let on_grid = block.iter().enumerate().all(|(i, row)| {
+        let point = [
+            axes[0][i / (n_w * n_q)],
+            axes[1][i / n_q % n_w],
+            axes[2][i % n_q],
+        ];
+        row.key.map(f64::to_bits) == point.map(f64::to_bits)
+    });
+    on_grid.then(|| (axes, block.iter().map(|r| r.loss).collect()))
+}
+
+/// One gear's table in SI units from the axes in the file's units (°C, rpm, N·m).
+fn grid_table(
+    ctx: &Ctx<'_>,
+    block: &[LossRow],
+    axes: &[Vec<f64>; 3],
+    values: Vec<f64>,
+) -> Result<GridTable, CsvError> {
+    let si_axes = vec![
+        axes[0].iter().map(|t| t + KELVIN_AT_0_DEGC).collect(),
+        axes[1].iter().map(|w| w * RAD_S_PER_RPM).collect(),
+        axes[2].clone(),
+    ];
+    GridTable::from_points(si_axes, values).map_err(|e| {
+        ctx.err(
+            block.first().map(|r| r.line),
+            None,
+            CsvErrorKind::Syntax(e.to_string()),
+        )
+    })
 }
 
 /// Writes a loss map in the CSV form [`parse_loss_map`] reads (°C, rpm, N·m).
@@ -941,6 +997,29 @@ mod tests {
     }
 
     #[test]
+    fn a_zero_of_the_other_sign_is_no_grid_point() {
+        let row = |line, key| LossRow {
+            line,
+            key,
+            loss: 1.0,
+        };
+        let block = [
+            row(2, [20.0, 0.0, -0.0]),
+            row(3, [20.0, 0.0, 10.0]),
+            row(4, [20.0, 100.0, 0.0]),
+            row(5, [20.0, 100.0, 10.0]),
+        ];
+        assert!(complete_grid(&block).is_none());
+        let block = [
+            row(2, [20.0, 0.0, 0.0]),
+            row(3, [20.0, 0.0, 10.0]),
+            row(4, [20.0, 100.0, 0.0]),
+            row(5, [20.0, 100.0, 10.0]),
+        ];
+        assert!(complete_grid(&block).is_some());
+    }
+
+    #[test]
     fn the_shipped_tables_parse_the_same_by_both_paths() {
         for text in [
             include_str!("../../examples/vehicle/gearbox_loss.csv"),
@@ -991,9 +1070,11 @@ mod tests {
         let quoted = GOOD.replace("3,80,1000,100,5", "3,80,1000,\"100\",5");
         let nbsp = GOOD.replace("3,80,1000,100,5", "3,80,1000,\u{a0}100,5");
         let lone_cr = GOOD.replace("3,80,1000,100,5\n", "3,80,1000,100,5\r");
+        // A carriage return that ends the text, with no line end after it.
+        let final_cr = format!("{}\r", GOOD.trim_end());
         // A blank row of more commas than the header has cells.
         let wide_blank = GOOD.replace("3,80,1000,-100,3\n", "3,80,1000,-100,3\n,,,,,,\n");
-        for text in [&quoted, &nbsp, &lone_cr, &wide_blank] {
+        for text in [&quoted, &nbsp, &lone_cr, &final_cr, &wide_blank] {
             assert!(!assert_loss_map_paths_agree(text), "{text:?}");
         }
         // Each refusal of the tests above, through both paths.
@@ -1061,6 +1142,48 @@ mod tests {
                 text = text.replace('\n', "\r\n");
             }
             assert_loss_map_paths_agree(&text);
+        }
+
+        #[test]
+        fn a_complete_grid_has_the_sorted_distinct_values_as_axes(
+            temps in proptest::collection::btree_set(-300i32..1500, 1..5),
+            speeds in proptest::collection::btree_set(0i32..8000, 1..5),
+            torques in proptest::collection::btree_set(-600i32..1500, 1..6),
+            drop_row in proptest::option::of(0usize..150),
+        ) {
+            let mut block = Vec::new();
+            for t in &temps {
+                for w in &speeds {
+                    for q in &torques {
+                        let key = [f64::from(*t) / 10.0, f64::from(*w), f64::from(*q) / 4.0];
+                        let line = block.len() as u64 + 2;
+                        block.push(LossRow { line, key, loss: key[2] * 0.01 + 1.0 });
+                    }
+                }
+            }
+            if let Some(k) = drop_row.filter(|k| *k < block.len()) {
+                block.remove(k);
+            }
+            // The distinct values of each column, increasing; the rows are a complete grid
+            // iff there are as many as the axes' product (they are increasing and distinct).
+            let expected: Vec<Vec<f64>> = (0..3)
+                .map(|d| {
+                    let mut axis: Vec<f64> = block.iter().map(|r| r.key[d]).collect();
+                    axis.sort_by(f64::total_cmp);
+                    axis.dedup();
+                    axis
+                })
+                .collect();
+            let complete = block.len() == expected.iter().map(Vec::len).product::<usize>();
+            match complete_grid(&block) {
+                Some((axes, values)) => {
+                    proptest::prop_assert!(complete);
+                    proptest::prop_assert_eq!(axes.to_vec(), expected);
+                    let losses: Vec<f64> = block.iter().map(|r| r.loss).collect();
+                    proptest::prop_assert_eq!(values, losses);
+                }
+                None => proptest::prop_assert!(!complete),
+            }
         }
 
         #[test]
