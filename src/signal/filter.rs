@@ -824,6 +824,46 @@ mod tests {
             proptest::prop_assert!(nyquist < 1e-6, "nyquist {}", nyquist);
         }
 
+        /// The interleaved, in-place row filters equal the column-wise ones bit for bit, for
+        /// cascades of one to five sections (the fixed-size paths and the general one).
+        #[test]
+        fn row_filters_equal_the_column_filters_bit_for_bit(
+            order in 1usize..=10,
+            n in 1usize..80,
+            columns in proptest::collection::vec(-100.0f64..100.0, 3 * 80),
+        ) {
+            let sos = butter_lowpass(order, 7.0, 100.0).unwrap();
+            let column = |c: usize| -> Vec<f64> { (0..n).map(|k| columns[3 * k + c]).collect() };
+            let edge = sos.padlen();
+            let mut rows = vec![[0.0; 3]; n + 2 * edge];
+            for (k, row) in rows[edge..edge + n].iter_mut().enumerate() {
+                *row = [columns[3 * k], columns[3 * k + 1], columns[3 * k + 2]];
+            }
+            let mut causal: Vec<[f64; 3]> = rows[edge..edge + n].to_vec();
+            sos.filter_causal_rows(&mut causal);
+            let zero_phase = sos.filtfilt_rows(&mut rows);
+            for c in 0..3 {
+                let x = column(c);
+                let expected = sos.filter_causal(&x);
+                let got: Vec<f64> = causal.iter().map(|r| r[c]).collect();
+                proptest::prop_assert_eq!(
+                    got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                    expected.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+                );
+                match sos.filtfilt(&x) {
+                    Ok(expected) => {
+                        proptest::prop_assert!(zero_phase.is_ok());
+                        let got: Vec<f64> = rows[edge..edge + n].iter().map(|r| r[c]).collect();
+                        proptest::prop_assert_eq!(
+                            got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                            expected.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+                        );
+                    }
+                    Err(e) => proptest::prop_assert_eq!(zero_phase.clone(), Err(e)),
+                }
+            }
+        }
+
         /// Causal filtering is linear: filter(α·x + β·y) = α·filter(x) + β·filter(y).
         #[test]
         fn causal_filter_is_linear(
