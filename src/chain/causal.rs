@@ -38,12 +38,11 @@ use thiserror::Error;
 
 use super::{
     ChainError, ChainOutputs, DelayLine, HELD_INPUTS, INITIAL_HELD, LookupHints, RawSample,
-    StageInputs, Tables, compare, compute_stages_from, gate, hold_inputs,
+    StageInputs, Tables, compare, compute_stages_from, filter_inputs, gate, hold_inputs,
 };
 use crate::params::ChainParameters;
 use crate::signal::derivative::BackwardDifference;
 use crate::signal::filter::{Sos, SosState, butter_lowpass};
-use crate::stages::conditioning;
 
 /// A cached filter design is reused for steps within this relative difference.
 pub const STEP_REUSE_TOLERANCE: f64 = 1e-9;
@@ -411,17 +410,7 @@ impl CausalChain {
         let mut x = *input;
         let mut held = self.state.held;
         let input_valid = hold_inputs(&mut x, &mut held);
-        let u = [
-            conditioning::wheel_sum(
-                &self.params.wheel,
-                x.wheel_torque_left_nm,
-                x.wheel_torque_right_nm,
-            ),
-            x.engine_speed_rad_s,
-            x.turbine_speed_rad_s,
-            x.gearbox_output_speed_rad_s,
-            x.reference_torque_nm,
-        ];
+        let u = filter_inputs(&self.params.wheel, &x);
         let mut y = u;
         let mut initial_filters = None;
         // Keep the committed design while the step agrees with it (the design is part of

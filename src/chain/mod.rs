@@ -65,8 +65,9 @@ pub use offline::{FilterMode, OfflineError, run_offline, run_offline_with};
 
 use thiserror::Error;
 
-use crate::params::{ChainParameters, ParameterError};
+use crate::params::{ChainParameters, ParameterError, WheelSensors};
 use crate::signal::filter::FilterError;
+use crate::stages::conditioning;
 use crate::stages::{
     converter, converter_inertia, engine_inertia, final_drive, gearbox_inertia, gearbox_loss,
     oil_pump, residual,
@@ -530,15 +531,7 @@ fn gate(params: &ChainParameters, x: &RawSample, time_since_gear_change_s: f64) 
 /// Returns whether every input was finite. The time is not touched.
 #[inline]
 fn hold_inputs(x: &mut RawSample, held: &mut [f64; HELD_INPUTS]) -> bool {
-    let values = [
-        x.wheel_torque_left_nm,
-        x.wheel_torque_right_nm,
-        x.engine_speed_rad_s,
-        x.turbine_speed_rad_s,
-        x.gearbox_output_speed_rad_s,
-        x.oil_temperature_k,
-        x.reference_torque_nm,
-    ];
+    let values = real_inputs(x);
     // The common case: every input finite, all of them become the held values.
     if all_finite(&values) {
         *held = values;
@@ -568,7 +561,13 @@ fn hold_inputs(x: &mut RawSample, held: &mut [f64; HELD_INPUTS]) -> bool {
 /// Whether every real input [`hold_inputs`] guards is finite (what it returns).
 #[inline]
 fn inputs_finite(x: &RawSample) -> bool {
-    all_finite(&[
+    all_finite(&real_inputs(x))
+}
+
+/// The real inputs [`hold_inputs`] guards, in the order of its `held` values.
+#[inline]
+fn real_inputs(x: &RawSample) -> [f64; HELD_INPUTS] {
+    [
         x.wheel_torque_left_nm,
         x.wheel_torque_right_nm,
         x.engine_speed_rad_s,
@@ -576,7 +575,23 @@ fn inputs_finite(x: &RawSample) -> bool {
         x.gearbox_output_speed_rad_s,
         x.oil_temperature_k,
         x.reference_torque_nm,
-    ])
+    ]
+}
+
+/// How many signals go through the low-pass filter ([`filter_inputs`]).
+const FILTERED: usize = 5;
+
+/// The signals the low-pass filter takes, from a sample whose inputs are held: the wheel
+/// torque sum (stage 1), the engine, turbine and gearbox output speeds, and the reference.
+#[inline]
+fn filter_inputs(wheel: &WheelSensors, x: &RawSample) -> [f64; FILTERED] {
+    [
+        conditioning::wheel_sum(wheel, x.wheel_torque_left_nm, x.wheel_torque_right_nm),
+        x.engine_speed_rad_s,
+        x.turbine_speed_rad_s,
+        x.gearbox_output_speed_rad_s,
+        x.reference_torque_nm,
+    ]
 }
 
 /// Whether every value is finite, in one sum: `v·0` is ±0 for a finite `v` and NaN for

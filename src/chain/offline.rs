@@ -23,12 +23,12 @@
 //! online form designs its filter for the first step, this one for the mean step).
 
 use super::{
-    ChainError, ChainOutputs, DelayLine, INITIAL_HELD, LookupHints, OIL_TEMPERATURE, RawSample,
-    StageInputs, Tables, compare, compute_stages_from, gate, hold_inputs, inputs_finite,
+    ChainError, ChainOutputs, DelayLine, FILTERED, INITIAL_HELD, LookupHints, OIL_TEMPERATURE,
+    RawSample, StageInputs, Tables, compare, compute_stages_from, filter_inputs, gate, hold_inputs,
+    inputs_finite,
 };
 use crate::params::ChainParameters;
 use crate::signal::filter::butter_lowpass;
-use crate::stages::conditioning;
 
 /// How [`run_offline`] filters and differentiates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,10 +80,6 @@ pub fn run_offline(
         Err(OfflineError::Sink(never)) => match never {},
     }
 }
-
-/// Filtered signals, in this order: wheel torque sum, engine, turbine and output speed,
-/// reference torque.
-const FILTERED: usize = 5;
 
 /// Runs the chain over the `n` samples `sample(0) … sample(n − 1)` (times finite and
 /// strictly increasing) and calls `sink(k, outputs)` for each sample in order; the outputs
@@ -175,17 +171,7 @@ fn run<E>(
     rows.extend((0..n).map(|k| {
         let mut x = sample(k);
         hold_inputs(&mut x, &mut held);
-        [
-            conditioning::wheel_sum(
-                &params.wheel,
-                x.wheel_torque_left_nm,
-                x.wheel_torque_right_nm,
-            ),
-            x.engine_speed_rad_s,
-            x.turbine_speed_rad_s,
-            x.gearbox_output_speed_rad_s,
-            x.reference_torque_nm,
-        ]
+        filter_inputs(&params.wheel, &x)
     }));
     rows.resize(n + 2 * edge, [0.0; FILTERED]);
     if let Some(sos) = &sos {
@@ -299,6 +285,7 @@ mod tests {
     use crate::chain::compute_stages;
     use crate::params::LossIteration;
     use crate::signal::derivative::gradient;
+    use crate::stages::conditioning;
     use crate::table::{Axis, Curve, LossMap};
     use proptest::prelude::*;
 
