@@ -107,21 +107,11 @@ fn run(f: &mut Fixture, samples: &[RawSample], h: f64) -> Vec<[f64; 3]> {
         .collect()
 }
 
-#[test]
-fn outputs_equal_the_causal_chain_bit_for_bit() {
-    // The importer's points are on the grid t_k = k·h (as fmpy and `crankcheck cosim` compute
-    // them); the outputs read before fmi2DoStep(t_k) are those of sample k at exactly t_k.
-    let h = 0.01;
-    let samples = signal(300, h);
-    let mut f = fixture();
-    let got = run(&mut f, &samples, h);
-    let expected = run_causal(&ChainParameters::default(), &tables(), &samples).unwrap();
-    // The grid differs from the running sum t_(k-1) + h on some steps, so the prediction
-    // is put to the test.
-    let sums_differ = (1..samples.len())
-        .filter(|&k| (samples[k - 1].time_s + h).to_bits() != samples[k].time_s.to_bits())
-        .count();
-    assert!(sums_differ > 10, "{sums_differ}");
+/// `got` ([`run`]'s three outputs per sample) is, bit for bit, what `run_causal` gives for
+/// `samples` with the default parameters.
+fn assert_equals_run_causal(got: &[[f64; 3]], samples: &[RawSample]) {
+    let expected = run_causal(&ChainParameters::default(), &tables(), samples).unwrap();
+    assert_eq!(got.len(), expected.len());
     for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
         let want = [
             e.stages.crankshaft_torque_nm,
@@ -137,6 +127,23 @@ fn outputs_equal_the_causal_chain_bit_for_bit() {
 }
 
 #[test]
+fn outputs_equal_the_causal_chain_bit_for_bit() {
+    // The importer's points are on the grid t_k = k·h (as fmpy and `crankcheck cosim` compute
+    // them); the outputs read before fmi2DoStep(t_k) are those of sample k at exactly t_k.
+    let h = 0.01;
+    let samples = signal(300, h);
+    let mut f = fixture();
+    let got = run(&mut f, &samples, h);
+    // The grid differs from the running sum t_(k-1) + h on some steps, so the prediction
+    // is put to the test.
+    let sums_differ = (1..samples.len())
+        .filter(|&k| (samples[k - 1].time_s + h).to_bits() != samples[k].time_s.to_bits())
+        .count();
+    assert!(sums_differ > 10, "{sums_differ}");
+    assert_equals_run_causal(&got, &samples);
+}
+
+#[test]
 fn an_importer_that_sums_its_steps_is_followed_too() {
     // Communication points t_k = t_(k-1) + h: the outputs read before each step are those
     // of the causal chain run on exactly these times.
@@ -147,19 +154,7 @@ fn an_importer_that_sums_its_steps_is_followed_too() {
     }
     let mut f = fixture();
     let got = run(&mut f, &samples, h);
-    let expected = run_causal(&ChainParameters::default(), &tables(), &samples).unwrap();
-    for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
-        let want = [
-            e.stages.crankshaft_torque_nm,
-            e.reference_filtered_nm,
-            e.stages.gearbox_input_nm,
-        ];
-        assert_eq!(
-            g.map(f64::to_bits),
-            want.map(f64::to_bits),
-            "sample {k}: {g:?} vs {want:?}"
-        );
-    }
+    assert_equals_run_causal(&got, &samples);
 }
 
 #[test]
