@@ -363,8 +363,8 @@ impl Dvm {
 
     /// The value of a Real input or parameter; `None` for any other reference.
     fn real_input_or_parameter(&mut self, vr: u32) -> Option<f64> {
-        if (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(&vr) {
-            return Some(self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize]);
+        if let Some(i) = real_input_index(vr) {
+            return Some(self.inputs.reals[i]);
         }
         v::real_parameter(&mut self.settings.params, vr).map(|value| *value)
     }
@@ -427,15 +427,15 @@ impl Model for Dvm {
             values.copy_from_slice(&self.outputs()?.reals[run]);
             return Ok(());
         }
-        // The outputs are copied out once: the loop then reads a local array.
+        // The outputs are copied out once: the loop then reads a local copy.
         let shown = if vrs.iter().any(|vr| is_real_output(*vr)) {
-            self.outputs()?.reals
+            Some(*self.outputs()?)
         } else {
-            [f64::NAN; REAL_OUTPUT_COUNT]
+            None
         };
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            *value = match shown.get(vr.wrapping_sub(v::CRANKSHAFT_TORQUE) as usize) {
-                Some(x) => *x,
+            *value = match shown.as_ref().and_then(|s| s.real(*vr)) {
+                Some(x) => x,
                 None => self.get_real(*vr)?,
             };
         }
@@ -446,18 +446,17 @@ impl Model for Dvm {
     fn set_reals(&mut self, vrs: &[u32], values: &[f64], log: &Logger) -> Result<(), ModelError> {
         // Setting an input first settles the stepped sample (`set_real`); then every finite
         // input is stored, as `set_real` would, until something else comes.
-        if vrs.first().is_some_and(|vr| is_real_input(*vr)) {
+        if vrs
+            .first()
+            .is_some_and(|vr| real_input_index(*vr).is_some())
+        {
             self.input_set()?;
         }
         let mut stored = 0;
         if self.stepped.is_none() {
             for (vr, value) in vrs.iter().zip(values) {
-                match self
-                    .inputs
-                    .reals
-                    .get_mut(vr.wrapping_sub(v::WHEEL_TORQUE_LEFT) as usize)
-                {
-                    Some(slot) if value.is_finite() => *slot = *value,
+                match real_input_index(*vr) {
+                    Some(i) if value.is_finite() => self.inputs.reals[i] = *value,
                     _ => break,
                 }
                 stored += 1;
@@ -470,7 +469,7 @@ impl Model for Dvm {
     }
 
     fn set_real(&mut self, vr: u32, value: f64, log: &Logger) -> Result<(), ModelError> {
-        if (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(&vr) {
+        if let Some(i) = real_input_index(vr) {
             if !value.is_finite() && !self.non_finite_logged {
                 self.non_finite_logged = true;
                 log.warning(&format!(
@@ -479,7 +478,7 @@ impl Model for Dvm {
                 ));
             }
             self.input_set()?;
-            self.inputs.reals[(vr - v::WHEEL_TORQUE_LEFT) as usize] = value;
+            self.inputs.reals[i] = value;
             return Ok(());
         }
         match v::real_parameter(&mut self.settings.params, vr) {
@@ -525,17 +524,14 @@ impl Model for Dvm {
             values.copy_from_slice(&self.outputs()?.flags[run]);
             return Ok(());
         }
-        let shown = if vrs
-            .iter()
-            .any(|vr| (v::WITHIN_TOLERANCE..=v::INPUT_VALID).contains(vr))
-        {
-            self.outputs()?.flags
+        let shown = if vrs.iter().any(|vr| is_flag_output(*vr)) {
+            Some(*self.outputs()?)
         } else {
-            [false; FLAG_OUTPUT_COUNT]
+            None
         };
         for (vr, value) in vrs.iter().zip(values.iter_mut()) {
-            *value = match shown.get(vr.wrapping_sub(v::WITHIN_TOLERANCE) as usize) {
-                Some(x) => *x,
+            *value = match shown.as_ref().and_then(|s| s.flag(*vr)) {
+                Some(x) => x,
                 None => self.get_boolean(*vr)?,
             };
         }
@@ -766,14 +762,21 @@ fn consecutive(vrs: &[u32], base: u32, count: usize) -> Option<std::ops::Range<u
     in_order.then_some(first..end)
 }
 
-/// Whether `vr` is one of the Real inputs (value references 1–7).
-fn is_real_input(vr: u32) -> bool {
-    (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE).contains(&vr)
+/// The index in `Inputs::reals` of the Real input `vr` (value references 1–7).
+fn real_input_index(vr: u32) -> Option<usize> {
+    (v::WHEEL_TORQUE_LEFT..=v::REFERENCE_TORQUE)
+        .contains(&vr)
+        .then(|| (vr - v::WHEEL_TORQUE_LEFT) as usize)
 }
 
 /// Whether `vr` is one of the Real outputs (value references 100–113).
 fn is_real_output(vr: u32) -> bool {
     (v::CRANKSHAFT_TORQUE..=v::RELATIVE_DEVIATION).contains(&vr)
+}
+
+/// Whether `vr` is one of the Boolean outputs (value references 114–117).
+fn is_flag_output(vr: u32) -> bool {
+    (v::WITHIN_TOLERANCE..=v::INPUT_VALID).contains(&vr)
 }
 
 /// The index of the table parameter `vr` (`tables.*`, 230–233).
