@@ -30,9 +30,6 @@ pub struct Instance<M: Model> {
     /// every reference is below [`DENSE_LIMIT`] (else empty), so that a call resolves each
     /// reference with one load instead of a search.
     dense: [Vec<u32>; 4],
-    /// Per type, beside [`Instance::dense`]: the states in which `fmi2Set…` may change the
-    /// variable at index value reference (none for a reference without a variable).
-    dense_settable: [Vec<States>; 4],
     /// Per row of `variables`: the states in which `fmi2Set…` may change it.
     settable: Vec<States>,
     /// Per type: the last list of references `fmi2Get…` found all known ([`Checked`]).
@@ -121,16 +118,7 @@ impl<M: Model> Instance<M> {
                 }
             }
         }
-        let settable: Vec<States> = variables.iter().map(settable_states).collect();
-        let dense_settable = dense.each_ref().map(|table| {
-            table
-                .iter()
-                .map(|&row| match settable.get(row as usize) {
-                    Some(states) => *states,
-                    None => States::NONE,
-                })
-                .collect()
-        });
+        let settable = variables.iter().map(settable_states).collect();
         Self {
             logger,
             state: FmiState::Instantiated,
@@ -138,7 +126,6 @@ impl<M: Model> Instance<M> {
             variables,
             index,
             dense,
-            dense_settable,
             settable,
             known: Default::default(),
             settable_in: std::array::from_fn(|_| (Checked::default(), FmiState::Instantiated)),
@@ -192,13 +179,6 @@ impl<M: Model> Instance<M> {
     }
 
     fn look_up_known(&self, ty: VarType, vr: &[u32]) -> usize {
-        let dense = &self.dense[ty as usize];
-        if !dense.is_empty() || self.index[ty as usize].is_empty() {
-            return vr
-                .iter()
-                .position(|reference| dense.get(*reference as usize).is_none_or(|r| *r == NO_ROW))
-                .unwrap_or(vr.len());
-        }
         vr.iter()
             .position(|reference| self.row(ty, *reference).is_none())
             .unwrap_or(vr.len())
@@ -222,22 +202,10 @@ impl<M: Model> Instance<M> {
     }
 
     fn look_up_settable(&self, ty: VarType, vr: &[u32]) -> usize {
-        let dense = &self.dense_settable[ty as usize];
-        let state = self.state;
-        if !dense.is_empty() || self.index[ty as usize].is_empty() {
-            return vr
-                .iter()
-                .position(|reference| {
-                    dense
-                        .get(*reference as usize)
-                        .is_none_or(|states| !states.contains(state))
-                })
-                .unwrap_or(vr.len());
-        }
         vr.iter()
             .position(|reference| {
                 self.row(ty, *reference)
-                    .is_none_or(|row| !self.settable[row].contains(state))
+                    .is_none_or(|row| !self.settable[row].contains(self.state))
             })
             .unwrap_or(vr.len())
     }

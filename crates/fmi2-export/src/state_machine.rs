@@ -69,9 +69,6 @@ impl FmiState {
 pub struct States(u16);
 
 impl States {
-    /// No state.
-    pub const NONE: States = States(0);
-
     pub const fn contains(self, state: FmiState) -> bool {
         self.0 & state.bit() != 0
     }
