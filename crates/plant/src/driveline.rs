@@ -1416,16 +1416,6 @@ mod tests {
         assert_eq!(saturated_tanh(0.5), 0.5f64.tanh());
     }
 
-    /// A fixed pseudo-random sequence (xorshift64) of uniform numbers in `[lo, hi)`.
-    fn uniform_source(mut state: u64) -> impl FnMut(f64, f64) -> f64 {
-        move |lo, hi| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
-
     /// The direct solve satisfies the implicit equation of α written out with the trilinear
     /// table lookups (not the cell pieces), and agrees with the fixed-point iteration, over
     /// random states inside and beyond the table axes (clamped temperatures, speeds and
@@ -1433,7 +1423,7 @@ mod tests {
     #[test]
     fn direct_acceleration_solve_satisfies_the_implicit_equation() {
         let tables = DrivelineTables::nominal().unwrap();
-        let mut uniform = uniform_source(0x2545_f491_4f6c_dd1d);
+        let mut uniform = crate::uniform_source(0x2545_f491_4f6c_dd1d);
         let mut d = plant(DrivelineParams::default(), 100.0, 3);
         for case in 0..3000 {
             if case % 100 == 0 {

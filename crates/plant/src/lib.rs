@@ -88,3 +88,14 @@ pub fn degc_to_k(temperature_degc: f64) -> f64 {
 pub fn k_to_degc(temperature_k: f64) -> f64 {
     temperature_k - 273.15
 }
+
+/// A fixed pseudo-random sequence (xorshift64) of uniform numbers in `[lo, hi)`, for tests.
+#[cfg(test)]
+pub(crate) fn uniform_source(mut state: u64) -> impl FnMut(f64, f64) -> f64 {
+    move |lo, hi| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

@@ -785,13 +785,7 @@ mod tests {
         let table = LossTable::parse(&gearbox_loss_csv(), "gearbox_loss.csv").unwrap();
         // A fixed pseudo-random walk (xorshift) over and beyond the axes, so that the torque
         // search starts from every kind of previous cell: the same, a neighbour, far away.
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::uniform_source(0x9e37_79b9_7f4a_7c15_u64);
         for _ in 0..200 {
             let gear = uniform(1.0, 9.0) as i32;
             let t = degc_to_k(uniform(0.0, 140.0));
@@ -818,13 +812,7 @@ mod tests {
     fn pieces_do_not_depend_on_the_previous_cell() {
         use crate::vehicle_data::gearbox_loss_csv;
         let table = LossTable::parse(&gearbox_loss_csv(), "gearbox_loss.csv").unwrap();
-        let mut state = 0x853c_49e6_748f_ea9b_u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::uniform_source(0x853c_49e6_748f_ea9b_u64);
         let grid_points = [-200.0, -150.0, -100.0, -50.0, 0.0, 250.0, 500.0];
         for case in 0..300 {
             let (t, w) = (
