@@ -15,6 +15,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 use crankcheck_cosim::master::{self, Algorithm, RunOptions, SystemSpec};
 use crankcheck_cosim::ssp::SystemDescription;
+use crankcheck_fmi2_import::FmuSource;
 
 const H: f64 = 0.01;
 const FMUS: [&str; 4] = [
@@ -34,10 +35,11 @@ fn system_step(c: &mut Criterion) {
     for component in &mut system.components {
         let file = component
             .fmu
+            .shown()
             .file_name()
             .expect("an FMU source names a file")
             .to_owned();
-        component.fmu = dir.join(file);
+        component.fmu = FmuSource::Path(dir.join(file));
     }
     let stop = if support::benchmarking() { 20.0 } else { 0.1 };
     let steps = (stop / H).round() as u64;

@@ -13,7 +13,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crankcheck_fmi2_import::{ImportError, read_model_description};
+use crankcheck_fmi2_import::{
+    FmuSource, ImportError, read_model_description, read_model_description_of,
+};
 
 use crate::input::{InputError, InputTable};
 pub use crate::master::Algorithm;
@@ -109,7 +111,7 @@ struct Plan {
     start: Option<f64>,
     stop: Option<f64>,
     step: Option<f64>,
-    fmus: Vec<PathBuf>,
+    fmus: Vec<FmuSource>,
     // Keeps an unpacked .ssp alive during the run.
     _ssd: Option<SystemDescription>,
 }
@@ -157,7 +159,7 @@ pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
     let mut step = args.step.or(plan.step);
     if step.is_none() {
         for fmu in &plan.fmus {
-            let md = read_model_description(fmu)?;
+            let md = read_model_description_of(fmu)?;
             if let Some(h) = md.default_experiment.and_then(|d| d.step_size) {
                 step = Some(step.map_or(h, |s: f64| s.min(h)));
             }

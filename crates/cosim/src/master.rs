@@ -59,7 +59,9 @@ use std::time::{Duration, Instant};
 use crankcheck_fmi2_import::model_description::{
     Causality, ScalarVariable, Variability, VariableType,
 };
-use crankcheck_fmi2_import::{CallError, Fmu, ImportError, Instance, LogRecord, Logger, Status};
+use crankcheck_fmi2_import::{
+    CallError, Fmu, FmuSource, ImportError, Instance, LogRecord, Logger, Status,
+};
 
 use crate::input::{InputTable, Interpolation, Position, isclose, locate, value_at};
 use crate::record::{Batch, CellKind, Exchange, RowFormatter, RowWidth};
@@ -117,8 +119,8 @@ pub enum MasterError {
 pub struct ComponentSpec {
     /// Instance name (column prefix).
     pub name: String,
-    /// The `.fmu` file or unpacked folder.
-    pub fmu: PathBuf,
+    /// The `.fmu` file or unpacked folder, or an `.fmu` packed in an `.ssp`.
+    pub fmu: FmuSource,
     /// Parameter bindings.
     pub parameters: Vec<Parameter>,
     /// Connectors declared in the system description (checked against the FMU).
@@ -244,7 +246,7 @@ impl SystemSpec {
         Self {
             components: vec![ComponentSpec {
                 name: name.to_string(),
-                fmu: fmu.to_path_buf(),
+                fmu: FmuSource::Path(fmu.to_path_buf()),
                 parameters: Vec::new(),
                 connectors: Vec::new(),
                 origin: Origin {
@@ -652,7 +654,7 @@ pub fn run(
             component: spec.name.clone(),
             source,
         };
-        let fmu = Fmu::open(&spec.fmu).map_err(import)?;
+        let fmu = Fmu::open_source(&spec.fmu).map_err(import)?;
         let instance = fmu
             .instantiate(&spec.name, Arc::clone(&logger), false)
             .map_err(import)?;

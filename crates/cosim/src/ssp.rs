@@ -27,6 +27,8 @@
 
 use std::path::{Path, PathBuf};
 
+use crankcheck_fmi2_import::FmuSource;
+use crankcheck_fmi2_import::archive;
 use crankcheck_fmi2_import::xml::{Element, XmlError, parse_document, read_file};
 
 /// Errors of the SSP reader.
@@ -146,8 +148,8 @@ impl std::fmt::Display for Origin {
 pub struct Component {
     /// Instance name.
     pub name: String,
-    /// The FMU file, resolved.
-    pub source: PathBuf,
+    /// The FMU, resolved: a file or folder, or an entry of the `.ssp` read in place.
+    pub source: FmuSource,
     /// Connectors.
     pub connectors: Vec<Connector>,
     /// Bound parameters, in binding order (a later binding of the same name wins).
@@ -228,13 +230,44 @@ impl SystemDescription {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("ssp"));
         if is_ssp {
-            let dir = crankcheck_fmi2_import::archive::unpack_to_temp(path)?;
+            // Everything but the FMUs is unpacked (the SSD, parameter files, …). The FMUs are
+            // read in place from the archive when they are opened, instead of being copied out
+            // and deleted again.
+            let dir = archive::temp_folder()?;
+            let packed = archive::unpack_into_except(path, dir.path(), |relative| {
+                !relative
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("fmu"))
+            })?;
             let ssd = dir.path().join("SystemStructure.ssd");
             let text = read_file(&ssd).map_err(|e| SspError::Io {
                 path: path.join("SystemStructure.ssd"),
                 source: e,
             })?;
             let mut system = parse_ssd(&text, dir.path(), &path.join("SystemStructure.ssd"))?;
+            for c in &mut system.components {
+                let FmuSource::Path(resolved) = &c.source else {
+                    continue;
+                };
+                let Ok(relative) = resolved.strip_prefix(dir.path()) else {
+                    continue;
+                };
+                // A source inside the archive that is not there is reported as an entry of the
+                // archive, not as a path in the temporary folder.
+                let entry = match packed.iter().find(|(_, r)| r == relative) {
+                    Some((entry, _)) => entry.clone(),
+                    None if !resolved.exists() => relative
+                        .components()
+                        .map(|p| p.as_os_str().to_string_lossy())
+                        .collect::<Vec<_>>()
+                        .join("/"),
+                    None => continue,
+                };
+                c.source = FmuSource::Packed {
+                    archive: path.to_path_buf(),
+                    entry,
+                };
+            }
             system._unpacked = Some(dir);
             Ok(system)
         } else {
@@ -442,7 +475,7 @@ fn read_component(ctx: &Ctx<'_>, e: &Element) -> Result<Component, SspError> {
         }
     }
     Ok(Component {
-        source: resolve_source(ctx.base, source),
+        source: FmuSource::Path(resolve_source(ctx.base, source)),
         name,
         connectors,
         parameters,
@@ -788,7 +821,10 @@ mod tests {
         );
         assert_eq!(s.components.len(), 2);
         let a = &s.components[0];
-        assert_eq!(a.source, PathBuf::from("/base/resources/A b.fmu"));
+        assert_eq!(
+            a.source,
+            FmuSource::Path(PathBuf::from("/base/resources/A b.fmu"))
+        );
         assert_eq!(a.connectors[0].kind, ConnectorKind::Output);
         assert_eq!(a.connectors[0].kind_type, Some(ConnectorType::Real));
         assert_eq!(a.origin.line, 8);

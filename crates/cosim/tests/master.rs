@@ -8,6 +8,8 @@ mod support;
 use std::path::{Path, PathBuf};
 
 use crankcheck_cosim::cli::{Algorithm, CosimArgs, CosimError, run};
+use crankcheck_cosim::ssp::SystemDescription;
+use crankcheck_fmi2_import::FmuSource;
 use support::{FixtureOptions, build_fixture_fmu, write_zip};
 
 fn args(system: &Path, output: &Path) -> CosimArgs {
@@ -268,6 +270,15 @@ fn ssp_archive_with_resources_runs() {
             ("resources/Fixture.fmu".into(), std::fs::read(fmu).unwrap()),
         ],
     );
+    // The FMU is read in place from the archive.
+    let system = SystemDescription::open(&ssp).unwrap();
+    assert_eq!(
+        system.components[0].source,
+        FmuSource::Packed {
+            archive: ssp.clone(),
+            entry: "resources/Fixture.fmu".into()
+        }
+    );
     let out = dir.path().join("out.csv");
     let mut a = args(&ssp, &out);
     a.step = Some(0.25);
@@ -278,6 +289,24 @@ fn ssp_archive_with_resources_runs() {
     assert_eq!(csv.column("time"), [1.0, 1.25, 1.5]);
     assert_eq!(csv.column("only.time"), [1.0, 1.25, 1.5]);
     assert_eq!(csv.column("only.x"), [4.0, 4.0, 4.0]);
+}
+
+#[test]
+fn an_fmu_missing_from_the_archive_is_named_as_an_entry_of_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = ssd(&component("only", "resources/Missing.fmu", &[]), "", "");
+    let ssp = dir.path().join("sys.ssp");
+    write_zip(&ssp, &[("SystemStructure.ssd".into(), text.into_bytes())]);
+    let out = dir.path().join("out.csv");
+    let mut a = args(&ssp, &out);
+    a.step = Some(0.25);
+    let msg = run(&a).unwrap_err().to_string();
+    assert!(
+        msg.contains("only")
+            && msg.contains("sys.ssp: the archive has no file \"resources/Missing.fmu\""),
+        "{msg}"
+    );
+    assert!(!out.exists(), "nothing was computed, no output is left");
 }
 
 #[test]

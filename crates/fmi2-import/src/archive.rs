@@ -5,10 +5,178 @@
 //! names the entry. Files are then created with `create_new` inside the target folder only.
 
 use std::fs;
-use std::io;
+use std::io::{self, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
 use crate::error::ImportError;
+
+/// Where an FMU is: a file or folder of its own, or an entry of another archive (an `.fmu`
+/// inside an `.ssp`), read in place without being unpacked first.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum FmuSource {
+    /// An `.fmu` file or an unpacked FMU folder.
+    Path(PathBuf),
+    /// The `.fmu` stored as `entry` in the zip archive `archive`.
+    Packed {
+        /// The archive holding the FMU (an `.ssp`).
+        archive: PathBuf,
+        /// The FMU's entry name in that archive, as stored.
+        entry: String,
+    },
+}
+
+impl FmuSource {
+    /// The path shown in messages: the file or folder, or `archive/entry`.
+    pub fn shown(&self) -> PathBuf {
+        match self {
+            Self::Path(p) => p.clone(),
+            Self::Packed { archive, entry } => archive.join(entry),
+        }
+    }
+}
+
+impl From<PathBuf> for FmuSource {
+    fn from(path: PathBuf) -> Self {
+        Self::Path(path)
+    }
+}
+
+impl From<&Path> for FmuSource {
+    fn from(path: &Path) -> Self {
+        Self::Path(path.to_path_buf())
+    }
+}
+
+/// A readable, seekable zip archive: a file of its own, a stored entry read in place as a byte
+/// range of the outer file, or a compressed entry inflated into memory.
+pub(crate) enum ArchiveReader {
+    /// A whole file.
+    File(fs::File),
+    /// Bytes `start..start + len` of a file.
+    Range {
+        file: fs::File,
+        start: u64,
+        len: u64,
+        pos: u64,
+    },
+    /// Inflated bytes.
+    Memory(io::Cursor<Vec<u8>>),
+}
+
+impl Read for ArchiveReader {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        match self {
+            Self::File(f) => f.read(buf),
+            Self::Range {
+                file,
+                start,
+                len,
+                pos,
+            } => {
+                let left = len.saturating_sub(*pos);
+                let n = buf.len().min(usize::try_from(left).unwrap_or(usize::MAX));
+                if n == 0 {
+                    return Ok(0);
+                }
+                file.seek(SeekFrom::Start(*start + *pos))?;
+                let got = file.read(&mut buf[..n])?;
+                *pos += got as u64;
+                Ok(got)
+            }
+            Self::Memory(c) => c.read(buf),
+        }
+    }
+}
+
+impl Seek for ArchiveReader {
+    fn seek(&mut self, to: SeekFrom) -> io::Result<u64> {
+        match self {
+            Self::File(f) => f.seek(to),
+            Self::Range { len, pos, .. } => {
+                let target = match to {
+                    SeekFrom::Start(n) => Some(n),
+                    SeekFrom::End(d) => len.checked_add_signed(d),
+                    SeekFrom::Current(d) => pos.checked_add_signed(d),
+                };
+                match target {
+                    Some(n) => {
+                        *pos = n;
+                        Ok(n)
+                    }
+                    None => Err(io::Error::new(
+                        io::ErrorKind::InvalidInput,
+                        "seek before the start of the entry",
+                    )),
+                }
+            }
+            Self::Memory(c) => c.seek(to),
+        }
+    }
+}
+
+/// A buffer's first capacity for an entry that says it holds `size` bytes: at most 64 MiB, as
+/// the size is the archive's claim, not a fact.
+fn capacity_for(size: u64) -> usize {
+    usize::try_from(size.min(64 << 20)).unwrap_or(0)
+}
+
+fn zip_error(path: &Path) -> impl Fn(zip::result::ZipError) -> ImportError + '_ {
+    move |e| ImportError::Archive {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Opens the zip archive at `source` for reading. A packed FMU stored uncompressed (as `.ssp`
+/// tools usually store them) is read in place; a compressed one is inflated into memory.
+pub(crate) fn open_archive(source: &FmuSource) -> Result<ArchiveReader, ImportError> {
+    let io_err = |path: &Path, source: io::Error| ImportError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    match source {
+        FmuSource::Path(path) => Ok(ArchiveReader::File(
+            fs::File::open(path).map_err(|e| io_err(path, e))?,
+        )),
+        FmuSource::Packed { archive, entry } => {
+            let file = fs::File::open(archive).map_err(|e| io_err(archive, e))?;
+            let mut outer = zip::ZipArchive::new(file).map_err(zip_error(archive))?;
+            let shown = archive.join(entry);
+            let missing = || ImportError::MissingEntry {
+                archive: archive.to_path_buf(),
+                entry: entry.clone(),
+            };
+            let index = outer.index_for_name(entry).ok_or_else(missing)?;
+            let stored = {
+                let e = outer.by_index_raw(index).map_err(zip_error(archive))?;
+                if e.is_dir() {
+                    return Err(missing());
+                }
+                match (e.compression(), e.data_start(), e.encrypted()) {
+                    (zip::CompressionMethod::Stored, Some(start), false)
+                        if e.compressed_size() == e.size() =>
+                    {
+                        Some((start, e.size()))
+                    }
+                    _ => None,
+                }
+            };
+            if let Some((start, len)) = stored {
+                let file = outer.into_inner();
+                return Ok(ArchiveReader::Range {
+                    file,
+                    start,
+                    len,
+                    pos: 0,
+                });
+            }
+            let mut e = outer.by_index(index).map_err(zip_error(archive))?;
+            let mut bytes = Vec::with_capacity(capacity_for(e.size()));
+            e.read_to_end(&mut bytes).map_err(|e| io_err(&shown, e))?;
+            Ok(ArchiveReader::Memory(io::Cursor::new(bytes)))
+        }
+    }
+}
 
 /// Checks an archive entry name and returns its path relative to the unpack folder.
 ///
@@ -36,7 +204,7 @@ pub fn safe_relative_path(name: &str) -> Result<PathBuf, &'static str> {
 
 /// Unpacks `archive` into the existing folder `target`.
 pub fn unpack_into(archive: &Path, target: &Path) -> Result<(), ImportError> {
-    unpack_selected(archive, target, |_| true)
+    unpack_selected(&FmuSource::Path(archive.to_path_buf()), target, |_| true)
 }
 
 /// Whether an FMU running on `platform` can need the entry at `relative` (a checked path):
@@ -56,30 +224,59 @@ pub fn fmu_needs(relative: &Path, platform: &str) -> bool {
 
 /// Unpacks the entries an FMU needs to run on `platform` (see [`fmu_needs`]) into the existing
 /// folder `target`. Every entry name is checked first, also of the entries left out.
-pub fn unpack_fmu_into(archive: &Path, target: &Path, platform: &str) -> Result<(), ImportError> {
+pub fn unpack_fmu_into(
+    archive: &FmuSource,
+    target: &Path,
+    platform: &str,
+) -> Result<(), ImportError> {
     unpack_selected(archive, target, |relative| fmu_needs(relative, platform))
 }
 
-fn unpack_selected(
+/// Unpacks the entries of `archive` for which `keep` is true into the existing folder
+/// `target`; returns the names, as stored, of the file entries left out. Every entry name is
+/// checked first, also of the entries left out.
+pub fn unpack_into_except(
     archive: &Path,
     target: &Path,
     keep: impl Fn(&Path) -> bool,
+) -> Result<Vec<(String, PathBuf)>, ImportError> {
+    let mut left_out = Vec::new();
+    unpack_entries(
+        &FmuSource::Path(archive.to_path_buf()),
+        target,
+        keep,
+        &mut left_out,
+    )?;
+    Ok(left_out)
+}
+
+fn unpack_selected(
+    archive: &FmuSource,
+    target: &Path,
+    keep: impl Fn(&Path) -> bool,
+) -> Result<(), ImportError> {
+    unpack_entries(archive, target, keep, &mut Vec::new())
+}
+
+fn unpack_entries(
+    source: &FmuSource,
+    target: &Path,
+    keep: impl Fn(&Path) -> bool,
+    left_out: &mut Vec<(String, PathBuf)>,
 ) -> Result<(), ImportError> {
     let io_err = |path: &Path, source: io::Error| ImportError::Io {
         path: path.to_path_buf(),
         source,
     };
-    let file = fs::File::open(archive).map_err(|e| io_err(archive, e))?;
-    let zip_err = |e: zip::result::ZipError| ImportError::Archive {
-        path: archive.to_path_buf(),
-        message: e.to_string(),
-    };
-    let mut zip = zip::ZipArchive::new(file).map_err(zip_err)?;
+    let shown = source.shown();
+    let archive = shown.as_path();
+    let zip_err = zip_error(archive);
+    let mut zip = zip::ZipArchive::new(open_archive(source)?).map_err(&zip_err)?;
 
     // First pass: validate every entry; nothing is written if one is refused.
     let mut plan: Vec<(usize, PathBuf, bool)> = Vec::with_capacity(zip.len());
     for i in 0..zip.len() {
-        let entry = zip.by_index_raw(i).map_err(zip_err)?;
+        let entry = zip.by_index_raw(i).map_err(&zip_err)?;
         let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
         let refuse = |reason| ImportError::UnsafeEntry {
             archive: archive.to_path_buf(),
@@ -90,7 +287,13 @@ fn unpack_selected(
             return Err(refuse("symbolic links are not unpacked"));
         }
         let relative = safe_relative_path(&name).map_err(refuse)?;
-        if relative.as_os_str().is_empty() || !keep(&relative) {
+        if relative.as_os_str().is_empty() {
+            continue;
+        }
+        if !keep(&relative) {
+            if !entry.is_dir() {
+                left_out.push((name, relative));
+            }
             continue;
         }
         plan.push((i, relative, entry.is_dir()));
@@ -106,13 +309,18 @@ fn unpack_selected(
         if let Some(parent) = destination.parent() {
             fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
         }
-        let mut entry = zip.by_index(i).map_err(zip_err)?;
+        let mut entry = zip.by_index(i).map_err(&zip_err)?;
         let mut out = fs::OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(&destination)
             .map_err(|e| io_err(&destination, e))?;
-        io::copy(&mut entry, &mut out).map_err(|e| io_err(&destination, e))?;
+        // One read and one write per entry: an FMU's library is read whole in any case.
+        let mut bytes = Vec::with_capacity(capacity_for(entry.size()));
+        entry
+            .read_to_end(&mut bytes)
+            .map_err(|e| io_err(&destination, e))?;
+        io::Write::write_all(&mut out, &bytes).map_err(|e| io_err(&destination, e))?;
     }
     Ok(())
 }
@@ -127,7 +335,7 @@ pub fn unpack_to_temp(archive: &Path) -> Result<tempfile::TempDir, ImportError> 
 /// Unpacks what an FMU needs to run on `platform` (see [`fmu_needs`]) into a fresh temporary
 /// folder, removed when the returned value drops.
 pub fn unpack_fmu_to_temp(
-    archive: &Path,
+    archive: &FmuSource,
     platform: &str,
 ) -> Result<tempfile::TempDir, ImportError> {
     let dir = temp_folder()?;
@@ -135,7 +343,8 @@ pub fn unpack_fmu_to_temp(
     Ok(dir)
 }
 
-fn temp_folder() -> Result<tempfile::TempDir, ImportError> {
+/// A fresh temporary folder for unpacking, removed when the returned value drops.
+pub fn temp_folder() -> Result<tempfile::TempDir, ImportError> {
     tempfile::Builder::new()
         .prefix("crankcheck-unpack-")
         .tempdir()
@@ -189,6 +398,57 @@ mod tests {
             "extra/x",
         ] {
             assert!(!needs(left), "{left}");
+        }
+    }
+
+    #[test]
+    fn a_stored_entry_is_read_in_place_and_a_deflated_one_from_memory() {
+        use std::io::Write;
+        let dir = tempfile::tempdir().unwrap();
+        let outer = dir.path().join("outer.ssp");
+        let data: Vec<u8> = (0..100_000u32).map(|i| (i * 7 % 251) as u8).collect();
+        let mut zip = zip::ZipWriter::new(fs::File::create(&outer).unwrap());
+        for (name, method) in [
+            ("first.txt", zip::CompressionMethod::Deflated),
+            ("stored.fmu", zip::CompressionMethod::Stored),
+            ("deflated.fmu", zip::CompressionMethod::Deflated),
+        ] {
+            let opts = zip::write::SimpleFileOptions::default().compression_method(method);
+            zip.start_file(name, opts).unwrap();
+            zip.write_all(&data).unwrap();
+        }
+        zip.finish().unwrap();
+
+        for (entry, in_place) in [("stored.fmu", true), ("deflated.fmu", false)] {
+            let source = FmuSource::Packed {
+                archive: outer.clone(),
+                entry: entry.into(),
+            };
+            let Ok(mut r) = open_archive(&source) else {
+                panic!("{entry} opens");
+            };
+            assert_eq!(
+                matches!(r, ArchiveReader::Range { .. }),
+                in_place,
+                "{entry}"
+            );
+            let mut all = Vec::new();
+            r.read_to_end(&mut all).unwrap();
+            assert_eq!(all, data, "{entry}");
+            // Seeks are relative to the entry, not to the outer file.
+            assert_eq!(r.seek(SeekFrom::End(-3)).unwrap(), data.len() as u64 - 3);
+            let mut tail = Vec::new();
+            r.read_to_end(&mut tail).unwrap();
+            assert_eq!(tail, data[data.len() - 3..], "{entry}");
+            r.seek(SeekFrom::Start(10)).unwrap();
+            assert_eq!(r.seek(SeekFrom::Current(5)).unwrap(), 15);
+            let mut one = [0u8; 1];
+            r.read_exact(&mut one).unwrap();
+            assert_eq!(one[0], data[15]);
+            assert!(r.seek(SeekFrom::Current(-100)).is_err(), "{entry}");
+            // Reading past the end gives nothing rather than the outer file's next bytes.
+            r.seek(SeekFrom::Start(data.len() as u64 + 5)).unwrap();
+            assert_eq!(r.read(&mut one).unwrap(), 0, "{entry}");
         }
     }
 }

@@ -24,6 +24,14 @@ pub enum ImportError {
         /// The cause.
         message: String,
     },
+    /// An FMU packed in another archive is not there (or is a folder there).
+    #[error("{archive}: the archive has no file \"{entry}\"")]
+    MissingEntry {
+        /// The archive.
+        archive: PathBuf,
+        /// The entry's name.
+        entry: String,
+    },
     /// An archive entry would land outside the unpack folder (or is a link); nothing was unpacked.
     #[error("{archive}: refused entry \"{entry}\": {reason}; nothing was unpacked")]
     UnsafeEntry {

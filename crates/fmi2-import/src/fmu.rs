@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use percent_encoding::{AsciiSet, NON_ALPHANUMERIC, utf8_percent_encode};
 
-use crate::archive;
+use crate::archive::{self, FmuSource};
 use crate::error::ImportError;
 use crate::ffi::Api;
 use crate::instance::{Instance, Logger};
@@ -44,29 +44,34 @@ pub fn file_uri(path: &Path) -> String {
 /// Reads only the `modelDescription.xml` of an `.fmu` archive or unpacked FMU folder, without
 /// unpacking or loading anything.
 pub fn read_model_description(path: &Path) -> Result<ModelDescription, ImportError> {
-    let shown = path.join("modelDescription.xml");
-    let text = if path.is_dir() {
-        crate::xml::read_file(&shown).map_err(|e| ImportError::Io {
-            path: shown.clone(),
-            source: e,
-        })?
-    } else {
-        let file = std::fs::File::open(path).map_err(|e| ImportError::Io {
-            path: path.to_path_buf(),
-            source: e,
-        })?;
-        let zip_err = |e: zip::result::ZipError| ImportError::Archive {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        };
-        let mut zip = zip::ZipArchive::new(file).map_err(zip_err)?;
-        let mut entry = zip.by_name("modelDescription.xml").map_err(zip_err)?;
-        let mut bytes = Vec::new();
-        std::io::Read::read_to_end(&mut entry, &mut bytes).map_err(|e| ImportError::Io {
-            path: shown.clone(),
-            source: e,
-        })?;
-        crate::xml::decode_bytes(bytes)
+    read_model_description_of(&FmuSource::Path(path.to_path_buf()))
+}
+
+/// [`read_model_description`] of an FMU wherever it is, also packed inside another archive.
+pub fn read_model_description_of(source: &FmuSource) -> Result<ModelDescription, ImportError> {
+    let shown = source.shown().join("modelDescription.xml");
+    let text = match source {
+        FmuSource::Path(path) if path.is_dir() => {
+            crate::xml::read_file(&shown).map_err(|e| ImportError::Io {
+                path: shown.clone(),
+                source: e,
+            })?
+        }
+        _ => {
+            let archive = source.shown();
+            let zip_err = |e: zip::result::ZipError| ImportError::Archive {
+                path: archive.clone(),
+                message: e.to_string(),
+            };
+            let mut zip = zip::ZipArchive::new(archive::open_archive(source)?).map_err(zip_err)?;
+            let mut entry = zip.by_name("modelDescription.xml").map_err(zip_err)?;
+            let mut bytes = Vec::new();
+            std::io::Read::read_to_end(&mut entry, &mut bytes).map_err(|e| ImportError::Io {
+                path: shown.clone(),
+                source: e,
+            })?;
+            crate::xml::decode_bytes(bytes)
+        }
     };
     ModelDescription::parse(&text).map_err(|e| ImportError::ModelDescription {
         path: shown,
@@ -112,12 +117,17 @@ impl Fmu {
     /// only what the FMU needs to run here, see [`archive::fmu_needs`]) or an already unpacked
     /// FMU folder.
     pub fn open(path: &Path) -> Result<Self, ImportError> {
-        let folder = if path.is_dir() {
-            Folder::Given(path.to_path_buf())
-        } else {
-            Folder::Temporary(archive::unpack_fmu_to_temp(path, PLATFORM)?)
+        Self::open_source(&FmuSource::Path(path.to_path_buf()))
+    }
+
+    /// [`Fmu::open`] of an FMU wherever it is: also an `.fmu` packed inside another archive (an
+    /// `.ssp`), unpacked from there without being copied out first.
+    pub fn open_source(source: &FmuSource) -> Result<Self, ImportError> {
+        let folder = match source {
+            FmuSource::Path(path) if path.is_dir() => Folder::Given(path.to_path_buf()),
+            _ => Folder::Temporary(archive::unpack_fmu_to_temp(source, PLATFORM)?),
         };
-        Self::load(path, folder)
+        Self::load(&source.shown(), folder)
     }
 
     fn load(source: &Path, folder: Folder) -> Result<Self, ImportError> {

@@ -23,8 +23,9 @@ mod instance;
 pub mod model_description;
 pub mod xml;
 
+pub use archive::FmuSource;
 pub use error::{CallError, ImportError};
 pub use ffi::REQUIRED_SYMBOLS;
-pub use fmu::{Fmu, PLATFORM, file_uri, read_model_description};
+pub use fmu::{Fmu, PLATFORM, file_uri, read_model_description, read_model_description_of};
 pub use instance::{Instance, LogRecord, Logger, Status, StatusKind, stderr_logger};
 pub use model_description::ModelDescription;

@@ -262,3 +262,88 @@ fn several_instances_live_side_by_side() {
     b.get_real(&[2], &mut yb).unwrap();
     assert_eq!((ya[0], yb[0]), (2.0, -2.0));
 }
+
+/// Writes a zip whose entries are stored or deflated as given.
+fn write_zip_methods(path: &std::path::Path, entries: &[(&str, &[u8], zip::CompressionMethod)]) {
+    use std::io::Write;
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(path).unwrap());
+    for (name, data, method) in entries {
+        let opts = zip::write::SimpleFileOptions::default().compression_method(*method);
+        zip.start_file(*name, opts).unwrap();
+        zip.write_all(data).unwrap();
+    }
+    zip.finish().unwrap();
+}
+
+#[test]
+fn an_fmu_packed_in_another_archive_is_read_in_place_stored_or_deflated() {
+    use crankcheck_fmi2_import::{FmuSource, read_model_description_of};
+    use zip::CompressionMethod::{Deflated, Stored};
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = build_fixture_fmu(dir.path(), "Fixture.fmu", &FixtureOptions::default());
+    let bytes = std::fs::read(&path).unwrap();
+    let outer = dir.path().join("system.ssp");
+    // An entry before the FMUs, so that the stored one starts at an offset inside the file.
+    write_zip_methods(
+        &outer,
+        &[
+            ("SystemStructure.ssd", b"<x/>".as_slice(), Deflated),
+            ("resources/stored.fmu", &bytes, Stored),
+            ("resources/deflated.fmu", &bytes, Deflated),
+        ],
+    );
+    for entry in ["resources/stored.fmu", "resources/deflated.fmu"] {
+        let source = FmuSource::Packed {
+            archive: outer.clone(),
+            entry: entry.to_string(),
+        };
+        assert_eq!(source.shown(), outer.join(entry));
+        assert_eq!(
+            read_model_description_of(&source).unwrap().guid,
+            FIXTURE_GUID
+        );
+        let fmu = Fmu::open_source(&source).unwrap();
+        assert_eq!(fmu.source(), outer.join(entry));
+        // The resources were unpacked beside the library, byte for byte.
+        let resources = fmu
+            .resource_uri()
+            .strip_prefix("file://")
+            .unwrap()
+            .to_string();
+        assert_eq!(
+            std::fs::read(std::path::Path::new(&resources).join("data.txt")).unwrap(),
+            b"resource\n"
+        );
+        let (logger, _) = collecting_logger();
+        let mut inst = fmu.instantiate("packed", logger, false).unwrap();
+        inst.setup_experiment(None, 0.0, None).unwrap();
+        inst.set_real(&[1, 4], &[3.0, 0.5]).unwrap();
+        inst.enter_initialization_mode().unwrap();
+        inst.exit_initialization_mode().unwrap();
+        inst.set_real(&[0], &[2.0]).unwrap();
+        inst.do_step(0.0, 0.25).unwrap();
+        let mut r = [0.0; 2];
+        inst.get_real(&[2, 3], &mut r).unwrap();
+        // y = k·u = 6, x = 0.5 + 2·0.25 = 1
+        assert_eq!(r, [6.0, 1.0], "{entry}");
+    }
+
+    // A missing entry and a folder entry are named with the archive.
+    let missing = FmuSource::Packed {
+        archive: outer.clone(),
+        entry: "resources/none.fmu".into(),
+    };
+    let msg = Fmu::open_source(&missing).unwrap_err().to_string();
+    assert!(
+        msg.ends_with("system.ssp: the archive has no file \"resources/none.fmu\""),
+        "{msg}"
+    );
+    // A packed archive that is not a zip is an archive error naming `archive/entry`.
+    let junk = FmuSource::Packed {
+        archive: outer.clone(),
+        entry: "SystemStructure.ssd".into(),
+    };
+    let msg = Fmu::open_source(&junk).unwrap_err().to_string();
+    assert!(msg.contains("system.ssp/SystemStructure.ssd"), "{msg}");
+}
