@@ -3,6 +3,10 @@
 //! Every entry name is checked *before* anything is written: an absolute path, a drive prefix,
 //! a `..` component, a NUL byte or a symbolic link refuses the whole archive with an error that
 //! names the entry. Files are then created with `create_new` inside the target folder only.
+//!
+//! An FMU may also be unpacked straight from inside another archive ([`FmuSource::Packed`], an
+//! `.fmu` in an `.ssp`): a stored entry is read as a byte range of the outer file, a compressed
+//! one is inflated into memory, and nothing is copied out first.
 
 use std::fs;
 use std::io::{self, Read, Seek, SeekFrom};

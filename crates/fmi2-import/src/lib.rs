@@ -1,6 +1,7 @@
 //! Import of FMI 2.0 Co-Simulation FMUs from any exporter.
 //!
-//! - [`archive`]: safe unpacking of an `.fmu` (no entry may land outside the unpack folder).
+//! - [`archive`]: safe unpacking of an `.fmu` (no entry may land outside the unpack folder),
+//!   also of one packed inside an `.ssp` ([`FmuSource`]), read in place.
 //! - [`model_description`]: a tolerant `modelDescription.xml` reader built on [`xml`].
 //! - [`Fmu`]: the unpacked FMU with its shared library loaded and **every** FMI 2.0
 //!   Co-Simulation function resolved right after loading.
