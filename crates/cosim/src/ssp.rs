@@ -219,7 +219,7 @@ pub struct SystemDescription {
     pub stop_time: Option<f64>,
     /// `FixedStepMaster@stepSize`.
     pub step_size: Option<f64>,
-    /// Keeps an unpacked `.ssp` alive while its FMUs are used.
+    /// Keeps the unpacked files of an `.ssp` (other than its FMUs) while the system is used.
     _unpacked: Option<tempfile::TempDir>,
 }
 
@@ -230,26 +230,44 @@ impl SystemDescription {
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("ssp"));
         if is_ssp {
-            // Everything but the FMUs is unpacked (the SSD, parameter files, …). The FMUs are
-            // read in place from the archive when they are opened, instead of being copied out
-            // and deleted again.
-            let dir = archive::temp_folder()?;
-            let packed = archive::unpack_into_except(path, dir.path(), |relative| {
-                !relative
+            // The FMUs are read in place from the archive when they are opened, instead of
+            // being copied out and deleted again. Anything else the SSD may refer to (parameter
+            // files, …) is unpacked into a temporary folder; when there is nothing else, the
+            // SSD is read from the archive and no folder is made.
+            let is_fmu = |relative: &Path| {
+                relative
                     .extension()
                     .is_some_and(|e| e.eq_ignore_ascii_case("fmu"))
-            })?;
-            let ssd = dir.path().join("SystemStructure.ssd");
-            let text = read_file(&ssd).map_err(|e| SspError::Io {
-                path: path.join("SystemStructure.ssd"),
-                source: e,
-            })?;
-            let mut system = parse_ssd(&text, dir.path(), &path.join("SystemStructure.ssd"))?;
+            };
+            let ssd_name = Path::new("SystemStructure.ssd");
+            let files = archive::file_entries(path)?;
+            let shown = path.join("SystemStructure.ssd");
+            let others = files.iter().any(|(_, r)| !is_fmu(r) && r != ssd_name);
+            let (base, dir, packed, text) = if others {
+                let dir = archive::temp_folder()?;
+                let packed = archive::unpack_into_except(path, dir.path(), |r| !is_fmu(r))?;
+                let text = read_file(&dir.path().join(ssd_name)).map_err(|e| SspError::Io {
+                    path: shown.clone(),
+                    source: e,
+                })?;
+                (dir.path().to_path_buf(), Some(dir), packed, text)
+            } else {
+                let Some((entry, _)) = files.iter().find(|(_, r)| r == ssd_name) else {
+                    return Err(SspError::Io {
+                        path: shown,
+                        source: std::io::ErrorKind::NotFound.into(),
+                    });
+                };
+                let bytes = archive::read_entry(path, entry)?;
+                let text = crankcheck_fmi2_import::xml::decode_bytes(bytes);
+                (path.to_path_buf(), None, files, text)
+            };
+            let mut system = parse_ssd(&text, &base, &shown)?;
             for c in &mut system.components {
                 let FmuSource::Path(resolved) = &c.source else {
                     continue;
                 };
-                let Ok(relative) = resolved.strip_prefix(dir.path()) else {
+                let Ok(relative) = resolved.strip_prefix(&base) else {
                     continue;
                 };
                 // A source inside the archive that is not there is reported as an entry of the
@@ -268,7 +286,7 @@ impl SystemDescription {
                     entry,
                 };
             }
-            system._unpacked = Some(dir);
+            system._unpacked = dir;
             Ok(system)
         } else {
             let text = read_file(path).map_err(|e| SspError::Io {

@@ -254,6 +254,36 @@ pub fn unpack_into_except(
     Ok(left_out)
 }
 
+/// The file entries of `archive`: each name as stored, with its checked relative path. Every
+/// entry name is checked as by [`unpack_into`]; nothing is written.
+pub fn file_entries(archive: &Path) -> Result<Vec<(String, PathBuf)>, ImportError> {
+    unpack_into_except(archive, Path::new(""), |_| false)
+}
+
+/// The bytes of the file entry `entry` of `archive`.
+pub fn read_entry(archive: &Path, entry: &str) -> Result<Vec<u8>, ImportError> {
+    let file = fs::File::open(archive).map_err(|e| ImportError::Io {
+        path: archive.to_path_buf(),
+        source: e,
+    })?;
+    let mut zip = zip::ZipArchive::new(file).map_err(zip_error(archive))?;
+    let missing = || ImportError::MissingEntry {
+        archive: archive.to_path_buf(),
+        entry: entry.to_string(),
+    };
+    let index = zip.index_for_name(entry).ok_or_else(missing)?;
+    let mut e = zip.by_index(index).map_err(zip_error(archive))?;
+    if e.is_dir() {
+        return Err(missing());
+    }
+    let mut bytes = Vec::with_capacity(capacity_for(e.size()));
+    e.read_to_end(&mut bytes).map_err(|err| ImportError::Io {
+        path: archive.join(entry),
+        source: err,
+    })?;
+    Ok(bytes)
+}
+
 fn unpack_selected(
     archive: &FmuSource,
     target: &Path,
