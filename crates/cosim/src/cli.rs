@@ -151,6 +151,36 @@ fn plan(path: &Path) -> Result<Plan, CosimError> {
     }
 }
 
+/// The output file, written only once emptying it (if it held a previous result) is done.
+struct EmptiedFirst<'a, 'scope> {
+    file: &'a std::fs::File,
+    emptying: Option<std::thread::ScopedJoinHandle<'scope, std::io::Result<()>>>,
+}
+
+impl EmptiedFirst<'_, '_> {
+    /// Waits for the file to be empty.
+    fn ready(&mut self) -> std::io::Result<()> {
+        match self.emptying.take() {
+            Some(emptying) => emptying
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            None => Ok(()),
+        }
+    }
+}
+
+impl std::io::Write for EmptiedFirst<'_, '_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.ready()?;
+        self.file.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.ready()?;
+        self.file.flush()
+    }
+}
+
 /// Runs `crankcheck cosim`.
 pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
     let plan = plan(&args.system)?;
@@ -183,11 +213,36 @@ pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
         logger: None,
     };
 
-    let mut file = std::fs::File::create(&args.output).map_err(|e| CosimError::Output {
+    let output_error = |e| CosimError::Output {
         path: args.output.clone(),
         source: e,
-    })?;
-    let report = match master::run(&plan.system, &options, &mut file, &args.output) {
+    };
+    let file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&args.output)
+        .map_err(output_error)?;
+    let previous = file.metadata().map_err(output_error)?;
+    let (run, emptied) = std::thread::scope(|scope| {
+        // A previous result in the file is removed on a second thread while the FMUs are
+        // loaded (freeing its blocks can take milliseconds); the first write waits for it.
+        let emptying =
+            (previous.is_file() && previous.len() > 0).then(|| scope.spawn(|| file.set_len(0)));
+        let mut out = EmptiedFirst {
+            file: &file,
+            emptying,
+        };
+        let run = master::run(&plan.system, &options, &mut out, &args.output);
+        (run, out.ready())
+    });
+    let run = run.and_then(|r| {
+        emptied.map(|()| r).map_err(|source| MasterError::Output {
+            path: args.output.clone(),
+            source,
+        })
+    });
+    let report = match run {
         Ok(r) => r,
         Err(e) => {
             drop(file);

@@ -292,6 +292,64 @@ fn ssp_archive_with_resources_runs() {
 }
 
 #[test]
+fn ssp_archive_with_a_parameter_file_beside_the_fmu_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = fixture(dir.path());
+    // The component binds x0 from a parameter file in the archive, not inline.
+    let bound = component("only", "resources/Fixture.fmu", &[]).replace(
+        "      </ssd:Component>",
+        "        <ssd:ParameterBindings><ssd:ParameterBinding source=\"resources/p.ssv\"/></ssd:ParameterBindings>\n      </ssd:Component>",
+    );
+    let text = ssd(&bound, "", "");
+    let ssv = "<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" version=\"1.0\" name=\"p\">\n  <ssv:Parameters><ssv:Parameter name=\"x0\"><ssv:Real value=\"7\"/></ssv:Parameter></ssv:Parameters>\n</ssv:ParameterSet>\n";
+    let ssp = dir.path().join("sys.ssp");
+    write_zip(
+        &ssp,
+        &[
+            ("SystemStructure.ssd".into(), text.into_bytes()),
+            ("resources/p.ssv".into(), ssv.as_bytes().to_vec()),
+            ("resources/Fixture.fmu".into(), std::fs::read(fmu).unwrap()),
+        ],
+    );
+    let system = SystemDescription::open(&ssp).unwrap();
+    assert!(matches!(
+        &system.components[0].source,
+        FmuSource::Packed { entry, .. } if entry == "resources/Fixture.fmu"
+    ));
+    let out = dir.path().join("out.csv");
+    let mut a = args(&ssp, &out);
+    a.step = Some(0.25);
+    a.stop_time = Some(0.5);
+    a.record = vec!["only.x".into()];
+    run(&a).unwrap();
+    assert_eq!(Csv::read(&out).column("only.x"), [7.0, 7.0, 7.0]);
+}
+
+#[test]
+fn a_previous_longer_result_is_replaced_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = fixture(dir.path());
+    let fresh = dir.path().join("fresh.csv");
+    let mut a = args(&fmu, &fresh);
+    a.stop_time = Some(0.3);
+    run(&a).unwrap();
+    let expected = std::fs::read(&fresh).unwrap();
+
+    // An existing file, longer than the new result, is emptied first: none of it is left.
+    let reused = dir.path().join("reused.csv");
+    std::fs::write(&reused, vec![b'x'; 1 << 20]).unwrap();
+    a.output = reused.clone();
+    run(&a).unwrap();
+    assert_eq!(std::fs::read(&reused).unwrap(), expected);
+
+    // Output to a device that cannot be truncated.
+    if Path::new("/dev/null").exists() {
+        a.output = PathBuf::from("/dev/null");
+        assert_eq!(run(&a).unwrap().exit_code, 0);
+    }
+}
+
+#[test]
 fn an_fmu_missing_from_the_archive_is_named_as_an_entry_of_it() {
     let dir = tempfile::tempdir().unwrap();
     let text = ssd(&component("only", "resources/Missing.fmu", &[]), "", "");
