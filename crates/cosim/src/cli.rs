@@ -224,23 +224,17 @@ pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
         .open(&args.output)
         .map_err(output_error)?;
     let previous = file.metadata().map_err(output_error)?;
-    let (run, emptied) = std::thread::scope(|scope| {
+    let run = std::thread::scope(|scope| {
         // A previous result in the file is removed on a second thread while the FMUs are
-        // loaded (freeing its blocks can take milliseconds); the first write waits for it.
+        // loaded (freeing its blocks can take milliseconds); the first write waits for it, and
+        // a run that fails before writing leaves the scope only once it is done.
         let emptying =
             (previous.is_file() && previous.len() > 0).then(|| scope.spawn(|| file.set_len(0)));
         let mut out = EmptiedFirst {
             file: &file,
             emptying,
         };
-        let run = master::run(&plan.system, &options, &mut out, &args.output);
-        (run, out.ready())
-    });
-    let run = run.and_then(|r| {
-        emptied.map(|()| r).map_err(|source| MasterError::Output {
-            path: args.output.clone(),
-            source,
-        })
+        master::run(&plan.system, &options, &mut out, &args.output)
     });
     let report = match run {
         Ok(r) => r,

@@ -39,18 +39,6 @@ impl FmuSource {
     }
 }
 
-impl From<PathBuf> for FmuSource {
-    fn from(path: PathBuf) -> Self {
-        Self::Path(path)
-    }
-}
-
-impl From<&Path> for FmuSource {
-    fn from(path: &Path) -> Self {
-        Self::Path(path.to_path_buf())
-    }
-}
-
 /// A readable, seekable zip archive: a file of its own, a stored entry read in place as a byte
 /// range of the outer file, or a compressed entry inflated into memory.
 pub(crate) enum ArchiveReader {
@@ -131,31 +119,62 @@ fn zip_error(path: &Path) -> impl Fn(zip::result::ZipError) -> ImportError + '_ 
     }
 }
 
+/// The zip archive `archive`, opened, with the index of its file entry `entry`.
+fn find_file(
+    archive: &Path,
+    entry: &str,
+) -> Result<(zip::ZipArchive<fs::File>, usize), ImportError> {
+    let file = fs::File::open(archive).map_err(|e| ImportError::Io {
+        path: archive.to_path_buf(),
+        source: e,
+    })?;
+    let mut zip = zip::ZipArchive::new(file).map_err(zip_error(archive))?;
+    let missing = || ImportError::MissingEntry {
+        archive: archive.to_path_buf(),
+        entry: entry.to_string(),
+    };
+    let index = zip.index_for_name(entry).ok_or_else(missing)?;
+    if zip
+        .by_index_raw(index)
+        .map_err(zip_error(archive))?
+        .is_dir()
+    {
+        return Err(missing());
+    }
+    Ok((zip, index))
+}
+
+/// The whole content of entry `index`, called `entry`, of `zip` (the archive `archive`),
+/// inflated.
+fn read_whole(
+    zip: &mut zip::ZipArchive<fs::File>,
+    index: usize,
+    archive: &Path,
+    entry: &str,
+) -> Result<Vec<u8>, ImportError> {
+    let mut e = zip.by_index(index).map_err(zip_error(archive))?;
+    let mut bytes = Vec::with_capacity(capacity_for(e.size()));
+    e.read_to_end(&mut bytes).map_err(|err| ImportError::Io {
+        path: archive.join(entry),
+        source: err,
+    })?;
+    Ok(bytes)
+}
+
 /// Opens the zip archive at `source` for reading. A packed FMU stored uncompressed (as `.ssp`
 /// tools usually store them) is read in place; a compressed one is inflated into memory.
 pub(crate) fn open_archive(source: &FmuSource) -> Result<ArchiveReader, ImportError> {
-    let io_err = |path: &Path, source: io::Error| ImportError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
     match source {
-        FmuSource::Path(path) => Ok(ArchiveReader::File(
-            fs::File::open(path).map_err(|e| io_err(path, e))?,
-        )),
+        FmuSource::Path(path) => Ok(ArchiveReader::File(fs::File::open(path).map_err(|e| {
+            ImportError::Io {
+                path: path.to_path_buf(),
+                source: e,
+            }
+        })?)),
         FmuSource::Packed { archive, entry } => {
-            let file = fs::File::open(archive).map_err(|e| io_err(archive, e))?;
-            let mut outer = zip::ZipArchive::new(file).map_err(zip_error(archive))?;
-            let shown = archive.join(entry);
-            let missing = || ImportError::MissingEntry {
-                archive: archive.to_path_buf(),
-                entry: entry.clone(),
-            };
-            let index = outer.index_for_name(entry).ok_or_else(missing)?;
+            let (mut outer, index) = find_file(archive, entry)?;
             let stored = {
                 let e = outer.by_index_raw(index).map_err(zip_error(archive))?;
-                if e.is_dir() {
-                    return Err(missing());
-                }
                 match (e.compression(), e.data_start(), e.encrypted()) {
                     (zip::CompressionMethod::Stored, Some(start), false)
                         if e.compressed_size() == e.size() =>
@@ -165,19 +184,17 @@ pub(crate) fn open_archive(source: &FmuSource) -> Result<ArchiveReader, ImportEr
                     _ => None,
                 }
             };
-            if let Some((start, len)) = stored {
-                let file = outer.into_inner();
-                return Ok(ArchiveReader::Range {
-                    file,
+            Ok(match stored {
+                Some((start, len)) => ArchiveReader::Range {
+                    file: outer.into_inner(),
                     start,
                     len,
                     pos: 0,
-                });
-            }
-            let mut e = outer.by_index(index).map_err(zip_error(archive))?;
-            let mut bytes = Vec::with_capacity(capacity_for(e.size()));
-            e.read_to_end(&mut bytes).map_err(|e| io_err(&shown, e))?;
-            Ok(ArchiveReader::Memory(io::Cursor::new(bytes)))
+                },
+                None => ArchiveReader::Memory(io::Cursor::new(read_whole(
+                    &mut outer, index, archive, entry,
+                )?)),
+            })
         }
     }
 }
@@ -262,26 +279,8 @@ pub fn file_entries(archive: &Path) -> Result<Vec<(String, PathBuf)>, ImportErro
 
 /// The bytes of the file entry `entry` of `archive`.
 pub fn read_entry(archive: &Path, entry: &str) -> Result<Vec<u8>, ImportError> {
-    let file = fs::File::open(archive).map_err(|e| ImportError::Io {
-        path: archive.to_path_buf(),
-        source: e,
-    })?;
-    let mut zip = zip::ZipArchive::new(file).map_err(zip_error(archive))?;
-    let missing = || ImportError::MissingEntry {
-        archive: archive.to_path_buf(),
-        entry: entry.to_string(),
-    };
-    let index = zip.index_for_name(entry).ok_or_else(missing)?;
-    let mut e = zip.by_index(index).map_err(zip_error(archive))?;
-    if e.is_dir() {
-        return Err(missing());
-    }
-    let mut bytes = Vec::with_capacity(capacity_for(e.size()));
-    e.read_to_end(&mut bytes).map_err(|err| ImportError::Io {
-        path: archive.join(entry),
-        source: err,
-    })?;
-    Ok(bytes)
+    let (mut zip, index) = find_file(archive, entry)?;
+    read_whole(&mut zip, index, archive, entry)
 }
 
 fn unpack_selected(
@@ -357,13 +356,6 @@ fn unpack_entries(
         io::Write::write_all(&mut out, &bytes).map_err(|e| io_err(&destination, e))?;
     }
     Ok(())
-}
-
-/// Unpacks `archive` into a fresh temporary folder, removed when the returned value drops.
-pub fn unpack_to_temp(archive: &Path) -> Result<tempfile::TempDir, ImportError> {
-    let dir = temp_folder()?;
-    unpack_into(archive, dir.path())?;
-    Ok(dir)
 }
 
 /// Unpacks what an FMU needs to run on `platform` (see [`fmu_needs`]) into a fresh temporary
