@@ -612,6 +612,16 @@ impl LossTable {
         self.slice_near(gear, temperature_k, speed_rad_s, SliceHint::default())
     }
 
+    /// The index of `gear`'s grid, trying `hint`'s first; `None` if the gear is not in the
+    /// table.
+    #[inline(always)]
+    fn grid_index(&self, gear: i32, hint: SliceHint) -> Option<usize> {
+        match self.grids.get(hint.grid) {
+            Some(g) if g.gear == gear => Some(hint.grid),
+            _ => self.grids.iter().position(|g| g.gear == gear),
+        }
+    }
+
     /// [`LossTable::slice`], its searches starting at `hint` (usually the [`LossSlice::hint`]
     /// of a slice at a nearby temperature and speed); the result does not depend on `hint`.
     #[inline(always)]
@@ -622,10 +632,7 @@ impl LossTable {
         speed_rad_s: f64,
         hint: SliceHint,
     ) -> Option<LossSlice<'_>> {
-        let index = match self.grids.get(hint.grid) {
-            Some(g) if g.gear == gear => hint.grid,
-            _ => self.grids.iter().position(|g| g.gear == gear)?,
-        };
+        let index = self.grid_index(gear, hint)?;
         let grid = &self.grids[index];
         let (i, wi, ci) = axis_position(&grid.temperatures_k, temperature_k, hint.temperature);
         let (j, wj, cj) = axis_position(&grid.speeds_rad_s, speed_rad_s, hint.speed);
@@ -648,10 +655,7 @@ impl LossTable {
         location: SliceLocation,
         hint: SliceHint,
     ) -> Option<LossSlice<'_>> {
-        let index = match self.grids.get(hint.grid) {
-            Some(g) if g.gear == gear => hint.grid,
-            _ => self.grids.iter().position(|g| g.gear == gear)?,
-        };
+        let index = self.grid_index(gear, hint)?;
         Some(Self::slice_in(
             &self.grids[index],
             index,
