@@ -495,17 +495,230 @@ struct LossRow {
     loss: f64,
 }
 
+/// One data row of a loss map as numbers: its line, gear, axis values in the file's units
+/// and loss.
+#[derive(Debug, Clone, Copy)]
+struct LossPoint {
+    line: u64,
+    gear: i32,
+    key: [f64; 3],
+    loss: f64,
+}
+
 /// Parses a loss map (`gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm`); the axes
 /// become K, rad/s and N·m.
+///
+/// Tables as they are written (plain numbers, see [`plain_loss_points`]) are read in one
+/// pass over the text; any other text, and every refusal, goes through [`with_rows`], so the
+/// result and the wording of each error do not depend on the path.
 pub fn parse_loss_map(source: &str, text: &str) -> Result<LossMap, CsvError> {
+    let ctx = Ctx { source };
+    if let Some(points) = plain_loss_points(text)
+        && let Ok(map) = loss_map_from_points(&ctx, points.into_iter().map(Ok))
+    {
+        return Ok(map);
+    }
     with_rows(source, text, &LOSS_MAP_HEADER, loss_map_from_rows)
+}
+
+/// Spaces and tabs around a cell (the blank space [`simple_rows`] trims in a plain text).
+fn trim_blank(mut cell: &[u8]) -> &[u8] {
+    while let [b' ' | b'\t', rest @ ..] = cell {
+        cell = rest;
+    }
+    while let [rest @ .., b' ' | b'\t'] = cell {
+        cell = rest;
+    }
+    cell
+}
+
+/// The first position from `pos` on that is not a space or a tab.
+#[inline(always)]
+fn skip_blank(bytes: &[u8], mut pos: usize) -> usize {
+    while let Some(b' ' | b'\t') = bytes.get(pos) {
+        pos += 1;
+    }
+    pos
+}
+
+/// The optional sign at `pos`: whether it is `-`, and the position after it.
+#[inline(always)]
+fn scan_sign(bytes: &[u8], pos: usize) -> (bool, usize) {
+    match bytes.get(pos) {
+        Some(b'-') => (true, pos + 1),
+        Some(b'+') => (false, pos + 1),
+        _ => (false, pos),
+    }
+}
+
+/// The number cell that starts at `pos`, read in place: spaces and tabs, the text
+/// [`parse_plain_decimal`] reads (with the same limits, to the same value), spaces and tabs.
+/// Returns the value and the position of the first byte after the cell, which the caller
+/// checks is the cell's end (a comma, a line end or the end of the text); `None` for any
+/// other cell.
+#[inline(always)]
+fn scan_decimal(bytes: &[u8], pos: usize) -> Option<(f64, usize)> {
+    let (negative, start) = scan_sign(bytes, skip_blank(bytes, pos));
+    let mut pos = start;
+    let mut mantissa: u64 = 0;
+    let mut digits = 0usize;
+    let mut digits_before_point = None;
+    loop {
+        match bytes.get(pos) {
+            Some(&c) if c.is_ascii_digit() => {
+                mantissa = mantissa
+                    .wrapping_mul(10)
+                    .wrapping_add(u64::from(c.wrapping_sub(b'0')));
+                digits += 1;
+            }
+            Some(b'.') if digits_before_point.is_none() => digits_before_point = Some(digits),
+            _ => break,
+        }
+        pos += 1;
+    }
+    if pos - start > 20 || digits == 0 || digits > 19 || mantissa > 1 << 53 {
+        return None;
+    }
+    let fraction_digits = digits - digits_before_point.unwrap_or(digits);
+    let scale = EXACT_POWERS_OF_TEN.get(fraction_digits)?;
+    let magnitude = mantissa as f64 / scale;
+    Some((
+        if negative { -magnitude } else { magnitude },
+        skip_blank(bytes, pos),
+    ))
+}
+
+/// The `gear` cell that starts at `pos`, read in place: spaces and tabs, an optional sign
+/// and one to nine digits (as `str::parse::<i32>` reads them), spaces and tabs; the value and
+/// the position after the cell, as [`scan_decimal`].
+#[inline(always)]
+fn scan_gear(bytes: &[u8], pos: usize) -> Option<(i32, usize)> {
+    let (negative, start) = scan_sign(bytes, skip_blank(bytes, pos));
+    let mut pos = start;
+    let mut value = 0i32;
+    while let Some(&c) = bytes.get(pos)
+        && c.is_ascii_digit()
+        && pos - start < 9
+    {
+        value = value * 10 + i32::from(c - b'0');
+        pos += 1;
+    }
+    if pos == start || bytes.get(pos).is_some_and(u8::is_ascii_digit) {
+        return None;
+    }
+    Some((
+        if negative { -value } else { value },
+        skip_blank(bytes, pos),
+    ))
+}
+
+/// The data row that starts at `pos` when it is five plain cells ([`scan_gear`], then four
+/// [`scan_decimal`]) separated by commas and ended by `\n`, `\r\n` or the end of the text:
+/// the row and the position of the next line.
+#[inline]
+fn scan_loss_point(bytes: &[u8], pos: usize, line: u64) -> Option<(LossPoint, usize)> {
+    let comma = |at: usize| (bytes.get(at) == Some(&b',')).then_some(at + 1);
+    let (gear, pos) = scan_gear(bytes, pos)?;
+    let mut pos = comma(pos)?;
+    let mut key = [0.0; 3];
+    for k in &mut key {
+        let (value, end) = scan_decimal(bytes, pos)?;
+        *k = value;
+        pos = comma(end)?;
+    }
+    let (loss, end) = scan_decimal(bytes, pos)?;
+    let next = match bytes.get(end) {
+        None => end,
+        Some(b'\n') => end + 1,
+        Some(b'\r') if bytes.get(end + 1) == Some(&b'\n') => end + 2,
+        Some(_) => return None,
+    };
+    Some((
+        LossPoint {
+            line,
+            gear,
+            key,
+            loss,
+        },
+        next,
+    ))
+}
+
+/// The cells of the line that starts at `pos` (at most `N`, trimmed of spaces and tabs),
+/// their number and the position of the next line; `None` for a line of more than `N`
+/// cells or with a carriage return that is not part of `\r\n`.
+fn line_cells<const N: usize>(bytes: &[u8], mut pos: usize) -> Option<([&[u8]; N], usize, usize)> {
+    let mut cells = [&[][..]; N];
+    let mut count = 0;
+    let mut start = pos;
+    let line_end = loop {
+        match bytes.get(pos) {
+            Some(b',') => {
+                *cells.get_mut(count)? = trim_blank(bytes.get(start..pos)?);
+                count += 1;
+                pos += 1;
+                start = pos;
+            }
+            Some(b'\n') => break true,
+            Some(_) => pos += 1,
+            None => break false,
+        }
+    };
+    let mut last = bytes.get(start..pos)?;
+    if line_end {
+        last = last.strip_suffix(b"\r").unwrap_or(last);
+        pos += 1;
+    }
+    *cells.get_mut(count)? = trim_blank(last);
+    Some((cells, count + 1, pos))
+}
+
+/// The data rows of a loss map whose text is of the plainest form: lines ending in `\n` or
+/// `\r\n`, an optional byte-order mark, blank lines (cells of spaces and tabs only, at most
+/// five of them) anywhere, the header first, then rows of five cells trimmed of spaces and
+/// tabs, the `gear` a signed integer of up to nine digits and every other cell a number
+/// [`parse_plain_decimal`] reads. The lines are numbered as [`simple_rows`] numbers them and
+/// the values are those [`loss_map_from_rows`] reads from the same cells. `None` for any
+/// other text (also one without data rows).
+fn plain_loss_points(text: &str) -> Option<Vec<LossPoint>> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let bytes = text.as_bytes();
+    let mut points = Vec::with_capacity(bytes.len() / 24 + 1);
+    let mut saw_header = false;
+    let mut line = 0u64;
+    let mut pos = 0;
+    while pos < bytes.len() {
+        line += 1;
+        if saw_header && let Some((point, next)) = scan_loss_point(bytes, pos, line) {
+            points.push(point);
+            pos = next;
+            continue;
+        }
+        // The header, a blank line, or a line that is not plain.
+        let (cells, count, next) = line_cells::<5>(bytes, pos)?;
+        pos = next;
+        if cells.iter().all(|c| c.is_empty()) {
+            continue;
+        }
+        if saw_header
+            || count != 5
+            || cells
+                .iter()
+                .zip(LOSS_MAP_HEADER)
+                .any(|(cell, name)| *cell != name.as_bytes())
+        {
+            return None;
+        }
+        saw_header = true;
+    }
+    (!points.is_empty()).then_some(points)
 }
 
 fn loss_map_from_rows(ctx: &Ctx<'_>, rows: &[(u64, [&str; 5])]) -> Result<LossMap, CsvError> {
     let h = LOSS_MAP_HEADER;
-    let mut blocks: Vec<(i32, Vec<LossRow>)> = Vec::new();
-    let mut previous: Option<(i32, [f64; 3], u64)> = None;
-    for (line, fields) in rows {
+    // Lazily: a row's cells are read just before its order is checked, so the first
+    // problem in the file is the one reported.
+    let points = rows.iter().map(|(line, fields)| {
         let line = *line;
         let gear = integer(ctx, line, h[0], fields[0])?;
         let mut key = [0.0; 3];
@@ -513,6 +726,32 @@ fn loss_map_from_rows(ctx: &Ctx<'_>, rows: &[(u64, [&str; 5])]) -> Result<LossMa
             key[d] = number(ctx, line, h[d + 1], fields[d + 1])?;
         }
         let loss = number(ctx, line, h[4], fields[4])?;
+        Ok(LossPoint {
+            line,
+            gear,
+            key,
+            loss,
+        })
+    });
+    loss_map_from_points(ctx, points)
+}
+
+/// The loss map of the rows `points` in file order: the order rules checked row by row,
+/// then each gear's grid.
+fn loss_map_from_points(
+    ctx: &Ctx<'_>,
+    points: impl Iterator<Item = Result<LossPoint, CsvError>>,
+) -> Result<LossMap, CsvError> {
+    let h = LOSS_MAP_HEADER;
+    let mut blocks: Vec<(i32, Vec<LossRow>)> = Vec::new();
+    let mut previous: Option<(i32, [f64; 3], u64)> = None;
+    for point in points {
+        let LossPoint {
+            line,
+            gear,
+            key,
+            loss,
+        } = point?;
         if let Some((pg, pk, first_line)) = previous {
             if gear < pg {
                 return Err(ctx.err(
@@ -642,13 +881,15 @@ fn complete_grid(block: &[LossRow]) -> Option<([Vec<f64>; 3], Vec<f64>)> {
     if block.len() != axes[0].len() * n_w * n_q {
         return None;
     }
-    let on_grid = block.iter().enumerate().all(|(i, row)| {
-        let point = [
-            axes[0][i / (n_w * n_q)],
-            axes[1][i / n_q % n_w],
-            axes[2][i % n_q],
-        ];
-        row.key.map(f64::to_bits) == point.map(f64::to_bits)
+    // As many rows as grid points: walk both in order.
+    let mut rows = block.iter();
+    let on_grid = axes[0].iter().all(|&t| {
+        axes[1].iter().all(|&w| {
+            axes[2].iter().all(|&q| {
+                rows.next()
+                    .is_some_and(|row| row.key.map(f64::to_bits) == [t, w, q].map(f64::to_bits))
+            })
+        })
     });
     on_grid.then(|| (axes, block.iter().map(|r| r.loss).collect()))
 }
@@ -992,8 +1233,36 @@ mod tests {
             (Ok(a), Ok(b)) => assert_eq!(loss_map_bits(a), loss_map_bits(b), "{text}"),
             (a, b) => assert_eq!(a, b, "{text}"),
         }
-        simple_rows(text, &LOSS_MAP_HEADER)
-            .is_some_and(|rows| loss_map_from_rows(&ctx, &rows).is_ok())
+        // The plain-cells path agrees too wherever it gives a map.
+        if let Some(rows) = simple_rows(text, &LOSS_MAP_HEADER)
+            && let Ok(map) = loss_map_from_rows(&ctx, &rows)
+        {
+            let reader = by_reader
+                .as_ref()
+                .expect("the reader's path gives a map too");
+            assert_eq!(loss_map_bits(&map), loss_map_bits(reader), "{text}");
+        }
+        plain_loss_points(text)
+            .is_some_and(|points| loss_map_from_points(&ctx, points.into_iter().map(Ok)).is_ok())
+    }
+
+    #[test]
+    fn plain_numbers_take_the_one_pass_path() {
+        let signed = GOOD.replace("\n3,", "\n+3,");
+        let negative = GOOD.replace("\n3,", "\n-3,").replace("\n4,80", "\n-2,80");
+        let padded = GOOD.replace("gear,", " gear\t,").replace(",5\n", " , 5 \n");
+        for text in [&signed, &negative, &padded] {
+            assert!(assert_loss_map_paths_agree(text), "{text:?}");
+        }
+        // A ten-digit gear, an exponent, a carriage return beside a cell and a form feed
+        // (which the reader trims) go the other way, to the same result or error.
+        let long_gear = GOOD.replace("\n4,80", "\n4000000000,80");
+        let exponent = GOOD.replace("3,80,1000,100,5", "3,80,1e3,100,5");
+        let inner_cr = GOOD.replace("3,80,1000,100,5", "3,80\r,1000,100,5");
+        let form_feed = GOOD.replace("3,80,1000,100,5", "3,80,1000,100,\u{c}5");
+        for text in [&long_gear, &exponent, &inner_cr, &form_feed] {
+            assert!(!assert_loss_map_paths_agree(text), "{text:?}");
+        }
     }
 
     #[test]
@@ -1113,6 +1382,7 @@ mod tests {
             losses in proptest::collection::vec(-1e4f64..1e4, 80),
             decimals in 0usize..19,
             crlf: bool,
+            padded: bool,
             drop_row in proptest::option::of(0usize..200),
         ) {
             // Axis values with up to two decimals, losses with `decimals` of them (beyond
@@ -1138,10 +1408,17 @@ mod tests {
                     }
                 }
             }
+            if padded {
+                text = text.replace(',', " ,\t").replace('\n', " \n");
+            }
             if crlf {
                 text = text.replace('\n', "\r\n");
             }
-            assert_loss_map_paths_agree(&text);
+            // Up to 15 significant digits every number is a plain decimal.
+            let plain = assert_loss_map_paths_agree(&text);
+            if decimals <= 9 && drop_row.is_none() {
+                proptest::prop_assert!(plain, "{}", text);
+            }
         }
 
         #[test]
@@ -1161,7 +1438,8 @@ mod tests {
                     }
                 }
             }
-            if let Some(k) = drop_row.filter(|k| *k < block.len()) {
+            // A gear's block has at least one row (the parser makes a block from a row).
+            if let Some(k) = drop_row.filter(|k| *k < block.len() && block.len() > 1) {
                 block.remove(k);
             }
             // The distinct values of each column, increasing; the rows are a complete grid
