@@ -15,8 +15,10 @@
 //!   vehicle's tables `examples/vehicle/*.csv`.
 //!
 //! Archives are deterministic: sorted entries, fixed timestamps (1980-01-01) and modes. The
-//! shared library is stored uncompressed (an importer then unpacks it by copying instead of
-//! inflating it, the larger part of unpacking an FMU); the other files are deflated.
+//! shared library and the resource tables are stored uncompressed (an importer then unpacks
+//! them by copying instead of inflating them, which was the larger part of unpacking an FMU:
+//! the DVM's and the Driveline's loss tables are 0.5 MB each); the model description and any
+//! other file are deflated.
 
 use crate::util::{cargo, root, run as run_command};
 use anyhow::{Context, Result, bail};
@@ -189,6 +191,8 @@ fn write_fmu(target: &Path, files: &BTreeMap<String, PathBuf>) -> Result<()> {
             std::fs::read(source).with_context(|| format!("reading {}", source.display()))?;
         let options = if archive_path.ends_with(".so") {
             stored.unix_permissions(0o755)
+        } else if archive_path.starts_with("resources/") && archive_path.ends_with(".csv") {
+            stored.unix_permissions(0o644)
         } else {
             base.unix_permissions(0o644)
         };
