@@ -21,7 +21,11 @@ Workloads:
    ``resources/``): ``crankcheck cosim --algorithm jacobi`` against ``fmpy.ssp.simulate_ssp``,
    libcosim (``libcosimpy``, recording every variable to CSV with its file observer, and
    without an observer), and a container FMU of the same system built by
-   fmu-manipulation-toolbox's ``fmucontainer`` and run by ``fmpy.simulate_fmu``;
+   fmu-manipulation-toolbox's ``fmucontainer`` and run by ``fmpy.simulate_fmu``; beside them
+   ``crankcheck cosim`` recording one variable instead of every output (the cost of the CSV),
+   and the models alone as plain Rust calls in process (``benches/system_inproc.rs``: no FMI,
+   no master, no output), the work no master can avoid, so fmpy.ssp's time over it is the
+   largest ratio any master could reach on this system;
 3. ``crankcheck verify --no-plots`` on a one-hour 100 Hz log (360,000 rows, the example log
    repeated) against the chain library's own per-sample loop on the same data in memory and
    against reading the CSV alone (both from ``benches/inproc.rs``), and the peak memory for a
@@ -227,13 +231,24 @@ def target_dir() -> Path:
     return Path(d) if d else ROOT / "target"
 
 
-def inproc_exe() -> Path:
-    out = cargo("bench", "--no-run", "--bench", "inproc", "--message-format=json")
+def bench_exe(name: str) -> Path:
+    """The executable of ``cargo bench --bench NAME`` (built if needed)."""
+    out = cargo("bench", "--no-run", "--bench", name, "--message-format=json")
     for line in out.splitlines():
         msg = json.loads(line)
-        if msg.get("reason") == "compiler-artifact" and msg["target"]["name"] == "inproc" and msg.get("executable"):
+        if msg.get("reason") == "compiler-artifact" and msg["target"]["name"] == name and msg.get("executable"):
             return Path(msg["executable"])
-    raise SystemExit("no inproc executable in cargo's output")
+    raise SystemExit(f"no {name} executable in cargo's output")
+
+
+def json_child(cmd: list) -> dict:
+    """Runs a benchmark binary that prints one JSON line; ``seconds`` is taken from its
+    ``models_s`` (the work measured inside the process, start-up excluded)."""
+    r = run_measured(cmd)
+    line = [l for l in r["stdout"].splitlines() if l.startswith("{")][-1]
+    r["result"] = json.loads(line)
+    r["seconds"] = r["result"]["models_s"]
+    return r
 
 
 def example_log():
@@ -369,7 +384,8 @@ def main() -> None:
         cargo("xtask", "fmus")
         cargo("build", "--release", "--bin", "crankcheck")
     exe = tdir / "release" / "crankcheck"
-    inproc = inproc_exe() if only & {"verify", "batch"} else None
+    inproc = bench_exe("inproc") if only & {"verify", "batch"} else None
+    system_inproc = bench_exe("system_inproc") if "system" in only else None
     fmu_dir = tdir / "fmus"
     for f in FMUS:
         if not (fmu_dir / f"{f}.fmu").is_file():
@@ -382,7 +398,7 @@ def main() -> None:
     if "dvm" in only:
         dvm_workload(opts, n, exe, fmu_dir, work)
     if "system" in only:
-        system_workload(opts, n, exe, fmu_dir, work)
+        system_workload(opts, n, exe, system_inproc, fmu_dir, work)
     if "verify" in only:
         verify_workload(opts, n, exe, inproc, work)
     if "batch" in only:
@@ -424,7 +440,7 @@ def dvm_workload(opts, n: int, exe: Path, fmu_dir: Path, work: Path) -> None:
     report(w, "fmpy.simulate_fmu", m["fmpy"], ours, "fmpy ≥ 100x crankcheck")
 
 
-def system_workload(opts, n: int, exe: Path, fmu_dir: Path, work: Path) -> None:
+def system_workload(opts, n: int, exe: Path, system_inproc: Path, fmu_dir: Path, work: Path) -> None:
     """2. The demo system."""
     ssd = ROOT / "examples/thesis/thesis.ssd"
     ssp = pack_ssp(ssd, fmu_dir, work / "thesis.ssp")
@@ -446,6 +462,10 @@ def system_workload(opts, n: int, exe: Path, fmu_dir: Path, work: Path) -> None:
         "ours": lambda: run_measured(
             [exe, "cosim", ssp, "--step", H, "--stop-time", sstop, "--algorithm", "jacobi", "--quiet",
              "--output", work / "system_out.csv"]),
+        "ours-one": lambda: run_measured(
+            [exe, "cosim", ssp, "--step", H, "--stop-time", sstop, "--algorithm", "jacobi", "--quiet",
+             "--record", "dvm.crankshaftTorque", "--output", work / "system_one.csv"]),
+        "models": lambda: json_child([system_inproc, "--stop-time", sstop, "--step", H, "--repeat", "1"]),
         "fmpy.ssp": lambda: python_child("fmpy_ssp", ssp, sstop),
         "libcosim": lambda: lc(True),
         "libcosim-bare": lambda: lc(False),
@@ -465,7 +485,20 @@ def system_workload(opts, n: int, exe: Path, fmu_dir: Path, work: Path) -> None:
     ours_s = m["ours"]
     report(w, "crankcheck cosim --algorithm jacobi", ours_s, ours_s,
            note=f"stepping loop {per_step_us(ours_s['last']['stdout']):.2f} µs/step")
+    report(w, "crankcheck cosim, recording one variable", m["ours-one"], ours_s,
+           note="the same run with one output column instead of every output")
     report(w, "fmpy.ssp.simulate_ssp", m["fmpy.ssp"], ours_s, "fmpy.ssp ≥ 100x crankcheck")
+    models = m["models"]
+    if models is not None:
+        parts = {k: statistics.median(r["result"][k] for r in models["runs"]) for k in ("tables_s", "plants_s", "dvm_s")}
+        report(w, "the models alone, in process (benches/system_inproc.rs)", models, ours_s,
+               note="no FMI, master or output: tables {tables_s:.4f} s, plants {plants_s:.4f} s, "
+                    "DVM {dvm_s:.4f} s".format(**parts))
+        if m["fmpy.ssp"] is not None:
+            line = (f"ceiling: fmpy.ssp takes {m['fmpy.ssp']['seconds'] / models['seconds']:.0f}x the models' own "
+                    f"work in process; no master can be faster than that on this system")
+            PER_STEP.append(line)
+            print(f"  {line}")
     report(w, "libcosim (file observer, every variable)", m["libcosim"], ours_s, "libcosim ≥ 10x crankcheck")
     report(w, "libcosim (no observer)", m["libcosim-bare"], ours_s)
     ours_step = statistics.median(per_step_us(r["stdout"]) for r in ours_s["runs"])
