@@ -16,6 +16,8 @@
 //! sample in memory. Without `--log` (as under `cargo test` or a plain
 //! `cargo bench`) it prints how to call it and exits.
 
+mod support;
+
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -23,16 +25,6 @@ use crankcheck::chain::{ChainOutputs, FilterMode, RawSample, run_offline};
 use crankcheck::cli::log::read_nominated;
 use crankcheck::cli::tables;
 use crankcheck::cli::vehicle::{Input, Vehicle};
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut log: Option<PathBuf> = None;
@@ -106,7 +98,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .sum();
     }
     let n = samples.len();
-    let (read_s, chain_s) = (median(read), median(chain));
+    let (read_s, chain_s) = (support::median(read), support::median(chain));
     println!(
         "{{\"samples\": {n}, \"repeat\": {repeat}, \"read_s\": {read_s:e}, \"chain_s\": {chain_s:e}, \
          \"chain_samples_per_s\": {:e}, \"checksum\": {checksum:e}, \"bytes_raw_sample\": {}, \

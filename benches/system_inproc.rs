@@ -23,6 +23,8 @@
 //! `crankcheck cosim` cannot take less. Without `--stop-time` (as under `cargo test` or a
 //! plain `cargo bench`) it runs 0.5 s of the scenario once.
 
+mod support;
+
 use std::time::Instant;
 
 use crankcheck::chain::{CausalChain, RawSample, Tables};
@@ -31,16 +33,6 @@ use crankcheck_plant::coupled;
 use crankcheck_plant::driveline::{DrivelineParams, DrivelineTables};
 use crankcheck_plant::engine_ecm::EngineEcmParams;
 use crankcheck_plant::vehicle_data as vd;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
 
 fn measurement(s: &coupled::Sample) -> RawSample {
     let o = &s.outputs;
@@ -125,7 +117,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )
         .into());
     }
-    let (tables_s, plants_s, dvm_s) = (median(tables_s), median(plants_s), median(dvm_s));
+    let (tables_s, plants_s, dvm_s) = (
+        support::median(tables_s),
+        support::median(plants_s),
+        support::median(dvm_s),
+    );
     println!(
         "{{\"steps\": {steps}, \"repeat\": {repeat}, \"tables_s\": {tables_s:e}, \
          \"plants_s\": {plants_s:e}, \"dvm_s\": {dvm_s:e}, \"models_s\": {:e}, \
