@@ -184,6 +184,8 @@ struct PhaseFigures {
     ecm_reported: f64,
     /// The ECM's true reading: (mean ref − mean truth) / mean truth [1].
     ecm_true: f64,
+    /// Whether the DVM's reading of the ECM is within the chain's tolerance (±5 %).
+    within_tolerance: bool,
 }
 
 fn run_variant(
@@ -502,6 +504,7 @@ fn measure(log: &Path, processed: &Path) -> Result<Vec<PhaseFigures>> {
             mean_vs_reference_nm: crank_nm - reference_nm,
             rms_vs_reference_nm: rms(&|i| crank[i] - reference[i]),
             ecm_reported: (reference_nm - crank_nm) / crank_nm,
+            within_tolerance: ((reference_nm - crank_nm) / crank_nm).abs() <= params.tolerance,
             ecm_true: (reference_nm - truth_nm) / truth_nm,
         });
     }
@@ -600,7 +603,7 @@ fn summary_table(results: &[(Variant, PathBuf, VariantResult)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| system | level N·m | mean vs truth | RMS vs truth | mean vs ECM N·m | ECM reads (DVM) | ECM reads (truth) | delay ms | verify |"
+        "| system | level N·m | mean vs truth | RMS vs truth | mean vs ECM N·m | ECM reads (DVM) | ECM reads (truth) | delay ms | level within ±5 % |"
     );
     let _ = writeln!(s, "|:--|--:|--:|--:|--:|--:|--:|--:|:--|");
     for (variant, _, r) in results {
@@ -617,10 +620,24 @@ fn summary_table(results: &[(Variant, PathBuf, VariantResult)]) -> String {
                 100.0 * p.ecm_true,
                 r.delay_s
                     .map_or("—".to_string(), |d| format!("{:.1}", 1000.0 * d)),
-                if r.verify_exit == 0 { "pass" } else { "FAIL" }
+                if p.within_tolerance { "pass" } else { "FAIL" }
             );
         }
     }
+    // The verdict of `verify` covers every plateau it finds, not only the three levels.
+    let verdicts: Vec<String> = results
+        .iter()
+        .map(|(variant, _, r)| {
+            let verdict = if r.verify_exit == 0 { "pass" } else { "FAIL" };
+            format!("{} {verdict} (exit {})", variant.ssd, r.verify_exit)
+        })
+        .collect();
+    let _ = writeln!(
+        s,
+        "\n`crankcheck verify` judges every plateau it finds in the log, the cruise plateaus \
+         between the levels too; its verdict on the whole log: {}.",
+        verdicts.join(", ")
+    );
     s
 }
 
