@@ -1422,6 +1422,33 @@ mod tests {
         }
 
         #[test]
+        fn edited_tables_parse_the_same_by_every_path(
+            edits in proptest::collection::vec(
+                (0usize..200, proptest::sample::select(
+                    vec!["", "0", "7", ".", ",", "-", "+", " ", "\t", "\r", "\n", "\r\n", "\"", "e", "\u{a0}"],
+                )),
+                1..4,
+            ),
+        ) {
+            // A valid table with a few characters inserted or deleted ("" deletes the
+            // character at the position): each path gives the same map or the same error.
+            let mut text: Vec<char> = GOOD.chars().collect();
+            for (at, insert) in edits {
+                let at = at % (text.len() + 1);
+                if insert.is_empty() {
+                    if at < text.len() {
+                        text.remove(at);
+                    }
+                } else {
+                    for (k, c) in insert.chars().enumerate() {
+                        text.insert(at + k, c);
+                    }
+                }
+            }
+            assert_loss_map_paths_agree(&text.into_iter().collect::<String>());
+        }
+
+        #[test]
         fn a_complete_grid_has_the_sorted_distinct_values_as_axes(
             temps in proptest::collection::btree_set(-300i32..1500, 1..5),
             speeds in proptest::collection::btree_set(0i32..8000, 1..5),
