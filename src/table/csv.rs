@@ -256,47 +256,30 @@ fn simple_rows<'t, const N: usize>(
     }
     let mut rows = Vec::with_capacity(bytes.iter().filter(|&&b| b == b'\n').count());
     let mut saw_header = false;
-    let mut cells = [""; N];
-    let mut count = 0;
-    let mut start = 0;
-    let mut line = 1u64;
-    let mut k = 0;
-    // The text is ASCII: every index is a character boundary, and within a line trimming
-    // ASCII white space trims spaces and tabs. Past the end, a line end closes the last line.
-    while k <= bytes.len() {
-        let b = bytes.get(k).copied().unwrap_or(b'\n');
-        if b == b',' {
-            *cells.get_mut(count)? = text.get(start..k)?.trim_ascii();
-            count += 1;
-            start = k + 1;
-        } else if b == b'\n' || b == b'\r' {
-            *cells.get_mut(count)? = text.get(start..k)?.trim_ascii();
-            count += 1;
-            if b == b'\r' {
-                // Only as part of `\r\n`.
-                if bytes.get(k + 1) != Some(&b'\n') {
-                    return None;
-                }
-                k += 1;
-            }
-            if cells.iter().any(|c| !c.is_empty()) {
-                if count != N {
-                    return None;
-                }
-                if saw_header {
-                    rows.push((line, cells));
-                } else if cells == *header {
-                    saw_header = true;
-                } else {
-                    return None;
-                }
-            }
-            cells = [""; N];
-            count = 0;
-            start = k + 1;
-            line += 1;
+    let mut line = 0u64;
+    let mut pos = 0;
+    while pos < bytes.len() {
+        line += 1;
+        let (cells, count, next) = line_cells::<N>(bytes, pos)?;
+        pos = next;
+        if cells.iter().all(|c| c.is_empty()) {
+            continue;
         }
-        k += 1;
+        if count != N {
+            return None;
+        }
+        // The text is ASCII, so every cell is text.
+        let mut row = [""; N];
+        for (text, cell) in row.iter_mut().zip(cells) {
+            *text = std::str::from_utf8(cell).ok()?;
+        }
+        if saw_header {
+            rows.push((line, row));
+        } else if row == *header {
+            saw_header = true;
+        } else {
+            return None;
+        }
     }
     (!rows.is_empty()).then_some(rows)
 }
@@ -651,7 +634,7 @@ fn line_cells<const N: usize>(bytes: &[u8], mut pos: usize) -> Option<([&[u8]; N
     let mut cells = [&[][..]; N];
     let mut count = 0;
     let mut start = pos;
-    let line_end = loop {
+    let (end, next) = loop {
         match bytes.get(pos) {
             Some(b',') => {
                 *cells.get_mut(count)? = trim_blank(bytes.get(start..pos)?);
@@ -659,18 +642,15 @@ fn line_cells<const N: usize>(bytes: &[u8], mut pos: usize) -> Option<([&[u8]; N
                 pos += 1;
                 start = pos;
             }
-            Some(b'\n') => break true,
+            Some(b'\n') => break (pos, pos + 1),
+            Some(b'\r') if bytes.get(pos + 1) == Some(&b'\n') => break (pos, pos + 2),
+            Some(b'\r') => return None,
             Some(_) => pos += 1,
-            None => break false,
+            None => break (pos, pos),
         }
     };
-    let mut last = bytes.get(start..pos)?;
-    if line_end {
-        last = last.strip_suffix(b"\r").unwrap_or(last);
-        pos += 1;
-    }
-    *cells.get_mut(count)? = trim_blank(last);
-    Some((cells, count + 1, pos))
+    *cells.get_mut(count)? = trim_blank(bytes.get(start..end)?);
+    Some((cells, count + 1, next))
 }
 
 /// The data rows of a loss map whose text is of the plainest form: lines ending in `\n` or
