@@ -28,6 +28,9 @@ enum Command {
         #[arg(long)]
         no_python: bool,
     },
+    /// Prints the shell lines (`export LIBCLANG_PATH=…`) that let a plain `cargo test` build the
+    /// `fmi` crate's bindings with the venv's libclang: `eval "$(cargo xtask env)"`.
+    Env,
     /// Builds every FMU in release mode into target/fmus/<modelIdentifier>.fmu.
     Fmus,
     /// Regenerates committed data files from their formulas (demo vehicle tables,
@@ -43,6 +46,7 @@ fn main() {
     let result = match cli.command {
         Command::Demo => demo::run(),
         Command::Test { no_python } => test::run(no_python),
+        Command::Env => test::print_env(),
         Command::Fmus => fmus::run().map(|_| ()),
         Command::Gen { what } => generate::run(what),
     };
