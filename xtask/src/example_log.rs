@@ -28,7 +28,7 @@
 //!
 //! The wheel torque splits equally between the wheels; the right sensor is mounted inverted:
 //! `left = τ_w/2`, `right = −τ_w/2`, each with seeded Gaussian noise (σ = 4 N·m).
-//! The vehicle (spec §6: 1700 kg, 0.32 m tyre radius, four wheels of 0.78 kg·m², rolling
+//! The vehicle (the demo vehicle: 1700 kg, 0.32 m tyre radius, four wheels of 0.78 kg·m², rolling
 //! coefficient 0.012, C_d·A 0.68 m², air 1.2 kg/m³) obeys
 //! `(m + 4·J_wheel/r²)·a = τ_w/r − c_rr·m·g − ½·ρ·C_dA·v²` with `v = ω_e·r/(i_g·i_fd)`,
 //! `a = α_e·r/(i_g·i_fd)`; `α_e` is solved by fixed-point iteration at each sample (τ_w depends
@@ -44,26 +44,25 @@
 //! raised cosine over 1 s and is held until 4000 rpm; then it moves to the fuel-cut drag
 //! `−(18 + 2.5·n + 0.2·n²)` N·m (n in 1000 rpm) over 0.6 s and the car coasts down to 1500 rpm
 //! (1100 rpm after the last plateau). Oil temperature rises linearly from 82 to 88 °C.
-//! The noise generator (xorshift64* with the Box–Muller transform) has a fixed seed, so the file
-//! is the same on every run.
+//! The vehicle's constants, the fuel-cut drag and the noise generator (SplitMix64 with the
+//! Box–Muller transform) are the plant's (`crankcheck_plant::vehicle_data`, `::noise`), so each is
+//! defined once; the seed is fixed, so the file is the same on every run.
 
 use crate::util::root;
 use anyhow::{Context, Result, bail};
 use crankcheck::params::ChainParameters;
 use crankcheck::table::LossMap;
 use crankcheck::table::csv::parse_loss_map;
+use crankcheck_plant::noise::GaussianNoise;
+use crankcheck_plant::vehicle_data::{
+    AIR_DENSITY_KG_M3, DRAG_AREA_M2, GRAVITY_M_S2, ROLLING_COEFFICIENT, TYRE_RADIUS_M,
+    VEHICLE_MASS_KG, WHEEL_INERTIA_KGM2, fuel_cut_drag_nm,
+};
 use std::fmt::Write as _;
 use std::path::Path;
 
 const SAMPLE_STEP_S: f64 = 0.01;
 const GEAR: i32 = 3;
-const VEHICLE_MASS_KG: f64 = 1700.0;
-const TYRE_RADIUS_M: f64 = 0.32;
-const WHEEL_INERTIA_KGM2: f64 = 0.78;
-const ROLLING_COEFFICIENT: f64 = 0.012;
-const DRAG_AREA_M2: f64 = 0.68;
-const AIR_DENSITY_KG_M3: f64 = 1.2;
-const GRAVITY_M_S2: f64 = 9.81;
 const REFERENCE_GAIN: f64 = 1.015;
 const REFERENCE_DELAY_SAMPLES: usize = 3;
 const WHEEL_NOISE_NM: f64 = 4.0;
@@ -127,12 +126,6 @@ fn schedule() -> Vec<Phase> {
     phases
 }
 
-/// Fuel-cut drag [N·m, positive] (spec §6: ≈ 20–40 N·m rising with speed).
-fn drag_nm(speed_rad_s: f64) -> f64 {
-    let n = speed_rad_s * 30.0 / std::f64::consts::PI / 1000.0;
-    18.0 + 2.5 * n + 0.2 * n * n
-}
-
 /// Raised-cosine blend from 0 to 1 over `duration_s`.
 fn blend(elapsed_s: f64, duration_s: f64) -> f64 {
     if elapsed_s >= duration_s {
@@ -194,34 +187,6 @@ impl Driveline<'_> {
     }
 }
 
-/// xorshift64* with Box–Muller: seeded, platform independent Gaussian noise.
-struct Noise {
-    state: u64,
-    spare: Option<f64>,
-}
-
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.state ^= self.state >> 12;
-        self.state ^= self.state << 25;
-        self.state ^= self.state >> 27;
-        let x = self.state.wrapping_mul(0x2545_f491_4f6c_dd1d);
-        // 53 random bits in (0, 1].
-        ((x >> 11) as f64 + 1.0) / (1u64 << 53) as f64
-    }
-
-    fn gaussian(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        let (u1, u2) = (self.uniform(), self.uniform());
-        let radius = (-2.0 * u1.ln()).sqrt();
-        let angle = 2.0 * std::f64::consts::PI * u2;
-        self.spare = Some(radius * angle.sin());
-        radius * angle.cos()
-    }
-}
-
 /// The log's text.
 pub fn generate(p: &ChainParameters, gearbox: &LossMap, pump: &LossMap) -> Result<String> {
     let ratio = p
@@ -234,10 +199,7 @@ pub fn generate(p: &ChainParameters, gearbox: &LossMap, pump: &LossMap) -> Resul
         ratio,
     };
     let rpm = std::f64::consts::PI / 30.0;
-    let mut noise = Noise {
-        state: SEED,
-        spare: None,
-    };
+    let mut noise = GaussianNoise::new(SEED);
     let phases = schedule();
     let mut phase = 0;
     let mut phase_start_s = 0.0;
@@ -276,7 +238,7 @@ pub fn generate(p: &ChainParameters, gearbox: &LossMap, pump: &LossMap) -> Resul
                 100.0 * torque_nm / 350.0,
             ),
             Phase::Coast { .. } => {
-                let target = -drag_nm(speed);
+                let target = -fuel_cut_drag_nm(speed);
                 (
                     phase_start_torque + (target - phase_start_torque) * blend(elapsed, 0.6),
                     0.0,
@@ -290,11 +252,11 @@ pub fn generate(p: &ChainParameters, gearbox: &LossMap, pump: &LossMap) -> Resul
         let reference =
             REFERENCE_GAIN * history[history.len().saturating_sub(1 + REFERENCE_DELAY_SAMPLES)];
 
-        let left = 0.5 * wheel + WHEEL_NOISE_NM * noise.gaussian();
-        let right = -0.5 * wheel + WHEEL_NOISE_NM * noise.gaussian();
-        let n_engine = speed / rpm + SPEED_NOISE_RPM * noise.gaussian();
-        let n_turbine = speed / rpm + SPEED_NOISE_RPM * noise.gaussian();
-        let n_output = speed / rpm / ratio + SPEED_NOISE_RPM * noise.gaussian();
+        let left = 0.5 * wheel + WHEEL_NOISE_NM * noise.next_normal();
+        let right = -0.5 * wheel + WHEEL_NOISE_NM * noise.next_normal();
+        let n_engine = speed / rpm + SPEED_NOISE_RPM * noise.next_normal();
+        let n_turbine = speed / rpm + SPEED_NOISE_RPM * noise.next_normal();
+        let n_output = speed / rpm / ratio + SPEED_NOISE_RPM * noise.next_normal();
         let v_kmh = speed / (ratio * p.final_drive_ratio) * TYRE_RADIUS_M * 3.6;
         writeln!(
             text,
