@@ -29,7 +29,12 @@ use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
 
 /// Extra resource directories per FMU: every `*.csv` in them goes to `resources/`.
-const SHARED_RESOURCES: &[(&str, &str)] = &[("CrankshaftTorqueDVM", "examples/vehicle")];
+/// The Driveline plant reads the demo vehicle's loss maps as its true tables (scaled by its
+/// `truth.*Scale` parameters), so both FMUs take them from the one copy in `examples/vehicle/`.
+const SHARED_RESOURCES: &[(&str, &str)] = &[
+    ("CrankshaftTorqueDVM", "examples/vehicle"),
+    ("Driveline", "examples/vehicle"),
+];
 
 /// One FMU crate found under `fmus/`.
 #[derive(Debug)]

@@ -1,9 +1,9 @@
 //! `cargo xtask gen …`: regenerates committed data files from their formulas.
 //!
 //! - `gen vehicle`: the demo vehicle's nominal tables `examples/vehicle/{gearbox_loss,
-//!   oil_pump_loss,converter,residual_loss}.csv` from `crankcheck_plant::vehicle_data`, and
-//!   the Driveline FMU's true tables `fmus/Driveline/resources/{gearbox_loss,oil_pump_loss}.csv`
-//!   (the same files: the plant scales them by its `truth.*Scale` parameters).
+//!   oil_pump_loss,converter,residual_loss}.csv` from `crankcheck_plant::vehicle_data` (the
+//!   Driveline FMU packs the two loss maps as its true tables, scaled by its `truth.*Scale`
+//!   parameters).
 //! - `gen plant-refs`: the plant FMUs' reference results, computed with the plant models in
 //!   Rust the way `fmpy.simulate_fmu` drives the FMUs (inputs set at `t_k` from `<Name>_in.csv`,
 //!   then `doStep(t_k, h)`, outputs recorded at `t_{k+1}` before the next inputs are set):
@@ -57,9 +57,6 @@ fn vehicle() -> Result<()> {
     let root = crate::util::root();
     for (name, text) in vehicle_data::nominal_tables() {
         write(&root.join("examples/vehicle").join(name), &text)?;
-        if matches!(name, "gearbox_loss.csv" | "oil_pump_loss.csv") {
-            write(&root.join("fmus/Driveline/resources").join(name), &text)?;
-        }
     }
     Ok(())
 }

@@ -368,13 +368,5 @@ mod tests {
                 "examples/vehicle/{name} is stale: run `cargo xtask gen vehicle`"
             );
         }
-        assert!(
-            gearbox_loss_csv()
-                == include_str!("../../../fmus/Driveline/resources/gearbox_loss.csv")
-        );
-        assert!(
-            oil_pump_loss_csv()
-                == include_str!("../../../fmus/Driveline/resources/oil_pump_loss.csv")
-        );
     }
 }

@@ -12,7 +12,8 @@ use std::path::Path;
 const XML: &str = include_str!("../../../modelDescription/Driveline.xml");
 
 fn instance() -> DrivelineFmu {
-    let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("resources");
+    // The tables `cargo xtask fmus` packs under `resources/`.
+    let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/vehicle");
     let context = InstantiateContext {
         instance_name: "test",
         resources: Some(&resources),
