@@ -32,7 +32,9 @@ pub fn run(no_python: bool) -> Result<()> {
     let mut pytest = Command::new(&python);
     pytest
         .current_dir(root())
-        .args(["-m", "pytest", "tests", "-q", "-rs"]);
+        .args(["-m", "pytest", "tests", "-q", "-rs"])
+        // Some tests build Rust examples of the FMU crates, whose dev-dependencies include `fmi`.
+        .envs(bindgen.iter().cloned());
     run_command(pytest)
 }
 
