@@ -4,15 +4,45 @@
 //! a `..` component, a NUL byte or a symbolic link refuses the whole archive with an error that
 //! names the entry. Files are then created with `create_new` inside the target folder only.
 //!
+//! Sizes are bounded (see [`limits`](self#limits)): every entry to unpack is checked on what it
+//! declares before anything is written, then streamed to disk in 64 KiB pieces (memory stays
+//! bounded, an entry is never read whole), counting what it really inflates to; an entry that
+//! inflates past its declared size is stopped there and its partial file removed.
+//!
 //! An FMU may also be unpacked straight from inside another archive ([`FmuSource::Packed`], an
-//! `.fmu` in an `.ssp`): a stored entry is read as a byte range of the outer file, a compressed
-//! one is inflated into memory, and nothing is copied out first.
+//! `.fmu` in an `.ssp`): a stored entry is read as a byte range of the outer file; a compressed
+//! one is inflated, within the same limits, into an anonymous temporary file (it has no name on
+//! disk, so nothing is left behind however the process ends).
+//!
+//! # Limits
+//!
+//! - an archive file: a regular file (never a FIFO, a device or a folder) of at most
+//!   [`MAX_ARCHIVE_BYTES`] (8 GiB);
+//! - one entry: at most [`MAX_ENTRY_BYTES`] (1 GiB) unpacked, declared and actual;
+//! - an entry above [`RATIO_CHECKED_ABOVE_BYTES`] (1 MiB): at most [`MAX_COMPRESSION_RATIO`]
+//!   (1000) times its compressed size;
+//! - the entries unpacked from one archive together: at most [`MAX_TOTAL_UNPACKED_BYTES`]
+//!   (4 GiB) declared (and, as no entry may inflate past its declared size, actual);
+//! - an entry read into memory (an XML file, [`read_entry`]): at most
+//!   [`MAX_XML_BYTES`](crate::xml::MAX_XML_BYTES) (128 MiB).
+//!
+//! A refused entry is an [`ImportError::EntryLimit`] naming the archive, the entry, the limit
+//! and the entry's value; a refused total an [`ImportError::ArchiveLimit`].
+
+mod limits;
 
 use std::fs;
 use std::io::{self, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
+pub use limits::{
+    MAX_ARCHIVE_BYTES, MAX_COMPRESSION_RATIO, MAX_ENTRY_BYTES, MAX_TOTAL_UNPACKED_BYTES,
+    RATIO_CHECKED_ABOVE_BYTES,
+};
+
 use crate::error::ImportError;
+use crate::xml::MAX_XML_BYTES;
+use limits::{CopyError, check_declared, check_total, copy_at_most};
 
 /// Where an FMU is: a file or folder of its own, or an entry of another archive (an `.fmu`
 /// inside an `.ssp`), read in place without being unpacked first.
@@ -39,8 +69,9 @@ impl FmuSource {
     }
 }
 
-/// A readable, seekable zip archive: a file of its own, a stored entry read in place as a byte
-/// range of the outer file, or a compressed entry inflated into memory.
+/// A readable, seekable zip archive: a file of its own (also an anonymous temporary file
+/// holding an inflated entry), or a stored entry read in place as a byte range of the outer
+/// file.
 pub(crate) enum ArchiveReader {
     /// A whole file.
     File(fs::File),
@@ -51,8 +82,6 @@ pub(crate) enum ArchiveReader {
         len: u64,
         pos: u64,
     },
-    /// Inflated bytes.
-    Memory(io::Cursor<Vec<u8>>),
 }
 
 impl Read for ArchiveReader {
@@ -75,7 +104,6 @@ impl Read for ArchiveReader {
                 *pos += got as u64;
                 Ok(got)
             }
-            Self::Memory(c) => c.read(buf),
         }
     }
 }
@@ -101,15 +129,8 @@ impl Seek for ArchiveReader {
                     )),
                 }
             }
-            Self::Memory(c) => c.seek(to),
         }
     }
-}
-
-/// A buffer's first capacity for an entry that says it holds `size` bytes: at most 64 MiB, as
-/// the size is the archive's claim, not a fact.
-fn capacity_for(size: u64) -> usize {
-    usize::try_from(size.min(64 << 20)).unwrap_or(0)
 }
 
 fn zip_error(path: &Path) -> impl Fn(zip::result::ZipError) -> ImportError + '_ {
@@ -119,16 +140,23 @@ fn zip_error(path: &Path) -> impl Fn(zip::result::ZipError) -> ImportError + '_ 
     }
 }
 
+/// Opens the archive file `path`: a regular file of at most [`MAX_ARCHIVE_BYTES`], opened
+/// without blocking.
+fn open_archive_file(path: &Path) -> Result<fs::File, ImportError> {
+    crate::regular_file::open(path, MAX_ARCHIVE_BYTES)
+        .map(|(file, _)| file)
+        .map_err(|e| ImportError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })
+}
+
 /// The zip archive `archive`, opened, with the index of its file entry `entry`.
 fn find_file(
     archive: &Path,
     entry: &str,
 ) -> Result<(zip::ZipArchive<fs::File>, usize), ImportError> {
-    let file = fs::File::open(archive).map_err(|e| ImportError::Io {
-        path: archive.to_path_buf(),
-        source: e,
-    })?;
-    let mut zip = zip::ZipArchive::new(file).map_err(zip_error(archive))?;
+    let mut zip = zip::ZipArchive::new(open_archive_file(archive)?).map_err(zip_error(archive))?;
     let missing = || ImportError::MissingEntry {
         archive: archive.to_path_buf(),
         entry: entry.to_string(),
@@ -144,33 +172,98 @@ fn find_file(
     Ok((zip, index))
 }
 
+/// The error for copying entry `entry` of `archive` to `destination` (the file written, or
+/// `None` for memory) failing with `e`.
+fn copy_error(
+    e: CopyError,
+    archive: &Path,
+    entry: &str,
+    destination: Option<&Path>,
+) -> ImportError {
+    match e {
+        CopyError::Read(source) => ImportError::Io {
+            path: archive.join(entry),
+            source,
+        },
+        CopyError::Write(source) => ImportError::Io {
+            path: destination.map_or_else(|| archive.join(entry), Path::to_path_buf),
+            source,
+        },
+        CopyError::Oversized { declared_bytes } => ImportError::EntryLimit {
+            archive: archive.to_path_buf(),
+            entry: entry.to_string(),
+            reason: CopyError::oversized_reason(declared_bytes),
+        },
+    }
+}
+
+/// Checks the sizes the entry `entry` of `archive` declares (`e`) against the entry limits,
+/// and against `memory_limit_bytes` when it is read into memory; returns its declared size.
+fn checked_size<R: Read>(
+    e: &zip::read::ZipFile<'_, R>,
+    archive: &Path,
+    entry: &str,
+    memory_limit_bytes: Option<u64>,
+) -> Result<u64, ImportError> {
+    let refuse = |reason| ImportError::EntryLimit {
+        archive: archive.to_path_buf(),
+        entry: entry.to_string(),
+        reason,
+    };
+    check_declared(e.size(), e.compressed_size()).map_err(refuse)?;
+    if let Some(limit) = memory_limit_bytes.filter(|&limit| e.size() > limit) {
+        return Err(refuse(format!(
+            "it declares {} bytes, above the limit of {limit} bytes for a file read into memory",
+            e.size()
+        )));
+    }
+    Ok(e.size())
+}
+
 /// The whole content of entry `index`, called `entry`, of `zip` (the archive `archive`),
-/// inflated.
-fn read_whole(
-    zip: &mut zip::ZipArchive<fs::File>,
+/// inflated into memory: at most [`MAX_XML_BYTES`], within the entry limits.
+fn read_whole<R: Read + Seek>(
+    zip: &mut zip::ZipArchive<R>,
     index: usize,
     archive: &Path,
     entry: &str,
 ) -> Result<Vec<u8>, ImportError> {
     let mut e = zip.by_index(index).map_err(zip_error(archive))?;
-    let mut bytes = Vec::with_capacity(capacity_for(e.size()));
-    e.read_to_end(&mut bytes).map_err(|err| ImportError::Io {
-        path: archive.join(entry),
-        source: err,
-    })?;
+    let size_bytes = checked_size(&e, archive, entry, Some(MAX_XML_BYTES))?;
+    let mut bytes = Vec::with_capacity(usize::try_from(size_bytes).unwrap_or(0));
+    copy_at_most(&mut e, &mut bytes, size_bytes)
+        .map_err(|err| copy_error(err, archive, entry, None))?;
     Ok(bytes)
 }
 
+/// Inflates entry `index`, called `entry`, of `zip` (the archive `archive`) within the entry
+/// limits into an anonymous temporary file (no name on disk: it goes when it is closed, or
+/// when the process ends in any way) and returns that file, rewound.
+fn inflate_to_anonymous_file(
+    zip: &mut zip::ZipArchive<fs::File>,
+    index: usize,
+    archive: &Path,
+    entry: &str,
+) -> Result<fs::File, ImportError> {
+    let mut e = zip.by_index(index).map_err(zip_error(archive))?;
+    let size_bytes = checked_size(&e, archive, entry, None)?;
+    let temp_error = |source| ImportError::Io {
+        path: std::env::temp_dir(),
+        source,
+    };
+    let mut file = tempfile::tempfile().map_err(temp_error)?;
+    copy_at_most(&mut e, &mut file, size_bytes)
+        .map_err(|err| copy_error(err, archive, entry, Some(&std::env::temp_dir())))?;
+    file.seek(SeekFrom::Start(0)).map_err(temp_error)?;
+    Ok(file)
+}
+
 /// Opens the zip archive at `source` for reading. A packed FMU stored uncompressed (as `.ssp`
-/// tools usually store them) is read in place; a compressed one is inflated into memory.
+/// tools usually store them) is read in place; a compressed one is inflated into an anonymous
+/// temporary file.
 pub(crate) fn open_archive(source: &FmuSource) -> Result<ArchiveReader, ImportError> {
     match source {
-        FmuSource::Path(path) => Ok(ArchiveReader::File(fs::File::open(path).map_err(|e| {
-            ImportError::Io {
-                path: path.to_path_buf(),
-                source: e,
-            }
-        })?)),
+        FmuSource::Path(path) => Ok(ArchiveReader::File(open_archive_file(path)?)),
         FmuSource::Packed { archive, entry } => {
             let (mut outer, index) = find_file(archive, entry)?;
             let stored = {
@@ -191,14 +284,13 @@ pub(crate) fn open_archive(source: &FmuSource) -> Result<ArchiveReader, ImportEr
                     len,
                     pos: 0,
                 },
-                None => ArchiveReader::Memory(io::Cursor::new(read_whole(
+                None => ArchiveReader::File(inflate_to_anonymous_file(
                     &mut outer, index, archive, entry,
-                )?)),
+                )?),
             })
         }
     }
 }
-
 /// Checks an archive entry name and returns its path relative to the unpack folder.
 ///
 /// Both `/` and `\` count as separators; `.` and empty components are skipped.
@@ -277,10 +369,23 @@ pub fn file_entries(archive: &Path) -> Result<Vec<(String, PathBuf)>, ImportErro
     unpack_into_except(archive, Path::new(""), |_| false)
 }
 
-/// The bytes of the file entry `entry` of `archive`.
+/// The bytes of the file entry `entry` of `archive`, read into memory: an XML file, so at
+/// most [`MAX_XML_BYTES`], within the entry limits.
 pub fn read_entry(archive: &Path, entry: &str) -> Result<Vec<u8>, ImportError> {
     let (mut zip, index) = find_file(archive, entry)?;
     read_whole(&mut zip, index, archive, entry)
+}
+
+/// [`read_entry`] of the zip archive at `source`, also an FMU packed inside another archive;
+/// an entry that is not there is an [`ImportError::Archive`] error.
+pub(crate) fn read_entry_of(source: &FmuSource, entry: &str) -> Result<Vec<u8>, ImportError> {
+    let shown = source.shown();
+    let mut zip = zip::ZipArchive::new(open_archive(source)?).map_err(zip_error(&shown))?;
+    let index = zip
+        .index_for_name(entry)
+        .ok_or(zip::result::ZipError::FileNotFound)
+        .map_err(zip_error(&shown))?;
+    read_whole(&mut zip, index, &shown, entry)
 }
 
 fn unpack_selected(
@@ -291,25 +396,25 @@ fn unpack_selected(
     unpack_entries(archive, target, keep, &mut Vec::new())
 }
 
+/// Unpacks the entries of `source` for which `keep` is true into `target`, pushing the file
+/// entries left out onto `left_out`. The first pass checks every entry's name, and the sizes
+/// of the entries to unpack, before anything is written; the second pass streams them.
 fn unpack_entries(
     source: &FmuSource,
     target: &Path,
     keep: impl Fn(&Path) -> bool,
     left_out: &mut Vec<(String, PathBuf)>,
 ) -> Result<(), ImportError> {
-    let io_err = |path: &Path, source: io::Error| ImportError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
     let shown = source.shown();
     let archive = shown.as_path();
     let zip_err = zip_error(archive);
     let mut zip = zip::ZipArchive::new(open_archive(source)?).map_err(&zip_err)?;
 
     // First pass: validate every entry; nothing is written if one is refused.
-    let mut plan: Vec<(usize, PathBuf, bool)> = Vec::with_capacity(zip.len());
-    for i in 0..zip.len() {
-        let entry = zip.by_index_raw(i).map_err(&zip_err)?;
+    let mut plan: Vec<Planned> = Vec::with_capacity(zip.len());
+    let mut total_bytes = 0u64;
+    for index in 0..zip.len() {
+        let entry = zip.by_index_raw(index).map_err(&zip_err)?;
         let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
         let refuse = |reason| ImportError::UnsafeEntry {
             archive: archive.to_path_buf(),
@@ -329,31 +434,72 @@ fn unpack_entries(
             }
             continue;
         }
-        plan.push((i, relative, entry.is_dir()));
+        let size_bytes = if entry.is_dir() {
+            None
+        } else {
+            let size = checked_size(&entry, archive, &name, None)?;
+            total_bytes = total_bytes.saturating_add(size);
+            Some(size)
+        };
+        plan.push(Planned {
+            index,
+            name,
+            relative,
+            size_bytes,
+        });
     }
+    check_total(total_bytes).map_err(|reason| ImportError::ArchiveLimit {
+        archive: archive.to_path_buf(),
+        reason,
+    })?;
 
     // Second pass: write.
-    for (i, relative, is_dir) in plan {
-        let destination = target.join(&relative);
-        if is_dir {
-            fs::create_dir_all(&destination).map_err(|e| io_err(&destination, e))?;
-            continue;
-        }
-        if let Some(parent) = destination.parent() {
-            fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
-        }
-        let mut entry = zip.by_index(i).map_err(&zip_err)?;
-        let mut out = fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&destination)
-            .map_err(|e| io_err(&destination, e))?;
-        // One read and one write per entry: an FMU's library is read whole in any case.
-        let mut bytes = Vec::with_capacity(capacity_for(entry.size()));
-        entry
-            .read_to_end(&mut bytes)
-            .map_err(|e| io_err(&destination, e))?;
-        io::Write::write_all(&mut out, &bytes).map_err(|e| io_err(&destination, e))?;
+    for planned in plan {
+        write_entry(&mut zip, &planned, archive, target)?;
+    }
+    Ok(())
+}
+
+/// An entry to unpack, checked: its index, name as stored, relative path, and declared size
+/// (`None` for a folder).
+struct Planned {
+    index: usize,
+    name: String,
+    relative: PathBuf,
+    size_bytes: Option<u64>,
+}
+
+/// Writes the checked entry `planned` of `zip` (the archive `archive`) below `target`,
+/// streaming it; a file left incomplete by an error is removed (it was created here).
+fn write_entry<R: Read + Seek>(
+    zip: &mut zip::ZipArchive<R>,
+    planned: &Planned,
+    archive: &Path,
+    target: &Path,
+) -> Result<(), ImportError> {
+    let io_err = |path: &Path, source: io::Error| ImportError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let destination = target.join(&planned.relative);
+    let Some(size_bytes) = planned.size_bytes else {
+        return fs::create_dir_all(&destination).map_err(|e| io_err(&destination, e));
+    };
+    if let Some(parent) = destination.parent() {
+        fs::create_dir_all(parent).map_err(|e| io_err(parent, e))?;
+    }
+    let mut entry = zip.by_index(planned.index).map_err(zip_error(archive))?;
+    let mut out = fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&destination)
+        .map_err(|e| io_err(&destination, e))?;
+    let copied = copy_at_most(&mut entry, &mut out, size_bytes);
+    drop(out);
+    if let Err(e) = copied {
+        // Best effort: the error below is what the user needs to see.
+        let _ = fs::remove_file(&destination);
+        return Err(copy_error(e, archive, &planned.name, Some(&destination)));
     }
     Ok(())
 }

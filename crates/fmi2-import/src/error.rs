@@ -42,6 +42,26 @@ pub enum ImportError {
         /// Why it is refused.
         reason: &'static str,
     },
+    /// An archive entry declares or inflates to more than a limit (size per entry, compression
+    /// ratio, its own declared size, or the size of a file read into memory).
+    #[error("{archive}: refused entry \"{entry}\": {reason}")]
+    EntryLimit {
+        /// The archive.
+        archive: PathBuf,
+        /// The entry's name as stored in the archive.
+        entry: String,
+        /// Which limit, with the entry's value and the limit's.
+        reason: String,
+    },
+    /// The entries to unpack declare more than the total unpacked size limit together; nothing
+    /// was unpacked.
+    #[error("{archive}: refused: {reason}; nothing was unpacked")]
+    ArchiveLimit {
+        /// The archive.
+        archive: PathBuf,
+        /// The total declared and the limit.
+        reason: String,
+    },
     /// `modelDescription.xml` is malformed or has a value that cannot be read.
     #[error("{path}: {source}")]
     ModelDescription {

@@ -57,21 +57,7 @@ pub fn read_model_description_of(source: &FmuSource) -> Result<ModelDescription,
                 source: e,
             })?
         }
-        _ => {
-            let archive = source.shown();
-            let zip_err = |e: zip::result::ZipError| ImportError::Archive {
-                path: archive.clone(),
-                message: e.to_string(),
-            };
-            let mut zip = zip::ZipArchive::new(archive::open_archive(source)?).map_err(zip_err)?;
-            let mut entry = zip.by_name("modelDescription.xml").map_err(zip_err)?;
-            let mut bytes = Vec::new();
-            std::io::Read::read_to_end(&mut entry, &mut bytes).map_err(|e| ImportError::Io {
-                path: shown.clone(),
-                source: e,
-            })?;
-            crate::xml::decode_bytes(bytes)
-        }
+        _ => crate::xml::decode_bytes(archive::read_entry_of(source, "modelDescription.xml")?),
     };
     ModelDescription::parse(&text).map_err(|e| ImportError::ModelDescription {
         path: shown,
@@ -93,14 +79,21 @@ impl Folder {
     }
 }
 
-/// An FMU ready to instantiate: unpacked, model description read, library loaded and every
-/// FMI 2.0 Co-Simulation function resolved.
+/// An FMU ready to instantiate: unpacked, model description read, library checked (see
+/// `library_check`) and loaded, and every FMI 2.0 Co-Simulation function resolved.
+///
+/// An `.fmu` archive is unpacked into a temporary folder owned by the `Fmu` alone and removed
+/// when it drops: also on an error while opening, and when a panic unwinds past it. Nothing
+/// hands that folder out other than as a borrowed path ([`Fmu::unpacked_folder`]).
 pub struct Fmu {
     source: PathBuf,
-    folder: Folder,
     model_description: ModelDescription,
     resource_uri: CString,
+    /// Declared before `folder`: fields drop in order, so the library (unless an instance
+    /// still holds it) is unloaded before its folder is removed (a loaded DLL cannot be
+    /// deleted on Windows).
     api: Arc<Api>,
+    folder: Folder,
 }
 
 impl std::fmt::Debug for Fmu {
@@ -165,6 +158,7 @@ impl Fmu {
                 ),
             });
         }
+        crate::library_check::check(&library)?;
         let api = Arc::new(Api::load(&library)?);
         let uri = file_uri(&root.join("resources"));
         let resource_uri = CString::new(uri.clone()).map_err(|_| ImportError::NulInString {
@@ -173,10 +167,10 @@ impl Fmu {
         })?;
         Ok(Self {
             source: source.to_path_buf(),
-            folder,
             model_description,
             resource_uri,
             api,
+            folder,
         })
     }
 

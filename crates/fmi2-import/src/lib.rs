@@ -21,7 +21,9 @@ mod error;
 mod ffi;
 mod fmu;
 mod instance;
+mod library_check;
 pub mod model_description;
+mod regular_file;
 pub mod xml;
 
 pub use archive::FmuSource;

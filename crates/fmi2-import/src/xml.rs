@@ -5,10 +5,26 @@
 //! with its *local* name (prefix stripped), its attributes (local names, `xmlns` declarations
 //! dropped) and the line it starts on, so that the typed readers above it can ignore what they do
 //! not know and name the element and line of everything they refuse.
+//!
+//! Limits, for files from untrusted sources:
+//! - **Depth**: elements nested deeper than [`MAX_XML_DEPTH`] (256) levels are refused with an
+//!   error naming the line and the depth. The parser keeps its open elements on a heap stack
+//!   and is not recursive; the limit bounds the depth of the tree it returns, so that the
+//!   tree's own recursive drop, clone and comparison stay a few hundred frames deep however the
+//!   file is made. FMI and SSP files nest less than 10 levels.
+//! - **Size**: [`read_file`] reads regular files only (never a FIFO or a device, see
+//!   `regular_file`) of at most [`MAX_XML_BYTES`] (128 MiB); the archive reader applies the same
+//!   limit to an XML entry read into memory.
 
 use quick_xml::XmlVersion;
 use quick_xml::events::{BytesStart, Event};
 use quick_xml::reader::Reader;
+
+/// The deepest nesting of elements accepted: the root element is level 1.
+pub const MAX_XML_DEPTH: usize = 256;
+
+/// The largest XML file read into memory, in bytes (128 MiB).
+pub const MAX_XML_BYTES: u64 = 128 << 20;
 
 /// One XML element.
 #[derive(Debug, Clone, PartialEq)]
@@ -183,15 +199,29 @@ pub fn decode_bytes(bytes: Vec<u8>) -> String {
     }
 }
 
-/// Reads an XML file with [`decode_bytes`].
+/// Reads an XML file with [`decode_bytes`]: a regular file of at most [`MAX_XML_BYTES`]; a
+/// FIFO, a device or a folder is refused without being read (the error does not repeat the
+/// path: the caller names it).
 pub fn read_file(path: &std::path::Path) -> std::io::Result<String> {
-    std::fs::read(path).map(decode_bytes)
+    crate::regular_file::read(path, MAX_XML_BYTES).map(decode_bytes)
+}
+
+/// The error for an element opened at `line` below [`MAX_XML_DEPTH`] open elements.
+fn too_deep(name: &str, line: usize) -> XmlError {
+    XmlError {
+        line,
+        message: format!(
+            "<{name}> is nested {} levels deep, deeper than the limit of {MAX_XML_DEPTH} levels",
+            MAX_XML_DEPTH + 1
+        ),
+    }
 }
 
 /// Parses a whole document and returns its root element.
 ///
 /// A leading UTF-8 byte-order mark is accepted; text content, comments and processing
 /// instructions are dropped (the FMI and SSP readers need attributes and structure only).
+/// Elements nested deeper than [`MAX_XML_DEPTH`] levels are an error.
 pub fn parse_document(text: &str) -> Result<Element, XmlError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut reader = Reader::from_str(text);
@@ -214,11 +244,18 @@ pub fn parse_document(text: &str) -> Result<Element, XmlError> {
         match event {
             Event::Start(start) => {
                 let line = lines.tag_line(before);
-                stack.push(element_from(&start, line)?);
+                let element = element_from(&start, line)?;
+                if stack.len() >= MAX_XML_DEPTH {
+                    return Err(too_deep(&element.name, line));
+                }
+                stack.push(element);
             }
             Event::Empty(start) => {
                 let line = lines.tag_line(before);
                 let element = element_from(&start, line)?;
+                if stack.len() >= MAX_XML_DEPTH {
+                    return Err(too_deep(&element.name, line));
+                }
                 match stack.last_mut() {
                     Some(parent) => parent.children.push(element),
                     None if root.is_none() => root = Some(element),

@@ -180,3 +180,69 @@ pub fn build_fixture_fmu(dir: &Path, file_name: &str, options: &FixtureOptions) 
     write_zip(&fmu, &entries);
     fmu
 }
+
+/// Lays out an unpacked FMU folder `dir/<name>` with the given model description and shared
+/// library bytes (as `binaries/linux64/Fixture.so`) and returns its path.
+pub fn fixture_folder(dir: &Path, name: &str, model_description: &str, library: &[u8]) -> PathBuf {
+    let root = dir.join(name);
+    std::fs::create_dir_all(root.join("binaries/linux64")).unwrap();
+    std::fs::create_dir_all(root.join("resources")).unwrap();
+    std::fs::write(root.join("modelDescription.xml"), model_description).unwrap();
+    std::fs::write(root.join("binaries/linux64/Fixture.so"), library).unwrap();
+    root
+}
+
+/// Overwrites the uncompressed size that the zip file `zip` declares for `entry`, in the
+/// central directory and in the local header alike, with `size` (below 4 GiB: no zip64).
+pub fn patch_declared_size(zip: &mut [u8], entry: &str, size: u32) {
+    let name = entry.as_bytes();
+    let mut patched = 0;
+    let u16_at = |b: &[u8], at: usize| usize::from(u16::from_le_bytes([b[at], b[at + 1]]));
+    let mut at = 0;
+    while let Some(found) = zip[at..].windows(4).position(|w| w == b"PK\x01\x02") {
+        let central = at + found;
+        let name_len = u16_at(zip, central + 28);
+        if zip.get(central + 46..central + 46 + name_len) == Some(name) {
+            let local = u32::from_le_bytes(zip[central + 42..central + 46].try_into().unwrap());
+            let local = local as usize;
+            assert_eq!(&zip[local..local + 4], b"PK\x03\x04");
+            zip[central + 24..central + 28].copy_from_slice(&size.to_le_bytes());
+            zip[local + 22..local + 26].copy_from_slice(&size.to_le_bytes());
+            patched += 1;
+        }
+        at = central + 4;
+    }
+    assert_eq!(
+        patched, 1,
+        "entry {entry} found once in the central directory"
+    );
+}
+
+/// Runs the ignored test `name` of the current test binary in a child process, with `TMPDIR`
+/// set to `tmp` and the extra environment `envs`; returns its output.
+pub fn run_ignored_child(
+    name: &str,
+    tmp: &Path,
+    envs: &[(&str, &std::ffi::OsStr)],
+) -> std::process::Output {
+    let mut cmd = Command::new(std::env::current_exe().unwrap());
+    cmd.args([
+        "--ignored",
+        "--exact",
+        name,
+        "--test-threads=1",
+        "--nocapture",
+    ])
+    .env("TMPDIR", tmp);
+    for (key, value) in envs {
+        cmd.env(key, value);
+    }
+    cmd.output().unwrap()
+}
+
+/// The value of the environment variable `key`, set by the parent test of a child test.
+pub fn child_input(key: &str) -> PathBuf {
+    std::env::var_os(key)
+        .unwrap_or_else(|| panic!("{key} is not set: this test is run by its parent test"))
+        .into()
+}
