@@ -59,6 +59,12 @@ macro_rules! api {
             $( pub $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?, )*
             /// Keeps the shared library loaded while the function pointers are in use.
             _library: libloading::Library,
+            /// The FMU's temporary unpack folder, if it has one. Declared after `_library`:
+            /// fields drop in order, so the folder is removed right after the library is
+            /// unloaded (a loaded DLL cannot be deleted on Windows), and not before the last
+            /// instance (each holds the `Api`) is gone, as an FMU may read its resources at any
+            /// time.
+            unpacked: Option<tempfile::TempDir>,
         }
 
         /// Names of all required functions, in the order of the standard's header.
@@ -91,12 +97,21 @@ macro_rules! api {
                     };
                 )*
                 match ($($field,)*) {
-                    ($(Some($field),)*) => Ok(Self { $($field,)* _library: library }),
+                    ($(Some($field),)*) => Ok(Self { $($field,)* _library: library, unpacked: None }),
                     _ => Err(ImportError::MissingSymbols { path: path.to_path_buf(), symbols: missing }),
                 }
             }
         }
     };
+}
+
+impl Api {
+    /// Hands the temporary folder the library was loaded from to the `Api`, to be removed when
+    /// it drops (see the field's doc).
+    pub fn owning_folder(mut self, folder: Option<tempfile::TempDir>) -> Self {
+        self.unpacked = folder;
+        self
+    }
 }
 
 api! {

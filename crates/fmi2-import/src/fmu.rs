@@ -65,35 +65,21 @@ pub fn read_model_description_of(source: &FmuSource) -> Result<ModelDescription,
     })
 }
 
-enum Folder {
-    Temporary(tempfile::TempDir),
-    Given(PathBuf),
-}
-
-impl Folder {
-    fn path(&self) -> &Path {
-        match self {
-            Folder::Temporary(t) => t.path(),
-            Folder::Given(p) => p,
-        }
-    }
-}
-
 /// An FMU ready to instantiate: unpacked, model description read, library checked (see
 /// `library_check`) and loaded, and every FMI 2.0 Co-Simulation function resolved.
 ///
-/// An `.fmu` archive is unpacked into a temporary folder owned by the `Fmu` alone and removed
-/// when it drops: also on an error while opening, and when a panic unwinds past it. Nothing
-/// hands that folder out other than as a borrowed path ([`Fmu::unpacked_folder`]).
+/// An `.fmu` archive is unpacked into a temporary folder that is removed on every way out: on
+/// an error while opening (before or after unpacking), and once the `Fmu` and all its
+/// [`Instance`]s are dropped, also by a panic unwinding past them (an instance may read its
+/// resources at any time, so the folder lives as long as the library it was loaded from, and
+/// is removed right after that library is unloaded). Nothing hands that folder out other than
+/// as a borrowed path ([`Fmu::unpacked_folder`]).
 pub struct Fmu {
     source: PathBuf,
+    folder: PathBuf,
     model_description: ModelDescription,
     resource_uri: CString,
-    /// Declared before `folder`: fields drop in order, so the library (unless an instance
-    /// still holds it) is unloaded before its folder is removed (a loaded DLL cannot be
-    /// deleted on Windows).
     api: Arc<Api>,
-    folder: Folder,
 }
 
 impl std::fmt::Debug for Fmu {
@@ -116,16 +102,25 @@ impl Fmu {
     /// [`Fmu::open`] of an FMU wherever it is: also an `.fmu` packed inside another archive (an
     /// `.ssp`), unpacked from there without being copied out first.
     pub fn open_source(source: &FmuSource) -> Result<Self, ImportError> {
-        let folder = match source {
-            FmuSource::Path(path) if path.is_dir() => Folder::Given(path.to_path_buf()),
-            _ => Folder::Temporary(archive::unpack_fmu_to_temp(source, PLATFORM)?),
-        };
-        Self::load(&source.shown(), folder)
+        match source {
+            FmuSource::Path(path) if path.is_dir() => Self::load(&source.shown(), path, None),
+            _ => {
+                let temporary = archive::unpack_fmu_to_temp(source, PLATFORM)?;
+                let folder = temporary.path().to_path_buf();
+                Self::load(&source.shown(), &folder, Some(temporary))
+            }
+        }
     }
 
-    fn load(source: &Path, folder: Folder) -> Result<Self, ImportError> {
-        let root = std::fs::canonicalize(folder.path()).map_err(|e| ImportError::Io {
-            path: folder.path().to_path_buf(),
+    /// Loads the FMU unpacked in `folder` (opened from `source`); `temporary` is that folder
+    /// when it was made for this FMU: removed on an error here, or handed to the `Api`.
+    fn load(
+        source: &Path,
+        folder: &Path,
+        temporary: Option<tempfile::TempDir>,
+    ) -> Result<Self, ImportError> {
+        let root = std::fs::canonicalize(folder).map_err(|e| ImportError::Io {
+            path: folder.to_path_buf(),
             source: e,
         })?;
         let md_path = root.join("modelDescription.xml");
@@ -159,7 +154,7 @@ impl Fmu {
             });
         }
         crate::library_check::check(&library)?;
-        let api = Arc::new(Api::load(&library)?);
+        let api = Arc::new(Api::load(&library)?.owning_folder(temporary));
         let uri = file_uri(&root.join("resources"));
         let resource_uri = CString::new(uri.clone()).map_err(|_| ImportError::NulInString {
             what: "resource URI",
@@ -167,10 +162,10 @@ impl Fmu {
         })?;
         Ok(Self {
             source: source.to_path_buf(),
+            folder: folder.to_path_buf(),
             model_description,
             resource_uri,
             api,
-            folder,
         })
     }
 
@@ -181,7 +176,7 @@ impl Fmu {
 
     /// The folder holding the unpacked FMU.
     pub fn unpacked_folder(&self) -> &Path {
-        self.folder.path()
+        &self.folder
     }
 
     /// The model description.

@@ -48,7 +48,7 @@ fn child_open_fmus_every_way() {
     assert!(caught.is_err());
     assert!(!folder.unwrap().exists());
 
-    // A drop, also of an FMU inflated out of an .ssp, with an instance outliving it.
+    // A drop, also of an FMU inflated out of an .ssp, with an instance outliving the `Fmu`.
     for source in [
         FmuSource::Path(good.clone()),
         FmuSource::Packed {
@@ -62,8 +62,10 @@ fn child_open_fmus_every_way() {
         let logger: crankcheck_fmi2_import::Logger = std::sync::Arc::new(|_| {});
         let instance = fmu.instantiate("i", logger, false).unwrap();
         drop(fmu);
-        assert!(!folder.exists());
+        // The instance may still read its resources.
+        assert!(folder.join("resources/data.txt").exists());
         drop(instance);
+        assert!(!folder.exists());
     }
     assert!(left_in(&tmp).is_empty(), "{:?}", left_in(&tmp));
     println!("child done");
