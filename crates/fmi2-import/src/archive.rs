@@ -7,7 +7,9 @@
 //! Sizes are bounded (see [`limits`](self#limits)): every entry to unpack is checked on what it
 //! declares before anything is written, then streamed to disk in 64 KiB pieces (memory stays
 //! bounded, an entry is never read whole), counting what it really inflates to; an entry that
-//! inflates past its declared size is stopped there and its partial file removed.
+//! inflates past its declared size is stopped there and its partial file removed. (The zip
+//! reader counts too and usually stops first: the error is then an [`ImportError::Io`] of
+//! `archive/entry`, "File is larger than its declared uncompressed size".)
 //!
 //! An FMU may also be unpacked straight from inside another archive ([`FmuSource::Packed`], an
 //! `.fmu` in an `.ssp`): a stored entry is read as a byte range of the outer file; a compressed
@@ -24,7 +26,7 @@
 //! - the entries unpacked from one archive together: at most [`MAX_TOTAL_UNPACKED_BYTES`]
 //!   (4 GiB) declared (and, as no entry may inflate past its declared size, actual);
 //! - an entry read into memory (an XML file, [`read_entry`]): at most
-//!   [`MAX_XML_BYTES`](crate::xml::MAX_XML_BYTES) (128 MiB).
+//!   [`MAX_XML_BYTES`] (128 MiB).
 //!
 //! A refused entry is an [`ImportError::EntryLimit`] naming the archive, the entry, the limit
 //! and the entry's value; a refused total an [`ImportError::ArchiveLimit`].

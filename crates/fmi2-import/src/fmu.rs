@@ -1,4 +1,10 @@
 //! An unpacked FMU with its shared library loaded.
+//!
+//! Opening an FMU unpacks it (within the archive limits, see [`crate::archive`]) into a
+//! temporary folder, reads its model description (within the XML limits, see [`crate::xml`]),
+//! checks its shared library's headers against the file (`library_check`: a truncated or
+//! foreign library is refused, never handed to the loader) and loads it. The temporary folder
+//! is removed on every way out, see [`Fmu`].
 
 use std::ffi::CString;
 use std::path::{Path, PathBuf};

@@ -15,6 +15,27 @@
 //!
 //! All `unsafe` code of the import side lives in this crate; each block states its invariant
 //! in a `// SAFETY:` comment.
+//!
+//! # Untrusted input
+//!
+//! An FMU or `.ssp` may come from anyone; what it holds can refuse to be read, never crash,
+//! hang or exhaust the machine. Each limit is a named constant, documented where it is checked:
+//!
+//! | what | limit | where |
+//! |---|---|---|
+//! | XML nesting | [`xml::MAX_XML_DEPTH`] = 256 levels | [`xml`] |
+//! | XML file, or XML entry read into memory | [`xml::MAX_XML_BYTES`] = 128 MiB | [`xml`], [`archive`] |
+//! | archive file (`.fmu`, `.ssp`) | [`archive::MAX_ARCHIVE_BYTES`] = 8 GiB | [`archive`] |
+//! | one entry, declared and actual | [`archive::MAX_ENTRY_BYTES`] = 1 GiB | [`archive`] |
+//! | compression ratio of an entry above [`archive::RATIO_CHECKED_ABOVE_BYTES`] (1 MiB) | [`archive::MAX_COMPRESSION_RATIO`] = 1000 | [`archive`] |
+//! | all entries unpacked from one archive | [`archive::MAX_TOTAL_UNPACKED_BYTES`] = 4 GiB | [`archive`] |
+//! | actual inflated size of an entry | its declared size | [`archive`] |
+//!
+//! Only regular files are read: a path naming a FIFO, a device, a socket or (where a file is
+//! expected) a folder is refused by its metadata and never opened in a blocking way. The shared
+//! library's headers are checked against its file size before it is loaded, as a truncated
+//! library would kill the process with SIGBUS inside the loader. An FMU's temporary unpack
+//! folder is removed on every way out of the importer (see [`Fmu`]).
 
 pub mod archive;
 mod error;
