@@ -20,6 +20,8 @@
 //!
 //! - an archive file: a regular file (never a FIFO, a device or a folder) of at most
 //!   [`MAX_ARCHIVE_BYTES`] (8 GiB);
+//! - its list of entries (the central directory): at most [`MAX_DIRECTORY_BYTES`] (8 MiB) read
+//!   to open it, so that millions of empty entries cannot exhaust memory;
 //! - one entry: at most [`MAX_ENTRY_BYTES`] (1 GiB) unpacked, declared and actual;
 //! - an entry above [`RATIO_CHECKED_ABOVE_BYTES`] (1 MiB): at most [`MAX_COMPRESSION_RATIO`]
 //!   (1000) times its compressed size;
@@ -29,14 +31,16 @@
 //!   [`MAX_XML_BYTES`] (128 MiB).
 //!
 //! A refused entry is an [`ImportError::EntryLimit`] naming the archive, the entry, the limit
-//! and the entry's value; a refused total an [`ImportError::ArchiveLimit`].
+//! and the entry's value; a refused total or central directory an [`ImportError::ArchiveLimit`].
 
+mod directory;
 mod limits;
 
 use std::fs;
 use std::io::{self, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 
+pub use directory::MAX_DIRECTORY_BYTES;
 pub use limits::{
     MAX_ARCHIVE_BYTES, MAX_COMPRESSION_RATIO, MAX_ENTRY_BYTES, MAX_TOTAL_UNPACKED_BYTES,
     RATIO_CHECKED_ABOVE_BYTES,
@@ -44,6 +48,7 @@ pub use limits::{
 
 use crate::error::ImportError;
 use crate::xml::MAX_XML_BYTES;
+use directory::{Budgeted, open_zip};
 use limits::{CopyError, check_declared, check_total, copy_at_most};
 
 /// Where an FMU is: a file or folder of its own, or an entry of another archive (an `.fmu`
@@ -157,8 +162,8 @@ fn open_archive_file(path: &Path) -> Result<fs::File, ImportError> {
 fn find_file(
     archive: &Path,
     entry: &str,
-) -> Result<(zip::ZipArchive<fs::File>, usize), ImportError> {
-    let mut zip = zip::ZipArchive::new(open_archive_file(archive)?).map_err(zip_error(archive))?;
+) -> Result<(zip::ZipArchive<Budgeted<fs::File>>, usize), ImportError> {
+    let mut zip = open_zip(open_archive_file(archive)?, archive)?;
     let missing = || ImportError::MissingEntry {
         archive: archive.to_path_buf(),
         entry: entry.to_string(),
@@ -242,7 +247,7 @@ fn read_whole<R: Read + Seek>(
 /// limits into an anonymous temporary file (no name on disk: it goes when it is closed, or
 /// when the process ends in any way) and returns that file, rewound.
 fn inflate_to_anonymous_file(
-    zip: &mut zip::ZipArchive<fs::File>,
+    zip: &mut zip::ZipArchive<Budgeted<fs::File>>,
     index: usize,
     archive: &Path,
     entry: &str,
@@ -281,7 +286,7 @@ pub(crate) fn open_archive(source: &FmuSource) -> Result<ArchiveReader, ImportEr
             };
             Ok(match stored {
                 Some((start, len)) => ArchiveReader::Range {
-                    file: outer.into_inner(),
+                    file: outer.into_inner().into_inner(),
                     start,
                     len,
                     pos: 0,
@@ -382,7 +387,7 @@ pub fn read_entry(archive: &Path, entry: &str) -> Result<Vec<u8>, ImportError> {
 /// an entry that is not there is an [`ImportError::Archive`] error.
 pub(crate) fn read_entry_of(source: &FmuSource, entry: &str) -> Result<Vec<u8>, ImportError> {
     let shown = source.shown();
-    let mut zip = zip::ZipArchive::new(open_archive(source)?).map_err(zip_error(&shown))?;
+    let mut zip = open_zip(open_archive(source)?, &shown)?;
     let index = zip
         .index_for_name(entry)
         .ok_or(zip::result::ZipError::FileNotFound)
@@ -410,7 +415,7 @@ fn unpack_entries(
     let shown = source.shown();
     let archive = shown.as_path();
     let zip_err = zip_error(archive);
-    let mut zip = zip::ZipArchive::new(open_archive(source)?).map_err(&zip_err)?;
+    let mut zip = open_zip(open_archive(source)?, archive)?;
 
     // First pass: validate every entry; nothing is written if one is refused.
     let mut plan: Vec<Planned> = Vec::with_capacity(zip.len());

@@ -53,13 +53,13 @@ pub enum ImportError {
         /// Which limit, with the entry's value and the limit's.
         reason: String,
     },
-    /// The entries to unpack declare more than the total unpacked size limit together; nothing
-    /// was unpacked.
+    /// The entries to unpack declare more than the total unpacked size limit together, or the
+    /// archive's list of entries is larger than its limit; nothing was unpacked.
     #[error("{archive}: refused: {reason}; nothing was unpacked")]
     ArchiveLimit {
         /// The archive.
         archive: PathBuf,
-        /// The total declared and the limit.
+        /// Which limit, with the archive's value and the limit's.
         reason: String,
     },
     /// `modelDescription.xml` is malformed or has a value that cannot be read.

@@ -26,6 +26,7 @@
 //! | XML nesting | [`xml::MAX_XML_DEPTH`] = 256 levels | [`xml`] |
 //! | XML file, or XML entry read into memory | [`xml::MAX_XML_BYTES`] = 128 MiB | [`xml`], [`archive`] |
 //! | archive file (`.fmu`, `.ssp`) | [`archive::MAX_ARCHIVE_BYTES`] = 8 GiB | [`archive`] |
+//! | bytes read to list an archive's entries (central directory) | [`archive::MAX_DIRECTORY_BYTES`] = 8 MiB | [`archive`] |
 //! | one entry, declared and actual | [`archive::MAX_ENTRY_BYTES`] = 1 GiB | [`archive`] |
 //! | compression ratio of an entry above [`archive::RATIO_CHECKED_ABOVE_BYTES`] (1 MiB) | [`archive::MAX_COMPRESSION_RATIO`] = 1000 | [`archive`] |
 //! | all entries unpacked from one archive | [`archive::MAX_TOTAL_UNPACKED_BYTES`] = 4 GiB | [`archive`] |

@@ -7,8 +7,8 @@ use std::io::Write;
 use std::path::Path;
 
 use crankcheck_fmi2_import::archive::{
-    MAX_COMPRESSION_RATIO, MAX_ENTRY_BYTES, MAX_TOTAL_UNPACKED_BYTES, RATIO_CHECKED_ABOVE_BYTES,
-    read_entry, unpack_into,
+    MAX_COMPRESSION_RATIO, MAX_DIRECTORY_BYTES, MAX_ENTRY_BYTES, MAX_TOTAL_UNPACKED_BYTES,
+    RATIO_CHECKED_ABOVE_BYTES, file_entries, read_entry, unpack_into,
 };
 use crankcheck_fmi2_import::{Fmu, FmuSource, ImportError, read_model_description_of};
 use support::{FixtureOptions, build_fixture_fmu, patch_declared_size, write_zip};
@@ -176,6 +176,38 @@ fn a_total_above_4_gib_is_refused_before_anything_is_written() {
         "{reason}"
     );
     assert_eq!(std::fs::read_dir(&target).unwrap().count(), 0);
+}
+
+#[test]
+fn a_list_of_too_many_entries_is_refused_before_it_is_read_whole() {
+    assert_eq!(MAX_DIRECTORY_BYTES, 8 << 20);
+    // 40 000 empty entries with 200-byte names: a central directory of about 9.8 MB (246 bytes
+    // per record), in a file of about 19 MB.
+    let dir = tempfile::tempdir().unwrap();
+    let archive = dir.path().join("many.fmu");
+    let mut zip = zip::ZipWriter::new(std::io::BufWriter::new(
+        std::fs::File::create(&archive).unwrap(),
+    ));
+    let opts =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    let padding = "x".repeat(190);
+    for i in 0..40_000 {
+        zip.start_file(format!("r/{i:07}/{padding}"), opts).unwrap();
+    }
+    zip.finish().unwrap();
+    let check = |err: ImportError| {
+        let ImportError::ArchiveLimit { archive: a, reason } = &err else {
+            panic!("unexpected error {err}");
+        };
+        assert_eq!(a, &archive);
+        assert!(
+            reason.contains("8388608") && reason.contains("central directory"),
+            "{reason}"
+        );
+    };
+    check(file_entries(&archive).unwrap_err());
+    check(Fmu::open(&archive).unwrap_err());
+    check(read_model_description_of(&FmuSource::Path(archive.clone())).unwrap_err());
 }
 
 #[test]
