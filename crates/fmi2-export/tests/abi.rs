@@ -736,3 +736,75 @@ fn an_instance_can_move_between_threads() {
     send::<crankcheck_fmi2_export::abi::Instance<TestModel>>();
     send::<Logger>();
 }
+
+/// Calls `fmi2Get{Real,Integer,Boolean,String}` (by index 0–3) with no references: only the
+/// state check of the call decides its status.
+fn get_status(fmu: &Fmu, which: usize) -> fmi2Status {
+    let mut real = [0.0f64; 0];
+    let mut integer = [0 as c_int; 0];
+    let mut string: [fmi2String; 0] = [];
+    let vr = [0u32; 0];
+    // SAFETY: a live instance; zero-length arrays are never read or written.
+    unsafe {
+        match which {
+            0 => fmi2GetReal(fmu.c, vr.as_ptr(), 0, real.as_mut_ptr()),
+            1 => fmi2GetInteger(fmu.c, vr.as_ptr(), 0, integer.as_mut_ptr()),
+            2 => fmi2GetBoolean(fmu.c, vr.as_ptr(), 0, integer.as_mut_ptr()),
+            _ => fmi2GetString(fmu.c, vr.as_ptr(), 0, string.as_mut_ptr()),
+        }
+    }
+}
+
+/// [`get_status`] of all four getters, in order.
+fn get_statuses(fmu: &Fmu) -> [fmi2Status; 4] {
+    std::array::from_fn(|which| get_status(fmu, which))
+}
+
+#[test]
+fn getters_are_refused_before_initialization_mode_and_allowed_after_it() {
+    // FMI 2.0 (section 4.2.4): fmi2Get… is not allowed in `instantiated`; allowed in
+    // initializationMode, stepComplete, stepFailed, stepCanceled, terminated and error.
+    const NAMES: [&str; 4] = [
+        "fmi2GetReal",
+        "fmi2GetInteger",
+        "fmi2GetBoolean",
+        "fmi2GetString",
+    ];
+    for (which, name) in NAMES.iter().enumerate() {
+        // A fresh instance per getter: a refused call moves it to the error state.
+        let fmu = Fmu::new();
+        assert_eq!(get_status(&fmu, which), fmi2Status::fmi2Error, "{name}");
+        let expected = format!(
+            "{name}: expected state initializationMode or stepComplete or stepFailed or \
+             stepCanceled or terminated or error, was instantiated"
+        );
+        assert!(
+            fmu.messages().contains(&expected),
+            "{name}: {:?}",
+            fmu.messages()
+        );
+    }
+    // After fmi2Reset the instance is `instantiated` again: refused again.
+    let fmu = Fmu::new();
+    fmu.initialize();
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { fmi2Reset(fmu.c) }, fmi2Status::fmi2OK);
+    assert_eq!(fmu.get_real(0).0, fmi2Status::fmi2Error);
+
+    let ok = [fmi2Status::fmi2OK; 4];
+    let fmu = Fmu::new();
+    // SAFETY: a live instance.
+    unsafe { assert_eq!(fmi2EnterInitializationMode(fmu.c), fmi2Status::fmi2OK) };
+    assert_eq!(get_statuses(&fmu), ok, "initializationMode");
+    // u's start value, read in initialization mode.
+    assert_eq!(fmu.get_real(0), (fmi2Status::fmi2OK, 0.0));
+    // SAFETY: a live instance.
+    unsafe { assert_eq!(fmi2ExitInitializationMode(fmu.c), fmi2Status::fmi2OK) };
+    assert_eq!(get_statuses(&fmu), ok, "stepComplete");
+    // SAFETY: a live instance.
+    unsafe { assert_eq!(fmi2Terminate(fmu.c), fmi2Status::fmi2OK) };
+    assert_eq!(get_statuses(&fmu), ok, "terminated");
+    // An error (fmi2DoStep after fmi2Terminate) leaves the getters usable for debugging.
+    assert_eq!(fmu.step(0.0, 0.1), fmi2Status::fmi2Error);
+    assert_eq!(get_statuses(&fmu), ok, "error");
+}
