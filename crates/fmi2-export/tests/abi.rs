@@ -662,25 +662,87 @@ fn fmu_state_get_set_and_serialize_round_trip_bit_identically() {
         );
         assert_eq!(fmi2FreeFMUstate(other.c, &mut restored), fmi2Status::fmi2OK);
         assert!(restored.is_null());
-        // a too small buffer and corrupted bytes are refused
+        // a too small buffer is refused
         assert_eq!(
             fmi2SerializeFMUstate(fmu.c, state, bytes.as_mut_ptr(), size - 1),
             fmi2Status::fmi2Error
         );
-        let third = Fmu::new();
-        bytes[20] ^= 0x55;
-        let mut bad: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(fmi2FreeFMUstate(fmu.c, &mut state), fmi2Status::fmi2OK);
+    }
+}
+
+/// The serialized bytes of a state of a fresh instance after `steps` steps.
+fn serialized_state(steps: usize) -> Vec<c_char> {
+    let fmu = Fmu::new();
+    fmu.initialize();
+    run(&fmu, 0.0, steps);
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    let mut size = 0usize;
+    // SAFETY: a live instance; the state is freed here, the buffer has the announced size.
+    unsafe {
+        assert_eq!(fmi2GetFMUstate(fmu.c, &mut state), fmi2Status::fmi2OK);
         assert_eq!(
-            fmi2DeSerializeFMUstate(third.c, bytes.as_ptr(), size, &mut bad),
-            fmi2Status::fmi2Error
+            fmi2SerializedFMUstateSize(fmu.c, state, &mut size),
+            fmi2Status::fmi2OK
         );
-        assert!(bad.is_null());
-        assert!(
-            third.messages().iter().any(|m| m.contains("GUID")),
-            "{:?}",
-            third.messages()
+        let mut bytes = vec![0 as c_char; size];
+        assert_eq!(
+            fmi2SerializeFMUstate(fmu.c, state, bytes.as_mut_ptr(), size),
+            fmi2Status::fmi2OK
         );
         assert_eq!(fmi2FreeFMUstate(fmu.c, &mut state), fmi2Status::fmi2OK);
+        bytes
+    }
+}
+
+#[test]
+fn a_serialized_state_with_any_byte_flipped_is_refused_and_never_applied() {
+    let bytes = serialized_state(10);
+    let fmu = Fmu::new();
+    fmu.initialize();
+    run(&fmu, 0.0, 3);
+    let before = fmu.get_real(3);
+    // An FMU state to re-use: a corrupted buffer must leave it as it was.
+    let mut kept: fmi2FMUstate = std::ptr::null_mut();
+    // SAFETY: a live instance; `kept` is freed at the end.
+    unsafe { assert_eq!(fmi2GetFMUstate(fmu.c, &mut kept), fmi2Status::fmi2OK) };
+    for position in 0..bytes.len() {
+        let mut corrupted = bytes.clone();
+        corrupted[position] ^= -1;
+        let mut fresh: fmi2FMUstate = std::ptr::null_mut();
+        let mut reused = kept;
+        // SAFETY: a live instance; buffers of `corrupted.len()` bytes; `reused` is a state of
+        // this instance.
+        unsafe {
+            assert_eq!(
+                fmi2DeSerializeFMUstate(fmu.c, corrupted.as_ptr(), corrupted.len(), &mut fresh),
+                fmi2Status::fmi2Error,
+                "byte {position}"
+            );
+            assert!(fresh.is_null(), "byte {position}: a state was allocated");
+            assert_eq!(
+                fmi2DeSerializeFMUstate(fmu.c, corrupted.as_ptr(), corrupted.len(), &mut reused),
+                fmi2Status::fmi2Error
+            );
+            assert_eq!(reused, kept);
+        }
+        let last = fmu.messages().pop().unwrap_or_default();
+        let expected = match position {
+            0..8 => "bad header",
+            8..12 => "format version: expected 2",
+            _ => "serialized state is corrupted: expected checksum 0x",
+        };
+        assert!(
+            last.starts_with("fmi2DeSerializeFMUstate: ") && last.contains(expected),
+            "byte {position}: {last}"
+        );
+    }
+    // The kept state is intact: restoring it gives the outputs it was taken with.
+    // SAFETY: a live instance (in the error state, where fmi2SetFMUstate is allowed).
+    unsafe {
+        assert_eq!(fmi2SetFMUstate(fmu.c, kept), fmi2Status::fmi2OK);
+        assert_eq!(fmu.get_real(3), before);
+        assert_eq!(fmi2FreeFMUstate(fmu.c, &mut kept), fmi2Status::fmi2OK);
     }
 }
 
