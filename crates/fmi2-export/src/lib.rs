@@ -2,8 +2,8 @@
 //! FMU crate expands [`export_fmi2!`], and this crate does the rest — the C ABI, the state
 //! machine of the standard ([`state_machine::TABLE`]), checks of value references and of
 //! what may be set when, logging through the importer's callback, FMU states and their
-//! serialization, and a checker of modelDescription.xml against the model's variable table
-//! ([`xml_check`]).
+//! serialization ([`serialize`]), and the model's modelDescription.xml, written from its
+//! variable table ([`model_description`], with the units of [`units`]).
 //!
 //! All of the export side's `unsafe` code is in this crate ([`abi`], [`model::Logger`] and
 //! the macro). There is no global mutable state: everything lives in the instance, so
@@ -19,15 +19,19 @@
 pub mod abi;
 pub mod ffi;
 pub mod model;
+pub mod model_description;
 pub mod serialize;
 pub mod state_machine;
+pub mod units;
 pub mod uri;
-pub mod xml_check;
+#[cfg(test)]
+mod xml_check;
 
 pub use model::{
     Causality, Initial, InstantiateContext, LOG_CATEGORIES, Logger, Model, ModelError, Start,
     StepOutcome, VarType, Variability, Variable, Warnings,
 };
+pub use model_description::{DefaultExperiment, ModelInfo, model_description};
 pub use serialize::{Reader, Writer};
 
 /// Emits every FMI 2.0 Co-Simulation function for the model type, as `#[unsafe(no_mangle)]

@@ -100,8 +100,8 @@ pub enum Start {
 }
 
 /// One row of a model's variable table: everything modelDescription.xml says about a
-/// scalar variable, so the XML can be checked against it and the layer can refuse
-/// forbidden `fmi2Set…` calls.
+/// scalar variable. The XML is written from it ([`crate::model_description`]) and the layer
+/// refuses forbidden `fmi2Set…` calls by it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variable {
     pub name: String,
@@ -113,6 +113,12 @@ pub struct Variable {
     pub initial: Option<Initial>,
     pub start: Option<Start>,
     pub unit: Option<String>,
+    /// `displayUnit`: one of the display units of `unit` ([`crate::units`]).
+    pub display_unit: Option<String>,
+    /// Of an output: the value references of the inputs it depends on directly (its
+    /// ModelStructure `dependencies`; empty: none). `None`: not declared (the attribute is
+    /// absent, which means it may depend on every input).
+    pub dependencies: Option<Vec<u32>>,
     pub description: String,
 }
 
@@ -135,6 +141,8 @@ impl Variable {
             initial: None,
             start: None,
             unit: None,
+            display_unit: None,
+            dependencies: None,
             description: description.into(),
         }
     }
@@ -246,6 +254,17 @@ impl Variable {
         self
     }
 
+    pub fn with_display_unit(mut self, display_unit: Option<&str>) -> Self {
+        self.display_unit = display_unit.map(str::to_owned);
+        self
+    }
+
+    /// Declares the inputs (by value reference) an output depends on directly.
+    pub fn with_dependencies(mut self, inputs: &[u32]) -> Self {
+        self.dependencies = Some(inputs.to_vec());
+        self
+    }
+
     /// The effective `initial` (FMI 2.0 Table of section 2.2.7), `None` where it is not defined.
     pub fn effective_initial(&self) -> Option<Initial> {
         if self.initial.is_some() {
@@ -317,6 +336,15 @@ pub const LOG_CATEGORIES: [&str; 5] = [
     "logStatusError",
     "logStatusFatal",
     "logAll",
+];
+
+/// What each of [`LOG_CATEGORIES`] holds (their descriptions in modelDescription.xml).
+pub const LOG_CATEGORY_DESCRIPTIONS: [&str; 5] = [
+    "Informational messages (only while debug logging is on)",
+    "Warnings (always logged)",
+    "Errors, with the function, the expected and the actual value (always logged)",
+    "Fatal errors (always logged)",
+    "All of the above",
 ];
 
 /// The importer's logger of one instance.

@@ -1,13 +1,15 @@
-//! Checks a modelDescription.xml against a model's variable table, so the two can never
-//! silently disagree: an FMU crate calls [`check_model_description`] in a test.
+//! Test support (built for the layer's tests only, with quick-xml as a dev-dependency):
+//! reads a modelDescription.xml with an XML parser independent of the writer
+//! ([`crate::model_description`]) and compares it with the variable table it was written from.
 //!
 //! Compared: `fmiVersion`, `guid`, the CoSimulation `modelIdentifier` (and that there is no
 //! ModelExchange element), then for every ScalarVariable in order its name, value
-//! reference, type, causality, variability, `initial`, start value, unit and that it has a
-//! description; every unit used must be declared in UnitDefinitions; ModelStructure/Outputs
-//! must list exactly the outputs, in order.
+//! reference, type, causality, variability, `initial`, start value, unit, display unit and
+//! that it has a description; every unit used must be declared in UnitDefinitions;
+//! ModelStructure/Outputs must list exactly the outputs, in order, with the declared
+//! dependencies.
 
-use crate::model::{Causality, Initial, Model, Start, Variable};
+use crate::model::{Causality, Initial, Start, Variable};
 use quick_xml::XmlVersion;
 use quick_xml::events::{BytesStart, Event};
 use std::collections::BTreeMap;
@@ -200,6 +202,16 @@ fn compare_variable(index: usize, table: &Variable, xml: &XmlVariable, problems:
             xml.type_attributes.get("unit"),
         );
     }
+    if xml.type_attributes.get("displayUnit") != table.display_unit.as_ref() {
+        differ(
+            "displayUnit",
+            table
+                .display_unit
+                .clone()
+                .unwrap_or_else(|| "(absent)".to_owned()),
+            xml.type_attributes.get("displayUnit"),
+        );
+    }
     if a.get("description").is_none_or(|d| d.trim().is_empty()) {
         problems.push(format!(
             "variable {index} \"{name}\": no description in the XML"
@@ -278,12 +290,32 @@ pub fn check_against(
             "ModelStructure/Outputs: expected indices {expected_outputs:?}, XML has {actual_outputs:?}"
         ));
     }
+    for (index, dependencies) in &description.outputs {
+        let Some(output) = index.checked_sub(1).and_then(|i| table.get(i)) else {
+            continue;
+        };
+        let expected = output.dependencies.as_ref().map(|vrs| {
+            let mut indices: Vec<usize> = vrs
+                .iter()
+                .filter_map(|vr| table.iter().position(|v| v.value_reference == *vr))
+                .map(|i| i + 1)
+                .collect();
+            indices.sort_unstable();
+            indices
+        });
+        let actual = dependencies.as_ref().map(|text| {
+            text.split_whitespace()
+                .filter_map(|i| i.parse::<usize>().ok())
+                .collect::<Vec<_>>()
+        });
+        if expected != actual {
+            problems.push(format!(
+                "ModelStructure/Outputs: output {index} \"{}\": expected dependencies {expected:?}, XML has {actual:?}",
+                output.name
+            ));
+        }
+    }
     problems
-}
-
-/// [`check_against`] for a model type.
-pub fn check_model_description<M: Model>(xml: &str) -> Vec<String> {
-    check_against(xml, M::MODEL_IDENTIFIER, M::GUID, &M::variables())
 }
 
 #[cfg(test)]
@@ -293,7 +325,7 @@ mod tests {
     fn table() -> Vec<Variable> {
         vec![
             Variable::real_input("u", 1, 0.5, Some("N.m"), "input"),
-            Variable::real_output("y", 2, Some("N.m"), "output"),
+            Variable::real_output("y", 2, Some("N.m"), "output").with_dependencies(&[1]),
             Variable::integer_parameter("n", 3, 2, "order"),
         ]
     }
@@ -338,6 +370,12 @@ mod tests {
             ("<Real unit=\"N.m\"/>", "<Real/>", "unit"),
             (" description=\"order\"", "", "description"),
             ("<Unknown index=\"2\" dependencies=\"1\"/>", "", "Outputs"),
+            ("dependencies=\"1\"", "dependencies=\"\"", "dependencies"),
+            (
+                "<Real start=\"0.5\" unit=\"N.m\"/>",
+                "<Real start=\"0.5\" unit=\"N.m\" displayUnit=\"x\"/>",
+                "displayUnit",
+            ),
             ("guid=\"{g}\"", "guid=\"{h}\"", "guid"),
         ];
         for (from, to, what) in cases {

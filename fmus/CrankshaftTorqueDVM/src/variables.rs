@@ -1,11 +1,27 @@
-//! The variable table of `CrankshaftTorqueDVM` (spec §5): names, value references, types,
-//! causality, units, start values. `modelDescription/CrankshaftTorqueDVM.xml` is checked
-//! against it by a test.
+//! The interface of `CrankshaftTorqueDVM`: the variable table (names, value references,
+//! types, causality, units, start values, output dependencies) and the model's metadata
+//! ([`INFO`]). `modelDescription/CrankshaftTorqueDVM.xml` is written from them by `cargo xtask
+//! gen model-descriptions`; a test fails while the committed file differs.
 //!
 //! Value references: inputs 1–9, outputs 100–118, parameters 200–233 (unique across types).
 
 use crankcheck::params::{ChainParameters, GEAR_COUNT};
-use crankcheck_fmi2_export::{Causality, Start, VarType, Variability, Variable};
+use crankcheck_fmi2_export::{
+    Causality, DefaultExperiment, ModelInfo, Start, VarType, Variability, Variable,
+};
+
+/// The model's metadata in modelDescription.xml.
+pub const INFO: ModelInfo = ModelInfo {
+    description: "Torque design verification method: wheel torque sensors walked back through the driveline to a processed crankshaft torque, compared with the ECM's modeled torque (causal form)",
+    author: "crankcheck",
+    version: env!("CARGO_PKG_VERSION"),
+    default_experiment: DefaultExperiment {
+        start_time_s: 0.0,
+        stop_time_s: 10.0,
+        step_size_s: 0.01,
+    },
+    can_handle_variable_communication_step_size: true,
+};
 
 // Inputs.
 pub const WHEEL_TORQUE_LEFT: u32 = 1;
@@ -66,6 +82,19 @@ pub const TABLE_GEARBOX_LOSS: u32 = 230;
 pub const TABLE_OIL_PUMP_LOSS: u32 = 231;
 pub const TABLE_CONVERTER: u32 = 232;
 pub const TABLE_RESIDUAL_LOSS: u32 = 233;
+
+/// Every input: each output depends on all of them at the same instant.
+pub const INPUTS: [u32; 9] = [
+    WHEEL_TORQUE_LEFT,
+    WHEEL_TORQUE_RIGHT,
+    ENGINE_SPEED,
+    TURBINE_SPEED,
+    GEARBOX_OUTPUT_SPEED,
+    OIL_TEMPERATURE,
+    REFERENCE_TORQUE,
+    GEAR,
+    LOCKUP_CLOSED,
+];
 
 /// Start values of the Real inputs, in value-reference order 1–7.
 pub const REAL_INPUT_STARTS: [f64; 7] = [0.0, 0.0, 0.0, 0.0, 0.0, 353.15, 0.0];
@@ -142,13 +171,28 @@ pub fn real_parameter_references() -> Vec<u32> {
     list
 }
 
+/// The display unit of a unit: speeds in rpm, temperatures in °C.
+fn display_unit(unit: Option<&str>) -> Option<&'static str> {
+    match unit {
+        Some("rad/s") => Some("rpm"),
+        Some("K") => Some("degC"),
+        _ => None,
+    }
+}
+
+fn real_input(name: &str, vr: u32, start: f64, unit: Option<&str>, description: &str) -> Variable {
+    Variable::real_input(name, vr, start, unit, description).with_display_unit(display_unit(unit))
+}
+
 fn output(name: &str, vr: u32, ty: VarType, unit: Option<&str>, description: &str) -> Variable {
     let variability = if ty == VarType::Real {
         Variability::Continuous
     } else {
         Variability::Discrete
     };
-    Variable::new(name, vr, ty, Causality::Output, variability, description).with_unit(unit)
+    Variable::new(name, vr, ty, Causality::Output, variability, description)
+        .with_unit(unit)
+        .with_dependencies(&INPUTS)
 }
 
 fn discrete_input(name: &str, vr: u32, ty: VarType, start: Start, description: &str) -> Variable {
@@ -170,54 +214,55 @@ pub fn table() -> Vec<Variable> {
     let mut real = |name: &str, vr: u32, unit: Option<&str>, description: &str| {
         let start = real_parameter(&mut defaults, vr).map_or(f64::NAN, |v| *v);
         Variable::real_parameter(name, vr, start, unit, description)
+            .with_display_unit(display_unit(unit))
     };
     let s = REAL_INPUT_STARTS;
     let nm = Some("N.m");
     let rad_s = Some("rad/s");
     let mut v = vec![
-        Variable::real_input(
+        real_input(
             "wheelTorqueLeft",
             WHEEL_TORQUE_LEFT,
             s[0],
             nm,
             "Raw left wheel torque sensor signal",
         ),
-        Variable::real_input(
+        real_input(
             "wheelTorqueRight",
             WHEEL_TORQUE_RIGHT,
             s[1],
             nm,
             "Raw right wheel torque sensor signal",
         ),
-        Variable::real_input(
+        real_input(
             "engineSpeed",
             ENGINE_SPEED,
             s[2],
             rad_s,
             "Engine speed (crankshaft = converter pump)",
         ),
-        Variable::real_input(
+        real_input(
             "turbineSpeed",
             TURBINE_SPEED,
             s[3],
             rad_s,
             "Converter turbine speed = gearbox input speed",
         ),
-        Variable::real_input(
+        real_input(
             "gearboxOutputSpeed",
             GEARBOX_OUTPUT_SPEED,
             s[4],
             rad_s,
             "Gearbox output shaft speed",
         ),
-        Variable::real_input(
+        real_input(
             "oilTemperature",
             OIL_TEMPERATURE,
             s[5],
             Some("K"),
             "Transmission oil temperature",
         ),
-        Variable::real_input(
+        real_input(
             "referenceTorque",
             REFERENCE_TORQUE,
             s[6],
@@ -518,4 +563,22 @@ pub fn table() -> Vec<Variable> {
         ));
     }
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    #[test]
+    fn the_committed_model_description_is_the_one_the_table_gives() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../modelDescription/CrankshaftTorqueDVM.xml");
+        let result = crankcheck_fmi2_export::model_description::compare_with_file::<crate::Dvm>(
+            &super::INFO,
+            &path,
+        );
+        if let Err(message) = result {
+            panic!("{message}");
+        }
+    }
 }

@@ -400,17 +400,6 @@ fn every_spec_variable_is_in_the_table() {
 }
 
 #[test]
-fn model_description_agrees_with_the_variable_table() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../modelDescription/CrankshaftTorqueDVM.xml"
-    );
-    let xml = std::fs::read_to_string(path).unwrap();
-    let problems = crankcheck_fmi2_export::xml_check::check_model_description::<Dvm>(&xml);
-    assert!(problems.is_empty(), "{}", problems.join("\n"));
-}
-
-#[test]
 fn after_a_step_the_outputs_stay_those_of_the_stepped_sample_until_an_input_is_set() {
     let h = 0.01;
     let samples = signal(3, h);

@@ -1,7 +1,25 @@
-//! The Driveline FMU's variable table: value references, names, units, start values.
+//! The Driveline FMU's interface: the variable table (value references, names, units, start
+//! values, output dependencies) and the model's metadata ([`INFO`]).
+//! `modelDescription/Driveline.xml` is written from them by `cargo xtask gen
+//! model-descriptions`; a test fails while the committed file differs.
 
-use crankcheck_fmi2_export::{Causality, Start, VarType, Variability, Variable};
+use crankcheck_fmi2_export::{
+    Causality, DefaultExperiment, ModelInfo, Start, VarType, Variability, Variable,
+};
 use crankcheck_plant::driveline::DrivelineParams;
+
+/// The model's metadata in modelDescription.xml.
+pub const INFO: ModelInfo = ModelInfo {
+    description: "Driveline, vehicle and wheel torque sensors of the demo car (lock-up closed, fixed gear) with the true internal torques",
+    author: "crankcheck",
+    version: env!("CARGO_PKG_VERSION"),
+    default_experiment: DefaultExperiment {
+        start_time_s: 0.0,
+        stop_time_s: 20.0,
+        step_size_s: 0.01,
+    },
+    can_handle_variable_communication_step_size: true,
+};
 
 // Inputs.
 pub const TRUE_CRANKSHAFT_TORQUE: u32 = 0;
@@ -242,6 +260,24 @@ pub fn real_parameter(params: &mut DrivelineParams, vr: u32) -> Option<&mut f64>
     })
 }
 
+/// The display unit of a unit: speeds in rpm, temperatures in °C.
+fn display_unit(unit: Option<&str>) -> Option<&'static str> {
+    match unit {
+        Some("rad/s") => Some("rpm"),
+        Some("K") => Some("degC"),
+        _ => None,
+    }
+}
+
+/// The inputs an output depends on at the same instant ([`has_direct_feedthrough`]).
+fn dependencies(vr: u32) -> &'static [u32] {
+    if has_direct_feedthrough(vr) {
+        &[TRUE_CRANKSHAFT_TORQUE]
+    } else {
+        &[]
+    }
+}
+
 fn output(name: &str, vr: u32, ty: VarType, unit: Option<&str>, description: &str) -> Variable {
     Variable::new(
         name,
@@ -252,6 +288,8 @@ fn output(name: &str, vr: u32, ty: VarType, unit: Option<&str>, description: &st
         description,
     )
     .with_unit(unit)
+    .with_display_unit(display_unit(unit))
+    .with_dependencies(dependencies(vr))
 }
 
 fn discrete_output(name: &str, vr: u32, ty: VarType, description: &str) -> Variable {
@@ -263,6 +301,17 @@ fn discrete_output(name: &str, vr: u32, ty: VarType, description: &str) -> Varia
         Variability::Discrete,
         description,
     )
+    .with_dependencies(dependencies(vr))
+}
+
+/// The table row of a Real parameter, its start value the default of `defaults`.
+fn parameter_row(
+    defaults: &mut DrivelineParams,
+    (vr, name, unit, description): (u32, &str, Option<&str>, &str),
+) -> Variable {
+    let start = real_parameter(defaults, vr).map_or(f64::NAN, |x| *x);
+    Variable::real_parameter(name, vr, start, unit, description)
+        .with_display_unit(display_unit(unit))
 }
 
 /// The table, in modelDescription.xml order.
@@ -406,9 +455,8 @@ pub fn table() -> Vec<Variable> {
             "A true loss table was evaluated outside its axes",
         ),
     ];
-    for (vr, name, unit, description) in real_parameters().take(9) {
-        let start = real_parameter(&mut defaults, vr).map_or(f64::NAN, |x| *x);
-        rows.push(Variable::real_parameter(name, vr, start, unit, description));
+    for row in real_parameters().take(9) {
+        rows.push(parameter_row(&mut defaults, row));
     }
     rows.push(Variable::integer_parameter(
         "seed",
@@ -416,9 +464,8 @@ pub fn table() -> Vec<Variable> {
         defaults.sensor.seed as i32,
         "Seed of the sensor noise (its 32-bit pattern seeds SplitMix64)",
     ));
-    for (vr, name, unit, description) in real_parameters().skip(9).take(7) {
-        let start = real_parameter(&mut defaults, vr).map_or(f64::NAN, |x| *x);
-        rows.push(Variable::real_parameter(name, vr, start, unit, description));
+    for row in real_parameters().skip(9).take(7) {
+        rows.push(parameter_row(&mut defaults, row));
     }
     rows.push(Variable::string_parameter(
         "table.gearboxLoss",
@@ -432,9 +479,8 @@ pub fn table() -> Vec<Variable> {
         TABLE_FILES[1],
         "True oil pump loss table under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)",
     ));
-    for (vr, name, unit, description) in real_parameters().skip(16) {
-        let start = real_parameter(&mut defaults, vr).map_or(f64::NAN, |x| *x);
-        rows.push(Variable::real_parameter(name, vr, start, unit, description));
+    for row in real_parameters().skip(16) {
+        rows.push(parameter_row(&mut defaults, row));
     }
     rows
 }
@@ -443,4 +489,21 @@ pub fn table() -> Vec<Variable> {
 pub fn has_direct_feedthrough(vr: u32) -> bool {
     (TRUE_ENGINE_ACCELERATION..=TRUE_GEARBOX_OUTPUT_TORQUE).contains(&vr)
         || vr == TRUE_TABLE_CLAMPED
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    #[test]
+    fn the_committed_model_description_is_the_one_the_table_gives() {
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../modelDescription/Driveline.xml");
+        let result = crankcheck_fmi2_export::model_description::compare_with_file::<
+            crate::DrivelineFmu,
+        >(&super::INFO, &path);
+        if let Err(message) = result {
+            panic!("{message}");
+        }
+    }
 }

@@ -1,15 +1,12 @@
 //! The Driveline adapter through the layer's safe trait (the C ABI is exercised from Python
-//! through fmpy): XML against the variable table, outputs against the plant model, parameters,
-//! FMU states.
+//! through fmpy; modelDescription.xml is written from the variable table and compared in
+//! `src/variables.rs`): outputs against the plant model, parameters, FMU states.
 
-use crankcheck_fmi2_export::xml_check::check_model_description;
 use crankcheck_fmi2_export::{InstantiateContext, Logger, Model, ModelError};
 use crankcheck_plant::driveline::{Driveline, DrivelineInputs, DrivelineParams, DrivelineTables};
 use driveline::DrivelineFmu;
 use driveline::variables as v;
 use std::path::Path;
-
-const XML: &str = include_str!("../../../modelDescription/Driveline.xml");
 
 fn instance() -> DrivelineFmu {
     let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("resources");
@@ -19,12 +16,6 @@ fn instance() -> DrivelineFmu {
         visible: false,
     };
     DrivelineFmu::instantiate(&context, &Logger::memory("test")).unwrap()
-}
-
-#[test]
-fn model_description_matches_the_variable_table() {
-    let problems = check_model_description::<DrivelineFmu>(XML);
-    assert!(problems.is_empty(), "{problems:#?}");
 }
 
 #[test]

@@ -5,20 +5,18 @@
 //! of `crankcheck_plant::driver` for the timelines); outputs `torqueRequest`, `gearRequest`,
 //! `lockupCommand` at the current time, measured from the experiment's start time. No inputs.
 
+pub mod variables;
+
 use crankcheck_fmi2_export::{
-    Causality, InstantiateContext, Logger, Model, ModelError, Reader, StepOutcome, VarType,
-    Variability, Variable, Warnings, Writer, export_fmi2,
+    InstantiateContext, Logger, Model, ModelError, Reader, StepOutcome, Variable, Warnings, Writer,
+    export_fmi2,
 };
 use crankcheck_plant::PlantError;
 use crankcheck_plant::driver::{DriverCommands, Scenario};
+pub use variables::{GEAR_REQUEST, LOCKUP_COMMAND, SCENARIO, TORQUE_REQUEST};
 
 /// The GUID of modelDescription/DriverScenario.xml.
 pub const GUID: &str = "{e7a4b2c9-6d13-4f80-b5e2-9c3a1f7d0e58}";
-
-pub const SCENARIO: u32 = 0;
-pub const TORQUE_REQUEST: u32 = 1;
-pub const GEAR_REQUEST: u32 = 2;
-pub const LOCKUP_COMMAND: u32 = 3;
 
 /// The DriverScenario FMU instance.
 #[derive(Debug)]
@@ -84,39 +82,7 @@ impl Model for DriverScenarioFmu {
     const GUID: &'static str = GUID;
 
     fn variables() -> Vec<Variable> {
-        vec![
-            Variable::integer_parameter(
-                "scenario",
-                SCENARIO,
-                1,
-                "Built-in scenario: 1 = thesis test (3rd gear, lock-up closed; 250/300/350 N.m plateaus 1200-4000 rpm, full load to 5500 rpm, fuel-cut coast-down to 800 rpm; 196.3 s), 2 = fuel-cut coast-down in 3rd",
-            ),
-            Variable::new(
-                "torqueRequest",
-                TORQUE_REQUEST,
-                VarType::Real,
-                Causality::Output,
-                Variability::Continuous,
-                "Requested crankshaft torque (<= 0: fuel cut)",
-            )
-            .with_unit(Some("N.m")),
-            Variable::new(
-                "gearRequest",
-                GEAR_REQUEST,
-                VarType::Integer,
-                Causality::Output,
-                Variability::Discrete,
-                "Requested gear",
-            ),
-            Variable::new(
-                "lockupCommand",
-                LOCKUP_COMMAND,
-                VarType::Boolean,
-                Causality::Output,
-                Variability::Discrete,
-                "Lock-up clutch command (true = closed)",
-            ),
-        ]
+        variables::table()
     }
 
     fn instantiate(_context: &InstantiateContext<'_>, _log: &Logger) -> Result<Self, ModelError> {

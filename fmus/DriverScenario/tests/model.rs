@@ -1,10 +1,7 @@
 //! The DriverScenario adapter through the layer's safe trait.
 
-use crankcheck_fmi2_export::xml_check::check_model_description;
 use crankcheck_fmi2_export::{InstantiateContext, Logger, Model, ModelError};
 use driver_scenario::*;
-
-const XML: &str = include_str!("../../../modelDescription/DriverScenario.xml");
 
 fn instance() -> DriverScenarioFmu {
     let context = InstantiateContext {
@@ -13,12 +10,6 @@ fn instance() -> DriverScenarioFmu {
         visible: false,
     };
     DriverScenarioFmu::instantiate(&context, &Logger::memory("test")).unwrap()
-}
-
-#[test]
-fn model_description_matches_the_variable_table() {
-    let problems = check_model_description::<DriverScenarioFmu>(XML);
-    assert!(problems.is_empty(), "{problems:#?}");
 }
 
 #[test]

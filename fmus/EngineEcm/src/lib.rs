@@ -9,79 +9,24 @@
 //! Both outputs are functions of the state only (no direct feedthrough), so a loop through
 //! the Driveline's `engineSpeed` is not algebraic. The inputs are held over each step.
 
+pub mod variables;
+
 use crankcheck_fmi2_export::{
-    Causality, InstantiateContext, Logger, Model, ModelError, Reader, StepOutcome, Variability,
-    Variable, Warnings, Writer, export_fmi2,
+    InstantiateContext, Logger, Model, ModelError, Reader, StepOutcome, Variable, Warnings, Writer,
+    export_fmi2,
 };
 use crankcheck_plant::PlantError;
 use crankcheck_plant::engine_ecm::{
     EngineEcm, EngineEcmInputs, EngineEcmParams, EngineEcmSnapshot, target_torque_nm,
 };
+use variables::parameter;
+pub use variables::{
+    ENGINE_SPEED, PARAMETERS, REFERENCE_TORQUE, START_ENGINE_SPEED_RAD_S, START_TORQUE_REQUEST_NM,
+    TORQUE_REQUEST, TRUE_CRANKSHAFT_TORQUE,
+};
 
 /// The GUID of modelDescription/EngineEcm.xml.
 pub const GUID: &str = "{b3e1c7d4-2a9f-4e58-8c06-7f1d2e9a4b63}";
-
-pub const TORQUE_REQUEST: u32 = 0;
-pub const ENGINE_SPEED: u32 = 1;
-pub const TRUE_CRANKSHAFT_TORQUE: u32 = 2;
-pub const REFERENCE_TORQUE: u32 = 3;
-
-/// Start value of `engineSpeed` [rad/s]: 1200 rpm.
-pub const START_ENGINE_SPEED_RAD_S: f64 = 125.66370614359172;
-/// Start value of `torqueRequest` [N·m].
-pub const START_TORQUE_REQUEST_NM: f64 = 20.0;
-
-/// The Real parameters: (value reference, name, unit, description).
-pub const PARAMETERS: [(u32, &str, &str, &str); 6] = [
-    (
-        4,
-        "ecm.gainError",
-        "1",
-        "Relative gain error of the ECM's modeled torque (fired)",
-    ),
-    (
-        5,
-        "ecm.offset",
-        "N.m",
-        "Offset of the ECM's modeled torque (fired)",
-    ),
-    (
-        6,
-        "ecm.vvtStep",
-        "N.m",
-        "Model error +vvtStep below ecm.vvtSpeed and -vvtStep at or above it (fired)",
-    ),
-    (
-        7,
-        "ecm.vvtSpeed",
-        "rad/s",
-        "Engine speed of the variable valve timing switch",
-    ),
-    (
-        8,
-        "ecm.canDelay",
-        "s",
-        "CAN transport delay of referenceTorque",
-    ),
-    (
-        9,
-        "engine.timeConstant",
-        "s",
-        "Time constant of the engine torque's first-order lag",
-    ),
-];
-
-fn parameter(params: &mut EngineEcmParams, vr: u32) -> Option<&mut f64> {
-    Some(match vr {
-        4 => &mut params.gain_error,
-        5 => &mut params.offset_nm,
-        6 => &mut params.vvt_step_nm,
-        7 => &mut params.vvt_speed_rad_s,
-        8 => &mut params.can_delay_s,
-        9 => &mut params.time_constant_s,
-        _ => return None,
-    })
-}
 
 /// The EngineEcm FMU instance.
 #[derive(Debug)]
@@ -131,52 +76,7 @@ impl Model for EngineEcmFmu {
     const GUID: &'static str = GUID;
 
     fn variables() -> Vec<Variable> {
-        let mut defaults = EngineEcmParams::default();
-        let mut rows = vec![
-            Variable::real_input(
-                "torqueRequest",
-                TORQUE_REQUEST,
-                START_TORQUE_REQUEST_NM,
-                Some("N.m"),
-                "Requested crankshaft torque; <= 0 means fuel cut",
-            ),
-            Variable::real_input(
-                "engineSpeed",
-                ENGINE_SPEED,
-                START_ENGINE_SPEED_RAD_S,
-                Some("rad/s"),
-                "Engine speed",
-            ),
-            Variable::new(
-                "trueCrankshaftTorque",
-                TRUE_CRANKSHAFT_TORQUE,
-                crankcheck_fmi2_export::VarType::Real,
-                Causality::Output,
-                Variability::Continuous,
-                "Torque produced at the crankshaft, engine inertia excluded (the truth)",
-            )
-            .with_unit(Some("N.m")),
-            Variable::new(
-                "referenceTorque",
-                REFERENCE_TORQUE,
-                crankcheck_fmi2_export::VarType::Real,
-                Causality::Output,
-                Variability::Continuous,
-                "ECM modeled actual crankshaft torque, after the CAN delay",
-            )
-            .with_unit(Some("N.m")),
-        ];
-        for (vr, name, unit, description) in PARAMETERS {
-            let start = parameter(&mut defaults, vr).map_or(f64::NAN, |x| *x);
-            rows.push(Variable::real_parameter(
-                name,
-                vr,
-                start,
-                Some(unit),
-                description,
-            ));
-        }
-        rows
+        variables::table()
     }
 
     fn instantiate(_context: &InstantiateContext<'_>, _log: &Logger) -> Result<Self, ModelError> {

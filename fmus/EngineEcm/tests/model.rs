@@ -1,7 +1,6 @@
-//! The EngineEcm adapter through the layer's safe trait: XML against the variable table,
-//! outputs against the plant model, no direct feedthrough, FMU states.
+//! The EngineEcm adapter through the layer's safe trait (modelDescription.xml is written from
+//! the variable table and compared in `src/variables.rs`): outputs against the plant model, no direct feedthrough, FMU states.
 
-use crankcheck_fmi2_export::xml_check::check_model_description;
 use crankcheck_fmi2_export::{InstantiateContext, Logger, Model, ModelError};
 use crankcheck_plant::engine_ecm::{EngineEcm, EngineEcmInputs, EngineEcmParams};
 use engine_ecm::*;
@@ -18,9 +17,7 @@ fn instance() -> EngineEcmFmu {
 }
 
 #[test]
-fn model_description_matches_the_variable_table() {
-    let problems = check_model_description::<EngineEcmFmu>(XML);
-    assert!(problems.is_empty(), "{problems:#?}");
+fn model_description_declares_no_direct_feedthrough() {
     // Honest ModelStructure: no output depends directly on an input.
     assert_eq!(XML.matches("dependencies=\"\"").count(), 2);
 }
