@@ -12,9 +12,13 @@
 //!   (0–20 s, h = 0.01 s; the inputs are those of the coupled run of all three plants in
 //!   scenario 1, default parameters).
 //! - `gen example-log`: the example measurement log (see `example_log.rs`).
+//! - `gen model-descriptions`: `modelDescription/<modelIdentifier>.xml` of every FMU, written
+//!   by the export layer from the FMU's variable table and metadata (`fmus/<Name>/src/
+//!   variables.rs`); each FMU crate's tests fail while a committed file differs.
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::Subcommand;
+use crankcheck_fmi2_export::model_description::{DescriptionError, model_description};
 use crankcheck_plant::coupled;
 use crankcheck_plant::driveline::{
     Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams, DrivelineTables,
@@ -33,6 +37,8 @@ pub enum What {
     PlantRefs,
     /// examples/logs/thesis_3rd_gear.csv, by the quasi-static forward calculation of xtask/src/example_log.rs.
     ExampleLog,
+    /// modelDescription/<Name>.xml of every FMU, from its variable table (fmus/<Name>/src/variables.rs).
+    ModelDescriptions,
 }
 
 pub fn run(what: What) -> Result<()> {
@@ -40,7 +46,53 @@ pub fn run(what: What) -> Result<()> {
         What::Vehicle => vehicle(),
         What::PlantRefs => plant_refs(),
         What::ExampleLog => crate::example_log::run(),
+        What::ModelDescriptions => model_descriptions(),
     }
+}
+
+/// Every FMU's modelDescription.xml: (modelIdentifier, the written XML).
+fn descriptions() -> Vec<(&'static str, Result<String, DescriptionError>)> {
+    use crankcheck_fmi2_export::Model;
+    fn one<M: Model>(
+        info: &crankcheck_fmi2_export::ModelInfo,
+    ) -> (&'static str, Result<String, DescriptionError>) {
+        (M::MODEL_IDENTIFIER, model_description::<M>(info))
+    }
+    vec![
+        one::<crankshaft_torque_dvm::Dvm>(&crankshaft_torque_dvm::variables::INFO),
+        one::<driveline::DrivelineFmu>(&driveline::variables::INFO),
+        one::<driver_scenario::DriverScenarioFmu>(&driver_scenario::variables::INFO),
+        one::<engine_ecm::EngineEcmFmu>(&engine_ecm::variables::INFO),
+    ]
+}
+
+/// Writes `modelDescription/<modelIdentifier>.xml` of every FMU crate under `fmus/`; an FMU
+/// crate this command does not know is an error (add it to [`descriptions`]).
+fn model_descriptions() -> Result<()> {
+    let root = crate::util::root();
+    let written = descriptions();
+    let mut crates: Vec<String> = std::fs::read_dir(root.join("fmus"))
+        .context("listing fmus/")?
+        .filter_map(|entry| entry.ok())
+        .filter(|entry| entry.path().join("Cargo.toml").is_file())
+        .map(|entry| entry.file_name().to_string_lossy().into_owned())
+        .collect();
+    crates.sort();
+    for name in &crates {
+        if !written.iter().any(|(identifier, _)| identifier == name) {
+            bail!("fmus/{name} has no model description writer: add it to xtask/src/generate.rs");
+        }
+    }
+    for (identifier, xml) in written {
+        let xml = xml?;
+        write(
+            &root
+                .join("modelDescription")
+                .join(format!("{identifier}.xml")),
+            &xml,
+        )?;
+    }
+    Ok(())
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {

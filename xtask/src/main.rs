@@ -30,8 +30,8 @@ enum Command {
     },
     /// Builds every FMU in release mode into target/fmus/<modelIdentifier>.fmu.
     Fmus,
-    /// Regenerates committed data files from their formulas (demo vehicle tables,
-    /// example log, plant reference results).
+    /// Regenerates committed data files from their sources (demo vehicle tables, example
+    /// log, plant reference results, the FMUs' modelDescription.xml).
     Gen {
         #[command(subcommand)]
         what: generate::What,
