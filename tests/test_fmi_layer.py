@@ -98,16 +98,89 @@ def test_unsupported_function_logs_and_returns_error(fmu_name, unzipped):
     slave.free()
 
 
+def fnv1a_64(data: bytes) -> int:
+    """FNV-1a 64 (offset basis 0xcbf29ce484222325, prime 0x100000001b3)."""
+    value = 0xCBF29CE484222325
+    for byte in data:
+        value = ((value ^ byte) * 0x100000001B3) % 2**64
+    return value
+
+
+def serialized_state(slave, steps=5) -> bytes:
+    slave.initialize()
+    for k in range(steps):
+        slave.fmu.doStep(currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
+    state = slave.fmu.getFMUstate()
+    data = bytes(slave.fmu.serializeFMUstate(state))
+    slave.fmu.freeFMUstate(state)
+    return data
+
+
+def test_serialized_state_ends_with_an_fnv1a_checksum_of_the_bytes_before_it(fmu_name, unzipped):
+    slave = Slave(unzipped).instantiate()
+    data = serialized_state(slave)
+    assert data[:8] == b"CCFMI2ST" and int.from_bytes(data[8:12], "little") == 2
+    assert int.from_bytes(data[-8:], "little") == fnv1a_64(data[:-8])
+    slave.free()
+
+
+def test_serialized_state_with_any_byte_flipped_is_refused(fmu_name, unzipped):
+    slave = Slave(unzipped).instantiate()
+    data = serialized_state(slave)
+    outputs = [v.valueReference for v in slave.md.modelVariables if v.causality == "output" and v.type == "Real"]
+    before = slave.fmu.getReal(outputs)
+    for position in range(len(data)):
+        corrupted = bytearray(data)
+        corrupted[position] ^= 0xFF
+        with pytest.raises(FMICallException):
+            slave.fmu.deSerializeFMUstate(bytes(corrupted))
+        last = slave.messages[-1][2]
+        expected = (
+            "bad header" if position < 8 else "format version" if position < 12 else "serialized state is corrupted"
+        )
+        assert last.startswith("fmi2DeSerializeFMUstate: ") and expected in last, (position, last)
+    checksum = int.from_bytes(data[-8:], "little")
+    assert f"the buffer holds 0x{checksum ^ 0xFF << 56:016x}" in slave.messages[-1][2]
+    assert f"expected checksum 0x{checksum:016x}" in slave.messages[-1][2]
+    # the intact bytes still restore the state (from the error state the refusals left)
+    state = slave.fmu.deSerializeFMUstate(data)
+    slave.fmu.setFMUstate(state)
+    assert slave.fmu.getReal(outputs) == before
+    slave.fmu.freeFMUstate(state)
+    slave.free()
+
+
 def test_serialized_state_of_another_fmu_is_refused(fmu_name, unzipped):
     slave = Slave(unzipped).instantiate()
-    slave.initialize()
-    state = slave.fmu.getFMUstate()
-    data = bytearray(slave.fmu.serializeFMUstate(state))
-    data[20] ^= 0x55  # inside the GUID
+    data = bytearray(serialized_state(slave))
+    data[20] ^= 0x55  # inside the GUID; the checksum recomputed so that only the GUID is wrong
+    data[-8:] = fnv1a_64(bytes(data[:-8])).to_bytes(8, "little")
     with pytest.raises(FMICallException):
         slave.fmu.deSerializeFMUstate(bytes(data))
-    assert "GUID" in slave.text()
+    assert "belongs to another FMU" in slave.text() and slave.md.guid in slave.text()
     slave.free()
+
+
+def test_getters_are_refused_before_initialization_mode(fmu_name, unzipped):
+    md = Slave(unzipped).md
+    getters = {"Real": "getReal", "Integer": "getInteger", "Boolean": "getBoolean", "String": "getString"}
+    types = sorted({v.type for v in md.modelVariables})
+    assert types, fmu_name
+    for type_name in types:
+        name = getters[type_name]
+        variable = next(v for v in md.modelVariables if v.type == type_name)
+        slave = Slave(unzipped).instantiate()
+        with pytest.raises(FMICallException):
+            getattr(slave.fmu, name)([variable.valueReference])
+        assert (
+            f"fmi2{name[0].upper()}{name[1:]}: expected state initializationMode or stepComplete or stepFailed or "
+            "stepCanceled or terminated or error, was instantiated"
+        ) in slave.text()
+        slave.fmu.reset()
+        slave.fmu.setupExperiment(startTime=0.0)
+        slave.fmu.enterInitializationMode()
+        getattr(slave.fmu, name)([variable.valueReference])  # allowed in initialization mode
+        slave.free()
 
 
 def test_version_and_types_platform(fmu_name, unzipped):
