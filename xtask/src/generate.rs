@@ -83,8 +83,12 @@ fn model_descriptions() -> Result<()> {
             bail!("fmus/{name} has no model description writer: add it to xtask/src/generate.rs");
         }
     }
+    // Every description is written in memory first: a bad table changes no file.
+    let written = written
+        .into_iter()
+        .map(|(identifier, xml)| xml.map(|xml| (identifier, xml)))
+        .collect::<Result<Vec<_>, _>>()?;
     for (identifier, xml) in written {
-        let xml = xml?;
         write(
             &root
                 .join("modelDescription")
