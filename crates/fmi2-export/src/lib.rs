@@ -3,7 +3,7 @@
 //! machine of the standard ([`state_machine::TABLE`]), checks of value references and of
 //! what may be set when, logging through the importer's callback, FMU states and their
 //! serialization ([`serialize`]), and the model's modelDescription.xml, written from its
-//! variable table ([`model_description`], with the units of [`units`]).
+//! variable table ([`mod@model_description`], with the units of [`units`]).
 //!
 //! All of the export side's `unsafe` code is in this crate ([`abi`], [`model::Logger`] and
 //! the macro). There is no global mutable state: everything lives in the instance, so

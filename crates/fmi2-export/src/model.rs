@@ -100,7 +100,7 @@ pub enum Start {
 }
 
 /// One row of a model's variable table: everything modelDescription.xml says about a
-/// scalar variable. The XML is written from it ([`crate::model_description`]) and the layer
+/// scalar variable. The XML is written from it ([`mod@crate::model_description`]) and the layer
 /// refuses forbidden `fmi2Set…` calls by it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variable {

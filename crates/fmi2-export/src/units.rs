@@ -1,6 +1,6 @@
 //! The units a model's variables may use: each with its SI base-unit exponents and display
 //! units, as modelDescription.xml's UnitDefinitions declare them. The description of a
-//! model declares exactly the units its variables use ([`crate::model_description`]).
+//! model declares exactly the units its variables use ([`mod@crate::model_description`]).
 
 /// Exponents of the SI base units (and `rad`) of a unit, in the order of FMI 2.0's
 /// `BaseUnit` attributes.
