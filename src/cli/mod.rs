@@ -20,6 +20,7 @@
 //! columns with a `time` column in seconds.
 
 pub mod calibrate;
+pub mod cosim;
 pub mod error;
 pub mod log;
 pub mod output;
@@ -62,7 +63,7 @@ enum Command {
     /// Amplitude spectrum of one signal, to choose the filter cutoff.
     Spectrum(SpectrumArgs),
     /// Co-simulation of FMUs from an SSP system description.
-    Cosim(crankcheck_cosim::cli::CosimArgs),
+    Cosim(cosim::CosimCommand),
 }
 
 #[derive(Debug, Args)]
@@ -152,7 +153,7 @@ where
         Command::Verify(args) => verify_command(args),
         Command::Calibrate(args) => calibrate_command(args),
         Command::Spectrum(args) => spectrum_command(args),
-        Command::Cosim(args) => cosim_command(&args),
+        Command::Cosim(args) => Ok(cosim::command(&args)),
     };
     match result {
         Ok(code) => code,
@@ -309,17 +310,4 @@ fn spectrum_command(args: SpectrumArgs) -> anyhow::Result<i32> {
         vehicle,
         out: args.out.unwrap_or_else(|| PathBuf::from(".")),
     })
-}
-
-fn cosim_command(args: &crankcheck_cosim::cli::CosimArgs) -> anyhow::Result<i32> {
-    match crankcheck_cosim::cli::run(args) {
-        Ok(outcome) => {
-            println!("{}", outcome.summary);
-            Ok(outcome.exit_code)
-        }
-        Err(error) => {
-            eprintln!("crankcheck: error: {error}");
-            Ok(error.exit_code())
-        }
-    }
 }

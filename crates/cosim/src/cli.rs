@@ -1,4 +1,7 @@
-//! The `crankcheck cosim` subcommand: arguments and entry point.
+//! The `crankcheck cosim` subcommand's work: from its arguments to a finished run.
+//!
+//! The command line itself (parsing, the progress bar, signals) is the binary's; this module
+//! takes the parsed arguments and reports through a [`master::Observer`].
 //!
 //! `crankcheck cosim SYSTEM.ssd|SYSTEM.ssp|MODEL.fmu [--start-time T0] [--stop-time T]
 //! [--step H] [--algorithm jacobi|gauss-seidel] [--output out.csv] [--input in.csv]…
@@ -14,42 +17,34 @@
 use std::path::{Path, PathBuf};
 
 use crankcheck_fmi2_import::{
-    FmuSource, ImportError, read_model_description, read_model_description_of,
+    FmuSource, ImportError, Logger, read_model_description, read_model_description_of,
 };
 
 use crate::input::{InputError, InputTable};
 pub use crate::master::Algorithm;
-use crate::master::{self, MasterError, RunOptions, SystemSpec};
+use crate::master::{self, MasterError, Observer, RunOptions, SystemSpec, Unobserved};
 use crate::ssp::{SspError, SystemDescription};
 
-/// Arguments of `crankcheck cosim`.
-#[derive(Debug, Clone, clap::Args)]
+/// Arguments of `crankcheck cosim` (the binary parses them; see its `--help`).
+#[derive(Debug, Clone)]
 pub struct CosimArgs {
     /// System to run: an SSP system description (`.ssd`), an SSP archive (`.ssp`) or a single FMU (`.fmu`).
     pub system: PathBuf,
     /// Stop time in s (default: the DefaultExperiment's, else 1 s).
-    #[arg(long)]
     pub stop_time: Option<f64>,
     /// Start time in s (default: the DefaultExperiment's, else 0).
-    #[arg(long)]
     pub start_time: Option<f64>,
     /// Communication step in s (default: FixedStepMaster stepSize, else the FMUs' DefaultExperiment stepSize, else (stop − start)/500).
-    #[arg(long)]
     pub step: Option<f64>,
     /// Coupling algorithm.
-    #[arg(long, value_enum, default_value = "jacobi")]
     pub algorithm: Algorithm,
     /// Output CSV file (`time`, then `component.variable` columns, then `status`).
-    #[arg(long, short, default_value = "cosim.csv")]
     pub output: PathBuf,
     /// Input CSV files driving component inputs (time first, columns `component.variable`).
-    #[arg(long)]
     pub input: Vec<PathBuf>,
     /// Variables to record (`component.variable`, comma-separated or repeated); default: every output of every component.
-    #[arg(long, num_args = 1.., value_delimiter = ',')]
     pub record: Vec<String>,
     /// Show no progress bar.
-    #[arg(long)]
     pub quiet: bool,
 }
 
@@ -181,8 +176,27 @@ impl std::io::Write for EmptiedFirst<'_, '_> {
     }
 }
 
-/// Runs `crankcheck cosim`.
+/// What the caller of [`run_with`] hears during a run.
+pub struct Hooks<'a> {
+    /// Told of the progress (unless `--quiet`).
+    pub observer: &'a dyn Observer,
+    /// Receives the FMUs' log messages (default: stderr).
+    pub logger: Option<Logger>,
+}
+
+/// Runs `crankcheck cosim` without progress reports, FMU messages to stderr.
 pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
+    run_with(
+        args,
+        &Hooks {
+            observer: &Unobserved,
+            logger: None,
+        },
+    )
+}
+
+/// Runs `crankcheck cosim`, reporting through `hooks`.
+pub fn run_with(args: &CosimArgs, hooks: &Hooks<'_>) -> Result<CosimOutcome, CosimError> {
     let plan = plan(&args.system)?;
     let start = args.start_time.or(plan.start).unwrap_or(0.0);
     let stop = args.stop_time.or(plan.stop).unwrap_or(1.0);
@@ -210,7 +224,7 @@ pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
         record: args.record.clone(),
         inputs,
         progress: !args.quiet,
-        logger: None,
+        logger: hooks.logger.clone(),
     };
 
     let output_error = |e| CosimError::Output {
@@ -234,7 +248,13 @@ pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
             file: &file,
             emptying,
         };
-        master::run(&plan.system, &options, &mut out, &args.output)
+        master::run_observed(
+            &plan.system,
+            &options,
+            hooks.observer,
+            &mut out,
+            &args.output,
+        )
     });
     let report = match run {
         Ok(r) => r,

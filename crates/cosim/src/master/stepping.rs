@@ -1,0 +1,314 @@
+//! The stepping loop: the communication points, the Jacobi and Gauss–Seidel steps, the rows
+//! handed to the writer thread, and termination.
+
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use crankcheck_fmi2_import::{CallError, LogRecord, Logger, Status};
+
+use super::Observer;
+use super::component::{Comp, Kind};
+use super::output::{record_row, row_layout, write_stop_row};
+use super::resolve::System;
+use super::spec::{Algorithm, MasterError, RunOptions, Stop};
+use crate::input::{InputTable, Position, isclose, locate, value_at};
+use crate::record::{Exchange, RowFormatter};
+
+/// The communication points of a run: `t_n = t0 + n·h` for `n = 0 ..= planned_steps`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Plan {
+    /// Start time `t0` in s.
+    pub(super) t0: f64,
+    /// Stop time in s.
+    pub(super) stop: f64,
+    /// Communication step `h` in s.
+    pub(super) h: f64,
+    /// Number of steps.
+    pub(super) planned_steps: u64,
+}
+
+/// Checks start, stop and step and counts the steps: the largest `N` with `t0 + N·h ≤ stop`
+/// (`math.isclose` tolerance).
+pub(super) fn plan_steps(options: &RunOptions) -> Result<Plan, MasterError> {
+    let (t0, stop, h) = (options.start_time, options.stop_time, options.step);
+    if !(t0.is_finite() && stop.is_finite() && h.is_finite()) || h <= 0.0 || stop < t0 {
+        return Err(MasterError::Experiment(format!(
+            "need finite start ≤ stop and step > 0, got start {t0}, stop {stop}, step {h}"
+        )));
+    }
+    let mut steps = ((stop - t0) / h).round();
+    if t0 + steps * h > stop && !isclose(t0 + steps * h, stop) {
+        steps -= 1.0;
+    }
+    if steps > 1e12 {
+        return Err(MasterError::Experiment(format!(
+            "{steps} steps of {h} s from {t0} s to {stop} s are too many"
+        )));
+    }
+    Ok(Plan {
+        t0,
+        stop,
+        h,
+        planned_steps: steps.max(0.0) as u64,
+    })
+}
+
+/// What the stepping loop did.
+pub(super) struct Stepped {
+    /// Steps completed.
+    pub(super) done: u64,
+    /// Rows written (without the stop row).
+    pub(super) rows: u64,
+    /// The early stop, if any.
+    pub(super) stop: Option<Stop>,
+    /// Wall time of the loop, waiting for the writer included.
+    pub(super) loop_time: Duration,
+}
+
+impl System {
+    /// Records the row `t0`, steps from `t0` to the last communication point and writes every
+    /// row; a failed step ends the loop with a stop row.
+    ///
+    /// The rows are formatted and written by a writer thread while the loop steps on
+    /// (`record`); the loop's time includes waiting for the writer to finish.
+    pub(super) fn step_all(
+        &mut self,
+        plan: &Plan,
+        algorithm: Algorithm,
+        located: &mut Located<'_>,
+        observer: &dyn Observer,
+        first_status: Status,
+        out: &mut (impl Write + Send),
+    ) -> std::io::Result<Stepped> {
+        let (width, cells) = row_layout(&self.comps, &self.columns);
+        let (exchange, mut batch) = Exchange::new(width);
+        record_row(&mut batch, plan.t0, &self.comps, first_status.code());
+        let started = Instant::now();
+        let tick = (plan.planned_steps / 200).max(1);
+        let mut stepped = Stepped {
+            done: 0,
+            rows: 1,
+            stop: None,
+            loop_time: Duration::ZERO,
+        };
+        let mut stop_row: Option<(f64, i32)> = None;
+        let written = std::thread::scope(|scope| {
+            let writer =
+                scope.spawn(|| exchange.writer(RowFormatter::new(cells, width), &mut *out));
+            for n in 0..plan.planned_steps {
+                if !exchange.row_done(&mut batch) {
+                    break;
+                }
+                let t = plan.t0 + n as f64 * plan.h;
+                let t_next = plan.t0 + (n + 1) as f64 * plan.h;
+                match self.step_once(algorithm, located, t, t_next - t) {
+                    Ok(status) => {
+                        record_row(&mut batch, t_next, &self.comps, status.code());
+                        stepped.rows += 1;
+                        stepped.done += 1;
+                    }
+                    Err(error) => {
+                        stop_row = Some((t_next, error.status.code()));
+                        stepped.stop = Some(Stop { time: t, error });
+                        break;
+                    }
+                }
+                if (n + 1) % tick == 0 {
+                    observer.progressed(n + 1);
+                }
+            }
+            exchange.close(batch);
+            writer
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        });
+        written?;
+        if let Some((t, status)) = stop_row {
+            write_stop_row(out, t, self.columns.len(), status)?;
+        }
+        out.flush()?;
+        stepped.loop_time = started.elapsed();
+        Ok(stepped)
+    }
+
+    /// One communication step from `t` of length `step` with the chosen coupling.
+    fn step_once(
+        &mut self,
+        algorithm: Algorithm,
+        located: &mut Located<'_>,
+        t: f64,
+        step: f64,
+    ) -> Result<Status, CallError> {
+        match algorithm {
+            Algorithm::Jacobi => jacobi_step(&mut self.comps, located, t, step),
+            Algorithm::GaussSeidel => {
+                gauss_seidel_step(&mut self.comps, located, &self.order, t, step)
+            }
+        }
+    }
+
+    /// `fmi2Terminate` on every component, except one that failed with `fmi2Error` or worse;
+    /// a failure here is only logged.
+    pub(super) fn terminate(&mut self, stop: Option<&Stop>, logger: &Logger) {
+        for c in self.comps.iter_mut() {
+            let failed =
+                stop.is_some_and(|s| s.error.instance == c.name && s.error.status >= Status::Error);
+            if !failed && let Err(e) = c.instance.terminate() {
+                logger(&LogRecord {
+                    instance: &c.name,
+                    status: e.status,
+                    category: "master",
+                    message: &format!("{} during clean-up", e),
+                });
+            }
+        }
+    }
+}
+
+/// Topological order of `n` components for Gauss–Seidel: `edges` are (source, destination).
+///
+/// Kahn's algorithm; among ready components the lowest index (declared first) goes first; when
+/// only cycles remain, the lowest-index remaining component is taken next. Self-loops are ignored.
+pub fn gauss_seidel_order(n: usize, edges: &[(usize, usize)]) -> Vec<usize> {
+    let mut indegree = vec![0usize; n];
+    for &(a, b) in edges {
+        if a != b {
+            indegree[b] += 1;
+        }
+    }
+    let mut done = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    while order.len() < n {
+        let next = (0..n)
+            .find(|&i| !done[i] && indegree[i] == 0)
+            .or_else(|| (0..n).find(|&i| !done[i]));
+        let Some(i) = next else { break };
+        done[i] = true;
+        order.push(i);
+        for &(a, b) in edges {
+            if a == i && a != b && !done[b] {
+                indegree[b] = indegree[b].saturating_sub(1);
+            }
+        }
+    }
+    order
+}
+
+/// The input tables and where the current communication point falls in each: located once per
+/// point and table, for every column of it.
+pub(super) struct Located<'a> {
+    tables: &'a [InputTable],
+    cursors: Vec<usize>,
+    /// `(t.to_bits(), position)` of the last point located in each table.
+    last: Vec<Option<(u64, Position)>>,
+}
+
+impl<'a> Located<'a> {
+    /// No point located yet in any table.
+    pub(super) fn new(tables: &'a [InputTable]) -> Self {
+        Self {
+            tables,
+            cursors: vec![0; tables.len()],
+            last: vec![None; tables.len()],
+        }
+    }
+
+    /// Where `t` falls in table `table` (located once per point and table).
+    fn position(&mut self, table: usize, t: f64) -> Position {
+        match self.last[table] {
+            Some((bits, position)) if bits == t.to_bits() => position,
+            _ => {
+                let position = locate(&self.tables[table].time, t, &mut self.cursors[table]);
+                self.last[table] = Some((t.to_bits(), position));
+                position
+            }
+        }
+    }
+}
+
+/// Puts component `k`'s inputs from its connections' sources and its CSV columns at `t`
+/// into its input buffers.
+pub(super) fn apply_feeds(comps: &mut [Comp], located: &mut Located<'_>, k: usize, t: f64) {
+    for l in 0..comps[k].links.len() {
+        let link = comps[k].links[l];
+        let v = comps[link.source]
+            .outputs
+            .get(link.source_kind, link.source_slot);
+        let v = if link.kind == Kind::Real {
+            link.factor * v + link.offset
+        } else {
+            v
+        };
+        comps[k].inputs.put(link.kind, link.slot, v);
+    }
+    let comp = &mut comps[k];
+    for feed in &comp.feeds {
+        let position = located.position(feed.table, t);
+        let values = &located.tables[feed.table].columns[feed.column].1;
+        let v = value_at(values, &position, feed.how);
+        let v = if feed.kind == Kind::Real {
+            feed.factor * v + feed.offset
+        } else {
+            v
+        };
+        comp.inputs.put(feed.kind, feed.slot, v);
+    }
+}
+
+/// One Jacobi step: every component from the outputs of `t`, then all outputs read.
+fn jacobi_step(
+    comps: &mut [Comp],
+    located: &mut Located<'_>,
+    t: f64,
+    step: f64,
+) -> Result<Status, CallError> {
+    let mut worst = Status::Ok;
+    for k in 0..comps.len() {
+        // Outputs are re-read only after every component has stepped, so every link reads t_n.
+        apply_feeds(comps, located, k, t);
+        worst = worst.max(comps[k].set_inputs()?);
+        worst = worst.max(comps[k].instance.do_step(t, step)?);
+    }
+    for c in comps.iter_mut() {
+        worst = worst.max(c.get_outputs()?);
+    }
+    Ok(worst)
+}
+
+/// One Gauss–Seidel step: component after component in `order`, each from the newest outputs.
+fn gauss_seidel_step(
+    comps: &mut [Comp],
+    located: &mut Located<'_>,
+    order: &[usize],
+    t: f64,
+    step: f64,
+) -> Result<Status, CallError> {
+    let mut worst = Status::Ok;
+    for &k in order {
+        apply_feeds(comps, located, k, t);
+        worst = worst.max(comps[k].set_inputs()?);
+        worst = worst.max(comps[k].instance.do_step(t, step)?);
+        worst = worst.max(comps[k].get_outputs()?);
+    }
+    Ok(worst)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gauss_seidel_order_is_topological_with_documented_ties() {
+        // 0 → 2, 1 → 2, 2 → 3: ready are 0 and 1, the first declared goes first.
+        assert_eq!(
+            gauss_seidel_order(4, &[(2, 3), (0, 2), (1, 2)]),
+            [0, 1, 2, 3]
+        );
+        // 3 → 0: component 3 must come before 0.
+        assert_eq!(gauss_seidel_order(4, &[(3, 0)]), [1, 2, 3, 0]);
+        // A cycle 0 ↔ 1 fed by 2: 2 first, then the cycle broken at 0.
+        assert_eq!(gauss_seidel_order(3, &[(0, 1), (1, 0), (2, 0)]), [2, 0, 1]);
+        // Self-loop ignored.
+        assert_eq!(gauss_seidel_order(2, &[(1, 1), (1, 0)]), [1, 0]);
+    }
+}
