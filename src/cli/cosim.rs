@@ -1,14 +1,20 @@
 //! `crankcheck cosim`: the command line of the co-simulation master (`crankcheck_cosim`).
 //!
 //! Parses the arguments, draws the progress bar on stderr (FMU messages are printed above
-//! it) and maps the outcome to the exit code; the run itself is
-//! [`crankcheck_cosim::cli::run_with`].
+//! it), turns SIGINT and SIGTERM into a clean stop and maps the outcome to the exit code; the
+//! run itself is [`crankcheck_cosim::cli::run_with`].
+//!
+//! A first SIGINT or SIGTERM only sets a flag: the master stops before its next step, keeps
+//! the rows so far, marks the stop in the last row, removes its temporary folders, and the
+//! process exits with 128 + the signal's number (130, 143). A second one ends the process at
+//! once with that code.
 
 use std::path::PathBuf;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
-use crankcheck_cosim::cli::{CosimArgs, Hooks};
+use crankcheck_cosim::cli::{CosimArgs, EXIT_CANCELLED, Hooks};
 use crankcheck_cosim::master::{Algorithm, LogRecord, Logger, Observer};
 
 /// Arguments of `crankcheck cosim`.
@@ -17,13 +23,13 @@ pub struct CosimCommand {
     /// System to run: an SSP system description (`.ssd`), an SSP archive (`.ssp`) or a single FMU (`.fmu`).
     pub system: PathBuf,
     /// Stop time in s (default: the DefaultExperiment's, else 1 s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub stop_time: Option<f64>,
     /// Start time in s (default: the DefaultExperiment's, else 0).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub start_time: Option<f64>,
     /// Communication step in s (default: FixedStepMaster stepSize, else the FMUs' DefaultExperiment stepSize, else (stop − start)/500).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub step: Option<f64>,
     /// Coupling algorithm.
     #[arg(long, default_value = "jacobi", value_parser = algorithm_parser())]
@@ -67,14 +73,22 @@ impl CosimCommand {
     }
 }
 
-/// The progress bar: hidden until the stepping starts, cleared when it ends.
-struct Bar(indicatif::ProgressBar);
+/// The progress bar (hidden until the stepping starts, cleared when it ends) and the signal
+/// that cancels the run.
+struct Bar {
+    bar: indicatif::ProgressBar,
+    /// The number of the first SIGINT/SIGTERM received, 0 before.
+    signal: Arc<AtomicUsize>,
+}
 
 impl Bar {
     /// A bar on stderr, or a hidden one.
-    fn new(visible: bool) -> Self {
+    fn new(visible: bool, signal: Arc<AtomicUsize>) -> Self {
         if !visible {
-            return Self(indicatif::ProgressBar::hidden());
+            return Self {
+                bar: indicatif::ProgressBar::hidden(),
+                signal,
+            };
         }
         let bar = indicatif::ProgressBar::with_draw_target(
             Some(0),
@@ -85,12 +99,12 @@ impl Bar {
         ) {
             bar.set_style(style);
         }
-        Self(bar)
+        Self { bar, signal }
     }
 
     /// FMU messages on stderr, printed above the bar.
     fn logger(&self) -> Logger {
-        let bar = self.0.clone();
+        let bar = self.bar.clone();
         Arc::new(move |r: &LogRecord<'_>| {
             bar.suspend(|| {
                 eprintln!(
@@ -104,27 +118,57 @@ impl Bar {
 
 impl Observer for Bar {
     fn started(&self, planned_steps: u64) {
-        self.0.set_length(planned_steps);
+        self.bar.set_length(planned_steps);
     }
 
     fn progressed(&self, steps_done: u64) {
-        self.0.set_position(steps_done);
+        self.bar.set_position(steps_done);
     }
 
     fn finished(&self) {
-        self.0.finish_and_clear();
+        self.bar.finish_and_clear();
     }
+
+    fn cancelled(&self) -> bool {
+        self.signal.load(Ordering::Relaxed) != 0
+    }
+}
+
+/// The signals that cancel a run.
+const SIGNALS: [i32; 2] = [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM];
+
+/// Installs the handlers: the first signal stores its number in `signal`, a second one ends
+/// the process with 128 + its number. Returns the registrations, to be undone after the run.
+fn catch_signals(signal: &Arc<AtomicUsize>) -> Vec<signal_hook::SigId> {
+    let again = Arc::new(AtomicBool::new(false));
+    let mut ids = Vec::new();
+    for sig in SIGNALS {
+        let registered = [
+            signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&again)),
+            signal_hook::flag::register(sig, Arc::clone(&again)),
+            signal_hook::flag::register_usize(sig, Arc::clone(signal), sig as usize),
+        ];
+        for id in registered {
+            match id {
+                Ok(id) => ids.push(id),
+                Err(e) => eprintln!("crankcheck: warning: cannot catch signal {sig}: {e}"),
+            }
+        }
+    }
+    ids
 }
 
 /// Runs `crankcheck cosim` and returns the exit code: the summary on stdout, an error on
 /// stderr.
 pub fn command(command: &CosimCommand) -> i32 {
-    let bar = Bar::new(!command.quiet);
+    let signal = Arc::new(AtomicUsize::new(0));
+    let ids = catch_signals(&signal);
+    let bar = Bar::new(!command.quiet, Arc::clone(&signal));
     let hooks = Hooks {
         observer: &bar,
         logger: Some(bar.logger()),
     };
-    match crankcheck_cosim::cli::run_with(&command.to_args(), &hooks) {
+    let code = match crankcheck_cosim::cli::run_with(&command.to_args(), &hooks) {
         Ok(outcome) => {
             println!("{}", outcome.summary);
             outcome.exit_code
@@ -133,5 +177,14 @@ pub fn command(command: &CosimCommand) -> i32 {
             eprintln!("crankcheck: error: {error}");
             error.exit_code()
         }
+    };
+    for id in ids {
+        signal_hook::low_level::unregister(id);
+    }
+    match signal.load(Ordering::Relaxed) {
+        0 => code,
+        // Cancelled: 128 + the signal's number, as a shell reports a process it ended.
+        sig if code == EXIT_CANCELLED => 128 + i32::try_from(sig).unwrap_or(2),
+        _ => code,
     }
 }

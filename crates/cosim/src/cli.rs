@@ -13,6 +13,16 @@
 //! (stop − start)/500. A single FMU runs as a system of one component named after the file
 //! (`CrankshaftTorqueDVM.fmu` → columns `CrankshaftTorqueDVM.crankshaftTorque`, …); its input
 //! columns and `--record` names may then omit the component prefix.
+//!
+//! The step must divide the run: `start + N·step = stop` (`math.isclose` tolerance), else the
+//! run is refused; there is no shorter last step. The output file is protected as
+//! [`crate::out_file`] describes: never one of the inputs, never emptied before the first row
+//! is ready, never removed unless the run created it.
+//!
+//! Exit codes: 0 the stop time was reached, or a component asked to end the run
+//! (`fmi2Terminated` after `fmi2Discard`); 1 an FMU stopped it with `fmi2Discard` or
+//! `fmi2Error`; 2 the run could not start or its output could not be written; 130 cancelled
+//! (the binary reports 128 + the signal's number: 130 for SIGINT, 143 for SIGTERM).
 
 use std::path::{Path, PathBuf};
 
@@ -22,7 +32,12 @@ use crankcheck_fmi2_import::{
 
 use crate::input::{InputError, InputTable};
 pub use crate::master::Algorithm;
-use crate::master::{self, MasterError, Observer, RunOptions, SystemSpec, Unobserved};
+use crate::master::{
+    self, EarlyEnd, MasterError, Observer, RunOptions, RunReport, STATUS_CANCELLED, SystemSpec,
+    Unobserved,
+};
+use crate::num::short;
+use crate::out_file::{OutputFile, SameFileError, refuse_inputs};
 use crate::ssp::{SspError, SystemDescription};
 
 /// Arguments of `crankcheck cosim` (the binary parses them; see its `--help`).
@@ -51,15 +66,19 @@ pub struct CosimArgs {
 /// How a co-simulation run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CosimOutcome {
-    /// Process exit code: 0 when the run reached the stop time, 1 when an FMU stopped it
-    /// with `fmi2Discard` or `fmi2Error` (the CSV then holds the rows up to that point and a
-    /// last row marking the stop).
+    /// Process exit code: 0 when the run reached the stop time or a component asked to end
+    /// it, 1 when an FMU stopped it with `fmi2Discard` or `fmi2Error` (the CSV then holds the
+    /// rows up to that point and a last row marking the stop), [`EXIT_CANCELLED`] when it was
+    /// cancelled (rows kept, a last row marking the stop).
     pub exit_code: i32,
     /// Human-readable summary of the run.
     pub summary: String,
     /// The master's report.
     pub report: master::RunReport,
 }
+
+/// Exit code of a cancelled run (as after SIGINT).
+pub const EXIT_CANCELLED: i32 = 130;
 
 /// Errors that prevent a run from starting or from writing its results (exit code 2).
 #[derive(Debug, thiserror::Error)]
@@ -79,6 +98,9 @@ pub enum CosimError {
     /// The master refused the system or could not initialize it.
     #[error(transparent)]
     Master(#[from] MasterError),
+    /// The output is one of the inputs.
+    #[error(transparent)]
+    SameFile(#[from] SameFileError),
     /// The output file could not be created.
     #[error("{path}: {source}")]
     Output {
@@ -90,10 +112,22 @@ pub enum CosimError {
 }
 
 impl CosimError {
-    /// Process exit code for this error.
+    /// Process exit code for this error: [`EXIT_CANCELLED`] for a run cancelled before its
+    /// first step, else 2.
     pub fn exit_code(&self) -> i32 {
-        2
+        match self {
+            CosimError::Master(MasterError::Cancelled) => EXIT_CANCELLED,
+            _ => 2,
+        }
     }
+}
+
+/// What the caller of [`run_with`] hears during a run.
+pub struct Hooks<'a> {
+    /// Told of the progress (unless `--quiet`) and asked whether to stop.
+    pub observer: &'a dyn Observer,
+    /// Receives the FMUs' log messages (default: stderr).
+    pub logger: Option<Logger>,
 }
 
 fn has_extension(path: &Path, ext: &str) -> bool {
@@ -101,16 +135,20 @@ fn has_extension(path: &Path, ext: &str) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case(ext))
 }
 
+/// The system to run and what its files say about the experiment.
 struct Plan {
     system: SystemSpec,
     start: Option<f64>,
     stop: Option<f64>,
     step: Option<f64>,
     fmus: Vec<FmuSource>,
+    /// Every file the run reads (the output must be none of them).
+    inputs: Vec<PathBuf>,
     // Keeps an unpacked .ssp alive during the run.
     _ssd: Option<SystemDescription>,
 }
 
+/// Reads the system: a single FMU, or an `.ssd`/`.ssp`.
 fn plan(path: &Path) -> Result<Plan, CosimError> {
     if has_extension(path, "fmu") || path.join("modelDescription.xml").is_file() {
         let md = read_model_description(path)?;
@@ -126,16 +164,26 @@ fn plan(path: &Path) -> Result<Plan, CosimError> {
             stop: de.stop_time,
             step: de.step_size,
             fmus: Vec::new(),
+            inputs: vec![path.to_path_buf()],
             _ssd: None,
         })
     } else if has_extension(path, "ssd") || has_extension(path, "ssp") {
         let ssd = SystemDescription::open(path)?;
+        let mut inputs = vec![path.to_path_buf()];
+        for c in &ssd.components {
+            inputs.push(match &c.source {
+                FmuSource::Path(p) => p.clone(),
+                FmuSource::Packed { archive, .. } => archive.clone(),
+            });
+            inputs.extend(c.parameters.iter().map(|p| p.origin.file.clone()));
+        }
         Ok(Plan {
             system: SystemSpec::from_ssp(&ssd),
             start: ssd.start_time,
             stop: ssd.stop_time,
             step: ssd.step_size,
             fmus: ssd.components.iter().map(|c| c.source.clone()).collect(),
+            inputs,
             _ssd: Some(ssd),
         })
     } else {
@@ -146,42 +194,21 @@ fn plan(path: &Path) -> Result<Plan, CosimError> {
     }
 }
 
-/// The output file, written only once emptying it (if it held a previous result) is done.
-struct EmptiedFirst<'a, 'scope> {
-    file: &'a std::fs::File,
-    emptying: Option<std::thread::ScopedJoinHandle<'scope, std::io::Result<()>>>,
-}
-
-impl EmptiedFirst<'_, '_> {
-    /// Waits for the file to be empty.
-    fn ready(&mut self) -> std::io::Result<()> {
-        match self.emptying.take() {
-            Some(emptying) => emptying
-                .join()
-                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
-            None => Ok(()),
+/// Start, stop and step: the command line's, else the system's, else the FMUs' smallest
+/// `DefaultExperiment@stepSize`, else (stop − start)/500.
+fn experiment(args: &CosimArgs, plan: &Plan) -> Result<(f64, f64, f64), CosimError> {
+    let start = args.start_time.or(plan.start).unwrap_or(0.0);
+    let stop = args.stop_time.or(plan.stop).unwrap_or(1.0);
+    let mut step = args.step.or(plan.step);
+    if step.is_none() {
+        for fmu in &plan.fmus {
+            let md = read_model_description_of(fmu)?;
+            if let Some(h) = md.default_experiment.and_then(|d| d.step_size) {
+                step = Some(step.map_or(h, |s: f64| s.min(h)));
+            }
         }
     }
-}
-
-impl std::io::Write for EmptiedFirst<'_, '_> {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.ready()?;
-        self.file.write(buf)
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        self.ready()?;
-        self.file.flush()
-    }
-}
-
-/// What the caller of [`run_with`] hears during a run.
-pub struct Hooks<'a> {
-    /// Told of the progress (unless `--quiet`).
-    pub observer: &'a dyn Observer,
-    /// Receives the FMUs' log messages (default: stderr).
-    pub logger: Option<Logger>,
+    Ok((start, stop, step.unwrap_or((stop - start) / 500.0)))
 }
 
 /// Runs `crankcheck cosim` without progress reports, FMU messages to stderr.
@@ -198,19 +225,7 @@ pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
 /// Runs `crankcheck cosim`, reporting through `hooks`.
 pub fn run_with(args: &CosimArgs, hooks: &Hooks<'_>) -> Result<CosimOutcome, CosimError> {
     let plan = plan(&args.system)?;
-    let start = args.start_time.or(plan.start).unwrap_or(0.0);
-    let stop = args.stop_time.or(plan.stop).unwrap_or(1.0);
-    let mut step = args.step.or(plan.step);
-    if step.is_none() {
-        for fmu in &plan.fmus {
-            let md = read_model_description_of(fmu)?;
-            if let Some(h) = md.default_experiment.and_then(|d| d.step_size) {
-                step = Some(step.map_or(h, |s: f64| s.min(h)));
-            }
-        }
-    }
-    let step = step.unwrap_or((stop - start) / 500.0);
-
+    let (start, stop, step) = experiment(args, &plan)?;
     let inputs = args
         .input
         .iter()
@@ -226,84 +241,93 @@ pub fn run_with(args: &CosimArgs, hooks: &Hooks<'_>) -> Result<CosimOutcome, Cos
         progress: !args.quiet,
         logger: hooks.logger.clone(),
     };
-
-    let output_error = |e| CosimError::Output {
+    let mut read = plan.inputs.clone();
+    read.extend(args.input.iter().cloned());
+    refuse_inputs(&args.output, &read)?;
+    let mut out = OutputFile::open(&args.output).map_err(|e| CosimError::Output {
         path: args.output.clone(),
         source: e,
-    };
-    let file = std::fs::OpenOptions::new()
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&args.output)
-        .map_err(output_error)?;
-    let previous = file.metadata().map_err(output_error)?;
-    let run = std::thread::scope(|scope| {
-        // A previous result in the file is removed on a second thread while the FMUs are
-        // loaded (freeing its blocks can take milliseconds); the first write waits for it, and
-        // a run that fails before writing leaves the scope only once it is done.
-        let emptying =
-            (previous.is_file() && previous.len() > 0).then(|| scope.spawn(|| file.set_len(0)));
-        let mut out = EmptiedFirst {
-            file: &file,
-            emptying,
-        };
-        master::run_observed(
-            &plan.system,
-            &options,
-            hooks.observer,
-            &mut out,
-            &args.output,
-        )
-    });
-    let report = match run {
-        Ok(r) => r,
+    })?;
+    let run = master::run_observed(
+        &plan.system,
+        &options,
+        hooks.observer,
+        &mut out,
+        &args.output,
+    );
+    match run {
+        Ok(report) => Ok(outcome(args, &options, report)),
         Err(e) => {
-            drop(file);
-            // Nothing was computed; do not leave an empty file behind.
-            if std::fs::metadata(&args.output).is_ok_and(|m| m.len() == 0) {
-                let _ = std::fs::remove_file(&args.output);
-            }
-            return Err(e.into());
+            // A run that wrote rows keeps them (an output error); otherwise nothing was
+            // computed and a file the run created is not left behind.
+            out.discard();
+            Err(e.into())
         }
-    };
-    let per_step = if report.steps > 0 {
-        report.loop_time.as_secs_f64() / report.steps as f64 * 1e6
-    } else {
-        0.0
-    };
+    }
+}
+
+/// The exit code and summary line of a finished run.
+fn outcome(args: &CosimArgs, options: &RunOptions, report: RunReport) -> CosimOutcome {
+    let (start, step) = (options.start_time, options.step);
+    let output = args.output.display();
     let algorithm = match args.algorithm {
         Algorithm::Jacobi => "Jacobi",
         Algorithm::GaussSeidel => "Gauss–Seidel",
     };
-    let (exit_code, summary) = match &report.stop {
-        None => (
-            0,
-            format!(
-                "{} steps of {step} s from {start} s to {} s ({algorithm}); {} rows written to {} ({:.3} s, {per_step:.2} µs per step)",
-                report.steps,
-                start + report.steps as f64 * step,
-                report.rows,
-                args.output.display(),
-                report.loop_time.as_secs_f64(),
-            ),
-        ),
-        Some(s) => (
+    let steps = format!(
+        "{} steps of {} s from {} s",
+        report.steps,
+        short(step),
+        short(start)
+    );
+    let (exit_code, summary) = match (&report.stop, &report.end) {
+        (Some(s), _) => (
             1,
             format!(
-                "stopped in the step from t = {} s: {}; {} rows up to t = {} s kept in {} (the last row, status {}, marks the stop)",
-                s.time,
+                "stopped in the step from t = {} s: {}; {} rows up to t = {} s kept in {output} (the last row, status {}, marks the stop)",
+                short(s.time),
                 s.error,
                 report.rows,
-                s.time,
-                args.output.display(),
+                short(s.time),
                 s.error.status.code(),
             ),
         ),
+        (None, Some(EarlyEnd::Terminated { component, time })) => (
+            0,
+            format!(
+                "{steps} ({algorithm}); component \"{component}\" ended the run at t = {} s (fmi2Terminated after fmi2Discard); {} rows written to {output} (the last row, status 2, holds the outputs then)",
+                short(*time),
+                report.rows,
+            ),
+        ),
+        (None, Some(EarlyEnd::Cancelled { time })) => (
+            EXIT_CANCELLED,
+            format!(
+                "cancelled after {steps}; {} rows up to t = {} s kept in {output} (the last row, status {STATUS_CANCELLED}, marks the stop)",
+                report.rows,
+                short(*time),
+            ),
+        ),
+        (None, None) => {
+            let per_step = if report.steps > 0 {
+                report.loop_time.as_secs_f64() / report.steps as f64 * 1e6
+            } else {
+                0.0
+            };
+            (
+                0,
+                format!(
+                    "{steps} to {} s ({algorithm}); {} rows written to {output} ({:.3} s, {per_step:.2} µs per step)",
+                    short(start + report.steps as f64 * step),
+                    report.rows,
+                    report.loop_time.as_secs_f64(),
+                ),
+            )
+        }
     };
-    Ok(CosimOutcome {
+    CosimOutcome {
         exit_code,
         summary,
         report,
-    })
+    }
 }

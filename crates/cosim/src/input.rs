@@ -46,7 +46,9 @@ pub enum InputError {
     },
     /// The time column goes backwards or is not finite.
     #[error(
-        "{path}: line {line}: time {time} is not finite or smaller than the previous time {previous}"
+        "{path}: line {line}: time {} is not finite or smaller than the previous time {}",
+        crate::num::short(*.time),
+        crate::num::short(*.previous)
     )]
     Time {
         /// The file.

@@ -12,5 +12,7 @@
 pub mod cli;
 pub mod input;
 pub mod master;
+pub mod num;
+pub mod out_file;
 mod record;
 pub mod ssp;

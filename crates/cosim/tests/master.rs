@@ -219,38 +219,80 @@ fn initialization_propagates_connected_values() {
 fn fmi2_error_mid_run_keeps_rows_and_marks_the_stop() {
     let dir = tempfile::tempdir().unwrap();
     fixture(dir.path());
-    for (param, code) in [("failAt", 3.0), ("discardAt", 2.0)] {
-        let text = ssd(
-            &component("f", "Fixture.fmu", &[(param, 0.25)]),
-            "",
-            "<ssd:DefaultExperiment startTime=\"0\" stopTime=\"1\"/>",
-        );
-        let system = dir.path().join(format!("{param}.ssd"));
-        std::fs::write(&system, text).unwrap();
-        let out = dir.path().join(format!("{param}.csv"));
-        let mut a = args(&system, &out);
-        a.step = Some(0.1);
-        a.record = vec!["f.time".into(), "f.steps".into()];
-        let outcome = run(&a).unwrap();
-        assert_eq!(outcome.exit_code, 1, "{}", outcome.summary);
-        let stop = outcome.report.stop.as_ref().unwrap();
-        assert_eq!(stop.error.function, "fmi2DoStep");
-        assert_eq!(stop.error.instance, "f");
-        assert_eq!(stop.time, 0.2);
-        assert!(
-            outcome.summary.contains("fmi2DoStep"),
-            "{}",
-            outcome.summary
-        );
-        // Steps to 0.1 and 0.2 succeed; the step 0.2 → 0.3 passes 0.25 and fails.
-        let csv = Csv::read(&out);
-        assert_eq!(csv.rows.len(), 4);
-        assert_close(&csv.column("time"), &[0.0, 0.1, 0.2, 0.30000000000000004]);
-        let steps = csv.column("f.steps");
-        assert_eq!(&steps[..3], [0.0, 1.0, 2.0]);
-        assert!(steps[3].is_nan());
-        assert_eq!(csv.column("status"), [0.0, 0.0, 0.0, code]);
-    }
+    let text = ssd(
+        &component("f", "Fixture.fmu", &[("failAt", 0.25)]),
+        "",
+        "<ssd:DefaultExperiment startTime=\"0\" stopTime=\"1\"/>",
+    );
+    let system = dir.path().join("failAt.ssd");
+    std::fs::write(&system, text).unwrap();
+    let out = dir.path().join("failAt.csv");
+    let mut a = args(&system, &out);
+    a.step = Some(0.1);
+    a.record = vec!["f.time".into(), "f.steps".into()];
+    let outcome = run(&a).unwrap();
+    assert_eq!(outcome.exit_code, 1, "{}", outcome.summary);
+    let stop = outcome.report.stop.as_ref().unwrap();
+    assert_eq!(stop.error.function, "fmi2DoStep");
+    assert_eq!(stop.error.instance, "f");
+    assert_eq!(stop.time, 0.2);
+    assert!(
+        outcome.summary.contains("fmi2DoStep"),
+        "{}",
+        outcome.summary
+    );
+    // Steps to 0.1 and 0.2 succeed; the step 0.2 → 0.3 passes 0.25 and fails.
+    let csv = Csv::read(&out);
+    assert_eq!(csv.rows.len(), 4);
+    assert_close(&csv.column("time"), &[0.0, 0.1, 0.2, 0.30000000000000004]);
+    let steps = csv.column("f.steps");
+    assert_eq!(&steps[..3], [0.0, 1.0, 2.0]);
+    assert!(steps[3].is_nan());
+    assert_eq!(csv.column("status"), [0.0, 0.0, 0.0, 3.0]);
+}
+
+/// The fixture answers `fmi2Discard` with `fmi2Terminated` = true: it asks to end the run,
+/// which ends normally with the outputs at its last successful time in the last row.
+#[test]
+fn fmi2_discard_with_terminated_ends_the_run_normally() {
+    let dir = tempfile::tempdir().unwrap();
+    fixture(dir.path());
+    let text = ssd(
+        &component("f", "Fixture.fmu", &[("discardAt", 0.25)]),
+        "",
+        "<ssd:DefaultExperiment startTime=\"0\" stopTime=\"1\"/>",
+    );
+    let system = dir.path().join("discardAt.ssd");
+    std::fs::write(&system, text).unwrap();
+    let out = dir.path().join("discardAt.csv");
+    let mut a = args(&system, &out);
+    a.step = Some(0.1);
+    a.record = vec!["f.time".into(), "f.steps".into()];
+    let outcome = run(&a).unwrap();
+    assert_eq!(outcome.exit_code, 0, "{}", outcome.summary);
+    assert!(outcome.report.stop.is_none());
+    assert_eq!(
+        outcome.report.end,
+        Some(crankcheck_cosim::master::EarlyEnd::Terminated {
+            component: "f".into(),
+            time: 0.2
+        })
+    );
+    assert!(
+        outcome
+            .summary
+            .contains("component \"f\" ended the run at t = 0.2 s")
+            && outcome.summary.contains("fmi2Terminated"),
+        "{}",
+        outcome.summary
+    );
+    // Rows 0, 0.1, 0.2, then the row at the fixture's last successful time 0.2 (the step
+    // 0.2 → 0.3 was discarded): its outputs read again, status 2.
+    let csv = Csv::read(&out);
+    assert_eq!(csv.column("time"), [0.0, 0.1, 0.2, 0.2]);
+    assert_eq!(csv.column("f.steps"), [0.0, 1.0, 2.0, 2.0]);
+    assert_eq!(csv.column("f.time"), [0.0, 0.1, 0.2, 0.2]);
+    assert_eq!(csv.column("status"), [0.0, 0.0, 0.0, 2.0]);
 }
 
 #[test]

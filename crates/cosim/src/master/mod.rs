@@ -67,8 +67,8 @@ use crankcheck_fmi2_import::stderr_logger;
 pub use crankcheck_fmi2_import::{LogRecord, Logger};
 pub use parameters::convert_to_variable_unit;
 pub use spec::{
-    Algorithm, ComponentSpec, ConnectionSpec, MasterError, RunOptions, RunReport, Stop,
-    SystemPortSpec, SystemSpec,
+    Algorithm, ComponentSpec, ConnectionSpec, EarlyEnd, MasterError, RunOptions, RunReport,
+    STATUS_CANCELLED, Stop, SystemPortSpec, SystemSpec,
 };
 pub use stepping::gauss_seidel_order;
 
@@ -77,7 +77,9 @@ use stepping::{Located, plan_steps};
 
 /// What a run tells its caller while it steps.
 ///
-/// The methods are called from the stepping loop's thread; they should be cheap.
+/// The methods are called from the stepping loop's thread; they should be cheap. The progress
+/// methods are called only when [`RunOptions::progress`] is set; [`Observer::cancelled`]
+/// always.
 pub trait Observer: Sync {
     /// The stepping starts; `planned_steps` steps follow.
     fn started(&self, _planned_steps: u64) {}
@@ -85,6 +87,11 @@ pub trait Observer: Sync {
     fn progressed(&self, _steps_done: u64) {}
     /// The stepping has ended and the output is flushed.
     fn finished(&self) {}
+    /// True once the run is to stop (checked between phases and before every step; a signal
+    /// handler sets the flag behind it). The run then ends as [`EarlyEnd::Cancelled`].
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// An observer that ignores everything.
@@ -113,14 +120,12 @@ pub fn run_observed(
     out: &mut (dyn Write + Send),
     out_path: &Path,
 ) -> Result<RunReport, MasterError> {
-    let observer = if options.progress {
-        observer
-    } else {
-        &Unobserved
-    };
     let plan = plan_steps(options)?;
     let logger = options.logger.clone().unwrap_or_else(stderr_logger);
     let mut sys = System::resolve(system, options, &logger)?;
+    if observer.cancelled() {
+        return Err(MasterError::Cancelled);
+    }
     let order = sys
         .order
         .iter()
@@ -128,22 +133,30 @@ pub fn run_observed(
         .collect();
     let mut located = Located::new(&options.inputs);
     let first_status = sys.initialize(system, &mut located, plan.t0, plan.stop)?;
+    if observer.cancelled() {
+        sys.terminate(None, &logger);
+        return Err(MasterError::Cancelled);
+    }
     let io = |source| MasterError::Output {
         path: out_path.to_path_buf(),
         source,
     };
     let mut out = std::io::BufWriter::with_capacity(1 << 16, out);
     output::write_header(&mut out, &sys.header).map_err(io)?;
-    observer.started(plan.planned_steps);
+    let progress = Progress {
+        observer,
+        shown: options.progress,
+    };
+    progress.started(plan.planned_steps);
     let stepped = sys.step_all(
         &plan,
         options.algorithm,
         &mut located,
-        observer,
+        &progress,
         first_status,
         &mut out,
     );
-    observer.finished();
+    progress.finished();
     let stepped = stepped.map_err(io)?;
     sys.terminate(stepped.stop.as_ref(), &logger);
     Ok(RunReport {
@@ -151,7 +164,38 @@ pub fn run_observed(
         planned_steps: plan.planned_steps,
         rows: stepped.rows,
         stop: stepped.stop,
+        end: stepped.end,
         loop_time: stepped.loop_time,
         order,
     })
+}
+
+/// The caller's observer, told of the progress only when it is to be shown.
+struct Progress<'a> {
+    observer: &'a dyn Observer,
+    shown: bool,
+}
+
+impl Observer for Progress<'_> {
+    fn started(&self, planned_steps: u64) {
+        if self.shown {
+            self.observer.started(planned_steps);
+        }
+    }
+
+    fn progressed(&self, steps_done: u64) {
+        if self.shown {
+            self.observer.progressed(steps_done);
+        }
+    }
+
+    fn finished(&self) {
+        if self.shown {
+            self.observer.finished();
+        }
+    }
+
+    fn cancelled(&self) -> bool {
+        self.observer.cancelled()
+    }
 }

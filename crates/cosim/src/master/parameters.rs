@@ -38,8 +38,9 @@ pub fn convert_to_variable_unit(
         return Ok((si - to.offset) / to.factor);
     }
     Err(format!(
-        "variable \"{}\" is in {target}; the value {value} is given in {unit}, which the FMU's UnitDefinitions do not convert to {target}",
-        var.name
+        "variable \"{}\" is in {target}; the value {} is given in {unit}, which the FMU's UnitDefinitions do not convert to {target}",
+        var.name,
+        crate::num::short(value)
     ))
 }
 

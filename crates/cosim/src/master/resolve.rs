@@ -13,6 +13,7 @@ use super::component::{
 };
 use super::spec::{ConnectionSpec, MasterError, RunOptions, SystemPortSpec, SystemSpec};
 use crate::input::{InputTable, Interpolation};
+use crate::num::short;
 use crate::ssp::ConnectorType;
 
 /// The system after resolution: components in declaration order, the Gauss–Seidel order and
@@ -334,8 +335,9 @@ fn resolve_csv_inputs(
                         && let Some(v) = non_integer(values)
                     {
                         return Err(bad(format!(
-                            "an Integer input of \"{}\" gets the non-integer value {v}",
-                            comps[k].name
+                            "an Integer input of \"{}\" gets the non-integer value {}",
+                            comps[k].name,
+                            short(v)
                         )));
                     }
                     comps[k].feeds.push(CsvFeed {
@@ -365,8 +367,9 @@ fn resolve_csv_inputs(
                 && let Some(v) = non_integer(values)
             {
                 return Err(bad(format!(
-                    "Integer variable \"{}\" gets the non-integer value {v}",
-                    var.name
+                    "Integer variable \"{}\" gets the non-integer value {}",
+                    var.name,
+                    short(v)
                 )));
             }
             if let Some(first) = first_feed(fed, k, var.value_reference, kind) {

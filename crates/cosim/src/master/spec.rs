@@ -83,6 +83,9 @@ pub enum MasterError {
     /// Start, stop or step are unusable.
     #[error("experiment: {0}")]
     Experiment(String),
+    /// The caller cancelled the run (SIGINT/SIGTERM) before the first step.
+    #[error("cancelled before the first step")]
+    Cancelled,
     /// Writing the output failed.
     #[error("{path}: {source}")]
     Output {
@@ -271,6 +274,29 @@ pub struct Stop {
     pub error: CallError,
 }
 
+/// Why a run ended before the stop time without an error.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EarlyEnd {
+    /// A component returned `fmi2Discard` from `fmi2DoStep` and then reported
+    /// `fmi2Terminated`: it asked to end the run. The last row, at the component's
+    /// `fmi2LastSuccessfulTime`, holds the outputs read after the step, status 2.
+    Terminated {
+        /// The component.
+        component: String,
+        /// Its last successful time (the last row's time).
+        time: f64,
+    },
+    /// The caller cancelled the run (SIGINT/SIGTERM); the last row, `NaN` in every column
+    /// and status [`STATUS_CANCELLED`], is at the point the next step would have reached.
+    Cancelled {
+        /// The last communication point reached (the last row before the stop row).
+        time: f64,
+    },
+}
+
+/// The `status` cell of the row that marks a cancelled run.
+pub const STATUS_CANCELLED: i32 = -1;
+
 /// What a run did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunReport {
@@ -280,8 +306,10 @@ pub struct RunReport {
     pub planned_steps: u64,
     /// Rows written (without the stop row).
     pub rows: u64,
-    /// The early stop, if any.
+    /// The early stop on an error, if any.
     pub stop: Option<Stop>,
+    /// The early end without an error (the model asked for it, or the caller cancelled), if any.
+    pub end: Option<EarlyEnd>,
     /// Wall time of the stepping loop.
     pub loop_time: Duration,
     /// Order in which Gauss–Seidel steps the components (names).

@@ -4,14 +4,15 @@
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use crankcheck_fmi2_import::{CallError, LogRecord, Logger, Status};
+use crankcheck_fmi2_import::{CallError, LogRecord, Logger, Status, StatusKind};
 
 use super::Observer;
 use super::component::{Comp, Kind};
 use super::output::{record_row, row_layout, write_stop_row};
 use super::resolve::System;
-use super::spec::{Algorithm, MasterError, RunOptions, Stop};
+use super::spec::{Algorithm, EarlyEnd, MasterError, RunOptions, STATUS_CANCELLED, Stop};
 use crate::input::{InputTable, Position, isclose, locate, value_at};
+use crate::num::short;
 use crate::record::{Exchange, RowFormatter};
 
 /// The communication points of a run: `t_n = t0 + n·h` for `n = 0 ..= planned_steps`.
@@ -27,29 +28,61 @@ pub(super) struct Plan {
     pub(super) planned_steps: u64,
 }
 
-/// Checks start, stop and step and counts the steps: the largest `N` with `t0 + N·h ≤ stop`
-/// (`math.isclose` tolerance).
+/// Checks start, stop and step and counts the steps `N`: `t0 + N·h` must be the stop time
+/// (`math.isclose` tolerance), so a step that does not divide the run is refused rather than
+/// leaving a shorter last step out; and the step must be well above the spacing of `f64`
+/// numbers at the run's times, so that every `t_{n+1} − t_n` is the step asked for.
 pub(super) fn plan_steps(options: &RunOptions) -> Result<Plan, MasterError> {
     let (t0, stop, h) = (options.start_time, options.stop_time, options.step);
-    if !(t0.is_finite() && stop.is_finite() && h.is_finite()) || h <= 0.0 || stop < t0 {
-        return Err(MasterError::Experiment(format!(
-            "need finite start ≤ stop and step > 0, got start {t0}, stop {stop}, step {h}"
-        )));
+    let bad = |message: String| Err(MasterError::Experiment(message));
+    if !(t0.is_finite() && stop.is_finite()) || stop < t0 {
+        return bad(format!(
+            "need a finite start time ≤ the stop time, got start {} s, stop {} s",
+            short(t0),
+            short(stop)
+        ));
     }
-    let mut steps = ((stop - t0) / h).round();
-    if t0 + steps * h > stop && !isclose(t0 + steps * h, stop) {
-        steps -= 1.0;
+    if !(h.is_finite() && h > 0.0) {
+        return bad(format!("need a finite step > 0 s, got {} s", short(h)));
     }
+    let largest = t0.abs().max(stop.abs());
+    let spacing = largest.next_up() - largest;
+    if spacing > 1e-6 * h {
+        return bad(format!(
+            "the step {} s is too small for times around {} s, where f64 numbers are {} s \
+             apart: the steps would not be {} s long; use a larger step or shift the start time",
+            short(h),
+            short(largest),
+            short(spacing),
+            short(h)
+        ));
+    }
+    let steps = ((stop - t0) / h).round();
     if steps > 1e12 {
-        return Err(MasterError::Experiment(format!(
-            "{steps} steps of {h} s from {t0} s to {stop} s are too many"
-        )));
+        return bad(format!(
+            "{} steps of {} s from {} s to {} s are too many",
+            short(steps),
+            short(h),
+            short(t0),
+            short(stop)
+        ));
+    }
+    if !isclose(t0 + steps * h, stop) {
+        return bad(format!(
+            "the step {} s does not divide the run from {} s to {} s ({} steps); choose a step \
+             that does, e.g. {} s",
+            short(h),
+            short(t0),
+            short(stop),
+            short((stop - t0) / h),
+            short((stop - t0) / steps.max(1.0))
+        ));
     }
     Ok(Plan {
         t0,
         stop,
         h,
-        planned_steps: steps.max(0.0) as u64,
+        planned_steps: steps as u64,
     })
 }
 
@@ -59,15 +92,18 @@ pub(super) struct Stepped {
     pub(super) done: u64,
     /// Rows written (without the stop row).
     pub(super) rows: u64,
-    /// The early stop, if any.
+    /// The early stop on an error, if any.
     pub(super) stop: Option<Stop>,
+    /// The early end without an error, if any.
+    pub(super) end: Option<EarlyEnd>,
     /// Wall time of the loop, waiting for the writer included.
     pub(super) loop_time: Duration,
 }
 
 impl System {
     /// Records the row `t0`, steps from `t0` to the last communication point and writes every
-    /// row; a failed step ends the loop with a stop row.
+    /// row. A failed step ends the loop with a stop row; a component's request to terminate
+    /// with a last row of its outputs; a cancellation with a stop row.
     ///
     /// The rows are formatted and written by a writer thread while the loop steps on
     /// (`record`); the loop's time includes waiting for the writer to finish.
@@ -89,6 +125,7 @@ impl System {
             done: 0,
             rows: 1,
             stop: None,
+            end: None,
             loop_time: Duration::ZERO,
         };
         let mut stop_row: Option<(f64, i32)> = None;
@@ -101,6 +138,11 @@ impl System {
                 }
                 let t = plan.t0 + n as f64 * plan.h;
                 let t_next = plan.t0 + (n + 1) as f64 * plan.h;
+                if observer.cancelled() {
+                    stop_row = Some((t_next, STATUS_CANCELLED));
+                    stepped.end = Some(EarlyEnd::Cancelled { time: t });
+                    break;
+                }
                 match self.step_once(algorithm, located, t, t_next - t) {
                     Ok(status) => {
                         record_row(&mut batch, t_next, &self.comps, status.code());
@@ -108,8 +150,17 @@ impl System {
                         stepped.done += 1;
                     }
                     Err(error) => {
-                        stop_row = Some((t_next, error.status.code()));
-                        stepped.stop = Some(Stop { time: t, error });
+                        match self.terminated_by(&error, t) {
+                            Some((component, time)) => {
+                                record_row(&mut batch, time, &self.comps, Status::Discard.code());
+                                stepped.rows += 1;
+                                stepped.end = Some(EarlyEnd::Terminated { component, time });
+                            }
+                            None => {
+                                stop_row = Some((t_next, error.status.code()));
+                                stepped.stop = Some(Stop { time: t, error });
+                            }
+                        }
                         break;
                     }
                 }
@@ -129,6 +180,30 @@ impl System {
         out.flush()?;
         stepped.loop_time = started.elapsed();
         Ok(stepped)
+    }
+
+    /// Whether a failed step is the model's request to end the run: `fmi2DoStep` returned
+    /// `fmi2Discard` and `fmi2GetBooleanStatus(fmi2Terminated)` says true. Then every
+    /// component's outputs are read again and the component's name and its
+    /// `fmi2LastSuccessfulTime` (else `t`, the step's start) are returned.
+    fn terminated_by(&mut self, error: &CallError, t: f64) -> Option<(String, f64)> {
+        if error.status != Status::Discard || error.function != "fmi2DoStep" {
+            return None;
+        }
+        let k = self.comps.iter().position(|c| c.name == error.instance)?;
+        let instance = &mut self.comps[k].instance;
+        if !instance.get_boolean_status(StatusKind::Terminated).ok()? {
+            return None;
+        }
+        let time = instance
+            .get_real_status(StatusKind::LastSuccessfulTime)
+            .ok()
+            .filter(|time| time.is_finite())
+            .unwrap_or(t);
+        for c in self.comps.iter_mut() {
+            c.get_outputs().ok()?;
+        }
+        Some((error.instance.clone(), time))
     }
 
     /// One communication step from `t` of length `step` with the chosen coupling.
