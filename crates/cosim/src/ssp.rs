@@ -24,6 +24,9 @@
 //! Not supported (refused with an error naming element and line): nested systems, pass-through
 //! connections between two system connectors, parameter mappings, components of other types.
 //! Everything else (annotations, geometry, signal dictionaries, units) is ignored.
+//!
+//! Elements of an `.ssd` or `.ssv` may nest at most [`MAX_DEPTH`] (256) deep; a deeper file is
+//! refused with the line of the first element too deep.
 
 use std::path::{Path, PathBuf};
 
@@ -304,6 +307,46 @@ impl SystemDescription {
     }
 }
 
+/// The deepest element nesting an `.ssd` or `.ssv` file may have (SSP files need about 10).
+pub const MAX_DEPTH: usize = 256;
+
+/// Parses a document whose elements nest at most [`MAX_DEPTH`] deep; a deeper one is refused
+/// with the line of the first element too deep, before any tree is built.
+fn parse_limited(text: &str) -> Result<Element, XmlError> {
+    check_depth(text, MAX_DEPTH)?;
+    parse_document(text)
+}
+
+/// Checks that no element of `text` is nested deeper than `limit` (syntax errors are left to
+/// the parser).
+fn check_depth(text: &str, limit: usize) -> Result<(), XmlError> {
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut depth = 0usize;
+    loop {
+        match reader.read_event() {
+            Ok(quick_xml::events::Event::Start(_)) => {
+                depth += 1;
+                if depth > limit {
+                    let at = usize::try_from(reader.buffer_position()).unwrap_or(text.len());
+                    let line = 1 + text.as_bytes()[..at.min(text.len())]
+                        .iter()
+                        .filter(|&&b| b == b'\n')
+                        .count();
+                    return Err(XmlError {
+                        line,
+                        message: format!(
+                            "elements are nested more than {limit} deep (the limit of this reader)"
+                        ),
+                    });
+                }
+            }
+            Ok(quick_xml::events::Event::End(_)) => depth = depth.saturating_sub(1),
+            Ok(quick_xml::events::Event::Eof) | Err(_) => return Ok(()),
+            Ok(_) => {}
+        }
+    }
+}
+
 /// Resolves an SSP `source` URI reference against `base`.
 pub fn resolve_source(base: &Path, source: &str) -> PathBuf {
     let decoded = percent_encoding::percent_decode_str(source)
@@ -345,7 +388,7 @@ impl Ctx<'_> {
 /// `file` names the document in errors.
 pub fn parse_ssd(text: &str, base: &Path, file: &Path) -> Result<SystemDescription, SspError> {
     let ctx = Ctx { base, file };
-    let root = parse_document(text).map_err(|e| ctx.err(e))?;
+    let root = parse_limited(text).map_err(|e| ctx.err(e))?;
     if root.name != "SystemStructureDescription" {
         return Err(ctx.err(root.error(format!(
             "expected the root element <ssd:SystemStructureDescription>, found <{}>",
@@ -683,7 +726,7 @@ fn read_binding(ctx: &Ctx<'_>, b: &Element) -> Result<Vec<Parameter>, SspError> 
             base: path.parent().unwrap_or(ctx.base),
             file: &path,
         };
-        let root = parse_document(&text).map_err(|e| ssv_ctx.err(e))?;
+        let root = parse_limited(&text).map_err(|e| ssv_ctx.err(e))?;
         if root.name != "ParameterSet" {
             return Err(ssv_ctx.err(root.error(format!(
                 "expected the root element <ssv:ParameterSet>, found <{}>",
@@ -1026,6 +1069,51 @@ mod tests {
                 ("k", ParameterValue::Real(7.0)),
                 ("bad", ParameterValue::Integer(4))
             ]
+        );
+    }
+
+    #[test]
+    fn deeply_nested_elements_are_refused_with_their_line() {
+        // 10⁶ nested elements used to overflow the stack; the limit is MAX_DEPTH.
+        let deep = format!(
+            "<ssd:SystemStructureDescription name=\"s\">\n{}{}</ssd:SystemStructureDescription>\n",
+            "<a>".repeat(1_000_000),
+            "</a>".repeat(1_000_000)
+        );
+        let err = parse(&deep).unwrap_err().to_string();
+        assert!(
+            err.contains("demo.ssd: line 2: elements are nested more than 256 deep"),
+            "{err}"
+        );
+        // Exactly at the limit the reader goes on (and finds no System).
+        let at_limit = format!(
+            "<ssd:SystemStructureDescription name=\"s\">{}{}</ssd:SystemStructureDescription>",
+            "<a>".repeat(MAX_DEPTH - 1),
+            "</a>".repeat(MAX_DEPTH - 1)
+        );
+        let err = parse(&at_limit).unwrap_err().to_string();
+        assert!(!err.contains("nested"), "{err}");
+        // A parameter file is read with the same limit.
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(
+            dir.path().join("p.ssv"),
+            format!(
+                "<ssv:ParameterSet name=\"p\">{}{}</ssv:ParameterSet>",
+                "<x>".repeat(100_000),
+                "</x>".repeat(100_000)
+            ),
+        )
+        .unwrap();
+        let text = SSD.replace(
+            "<ssd:ParameterBinding>\n            <ssd:ParameterValues>",
+            "<ssd:ParameterBinding source=\"p.ssv\">\n            <ssd:ParameterValues>",
+        );
+        let err = parse_ssd(&text, dir.path(), &dir.path().join("x.ssd"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("p.ssv: line 1: elements are nested more than 256 deep"),
+            "{err}"
         );
     }
 
