@@ -26,6 +26,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crankcheck_fmi2_import::model_description::VariableType;
 use crankcheck_fmi2_import::{
     FmuSource, ImportError, Logger, read_model_description, read_model_description_of,
 };
@@ -211,6 +212,31 @@ fn experiment(args: &CosimArgs, plan: &Plan) -> Result<(f64, f64, f64), CosimErr
     Ok((start, stop, step.unwrap_or((stop - start) / 500.0)))
 }
 
+/// The names an input column may give the String variables of the components
+/// (`component.variable`; for a single FMU also the plain name): those columns are read as
+/// text.
+fn string_variables(plan: &Plan) -> Result<Vec<String>, CosimError> {
+    let mut names = Vec::new();
+    for component in &plan.system.components {
+        let md =
+            read_model_description_of(&component.fmu).map_err(|source| MasterError::Import {
+                component: component.name.clone(),
+                source,
+            })?;
+        for v in md
+            .model_variables
+            .iter()
+            .filter(|v| v.kind == VariableType::String)
+        {
+            names.push(format!("{}.{}", component.name, v.name));
+            if plan.system.single_fmu {
+                names.push(v.name.clone());
+            }
+        }
+    }
+    Ok(names)
+}
+
 /// Runs `crankcheck cosim` without progress reports, FMU messages to stderr.
 pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
     run_with(
@@ -226,10 +252,16 @@ pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
 pub fn run_with(args: &CosimArgs, hooks: &Hooks<'_>) -> Result<CosimOutcome, CosimError> {
     let plan = plan(&args.system)?;
     let (start, stop, step) = experiment(args, &plan)?;
+    let texts = if args.input.is_empty() {
+        Vec::new()
+    } else {
+        string_variables(&plan)?
+    };
+    let is_text = |column: &str| texts.iter().any(|name| name == column);
     let inputs = args
         .input
         .iter()
-        .map(|p| InputTable::read(p))
+        .map(|p| InputTable::read_with(p, &is_text))
         .collect::<Result<Vec<_>, _>>()?;
     let options = RunOptions {
         start_time: start,

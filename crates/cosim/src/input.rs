@@ -2,7 +2,8 @@
 //!
 //! Format: a header row; the first column is the time in s (any name, values non-decreasing);
 //! each further column is named `component.variable` (for a single FMU, the plain variable name
-//! also works). Cells are numbers; `true`/`false` are read as 1/0.
+//! also works). Cells are numbers; `true`/`false` are read as 1/0. A column that drives a
+//! String variable holds text (taken as it is, quoted or not) and is sampled and held.
 //!
 //! Sampling at a communication point `t` follows `fmpy.simulate_fmu`'s `Input` class, so the
 //! same file gives the same inputs in both tools:
@@ -69,8 +70,11 @@ pub struct InputTable {
     pub path: PathBuf,
     /// Time column.
     pub time: Vec<f64>,
-    /// `(column name, values)` for every other column, in file order.
+    /// `(column name, values)` for every other numeric column, in file order.
     pub columns: Vec<(String, Vec<f64>)>,
+    /// `(column name, texts)` for every column read as text (see [`InputTable::read_with`]),
+    /// in file order.
+    pub texts: Vec<(String, Vec<String>)>,
 }
 
 /// `text.trim()`, without the Unicode scan when both ends are printable ASCII (a number's are).
@@ -91,11 +95,17 @@ fn parse_cell(text: &str) -> Option<f64> {
 }
 
 impl InputTable {
-    /// Reads an input CSV file.
+    /// Reads an input CSV file whose columns are all numbers.
+    pub fn read(path: &Path) -> Result<Self, InputError> {
+        Self::read_with(path, &|_| false)
+    }
+
+    /// Reads an input CSV file; the columns whose name `is_text` accepts (those driving
+    /// String variables) are kept as text, every other cell must be a number.
     ///
     /// Cells are read as bytes into one reused record; each is trimmed (like `str::trim`) and
-    /// parsed on its own, so no row allocates.
-    pub fn read(path: &Path) -> Result<Self, InputError> {
+    /// parsed on its own, so no numeric row allocates.
+    pub fn read_with(path: &Path, is_text: &dyn Fn(&str) -> bool) -> Result<Self, InputError> {
         let read_err = |message: String| InputError::Read {
             path: path.to_path_buf(),
             message,
@@ -116,10 +126,18 @@ impl InputTable {
             ));
         }
         let mut time = Vec::new();
-        let mut columns: Vec<(String, Vec<f64>)> = headers[1..]
-            .iter()
-            .map(|h| (h.clone(), Vec::new()))
-            .collect();
+        // Where each file column goes: `Err(j)` the j-th text column, `Ok(j)` the j-th numeric.
+        let mut places = vec![Ok(0)];
+        let (mut columns, mut texts) = (Vec::new(), Vec::new());
+        for h in &headers[1..] {
+            if is_text(h) {
+                places.push(Err(texts.len()));
+                texts.push((h.clone(), Vec::new()));
+            } else {
+                places.push(Ok(columns.len()));
+                columns.push((h.clone(), Vec::new()));
+            }
+        }
         let mut record = csv::ByteRecord::new();
         while reader
             .read_byte_record(&mut record)
@@ -134,6 +152,11 @@ impl InputTable {
                     (Some(row), Some(range)) => row.get(range),
                     _ => std::str::from_utf8(cell).ok(),
                 };
+                if let Some(Err(j)) = places.get(i) {
+                    let texts: &mut Vec<String> = &mut texts[*j].1;
+                    texts.push(String::from_utf8_lossy(cell).into_owned());
+                    continue;
+                }
                 let value = text.and_then(parse_cell).ok_or_else(|| InputError::Cell {
                     path: path.to_path_buf(),
                     line,
@@ -152,8 +175,8 @@ impl InputTable {
                         });
                     }
                     time.push(value);
-                } else {
-                    columns[i - 1].1.push(value);
+                } else if let Some(Ok(j)) = places.get(i) {
+                    columns[*j].1.push(value);
                 }
             }
         }
@@ -164,6 +187,7 @@ impl InputTable {
             path: path.to_path_buf(),
             time,
             columns,
+            texts,
         })
     }
 }
@@ -264,6 +288,14 @@ pub fn value_at(values: &[f64], position: &Position, how: Interpolation) -> f64 
     }
 }
 
+/// The text of a String column at `position`: sample-and-hold, like every non-Real column.
+pub fn text_at<'a>(values: &'a [String], position: &Position) -> &'a str {
+    match position.hold {
+        Pick::First => values.first().map_or("", String::as_str),
+        Pick::At(i) | Pick::Blend { i, .. } => &values[i],
+    }
+}
+
 /// Samples `values` (over `time`) at `t`; `cursor` remembers the position between calls with
 /// non-decreasing `t` (it is reset when `t` goes back).
 pub fn sample(time: &[f64], values: &[f64], t: f64, how: Interpolation, cursor: &mut usize) -> f64 {
@@ -348,5 +380,37 @@ mod tests {
         std::fs::write(&p, "time,a.u\n0.2,1\n0.1,1\n").unwrap();
         let msg = InputTable::read(&p).unwrap_err().to_string();
         assert!(msg.contains("line 3") && msg.contains("0.2"), "{msg}");
+    }
+
+    #[test]
+    fn text_columns_are_kept_as_they_are_and_held() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("in.csv");
+        std::fs::write(&p, "time,a.u,a.name\n0,1,\" Ann, Lee\"\n1,2,Bo\n").unwrap();
+        let t = InputTable::read_with(&p, &|name| name == "a.name").unwrap();
+        assert_eq!(t.columns, [("a.u".to_string(), vec![1.0, 2.0])]);
+        assert_eq!(
+            t.texts,
+            [(
+                "a.name".to_string(),
+                vec![" Ann, Lee".to_string(), "Bo".to_string()]
+            )]
+        );
+        let values = &t.texts[0].1;
+        let mut c = 0;
+        for (time, expected) in [
+            (-1.0, " Ann, Lee"),
+            (0.5, " Ann, Lee"),
+            (1.0, "Bo"),
+            (7.0, "Bo"),
+        ] {
+            assert_eq!(text_at(values, &locate(&t.time, time, &mut c)), expected);
+        }
+        // Read as numbers, the same column is refused with its cell.
+        let msg = InputTable::read(&p).unwrap_err().to_string();
+        assert!(
+            msg.contains("cannot read \"Ann, Lee\" as a number"),
+            "{msg}"
+        );
     }
 }

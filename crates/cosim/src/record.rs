@@ -4,7 +4,7 @@
 //! The stepping loop only copies each row's raw values (time, every recorded column, status)
 //! into a [`Batch`]; a full batch is handed to the writer thread, which formats its rows (Reals
 //! in the shortest text that reads back to the same `f64`, see [`push_real`]; Integers with
-//! `itoa`; Booleans as `0`/`1`) while the loop goes on filling the other batch. Two batches are passed
+//! `itoa`; Booleans as `0`/`1`; Strings as quoted CSV cells) while the loop goes on filling the other batch. Two batches are passed
 //! back and forth, so after the start neither side allocates. The rows reach the output in the
 //! order they were recorded, so the file is the same byte for byte as one written row by row.
 
@@ -29,6 +29,18 @@ pub(crate) fn push_real(line: &mut Vec<u8>, v: f64) {
     }
 }
 
+/// Appends `text` as a quoted CSV cell (`"` doubled inside).
+pub(crate) fn push_text(line: &mut Vec<u8>, text: &str) {
+    line.push(b'"');
+    for &b in text.as_bytes() {
+        if b == b'"' {
+            line.push(b'"');
+        }
+        line.push(b);
+    }
+    line.push(b'"');
+}
+
 /// What a recorded column holds and where it is among a row's values of its kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum CellKind {
@@ -38,6 +50,8 @@ pub(crate) enum CellKind {
     Integer(usize),
     /// A Boolean: index into the row's Booleans.
     Boolean(usize),
+    /// A String: index into the row's Strings, written as a quoted CSV cell.
+    Text(usize),
 }
 
 /// How many values of each kind one row holds.
@@ -49,6 +63,8 @@ pub(crate) struct RowWidth {
     pub(crate) ints: usize,
     /// Booleans per row.
     pub(crate) bools: usize,
+    /// Strings per row.
+    pub(crate) texts: usize,
 }
 
 /// Rows per batch: large enough that handing a batch over is rare, small enough that the
@@ -63,6 +79,9 @@ pub(crate) struct Batch {
     reals: Vec<f64>,
     ints: Vec<i32>,
     bools: Vec<bool>,
+    /// The Strings of every row, one after another; `text_ends[i]` is where the i-th ends.
+    texts: String,
+    text_ends: Vec<usize>,
 }
 
 impl Batch {
@@ -73,6 +92,8 @@ impl Batch {
             reals: Vec::with_capacity(width.reals * ROWS_PER_BATCH),
             ints: Vec::with_capacity(width.ints * ROWS_PER_BATCH),
             bools: Vec::with_capacity(width.bools * ROWS_PER_BATCH),
+            texts: String::new(),
+            text_ends: Vec::with_capacity(width.texts * ROWS_PER_BATCH),
         }
     }
 
@@ -95,6 +116,19 @@ impl Batch {
         self.bools.extend_from_slice(v);
     }
 
+    pub(crate) fn texts(&mut self, v: &[String]) {
+        for text in v {
+            self.texts.push_str(text);
+            self.text_ends.push(self.texts.len());
+        }
+    }
+
+    /// The `i`-th String of the batch.
+    fn text(&self, i: usize) -> &str {
+        let start = if i == 0 { 0 } else { self.text_ends[i - 1] };
+        &self.texts[start..self.text_ends[i]]
+    }
+
     /// Ends the row with its status code.
     pub(crate) fn end_row(&mut self, status: i32) {
         self.status.push(status);
@@ -114,6 +148,8 @@ impl Batch {
         self.reals.clear();
         self.ints.clear();
         self.bools.clear();
+        self.texts.clear();
+        self.text_ends.clear();
     }
 }
 
@@ -153,6 +189,7 @@ impl RowFormatter {
                         line.extend_from_slice(itoa::Buffer::new().format(ints[k]).as_bytes())
                     }
                     CellKind::Boolean(k) => line.push(if bools[k] { b'1' } else { b'0' }),
+                    CellKind::Text(k) => push_text(line, batch.text(row * w.texts + k)),
                 }
             }
             line.push(b',');
@@ -341,6 +378,7 @@ mod tests {
         reals: 3,
         ints: 1,
         bools: 1,
+        texts: 0,
     };
 
     fn rows(n: usize) -> Vec<u8> {
@@ -441,5 +479,36 @@ mod tests {
         assert_eq!(result.unwrap_err().to_string(), "disk full");
         // The loop learns of the error at a hand-over, long before all rows are recorded.
         assert!(accepted < 100 * ROWS_PER_BATCH, "{accepted}");
+    }
+
+    #[test]
+    fn strings_are_quoted_cells() {
+        let width = RowWidth {
+            reals: 1,
+            texts: 2,
+            ..RowWidth::default()
+        };
+        let columns = vec![CellKind::Text(1), CellKind::Real(0), CellKind::Text(0)];
+        let (exchange, mut batch) = Exchange::new(width);
+        let mut out = Vec::new();
+        std::thread::scope(|s| {
+            let writer = s.spawn(|| exchange.writer(RowFormatter::new(columns, width), &mut out));
+            for (k, (a, b)) in [("x", "say \"hi\", then go"), ("", "ü\nnext")]
+                .into_iter()
+                .enumerate()
+            {
+                batch.start_row(k as f64);
+                batch.reals(&[0.5]);
+                batch.texts(&[a.to_string(), b.to_string()]);
+                batch.end_row(0);
+                assert!(exchange.row_done(&mut batch));
+            }
+            exchange.close(batch);
+            writer.join().unwrap().unwrap();
+        });
+        assert_eq!(
+            String::from_utf8(out).unwrap(),
+            "0.0,\"say \"\"hi\"\", then go\",0.5,\"x\",0\n1.0,\"ü\nnext\",0.5,\"\",0\n"
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! and outputs, and what feeds its inputs.
 
 use crankcheck_fmi2_import::model_description::{ScalarVariable, VariableType};
-use crankcheck_fmi2_import::{CallError, Fmu, Instance, Status};
+use crankcheck_fmi2_import::{CallError, Fmu, ImportError, Instance, Status};
 
 use super::spec::{MasterError, SystemPortSpec};
 use crate::input::Interpolation;
@@ -100,6 +100,28 @@ pub(super) struct CsvFeed {
     pub(super) offset: f64,
 }
 
+/// Value references and values of the String variables of one direction of a component.
+#[derive(Default)]
+pub(super) struct Texts {
+    pub(super) vrs: Vec<u32>,
+    pub(super) values: Vec<String>,
+}
+
+impl Texts {
+    /// The slot of `vr`, added (empty) if new.
+    pub(super) fn slot(&mut self, vr: u32) -> usize {
+        find_or_push(&mut self.vrs, &mut self.values, vr)
+    }
+}
+
+/// A String column of a CSV input feeding a String input slot (sample-and-hold).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct TextFeed {
+    pub(super) table: usize,
+    pub(super) column: usize,
+    pub(super) slot: usize,
+}
+
 /// A loaded, instantiated component.
 pub(super) struct Comp {
     pub(super) name: String,
@@ -111,6 +133,11 @@ pub(super) struct Comp {
     pub(super) outputs: Buffers,
     pub(super) links: Vec<Link>,
     pub(super) feeds: Vec<CsvFeed>,
+    /// String inputs (set from CSV columns).
+    pub(super) text_inputs: Texts,
+    /// String outputs (recorded).
+    pub(super) text_outputs: Texts,
+    pub(super) text_feeds: Vec<TextFeed>,
 }
 
 impl Comp {
@@ -146,6 +173,9 @@ impl Comp {
         if !b.bool_vrs.is_empty() {
             worst = worst.max(self.instance.set_boolean(&b.bool_vrs, &b.boolean)?);
         }
+        if !self.text_inputs.vrs.is_empty() {
+            worst = worst.max(self.set_texts()?);
+        }
         Ok(worst)
     }
 
@@ -162,15 +192,64 @@ impl Comp {
         if !b.bool_vrs.is_empty() {
             worst = worst.max(self.instance.get_boolean(&b.bool_vrs, &mut b.boolean)?);
         }
+        let t = &mut self.text_outputs;
+        if !t.vrs.is_empty() {
+            // The strings are copied out of the FMU (one allocation per value and step).
+            t.values = self.instance.get_string(&t.vrs)?;
+        }
         Ok(worst)
+    }
+
+    /// Sets the String inputs (`fmi2SetString`); their text was checked for NUL bytes when
+    /// the input file was resolved.
+    fn set_texts(&mut self) -> Result<Status, CallError> {
+        let t = &self.text_inputs;
+        let values: Vec<&str> = t.values.iter().map(String::as_str).collect();
+        match self.instance.set_string(&t.vrs, &values) {
+            Ok(status) => Ok(status),
+            Err(ImportError::Call(e)) => Err(e),
+            Err(_) => Err(CallError {
+                instance: self.name.clone(),
+                function: "fmi2SetString",
+                status: Status::Error,
+            }),
+        }
     }
 }
 
-/// A record column: component, kind, output slot.
+/// What a record column holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Cell {
+    /// A value of the component's numeric output buffers.
+    Number(Kind),
+    /// One of the component's String outputs.
+    Text,
+}
+
+/// A record column: component, what it holds, output slot.
 pub(super) struct Column {
     pub(super) comp: usize,
-    pub(super) kind: Kind,
+    pub(super) kind: Cell,
     pub(super) slot: usize,
+}
+
+impl Column {
+    /// The column of output `var` of component `k` (its slot added if new).
+    pub(super) fn of(comps: &mut [Comp], k: usize, var: &ScalarVariable) -> Column {
+        let comp = &mut comps[k];
+        match kind_of(var) {
+            Some(kind) => Column {
+                comp: k,
+                kind: Cell::Number(kind),
+                slot: comp.outputs.slot(kind, var.value_reference),
+            },
+            None => Column {
+                comp: k,
+                kind: Cell::Text,
+                slot: comp.text_outputs.slot(var.value_reference),
+            },
+        }
+    }
 }
 
 /// Finds the component and variable a `component.variable` name means.
@@ -191,26 +270,18 @@ pub(super) fn split_name(comps: &[Comp], name: &str, single: bool) -> Option<(us
     best
 }
 
-/// The output slot (kind, slot, component) a system output connector records.
-pub(super) fn system_output_slot(
+/// The column a system output connector records.
+pub(super) fn system_output_column(
     comps: &mut [Comp],
     so: &SystemPortSpec,
-) -> Result<(Kind, usize, usize), MasterError> {
-    let bad = |message: String| MasterError::Variable {
-        origin: so.origin.clone(),
-        message,
-    };
+) -> Result<Column, MasterError> {
     let k = comps
         .iter()
         .position(|c| c.name == so.element)
-        .ok_or_else(|| bad(format!("no component \"{}\"", so.element)))?;
+        .ok_or_else(|| MasterError::Variable {
+            origin: so.origin.clone(),
+            message: format!("no component \"{}\"", so.element),
+        })?;
     let var = comps[k].variable(&so.connector, &so.origin)?.clone();
-    let kind = kind_of(&var).ok_or_else(|| {
-        bad(format!(
-            "String variable \"{}\" cannot be recorded",
-            var.name
-        ))
-    })?;
-    let slot = comps[k].outputs.slot(kind, var.value_reference);
-    Ok((kind, slot, k))
+    Ok(Column::of(comps, k, &var))
 }

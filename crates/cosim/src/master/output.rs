@@ -3,7 +3,7 @@
 
 use std::io::Write;
 
-use super::component::{Column, Comp, Kind};
+use super::component::{Cell, Column, Comp, Kind};
 use crate::record::{Batch, CellKind, RowWidth};
 
 /// Quotes a header cell if it holds a comma, quote or line break.
@@ -31,15 +31,17 @@ pub(super) fn row_layout(comps: &[Comp], columns: &[Column]) -> (RowWidth, Vec<C
         width.reals += c.outputs.real.len();
         width.ints += c.outputs.int.len();
         width.bools += c.outputs.boolean.len();
+        width.texts += c.text_outputs.values.len();
     }
     let cells = columns
         .iter()
         .map(|c| {
             let start = starts[c.comp];
             match c.kind {
-                Kind::Real => CellKind::Real(start.reals + c.slot),
-                Kind::Integer => CellKind::Integer(start.ints + c.slot),
-                Kind::Boolean => CellKind::Boolean(start.bools + c.slot),
+                Cell::Number(Kind::Real) => CellKind::Real(start.reals + c.slot),
+                Cell::Number(Kind::Integer) => CellKind::Integer(start.ints + c.slot),
+                Cell::Number(Kind::Boolean) => CellKind::Boolean(start.bools + c.slot),
+                Cell::Text => CellKind::Text(start.texts + c.slot),
             }
         })
         .collect();
@@ -54,6 +56,7 @@ pub(super) fn record_row(batch: &mut Batch, t: f64, comps: &[Comp], status: i32)
         batch.reals(&c.outputs.real);
         batch.integers(&c.outputs.int);
         batch.booleans(&c.outputs.boolean);
+        batch.texts(&c.text_outputs.values);
     }
     batch.end_row(status);
 }

@@ -9,7 +9,7 @@ use crankcheck_fmi2_import::model_description::{
 use crankcheck_fmi2_import::{Fmu, Logger};
 
 use super::component::{
-    Buffers, Column, Comp, CsvFeed, Kind, Link, kind_of, split_name, system_output_slot,
+    Buffers, Column, Comp, CsvFeed, Kind, Link, TextFeed, kind_of, split_name, system_output_column,
 };
 use super::spec::{ConnectionSpec, MasterError, RunOptions, SystemPortSpec, SystemSpec};
 use crate::input::{InputTable, Interpolation};
@@ -30,8 +30,8 @@ pub(super) struct System {
 }
 
 /// An input already fed by a connection, a system input or a CSV column: component, value
-/// reference, kind, where the feed was declared.
-type Fed = Vec<(usize, u32, Kind, String)>;
+/// reference, kind (`None` for a String), where the feed was declared.
+type Fed = Vec<(usize, u32, Option<Kind>, String)>;
 
 /// A component input a system input connector drives: component, kind, slot, factor, offset,
 /// interpolation.
@@ -57,6 +57,7 @@ impl System {
             &mut fed,
             &mut system_inputs,
         )?;
+        resolve_text_inputs(spec, &options.inputs, &mut comps, &mut fed)?;
         let (columns, header) = resolve_columns(spec, &options.record, &mut comps)?;
         let order = super::stepping::gauss_seidel_order(comps.len(), &edges);
         Ok(Self {
@@ -88,6 +89,9 @@ fn load(spec: &SystemSpec, logger: &Logger) -> Result<Vec<Comp>, MasterError> {
             outputs: Buffers::default(),
             links: Vec::new(),
             feeds: Vec::new(),
+            text_inputs: Default::default(),
+            text_outputs: Default::default(),
+            text_feeds: Vec::new(),
         });
     }
     Ok(comps)
@@ -133,7 +137,7 @@ fn check_connectors(spec: &SystemSpec, comps: &[Comp]) -> Result<(), MasterError
 }
 
 /// The feed already declared for input `vr` of kind `kind` of component `k`, if any.
-fn first_feed(fed: &Fed, k: usize, vr: u32, kind: Kind) -> Option<&str> {
+fn first_feed(fed: &Fed, k: usize, vr: u32, kind: Option<Kind>) -> Option<&str> {
     fed.iter()
         .find(|(d, v, kd, _)| *d == k && *v == vr && *kd == kind)
         .map(|(_, _, _, origin)| origin.as_str())
@@ -172,7 +176,7 @@ fn resolve_connections(
         let sv = comps[s].variable(&c.start_connector, &c.origin)?.clone();
         let dv = comps[d].variable(&c.end_connector, &c.origin)?.clone();
         let (sk, dk) = check_connection(c, &sv, &dv)?;
-        if let Some(first) = first_feed(fed, d, dv.value_reference, dk) {
+        if let Some(first) = first_feed(fed, d, dv.value_reference, Some(dk)) {
             return Err(MasterError::Variable {
                 origin: c.origin.clone(),
                 message: format!(
@@ -181,7 +185,7 @@ fn resolve_connections(
                 ),
             });
         }
-        fed.push((d, dv.value_reference, dk, c.origin.clone()));
+        fed.push((d, dv.value_reference, Some(dk), c.origin.clone()));
         let source_slot = comps[s].outputs.slot(sk, sv.value_reference);
         let slot = comps[d].inputs.slot(dk, dv.value_reference);
         comps[d].links.push(Link {
@@ -280,13 +284,13 @@ fn resolve_system_inputs(
                 si.element, si.connector
             )));
         }
-        if let Some(first) = first_feed(fed, k, var.value_reference, kind) {
+        if let Some(first) = first_feed(fed, k, var.value_reference, Some(kind)) {
             return Err(bad(format!(
                 "{}.{} is already fed by {first}",
                 si.element, si.connector
             )));
         }
-        fed.push((k, var.value_reference, kind, si.origin.clone()));
+        fed.push((k, var.value_reference, Some(kind), si.origin.clone()));
         let slot = comps[k].inputs.slot(kind, var.value_reference);
         // Until a CSV column drives it, the system input is 0.
         let initial = if kind == Kind::Real { si.offset } else { 0.0 };
@@ -372,13 +376,13 @@ fn resolve_csv_inputs(
                     short(v)
                 )));
             }
-            if let Some(first) = first_feed(fed, k, var.value_reference, kind) {
+            if let Some(first) = first_feed(fed, k, var.value_reference, Some(kind)) {
                 return Err(bad(format!(
                     "\"{}.{}\" is already fed by {first}",
                     comps[k].name, var.name
                 )));
             }
-            fed.push((k, var.value_reference, kind, origin.clone()));
+            fed.push((k, var.value_reference, Some(kind), origin.clone()));
             let slot = comps[k].inputs.slot(kind, var.value_reference);
             comps[k].feeds.push(CsvFeed {
                 table: ti,
@@ -404,30 +408,20 @@ fn resolve_columns(
     let mut columns = Vec::new();
     let mut header = vec!["time".to_string()];
     if record.is_empty() {
-        for (k, comp) in comps.iter_mut().enumerate() {
-            let outs: Vec<(Kind, u32, String)> = comp
+        for k in 0..comps.len() {
+            let outs: Vec<ScalarVariable> = comps[k]
                 .fmu
                 .model_description()
                 .outputs()
-                .filter_map(|v| kind_of(v).map(|kind| (kind, v.value_reference, v.name.clone())))
+                .cloned()
                 .collect();
-            for (kind, vr, name) in outs {
-                let slot = comp.outputs.slot(kind, vr);
-                columns.push(Column {
-                    comp: k,
-                    kind,
-                    slot,
-                });
-                header.push(format!("{}.{name}", comp.name));
+            for var in outs {
+                columns.push(Column::of(comps, k, &var));
+                header.push(format!("{}.{}", comps[k].name, var.name));
             }
         }
         for so in &spec.system_outputs {
-            let (kind, slot, k) = system_output_slot(comps, so)?;
-            columns.push(Column {
-                comp: k,
-                kind,
-                slot,
-            });
+            columns.push(system_output_column(comps, so)?);
             header.push(so.name.clone());
         }
     } else {
@@ -449,15 +443,7 @@ fn record_column(
     comps: &mut [Comp],
 ) -> Result<(Column, String), MasterError> {
     if let Some(so) = spec.system_outputs.iter().find(|so| so.name == wanted) {
-        let (kind, slot, k) = system_output_slot(comps, so)?;
-        return Ok((
-            Column {
-                comp: k,
-                kind,
-                slot,
-            },
-            so.name.clone(),
-        ));
+        return Ok((system_output_column(comps, so)?, so.name.clone()));
     }
     let origin = format!("--record {wanted}");
     let (k, var_name) =
@@ -466,18 +452,55 @@ fn record_column(
             message: "names no component (expected component.variable)".into(),
         })?;
     let var = comps[k].variable(&var_name, &origin)?.clone();
-    let kind = kind_of(&var).ok_or_else(|| MasterError::Variable {
-        origin: origin.clone(),
-        message: format!("String variable \"{}\" cannot be recorded", var.name),
-    })?;
-    let slot = comps[k].outputs.slot(kind, var.value_reference);
     let name = format!("{}.{}", comps[k].name, var.name);
-    Ok((
-        Column {
-            comp: k,
-            kind,
-            slot,
-        },
-        name,
-    ))
+    Ok((Column::of(comps, k, &var), name))
+}
+
+/// Resolves every text column of the CSV inputs: each drives a String input (or tunable
+/// String parameter) of a component, sampled and held.
+fn resolve_text_inputs(
+    spec: &SystemSpec,
+    tables: &[InputTable],
+    comps: &mut [Comp],
+    fed: &mut Fed,
+) -> Result<(), MasterError> {
+    for (ti, table) in tables.iter().enumerate() {
+        for (ci, (column, values)) in table.texts.iter().enumerate() {
+            let origin = format!("{}: column \"{column}\"", table.path.display());
+            let bad = |message: String| MasterError::Variable {
+                origin: origin.clone(),
+                message,
+            };
+            let (k, var_name) = split_name(comps, column, spec.single_fmu)
+                .ok_or_else(|| bad("names no component (expected component.variable)".into()))?;
+            let var = comps[k].variable(&var_name, &origin)?.clone();
+            if var.kind != VariableType::String
+                || (var.causality != Causality::Input && var.variability != Variability::Tunable)
+            {
+                return Err(bad(format!(
+                    "variable \"{}\" of \"{}\" is not a String input",
+                    var.name, comps[k].name
+                )));
+            }
+            if let Some(text) = values.iter().find(|v| v.contains('\0')) {
+                return Err(bad(format!(
+                    "the text {text:?} holds a NUL character, which FMI strings cannot"
+                )));
+            }
+            if let Some(first) = first_feed(fed, k, var.value_reference, None) {
+                return Err(bad(format!(
+                    "\"{}.{}\" is already fed by {first}",
+                    comps[k].name, var.name
+                )));
+            }
+            fed.push((k, var.value_reference, None, origin.clone()));
+            let slot = comps[k].text_inputs.slot(var.value_reference);
+            comps[k].text_feeds.push(TextFeed {
+                table: ti,
+                column: ci,
+                slot,
+            });
+        }
+    }
+    Ok(())
 }

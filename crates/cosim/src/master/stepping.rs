@@ -11,7 +11,7 @@ use super::component::{Comp, Kind};
 use super::output::{record_row, row_layout, write_stop_row};
 use super::resolve::System;
 use super::spec::{Algorithm, EarlyEnd, MasterError, RunOptions, STATUS_CANCELLED, Stop};
-use crate::input::{InputTable, Position, isclose, locate, value_at};
+use crate::input::{InputTable, Position, isclose, locate, text_at, value_at};
 use crate::num::short;
 use crate::record::{Exchange, RowFormatter};
 
@@ -327,6 +327,14 @@ pub(super) fn apply_feeds(comps: &mut [Comp], located: &mut Located<'_>, k: usiz
             v
         };
         comp.inputs.put(feed.kind, feed.slot, v);
+    }
+    for feed in &comp.text_feeds {
+        let position = located.position(feed.table, t);
+        let text = text_at(&located.tables[feed.table].texts[feed.column].1, &position);
+        let slot = &mut comp.text_inputs.values[feed.slot];
+        if slot != text {
+            text.clone_into(slot);
+        }
     }
 }
 
