@@ -19,6 +19,11 @@ use crankcheck_cosim::master::{Algorithm, LogRecord, Logger, Observer};
 
 /// Arguments of `crankcheck cosim`.
 #[derive(Debug, Clone, clap::Args)]
+#[command(
+    after_help = "Exit codes: 0 the stop time was reached or a model ended the run (fmi2Terminated), \
+                  1 an FMU stopped it (fmi2Discard/fmi2Error; the rows so far are kept), 2 error, \
+                  130/143 stopped by SIGINT/SIGTERM (the rows so far are kept)."
+)]
 pub struct CosimCommand {
     /// System to run: an SSP system description (`.ssd`), an SSP archive (`.ssp`) or a single FMU (`.fmu`).
     pub system: PathBuf,
@@ -28,16 +33,16 @@ pub struct CosimCommand {
     /// Start time in s (default: the DefaultExperiment's, else 0).
     #[arg(long, allow_negative_numbers = true)]
     pub start_time: Option<f64>,
-    /// Communication step in s (default: FixedStepMaster stepSize, else the FMUs' DefaultExperiment stepSize, else (stop − start)/500).
+    /// Communication step in s (default: FixedStepMaster stepSize, else the FMUs' DefaultExperiment stepSize, else (stop − start)/500). It must divide stop − start; a step that does not is refused.
     #[arg(long, allow_negative_numbers = true)]
     pub step: Option<f64>,
     /// Coupling algorithm.
     #[arg(long, default_value = "jacobi", value_parser = algorithm_parser())]
     pub algorithm: Algorithm,
-    /// Output CSV file (`time`, then `component.variable` columns, then `status`).
+    /// Output CSV file (`time`, then `component.variable` columns, then `status`). Never one of the inputs; an existing file is replaced only once the first row is ready.
     #[arg(long, short, default_value = "cosim.csv")]
     pub output: PathBuf,
-    /// Input CSV files driving component inputs (time first, columns `component.variable`).
+    /// Input CSV files driving component inputs (time first, columns `component.variable`; a String variable's column is text).
     #[arg(long)]
     pub input: Vec<PathBuf>,
     /// Variables to record (`component.variable`, comma-separated or repeated); default: every output of every component.

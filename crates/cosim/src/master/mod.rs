@@ -24,7 +24,10 @@
 //! # Stepping
 //! Communication points `t_n = t0 + n·h` (computed, never summed); the step passed to
 //! `fmi2DoStep(t_n, ·)` is `t_{n+1} − t_n` (exactly `fmpy.simulate_fmu`'s choice). The number of
-//! steps is the largest `N` with `t0 + N·h ≤ stop` (`math.isclose` tolerance); no shorter last step.
+//! steps `N` must reach the stop time, `t0 + N·h = stop` (`math.isclose` tolerance): a step that
+//! does not divide the run (or is longer than it) is refused, as is one smaller than a million
+//! times the spacing of `f64` numbers at the run's largest time (the steps would not be `h`
+//! long). Before every step the observer's cancellation flag is checked.
 //! - **Jacobi**: every component gets its inputs from the outputs at `t_n` (CSV inputs sampled at
 //!   `t_n`), all step, then all outputs are read.
 //! - **Gauss–Seidel**: components step one after another in topological order of the connection
@@ -43,10 +46,24 @@
 //! `fmi2Discard` or `fmi2Error`, the run stops: the rows so far stay, one last row is written at
 //! the communication point the failed step was to reach, with `NaN` in every variable and the
 //! status code (2 Discard, 3 Error, 4 Fatal) in `status`; the run reports a non-zero exit.
-//! Every cell is a plain number, so the file stays readable by pandas, numpy and fmpy.
+//!
+//! Two early ends are no errors:
+//! - the model asks to end the run: `fmi2DoStep` returns `fmi2Discard` and
+//!   `fmi2GetBooleanStatus(fmi2Terminated)` is true (as in the Modelica Reference FMU `Stair`).
+//!   Every component's outputs are read again and written as a last row at that component's
+//!   `fmi2LastSuccessfulTime` with status 2, as `fmpy.simulate_fmu` records it; the run ends
+//!   normally ([`EarlyEnd::Terminated`]);
+//! - the caller cancels (SIGINT/SIGTERM): the last row, at the point the next step would have
+//!   reached, has `NaN` in every variable and status [`STATUS_CANCELLED`] (−1)
+//!   ([`EarlyEnd::Cancelled`]).
+//!
+//! Numeric cells are plain numbers; String variables are quoted cells (`"a ""b"""`), so the
+//! file stays readable by pandas, numpy and fmpy. String inputs come from text columns of the
+//! input files (sample-and-hold); String connections between components are not supported.
 //!
 //! # Performance
-//! Value references and buffers are resolved once; the stepping loop does not allocate; each
+//! Value references and buffers are resolved once; the stepping loop does not allocate (except
+//! to copy String values, when String variables are set or recorded); each
 //! component gets at most one batched `fmi2Set*`/`fmi2Get*` call per type and step. The loop
 //! only copies each row's values; a writer thread formats and writes them (`record`), so the
 //! text formatting overlaps the stepping when a second core is free.
