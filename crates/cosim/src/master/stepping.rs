@@ -13,7 +13,7 @@ use super::resolve::System;
 use super::spec::{Algorithm, EarlyEnd, MasterError, RunOptions, STATUS_CANCELLED, Stop};
 use crate::input::{InputTable, Position, isclose, locate, text_at, value_at};
 use crate::num::short;
-use crate::record::{Exchange, RowFormatter};
+use crate::record::{Batch, Exchange, RowFormatter};
 
 /// The communication points of a run: `t_n = t0 + n·h` for `n = 0 ..= planned_steps`.
 #[derive(Debug, Clone, Copy)]
@@ -120,7 +120,6 @@ impl System {
         let (exchange, mut batch) = Exchange::new(width);
         record_row(&mut batch, plan.t0, &self.comps, first_status.code());
         let started = Instant::now();
-        let tick = (plan.planned_steps / 200).max(1);
         let mut stepped = Stepped {
             done: 0,
             rows: 1,
@@ -128,46 +127,19 @@ impl System {
             end: None,
             loop_time: Duration::ZERO,
         };
-        let mut stop_row: Option<(f64, i32)> = None;
+        let mut stop_row = None;
         let written = std::thread::scope(|scope| {
             let writer =
                 scope.spawn(|| exchange.writer(RowFormatter::new(cells, width), &mut *out));
-            for n in 0..plan.planned_steps {
-                if !exchange.row_done(&mut batch) {
-                    break;
-                }
-                let t = plan.t0 + n as f64 * plan.h;
-                let t_next = plan.t0 + (n + 1) as f64 * plan.h;
-                if observer.cancelled() {
-                    stop_row = Some((t_next, STATUS_CANCELLED));
-                    stepped.end = Some(EarlyEnd::Cancelled { time: t });
-                    break;
-                }
-                match self.step_once(algorithm, located, t, t_next - t) {
-                    Ok(status) => {
-                        record_row(&mut batch, t_next, &self.comps, status.code());
-                        stepped.rows += 1;
-                        stepped.done += 1;
-                    }
-                    Err(error) => {
-                        match self.terminated_by(&error, t) {
-                            Some((component, time)) => {
-                                record_row(&mut batch, time, &self.comps, Status::Discard.code());
-                                stepped.rows += 1;
-                                stepped.end = Some(EarlyEnd::Terminated { component, time });
-                            }
-                            None => {
-                                stop_row = Some((t_next, error.status.code()));
-                                stepped.stop = Some(Stop { time: t, error });
-                            }
-                        }
-                        break;
-                    }
-                }
-                if (n + 1) % tick == 0 {
-                    observer.progressed(n + 1);
-                }
-            }
+            stop_row = self.steps(
+                plan,
+                algorithm,
+                located,
+                observer,
+                &exchange,
+                &mut batch,
+                &mut stepped,
+            );
             exchange.close(batch);
             writer
                 .join()
@@ -180,6 +152,71 @@ impl System {
         out.flush()?;
         stepped.loop_time = started.elapsed();
         Ok(stepped)
+    }
+
+    /// The stepping loop: steps and records into `batch` until the last communication point,
+    /// a cancellation, a failed step or a failed writer; returns the stop row (time, status)
+    /// to write after the rows, if any.
+    #[allow(clippy::too_many_arguments)]
+    fn steps(
+        &mut self,
+        plan: &Plan,
+        algorithm: Algorithm,
+        located: &mut Located<'_>,
+        observer: &dyn Observer,
+        exchange: &Exchange,
+        batch: &mut Batch,
+        stepped: &mut Stepped,
+    ) -> Option<(f64, i32)> {
+        let tick = (plan.planned_steps / 200).max(1);
+        for n in 0..plan.planned_steps {
+            if !exchange.row_done(batch) {
+                return None;
+            }
+            let t = plan.t0 + n as f64 * plan.h;
+            let t_next = plan.t0 + (n + 1) as f64 * plan.h;
+            if observer.cancelled() {
+                stepped.end = Some(EarlyEnd::Cancelled { time: t });
+                return Some((t_next, STATUS_CANCELLED));
+            }
+            match self.step_once(algorithm, located, t, t_next - t) {
+                Ok(status) => {
+                    record_row(batch, t_next, &self.comps, status.code());
+                    stepped.rows += 1;
+                    stepped.done += 1;
+                }
+                Err(error) => return self.failed_step(error, t, t_next, batch, stepped),
+            }
+            if (n + 1) % tick == 0 {
+                observer.progressed(n + 1);
+            }
+        }
+        None
+    }
+
+    /// A failed step from `t`: the model's request to end the run (a last row of the outputs
+    /// then), else a stop; returns the stop row (time, status) to write, if any.
+    fn failed_step(
+        &mut self,
+        error: CallError,
+        t: f64,
+        t_next: f64,
+        batch: &mut Batch,
+        stepped: &mut Stepped,
+    ) -> Option<(f64, i32)> {
+        match self.terminated_by(&error, t) {
+            Some((component, time)) => {
+                record_row(batch, time, &self.comps, Status::Discard.code());
+                stepped.rows += 1;
+                stepped.end = Some(EarlyEnd::Terminated { component, time });
+                None
+            }
+            None => {
+                let row = (t_next, error.status.code());
+                stepped.stop = Some(Stop { time: t, error });
+                Some(row)
+            }
+        }
     }
 
     /// Whether a failed step is the model's request to end the run: `fmi2DoStep` returned
