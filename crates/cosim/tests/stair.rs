@@ -2,6 +2,7 @@
 //! `crates/fmi2-import/tests/fixtures/stair.c`: it behaves like the Modelica Reference FMU
 //! `Stair` (a counter from 1, one more every second; the step reaching t = 9 s returns
 //! `fmi2Discard` and `fmi2Terminated` is then true) and answers `greeting = "hello, " + name`.
+//! Its interface is `fixtures/stair.xml`.
 
 #[path = "../../fmi2-import/tests/support/mod.rs"]
 mod support;
@@ -14,26 +15,8 @@ use crankcheck_cosim::master::EarlyEnd;
 use crankcheck_fmi2_import::Status;
 
 const STAIR_C: &str = include_str!("../../fmi2-import/tests/fixtures/stair.c");
-const GUID: &str = "{5a1e0b8e-57a1-4c2f-9d3e-000000005741}";
 
-const MODEL_DESCRIPTION: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Stair" guid="GUID" variableNamingConvention="flat">
-  <CoSimulation modelIdentifier="Stair" canHandleVariableCommunicationStepSize="true"/>
-  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.2"/>
-  <ModelVariables>
-    <ScalarVariable name="counter" valueReference="0" causality="output" variability="discrete"><Integer/></ScalarVariable>
-    <ScalarVariable name="terminates" valueReference="0" causality="parameter" variability="fixed"><Boolean start="true"/></ScalarVariable>
-    <ScalarVariable name="name" valueReference="0" causality="input" variability="discrete"><String start="world"/></ScalarVariable>
-    <ScalarVariable name="greeting" valueReference="1" causality="output" variability="discrete"><String/></ScalarVariable>
-  </ModelVariables>
-  <ModelStructure>
-    <Outputs>
-      <Unknown index="1" dependencies=""/>
-      <Unknown index="4" dependencies="3"/>
-    </Outputs>
-  </ModelStructure>
-</fmiModelDescription>
-"#;
+const MODEL_DESCRIPTION: &str = include_str!("../../fmi2-import/tests/fixtures/stair.xml");
 
 /// Compiles the fixture with gcc and packs `dir/Stair.fmu`.
 fn stair(dir: &Path) -> PathBuf {
@@ -58,7 +41,7 @@ fn stair(dir: &Path) -> PathBuf {
         &[
             (
                 "modelDescription.xml".into(),
-                MODEL_DESCRIPTION.replace("GUID", GUID).into_bytes(),
+                MODEL_DESCRIPTION.as_bytes().to_vec(),
             ),
             (
                 "binaries/linux64/Stair.so".into(),
