@@ -414,66 +414,8 @@ pub fn parse_ssd(text: &str, base: &Path, file: &Path) -> Result<SystemDescripti
         None => None,
     };
 
-    let mut components = Vec::new();
-    if let Some(elements) = system.child("Elements") {
-        for element in &elements.children {
-            match element.name.as_str() {
-                "Component" => components.push(read_component(&ctx, element)?),
-                "System" => {
-                    return Err(ctx.err(element.error(
-                        "nested <System> elements are not supported; flatten the system".into(),
-                    )));
-                }
-                "SignalDictionaryReference" => {
-                    return Err(ctx.err(
-                        element.error("<SignalDictionaryReference> is not supported".into()),
-                    ));
-                }
-                _ => {}
-            }
-        }
-    }
-    for (i, c) in components.iter().enumerate() {
-        if components[..i].iter().any(|o| o.name == c.name) {
-            return Err(SspError::Xml {
-                path: file.to_path_buf(),
-                source: XmlError {
-                    line: c.origin.line,
-                    message: format!("component name \"{}\" is used twice", c.name),
-                },
-            });
-        }
-    }
-
-    // System-level parameter bindings: names are `component.variable`.
-    if let Some(bindings) = system.child("ParameterBindings") {
-        for binding in bindings.children_named("ParameterBinding") {
-            for p in read_binding(&ctx, binding)? {
-                let target = components
-                    .iter_mut()
-                    .filter(|c| p.name.starts_with(&format!("{}.", c.name)))
-                    .max_by_key(|c| c.name.len());
-                match target {
-                    Some(c) => {
-                        let name = p.name[c.name.len() + 1..].to_string();
-                        c.parameters.push(Parameter { name, ..p });
-                    }
-                    None => {
-                        return Err(SspError::Xml {
-                            path: p.origin.file.clone(),
-                            source: XmlError {
-                                line: p.origin.line,
-                                message: format!(
-                                    "parameter \"{}\" bound on the system names no component (expected component.variable)",
-                                    p.name
-                                ),
-                            },
-                        });
-                    }
-                }
-            }
-        }
-    }
+    let mut components = read_components(&ctx, system)?;
+    bind_system_parameters(&ctx, system, &mut components)?;
 
     let mut system_connectors = Vec::new();
     if let Some(list) = system.child("Connectors") {
@@ -504,6 +446,81 @@ pub fn parse_ssd(text: &str, base: &Path, file: &Path) -> Result<SystemDescripti
         step_size,
         _unpacked: None,
     })
+}
+
+/// The components of `<Elements>`, in document order; nested systems and signal
+/// dictionaries are refused, and so is a component name used twice.
+fn read_components(ctx: &Ctx<'_>, system: &Element) -> Result<Vec<Component>, SspError> {
+    let mut components = Vec::new();
+    if let Some(elements) = system.child("Elements") {
+        for element in &elements.children {
+            match element.name.as_str() {
+                "Component" => components.push(read_component(ctx, element)?),
+                "System" => {
+                    return Err(ctx.err(element.error(
+                        "nested <System> elements are not supported; flatten the system".into(),
+                    )));
+                }
+                "SignalDictionaryReference" => {
+                    return Err(ctx.err(
+                        element.error("<SignalDictionaryReference> is not supported".into()),
+                    ));
+                }
+                _ => {}
+            }
+        }
+    }
+    for (i, c) in components.iter().enumerate() {
+        if components[..i].iter().any(|o| o.name == c.name) {
+            return Err(SspError::Xml {
+                path: ctx.file.to_path_buf(),
+                source: XmlError {
+                    line: c.origin.line,
+                    message: format!("component name \"{}\" is used twice", c.name),
+                },
+            });
+        }
+    }
+    Ok(components)
+}
+
+/// The system's own parameter bindings, whose names are `component.variable`: each is added
+/// to the component with the longest name that prefixes it.
+fn bind_system_parameters(
+    ctx: &Ctx<'_>,
+    system: &Element,
+    components: &mut [Component],
+) -> Result<(), SspError> {
+    // System-level parameter bindings: names are `component.variable`.
+    if let Some(bindings) = system.child("ParameterBindings") {
+        for binding in bindings.children_named("ParameterBinding") {
+            for p in read_binding(ctx, binding)? {
+                let target = components
+                    .iter_mut()
+                    .filter(|c| p.name.starts_with(&format!("{}.", c.name)))
+                    .max_by_key(|c| c.name.len());
+                match target {
+                    Some(c) => {
+                        let name = p.name[c.name.len() + 1..].to_string();
+                        c.parameters.push(Parameter { name, ..p });
+                    }
+                    None => {
+                        return Err(SspError::Xml {
+                            path: p.origin.file.clone(),
+                            source: XmlError {
+                                line: p.origin.line,
+                                message: format!(
+                                    "parameter \"{}\" bound on the system names no component (expected component.variable)",
+                                    p.name
+                                ),
+                            },
+                        });
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn read_component(ctx: &Ctx<'_>, e: &Element) -> Result<Component, SspError> {
