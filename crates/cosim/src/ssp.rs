@@ -307,44 +307,13 @@ impl SystemDescription {
     }
 }
 
-/// The deepest element nesting an `.ssd` or `.ssv` file may have (SSP files need about 10).
-pub const MAX_DEPTH: usize = 256;
+/// The deepest element nesting an `.ssd` or `.ssv` file may have (SSP files need about 10): the
+/// XML reader's own limit, which refuses a deeper file with the line of the first element too deep.
+pub const MAX_DEPTH: usize = crankcheck_fmi2_import::xml::MAX_XML_DEPTH;
 
-/// Parses a document whose elements nest at most [`MAX_DEPTH`] deep; a deeper one is refused
-/// with the line of the first element too deep, before any tree is built.
+/// Parses an `.ssd` or `.ssv` document (at most [`MAX_DEPTH`] levels deep).
 fn parse_limited(text: &str) -> Result<Element, XmlError> {
-    check_depth(text, MAX_DEPTH)?;
     parse_document(text)
-}
-
-/// Checks that no element of `text` is nested deeper than `limit` (syntax errors are left to
-/// the parser).
-fn check_depth(text: &str, limit: usize) -> Result<(), XmlError> {
-    let mut reader = quick_xml::Reader::from_str(text);
-    let mut depth = 0usize;
-    loop {
-        match reader.read_event() {
-            Ok(quick_xml::events::Event::Start(_)) => {
-                depth += 1;
-                if depth > limit {
-                    let at = usize::try_from(reader.buffer_position()).unwrap_or(text.len());
-                    let line = 1 + text.as_bytes()[..at.min(text.len())]
-                        .iter()
-                        .filter(|&&b| b == b'\n')
-                        .count();
-                    return Err(XmlError {
-                        line,
-                        message: format!(
-                            "elements are nested more than {limit} deep (the limit of this reader)"
-                        ),
-                    });
-                }
-            }
-            Ok(quick_xml::events::Event::End(_)) => depth = depth.saturating_sub(1),
-            Ok(quick_xml::events::Event::Eof) | Err(_) => return Ok(()),
-            Ok(_) => {}
-        }
-    }
 }
 
 /// Resolves an SSP `source` URI reference against `base`.
@@ -1099,7 +1068,7 @@ mod tests {
         );
         let err = parse(&deep).unwrap_err().to_string();
         assert!(
-            err.contains("demo.ssd: line 2: elements are nested more than 256 deep"),
+            err.contains("demo.ssd: line 2: <a> is nested 257 levels deep, deeper than the limit of 256 levels"),
             "{err}"
         );
         // Exactly at the limit the reader goes on (and finds no System).
@@ -1129,7 +1098,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(
-            err.contains("p.ssv: line 1: elements are nested more than 256 deep"),
+            err.contains("p.ssv: line 1: <x> is nested 257 levels deep"),
             "{err}"
         );
     }
