@@ -769,3 +769,89 @@ fn quoted_crlf_and_exponent_logs_give_the_same_processed_csv() {
     assert!(outputs[1] == outputs[0], "the quoted CRLF log differs");
     assert!(outputs[2] == outputs[0], "the exponent log differs");
 }
+
+/// Runs `crankcheck args` in `cwd`, failing the test if it has not ended within 60 s (a read
+/// that waits on a FIFO would never end).
+fn run_bounded(args: &[&str], cwd: &Path) -> (i32, String) {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            break status;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(60) {
+            child.kill().expect("kill");
+            panic!("crankcheck {args:?} did not end: it waits on its input");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().expect("piped"), &mut stderr)
+        .expect("stderr");
+    (status.code().expect("exited normally"), stderr)
+}
+
+#[cfg(unix)]
+#[test]
+fn only_regular_files_are_read_as_logs_tables_and_vehicles() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("plateau.csv");
+    write_log(&log, 200, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    let mkfifo = |name: &str| {
+        let path = dir.path().join(name);
+        let _ = std::fs::remove_file(&path);
+        let made = Command::new("mkfifo").arg(&path).status().expect("mkfifo");
+        assert!(made.success());
+    };
+    for command in ["verify", "calibrate", "spectrum"] {
+        let mut args = vec![command, "/dev/zero", "--vehicle", "vehicle.toml"];
+        args.extend(match command {
+            "calibrate" => vec!["--out", "residual.csv"],
+            "spectrum" => vec!["--signal", "engineSpeed"],
+            _ => vec![],
+        });
+        let (code, stderr) = run_bounded(&args, dir.path());
+        assert_eq!(code, 2, "{command}: {stderr}");
+        assert!(
+            stderr.contains("/dev/zero: not a regular file (a character device)"),
+            "{command}: {stderr}"
+        );
+    }
+    mkfifo("fifo.csv");
+    let (code, stderr) = run_bounded(
+        &["verify", "fifo.csv", "--vehicle", "vehicle.toml"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("fifo.csv: not a regular file (a FIFO)"),
+        "{stderr}"
+    );
+    // A table and the vehicle file as FIFOs.
+    mkfifo("pump.csv");
+    let (code, stderr) = run_bounded(
+        &["verify", "plateau.csv", "--vehicle", "vehicle.toml"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("pump.csv: not a regular file (a FIFO)"),
+        "{stderr}"
+    );
+    mkfifo("vehicle.toml");
+    let (code, stderr) = run_bounded(
+        &["verify", "plateau.csv", "--vehicle", "vehicle.toml"],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("vehicle.toml: not a regular file (a FIFO)"),
+        "{stderr}"
+    );
+}

@@ -1,14 +1,18 @@
 //! Reading measurement logs: CSV with a header row, one row per sample.
 //!
-//! Only the requested columns are kept (converted to SI as they are read), so memory grows with
-//! the nominated signals, not with the width of the log. A cell that is not a number is refused
+//! The log is read by the `csv` crate from a regular file of at most
+//! [`input_file::MAX_INPUT_BYTES`]. Only the requested columns are kept (converted to SI as they
+//! are read), so memory grows with the nominated signals, not with the width of the log. Two
+//! columns of one name are refused with both positions; a cell that is not a number is refused
 //! with the file, line and column; a missing column is refused with the close matches among the
 //! log's headers; time must increase strictly, and a non-uniform sample rate is reported as a
 //! warning (the filter is designed for the mean rate).
 
 use super::error::InputError;
+use super::input_file;
 use super::units::Unit;
 use super::vehicle::{Input, Vehicle};
+use crate::table::csv::RecordLines;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
@@ -191,157 +195,22 @@ fn progress_bar(path: &Path, size: u64) -> ProgressBar {
     bar
 }
 
-/// Reads the requested columns of a CSV log with a header row.
+/// Reads the requested columns of a CSV log with a header row (see [`super::input_file`] for
+/// the files read).
 ///
-/// A plain log (see [`read_plain`]) is split by this module itself; any other, and any log
-/// with a problem, is read by the `csv` crate, which also words every error. Both give the
-/// same columns bit for bit.
+/// The header names are trimmed and must be distinct; only the requested cells of each row are
+/// trimmed and parsed. Every refusal names the log's physical line (see [`RecordLines`]).
 pub fn read_columns(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, InputError> {
-    match read_plain(path, requests) {
-        Some(columns) => Ok(columns),
-        None => read_with_csv(path, requests),
-    }
-}
-
-/// The columns of a plain log, `None` for any other log and for any problem (the `csv`
-/// reader then reads it again and reports the problem). Plain: printable ASCII and tabs
-/// without quotes, `\n` or `\r\n` line ends, the header first, as many cells in every
-/// non-empty line as in the header, every nominated cell readable, at least one data row.
-/// Empty lines are skipped, as the `csv` reader does; lines are numbered as it numbers them.
-fn read_plain(path: &Path, requests: &[ColumnRequest]) -> Option<Columns> {
-    let file = std::fs::File::open(path).ok()?;
-    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let (file, size) = input_file::open(path)?;
     let progress = progress_bar(path, size);
-    let columns = split_plain(path, requests, size, progress.wrap_read(file));
-    progress.finish_and_clear();
-    columns
-}
-
-/// [`read_plain`] of the log text `log` (from `path`, `size` bytes).
-fn split_plain(
-    path: &Path,
-    requests: &[ColumnRequest],
-    size: u64,
-    log: impl std::io::Read,
-) -> Option<Columns> {
-    use std::io::BufRead;
-    let mut reader = std::io::BufReader::with_capacity(1 << 16, log);
-    let mut text: Vec<u8> = Vec::with_capacity(256);
-    // Where each cell of the current line ends (the index of its comma or the line's end).
-    let mut cell_ends: Vec<usize> = Vec::with_capacity(64);
-    // Per request: its cell index; the number of cells of the header.
-    let mut indices: Vec<usize> = Vec::new();
-    let mut header_cells = 0;
-    let mut values: Vec<Vec<f64>> = vec![Vec::new(); requests.len()];
-    let mut line_number = 0u64;
-    let mut first_data_line = 0;
-    let mut data_rows = 0usize;
-    loop {
-        text.clear();
-        if reader.read_until(b'\n', &mut text).ok()? == 0 {
-            break;
-        }
-        line_number += 1;
-        let mut line = text.as_slice();
-        let mut crlf = false;
-        if let Some(rest) = line.strip_suffix(b"\n") {
-            line = rest;
-            if let Some(rest) = line.strip_suffix(b"\r") {
-                line = rest;
-                crlf = true;
-            }
-        }
-        if line.is_empty() {
-            continue;
-        }
-        // One pass without early exit (vectorized) checks the line is plain, a second, free
-        // of branches, records where each cell ends: every index is written, and the count
-        // moves on at a comma.
-        let plain = line.iter().fold(true, |plain, &b| {
-            plain & (b == b'\t' || ((b' '..0x7f).contains(&b) && b != b'"'))
-        });
-        if !plain {
-            return None;
-        }
-        cell_ends.resize(line.len() + 1, 0);
-        let mut cells = 0;
-        for (k, &b) in line.iter().enumerate() {
-            cell_ends[cells] = k;
-            cells += usize::from(b == b',');
-        }
-        cell_ends.truncate(cells);
-        cell_ends.push(line.len());
-        let cell = |i: usize| {
-            let start = if i == 0 { 0 } else { cell_ends[i - 1] + 1 };
-            &line[start..cell_ends[i]]
-        };
-        if header_cells == 0 {
-            // The `csv` reader numbers a record by the line ends it has consumed when it starts
-            // reading it: the header's `\n`, but of a `\r\n` only the `\r`. So the first data
-            // row is "line" `header + 1` after a `\n` and `header` after a `\r\n`, whatever
-            // empty lines follow.
-            first_data_line = line_number + u64::from(!crlf);
-            // ASCII only, so trimming ASCII white space is `str::trim`.
-            header_cells = cell_ends.len();
-            for request in requests {
-                let wanted = request.column.as_bytes();
-                indices.push((0..header_cells).position(|i| cell(i).trim_ascii() == wanted)?);
-            }
-            continue;
-        }
-        if cell_ends.len() != header_cells {
-            return None;
-        }
-        if data_rows == 0 {
-            // Room for as many rows as lines of this length fit in the log (given back below).
-            let rows = usize::try_from(size / text.len() as u64).unwrap_or(0) + 16;
-            for column in &mut values {
-                column.reserve(rows);
-            }
-        }
-        data_rows += 1;
-        for ((request, &index), column) in requests.iter().zip(&indices).zip(values.iter_mut()) {
-            let raw = cell(index);
-            let value = crate::table::csv::parse_plain_decimal(raw.trim_ascii())
-                .or_else(|| parse_cell_bytes(raw, request.flag))?;
-            column.push(match request.unit {
-                Some(unit) => unit.to_si(value),
-                None => value,
-            });
-        }
-    }
-    if data_rows == 0 {
-        return None;
-    }
-    for column in &mut values {
-        column.shrink_to_fit();
-    }
-    Some(Columns {
-        path: path.to_path_buf(),
-        values,
-        first_data_line,
-    })
-}
-
-/// [`read_columns`] through the `csv` reader alone.
-fn read_with_csv(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, InputError> {
-    let file = std::fs::File::open(path).map_err(|source| InputError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let size = file.metadata().map(|m| m.len()).unwrap_or(0);
-    let progress = progress_bar(path, size);
-    let reader = progress.wrap_read(file);
-    // Fields are read as bytes and only the nominated cells are trimmed and parsed.
     let mut csv = csv::ReaderBuilder::new()
         .has_headers(true)
         .buffer_capacity(1 << 16)
-        .from_reader(reader);
-
+        .from_reader(progress.wrap_read(file));
     let csv_error = |error: csv::Error| match error.position() {
         Some(position) => InputError::Line {
             path: path.to_path_buf(),
-            line: position.line(),
+            line: physical_line(path, position),
             message: csv_message(&error),
         },
         None => InputError::File {
@@ -349,55 +218,42 @@ fn read_with_csv(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, Inp
             message: csv_message(&error),
         },
     };
-
-    let headers: Vec<String> = csv
-        .headers()
-        .map_err(csv_error)?
-        .iter()
-        .map(|h| h.trim().to_string())
-        .collect();
-    let mut indices = Vec::with_capacity(requests.len());
-    for request in requests {
-        match headers.iter().position(|h| *h == request.column) {
-            Some(index) => indices.push(index),
-            None => {
-                return Err(InputError::MissingColumn {
-                    path: path.to_path_buf(),
-                    column: request.column.clone(),
-                    nominated_as: request.nominated_as.clone(),
-                    hint: close_matches_hint(&request.column, &headers),
-                });
-            }
-        }
+    let header = csv.headers().map_err(csv_error)?.clone();
+    let headers: Vec<String> = header.iter().map(|h| h.trim().to_string()).collect();
+    if let Some((first, second)) = duplicate(&headers) {
+        return Err(InputError::Line {
+            path: path.to_path_buf(),
+            line: header.position().map_or(1, |p| physical_line(path, p)),
+            message: format!(
+                "columns {} and {} are both named `{}`, expected distinct names",
+                first + 1,
+                second + 1,
+                headers[first]
+            ),
+        });
     }
+    let indices = requests
+        .iter()
+        .map(|request| column_index(path, request, &headers))
+        .collect::<Result<Vec<usize>, InputError>>()?;
 
     let mut values: Vec<Vec<f64>> = vec![Vec::new(); requests.len()];
     let mut record = csv::ByteRecord::new();
-    let mut first_data_line = 0;
+    let mut first_data_line = None;
     while csv.read_byte_record(&mut record).map_err(csv_error)? {
-        let line = record.position().map(|p| p.line()).unwrap_or(0);
-        if first_data_line == 0 {
-            first_data_line = line;
+        if first_data_line.is_none() {
+            first_data_line = Some(record.position().map_or(0, |p| physical_line(path, p)));
+            // Room for as many rows as rows of this length fit in the log (given back below).
+            let row_bytes = record.as_slice().len() + record.len();
+            let rows = usize::try_from(size / row_bytes.max(1) as u64).unwrap_or(0) + 16;
+            for column in &mut values {
+                column.reserve(rows);
+            }
         }
         for ((request, &index), column) in requests.iter().zip(&indices).zip(values.iter_mut()) {
             let raw = record.get(index).unwrap_or(b"");
-            let value = parse_cell_bytes(raw, request.flag).ok_or_else(|| {
-                let text = String::from_utf8_lossy(raw);
-                let cell = text.trim();
-                InputError::Cell {
-                    path: path.to_path_buf(),
-                    line,
-                    column_index: index + 1,
-                    column: request.column.clone(),
-                    message: if cell.is_empty() {
-                        "empty cell, expected a number".to_string()
-                    } else if request.flag {
-                        format!("expected a number or true/false, found `{cell}`")
-                    } else {
-                        format!("expected a number, found `{cell}`")
-                    },
-                }
-            })?;
+            let value = parse_cell_bytes(raw, request.flag)
+                .ok_or_else(|| cell_error(path, &record, index, request))?;
             column.push(match request.unit {
                 Some(unit) => unit.to_si(value),
                 None => value,
@@ -412,20 +268,93 @@ fn read_with_csv(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, Inp
     Ok(Columns {
         path: path.to_path_buf(),
         values,
-        first_data_line,
+        first_data_line: first_data_line.unwrap_or(0),
     })
 }
 
-/// All header names of a log (for `spectrum` on a raw column).
+/// The positions (0-based) of the first two equal names of `headers`, if any (empty names,
+/// as trailing commas give, name no column and may repeat).
+fn duplicate(headers: &[String]) -> Option<(usize, usize)> {
+    let mut sorted: Vec<(&String, usize)> = headers
+        .iter()
+        .zip(0..)
+        .filter(|(name, _)| !name.is_empty())
+        .collect();
+    sorted.sort();
+    sorted
+        .windows(2)
+        .filter(|pair| pair[0].0 == pair[1].0)
+        .map(|pair| (pair[0].1, pair[1].1))
+        .min_by_key(|&(_, second)| second)
+}
+
+/// The index of the requested column among `headers`, or the missing-column error with the
+/// close matches.
+fn column_index(
+    path: &Path,
+    request: &ColumnRequest,
+    headers: &[String],
+) -> Result<usize, InputError> {
+    headers
+        .iter()
+        .position(|h| *h == request.column)
+        .ok_or_else(|| InputError::MissingColumn {
+            path: path.to_path_buf(),
+            column: request.column.clone(),
+            nominated_as: request.nominated_as.clone(),
+            hint: close_matches_hint(&request.column, headers),
+        })
+}
+
+/// The error of cell `index` of `record` that is no number.
+#[cold]
+fn cell_error(
+    path: &Path,
+    record: &csv::ByteRecord,
+    index: usize,
+    request: &ColumnRequest,
+) -> InputError {
+    let text = String::from_utf8_lossy(record.get(index).unwrap_or(b""));
+    let cell = text.trim();
+    InputError::Cell {
+        path: path.to_path_buf(),
+        line: record.position().map_or(0, |p| physical_line(path, p)),
+        column_index: index + 1,
+        column: request.column.clone(),
+        message: if cell.is_empty() {
+            "empty cell, expected a number".to_string()
+        } else if request.flag {
+            format!("expected a number or true/false, found `{cell}`")
+        } else {
+            format!("expected a number, found `{cell}`")
+        },
+    }
+}
+
+/// The physical line of the record the `csv` crate places at `position` in the log at `path`
+/// (its own line numbers skip blank lines and lag behind `\r\n`): the log is read again up to
+/// there, which is done for messages and the first data row only. The crate's line if the log
+/// cannot be read again.
+fn physical_line(path: &Path, position: &csv::Position) -> u64 {
+    input_file::open(path)
+        .and_then(|(file, _)| {
+            RecordLines::new(std::io::BufReader::new(file))
+                .line_at(position.byte())
+                .map_err(|source| InputError::Read {
+                    path: path.to_path_buf(),
+                    source,
+                })
+        })
+        .unwrap_or(position.line())
+}
+
+/// All header names of a log, trimmed (for `spectrum` on a raw column).
 pub fn headers(path: &Path) -> Result<Vec<String>, InputError> {
+    let (file, _) = input_file::open(path)?;
     let mut csv = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|error| InputError::File {
-            path: path.to_path_buf(),
-            message: csv_message(&error),
-        })?;
+        .from_reader(file);
     Ok(csv
         .headers()
         .map_err(|error| InputError::File {
@@ -450,13 +379,8 @@ fn csv_message(error: &csv::Error) -> String {
 
 /// A cell's value from its bytes: surrounding ASCII white space is skipped; a cell that does
 /// not parse so is tried again as UTF-8 text trimmed of any Unicode white space.
-/// Plain decimals (`12.5`, `-3`) are read without `str::parse`, to the same value.
 fn parse_cell_bytes(raw: &[u8], flag: bool) -> Option<f64> {
-    let trimmed = raw.trim_ascii();
-    if let Some(value) = crate::table::csv::parse_plain_decimal(trimmed) {
-        return Some(value);
-    }
-    let parsed = std::str::from_utf8(trimmed)
+    let parsed = std::str::from_utf8(raw.trim_ascii())
         .ok()
         .and_then(|cell| parse_cell(cell, flag));
     parsed.or_else(|| {
@@ -513,7 +437,6 @@ pub fn close_matches_hint(wanted: &str, headers: &[String]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use proptest::prelude::any;
     use std::io::Write;
 
     fn write(text: &str) -> tempfile::NamedTempFile {
@@ -615,117 +538,78 @@ mod tests {
         assert!(message.contains("empty cell"), "{message}");
     }
 
-    /// Both readers on the log `text`: the same columns bit for bit (or the `csv` reader's
-    /// error); returns whether the plain reader read it.
-    fn assert_readers_agree(text: &str, requests: &[ColumnRequest]) -> bool {
-        let file = write(text);
-        let by_csv = read_with_csv(file.path(), requests);
-        let plain = read_plain(file.path(), requests);
-        let read = read_columns(file.path(), requests);
-        match (&by_csv, &read) {
-            (Ok(a), Ok(b)) => {
-                let bits = |c: &Columns| -> Vec<Vec<u64>> {
-                    c.values
-                        .iter()
-                        .map(|v| v.iter().map(|x| x.to_bits()).collect())
-                        .collect()
-                };
-                assert_eq!(bits(a), bits(b), "{text:?}");
-                assert_eq!(a.first_data_line, b.first_data_line, "{text:?}");
-            }
-            (a, b) => assert_eq!(
-                a.as_ref().map_err(ToString::to_string).err(),
-                b.as_ref().map_err(ToString::to_string).err(),
-                "{text:?}"
-            ),
-        }
-        if let Some(columns) = &plain {
-            assert!(
-                by_csv.is_ok(),
-                "the plain reader read what the csv reader refuses"
-            );
-            assert_eq!(columns.values.len(), requests.len());
-        }
-        plain.is_some()
-    }
-
-    fn log_requests() -> Vec<ColumnRequest> {
+    #[test]
+    fn other_forms_of_numbers_and_line_ends_read_alike() {
+        // CRLF and no final line end, padded header names, empty lines, exponents, a sign,
+        // `inf` and `NaN` (refused later, by the time check and the chain), flags as words.
         let mut flag = request("lu", None);
         flag.flag = true;
-        vec![
-            request("n", Some(Unit::Rpm)),
-            request("time", None),
-            flag,
-            request("T", Some(Unit::DegC)),
-        ]
+        let requests = [request("time", None), request("n", None), flag];
+        let file =
+            write("time , n,lu\r\n\r\n1e-3, +3000 ,TRUE\r\n\n0.002,-1.5E2,0\r\n3e-3,inf,false");
+        let columns = read_columns(file.path(), &requests).expect("readable");
+        assert_eq!(columns.values[0], vec![0.001, 0.002, 0.003]);
+        assert_eq!(columns.values[1], vec![3000.0, -150.0, f64::INFINITY]);
+        assert_eq!(columns.values[2], vec![1.0, 0.0, 0.0]);
+        assert_eq!(columns.first_data_line, 3);
+        let file = write("time,n\n0,NaN\n");
+        let columns = read_columns(file.path(), &requests[..2]).expect("readable");
+        assert!(columns.values[1][0].is_nan());
     }
 
     #[test]
-    fn plain_logs_read_as_the_csv_reader_reads_them() {
-        let requests = log_requests();
+    fn errors_name_the_physical_line() {
+        // The `csv` crate's own line numbers are short of 4 in each (it skips the blank lines
+        // and counts a `\r\n` late).
         for text in [
-            "time,n,lu,T\n0.00,3000,1,82.5\n0.01,1500.25,0,-3\n",
-            // CRLF, no final line end, padded cells and header names, empty lines.
-            "time , n,lu,\tT\r\n\r\n0.00, 3000 ,1,82.5\r\n\n0.01,1e3,0,+7",
-            "\n\ntime,n,lu,T\n0.00,3000,1,82.5\n\n\n0.01,-0,0,0.000000000000000000001\n",
-            // Cells `str::parse` reads but the plain decimals do not: exponents, long digits.
-            "time,n,lu,T\n1e-3,12345678901234567890,1,inf\n0.002,NaN,0,-1.5E2\n",
-            // Flags as words.
-            "time,n,lu,T\n0.00,3000,true,82\n0.01,3000,FALSE,82\n",
-            // Line numbers as the csv reader counts them after a CRLF header and empty lines.
-            "\r\n\ntime,n,lu,T\r\n\r\n\n0.00,3000,1,82\r\n",
-            "\n\ntime,n,lu,T\n\r\n\n0.00,3000,1,82\r\n",
+            "time,a\r\n0,1\r\n0,2\r\n0.01,x\r\n",
+            "time,a\n\n0,1\n0.01,x\n",
+            "\ntime,a\n0,1\n0.01,x\n",
         ] {
-            assert!(assert_readers_agree(text, &requests), "{text:?}");
+            let file = write(text);
+            let message = read_columns(file.path(), &[request("a", None)])
+                .unwrap_err()
+                .to_string();
+            assert!(message.contains(":4: column 2 `a`"), "{text:?}: {message}");
         }
+        let file = write("time,a\r\n\r\n0,1\r\n0,2,3\r\n");
+        let message = read_columns(file.path(), &[request("a", None)])
+            .unwrap_err()
+            .to_string();
+        assert!(message.contains(":4: 3 fields"), "{message}");
     }
 
     #[test]
-    fn other_logs_are_left_to_the_csv_reader() {
-        let requests = log_requests();
-        for text in [
-            // Quotes, a no-break space, a lone CR, a bad cell, a short row,
-            // a missing column, no data rows, an empty file.
-            "time,n,lu,T\n\"0.00\",3000,1,82\n",
-            "time,n,lu,T\n0.00,\u{a0}3000,1,82\n",
-            "time,n,lu,T\r0.00,3000,1,82\r",
-            "time,n,lu,T\n0.00,3000,1,82\n0.01,abc,1,82\n",
-            "time,n,lu,T\n0.00,3000,1,82\n0.01,3000,1\n",
-            "time,N,lu,T\n0.00,3000,1,82\n",
-            "time,n,lu,T\n",
-            "",
-        ] {
-            assert!(!assert_readers_agree(text, &requests), "{text:?}");
-        }
+    fn duplicate_column_names_are_refused_with_both_positions() {
+        let file = write("time,a,b, a\n0,1,2,3\n");
+        let message = read_columns(file.path(), &[request("time", None)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.ends_with(":1: columns 2 and 4 are both named `a`, expected distinct names"),
+            "{message}"
+        );
+        // Empty names (trailing commas) name no column and may repeat.
+        let file = write("time,a,,\n0,1,,\n");
+        let columns = read_columns(file.path(), &[request("a", None)]).expect("readable");
+        assert_eq!(columns.values[0], vec![1.0]);
     }
 
-    proptest::proptest! {
-        #[test]
-        fn random_logs_read_alike(
-            rows in proptest::collection::vec(
-                (proptest::collection::vec(-1e5f64..1e5, 4), 0usize..6, any::<bool>()),
-                1..40,
-            ),
-            crlf: bool,
-            blank_every in 2usize..9,
-        ) {
-            let end = if crlf { "\r\n" } else { "\n" };
-            let mut text = format!("x,time,n, lu ,T{end}");
-            for (k, (cells, decimals, flag)) in rows.iter().enumerate() {
-                let d = *decimals;
-                text.push_str(&format!(
-                    "{:.d$},{k},{:.d$},{},{:e}{end}",
-                    cells[0],
-                    cells[1],
-                    u8::from(*flag),
-                    cells[2],
-                ));
-                if k % blank_every == 0 {
-                    text.push_str(end);
-                }
-            }
-            proptest::prop_assert!(assert_readers_agree(&text, &log_requests()));
-        }
+    #[cfg(unix)]
+    #[test]
+    fn only_regular_files_are_read() {
+        let message = read_columns(Path::new("/dev/zero"), &[request("a", None)])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.starts_with("/dev/zero: not a regular file"),
+            "{message}"
+        );
+        let message = headers(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(
+            message.starts_with("/dev/zero: not a regular file"),
+            "{message}"
+        );
     }
 
     #[test]

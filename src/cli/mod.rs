@@ -21,6 +21,7 @@
 
 pub mod calibrate;
 pub mod error;
+pub mod input_file;
 pub mod log;
 pub mod output;
 pub mod plot;
@@ -225,7 +226,8 @@ fn verify_jobs(log: &Path, out: Option<PathBuf>) -> anyhow::Result<Vec<verify::J
                 }
             })
             .collect())
-    } else if log.is_file() {
+    } else if log.exists() {
+        input_file::open(log)?;
         Ok(vec![verify::Job {
             out: out.unwrap_or_else(|| default_out(log)),
             log: log.to_path_buf(),
@@ -276,9 +278,10 @@ fn calibrate_command(args: CalibrateArgs) -> anyhow::Result<i32> {
     {
         anyhow::bail!("--break-rpm: expected a speed > 0 rpm, found {b}");
     }
-    if !args.log.is_file() {
+    if !args.log.exists() {
         anyhow::bail!("{}: no such log file", args.log.display());
     }
+    input_file::open(&args.log)?;
     let (vehicle, tables) = load_vehicle(args.vehicle.vehicle)?;
     calibrate::run(&calibrate::CalibrateConfig {
         log: args.log,
@@ -292,9 +295,10 @@ fn calibrate_command(args: CalibrateArgs) -> anyhow::Result<i32> {
 }
 
 fn spectrum_command(args: SpectrumArgs) -> anyhow::Result<i32> {
-    if !args.log.is_file() {
+    if !args.log.exists() {
         anyhow::bail!("{}: no such log file", args.log.display());
     }
+    input_file::open(&args.log)?;
     // The vehicle is optional here: without one, only raw columns and a `time` column in s.
     let vehicle = match args.vehicle.vehicle {
         Some(path) => Some(vehicle::Vehicle::load(&path)?),

@@ -4,6 +4,7 @@
 //! grid) are the library's [`crate::table::csv`], whose errors name the file, line and column.
 
 use super::error::InputError;
+use super::input_file;
 use super::vehicle::TablePaths;
 use crate::chain::Tables;
 use crate::table::csv::{CsvError, parse_converter, parse_loss_map, parse_residual};
@@ -19,14 +20,12 @@ pub fn load(paths: &TablePaths) -> Result<Tables, InputError> {
     })
 }
 
-/// Reads `path` and parses it with `parse` (the source name in messages is the path).
+/// Reads `path` (a regular file, see [`input_file`]) and parses it with `parse` (the source
+/// name in messages is the path).
 pub fn parse_file<T>(
     path: &Path,
     parse: impl Fn(&str, &str) -> Result<T, CsvError>,
 ) -> Result<T, InputError> {
-    let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = input_file::read_to_string(path)?;
     parse(&path.display().to_string(), &text).map_err(InputError::Table)
 }

@@ -140,12 +140,9 @@ impl Vehicle {
         &self.signals[input.index()]
     }
 
-    /// Reads and validates a `vehicle.toml`.
+    /// Reads (a regular file, see [`super::input_file`]) and validates a `vehicle.toml`.
     pub fn load(path: &Path) -> Result<Vehicle, InputError> {
-        let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = super::input_file::read_to_string(path)?;
         Vehicle::parse(&text, path)
     }
 

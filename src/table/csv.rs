@@ -1,4 +1,4 @@
-//! CSV form of the tables (spec §4), parsed from text and written to text.
+//! CSV form of the tables, parsed from text and written to text.
 //!
 //! Long form, a header row, one row per grid point, so engineers can edit them in a
 //! spreadsheet:
@@ -18,7 +18,9 @@
 //! point"; and a complete grid per gear (every combination of that gear's temperature,
 //! speed and torque values present; a gap is reported at the row where the missing point
 //! should have been). Different gears may have different grids.
-//! A UTF-8 byte-order mark and blank space around cells are ignored.
+//! A UTF-8 byte-order mark and blank space around cells are ignored; lines of blank cells
+//! are skipped. The text is read by the `csv` crate (quoted cells, `\n`, `\r\n` or `\r` line
+//! ends); line numbers are the text's physical lines ([`RecordLines`]).
 
 use std::fmt::{self, Write as _};
 
@@ -159,254 +161,187 @@ impl Ctx<'_> {
     }
 }
 
-/// Rows of the text after a checked header: `(line, fields)`.
-fn read_rows(
+/// Physical line numbers of the records the `csv` crate reads from one text.
+///
+/// The crate's own `Position::line` skips blank lines and counts a `\r\n` line end only when
+/// the next record starts, so it can be one or more lines short. Its byte offset of a record is
+/// exact up to the line ends before the record (it points at the first of them), so the line is
+/// one more than the number of `\n` before the first byte that is no `\r` or `\n` from that
+/// offset on. Offsets must be given in increasing order; the text is read once.
+#[derive(Debug)]
+pub struct RecordLines<R> {
+    reader: R,
+    /// Bytes of the text consumed so far.
+    offset: u64,
+    /// The `\n` among them.
+    newlines: u64,
+}
+
+impl<R: std::io::BufRead> RecordLines<R> {
+    /// Line numbers in the text `reader` yields.
+    pub fn new(reader: R) -> Self {
+        Self {
+            reader,
+            offset: 0,
+            newlines: 0,
+        }
+    }
+
+    /// The 1-based line of the record at byte `offset` (a record's `Position::byte`).
+    pub fn line_at(&mut self, offset: u64) -> std::io::Result<u64> {
+        while self.offset < offset {
+            let buffer = self.reader.fill_buf()?;
+            if buffer.is_empty() {
+                break;
+            }
+            let wanted = usize::try_from(offset - self.offset).unwrap_or(usize::MAX);
+            let taken = buffer.len().min(wanted);
+            self.newlines += count_newlines(&buffer[..taken]);
+            self.reader.consume(taken);
+            self.offset += taken as u64;
+        }
+        // The line ends before the record.
+        loop {
+            let buffer = self.reader.fill_buf()?;
+            let ends = buffer
+                .iter()
+                .take_while(|&&b| b == b'\r' || b == b'\n')
+                .count();
+            let more = ends == buffer.len() && ends > 0;
+            self.newlines += count_newlines(&buffer[..ends]);
+            self.reader.consume(ends);
+            self.offset += ends as u64;
+            if !more {
+                return Ok(self.newlines + 1);
+            }
+        }
+    }
+}
+
+fn count_newlines(bytes: &[u8]) -> u64 {
+    bytes.iter().filter(|&&b| b == b'\n').count() as u64
+}
+
+/// Reads the text of a table: the header `header` first (blank space around cells and a UTF-8
+/// byte-order mark ignored), then hands every data row to `row` as `(line, cells)`, the cells
+/// trimmed. Lines whose cells are all empty are skipped; a row of another number of cells, a
+/// text without a header or without data rows is refused here.
+fn for_each_row<const N: usize>(
     ctx: &Ctx<'_>,
     text: &str,
-    header: &[&str],
-) -> Result<Vec<(u64, Vec<String>)>, CsvError> {
+    header: &[&str; N],
+    mut row: impl FnMut(u64, [&str; N]) -> Result<(), CsvError>,
+) -> Result<(), CsvError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut reader = ::csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
         .trim(::csv::Trim::All)
         .from_reader(text.as_bytes());
-    let mut rows = Vec::new();
+    let mut lines = RecordLines::new(text.as_bytes());
+    let mut line_of =
+        |position: Option<&::csv::Position>| position.and_then(|p| lines.line_at(p.byte()).ok());
+    let mut record = ::csv::StringRecord::new();
     let mut saw_header = false;
-    for record in reader.records() {
-        let record = record.map_err(|e| {
-            let line = e.position().map(|p| p.line());
-            ctx.err(line, None, CsvErrorKind::Syntax(e.to_string()))
-        })?;
-        let line = record.position().map_or(0, |p| p.line());
-        let fields: Vec<String> = record.iter().map(str::to_string).collect();
-        if fields.iter().all(String::is_empty) {
+    let mut rows = 0usize;
+    loop {
+        match reader.read_record(&mut record) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => {
+                let line = line_of(e.position());
+                return Err(ctx.err(line, None, CsvErrorKind::Syntax(e.to_string())));
+            }
+        }
+        if record.iter().all(str::is_empty) {
             continue;
         }
+        let line = line_of(record.position()).unwrap_or(0);
         if !saw_header {
+            check_header(ctx, line, &record, header)?;
             saw_header = true;
-            let expected = header.join(",");
-            for (i, name) in header.iter().enumerate() {
-                let found = fields.get(i);
-                if found.map(String::as_str) != Some(*name) {
-                    return Err(ctx.err(
-                        Some(line),
-                        Some(name),
-                        CsvErrorKind::Header {
-                            expected,
-                            position: i + 1,
-                            found: found.cloned(),
-                        },
-                    ));
-                }
-            }
-            if let Some(extra) = fields.get(header.len()) {
-                return Err(ctx.err(
-                    Some(line),
-                    Some(extra),
-                    CsvErrorKind::Header {
-                        expected,
-                        position: header.len() + 1,
-                        found: Some(extra.clone()),
-                    },
-                ));
-            }
             continue;
         }
-        if fields.len() != header.len() {
+        if record.len() != N {
             // A short row names its first missing column.
             return Err(ctx.err(
                 Some(line),
-                header.get(fields.len()).copied(),
+                header.get(record.len()).copied(),
                 CsvErrorKind::FieldCount {
-                    expected: header.len(),
-                    found: fields.len(),
+                    expected: N,
+                    found: record.len(),
                 },
             ));
         }
-        rows.push((line, fields));
+        row(line, std::array::from_fn(|k| &record[k]))?;
+        rows += 1;
     }
     if !saw_header {
         return Err(ctx.err(None, None, CsvErrorKind::Empty));
     }
-    if rows.is_empty() {
+    if rows == 0 {
         return Err(ctx.err(None, None, CsvErrorKind::NoRows));
     }
-    Ok(rows)
+    Ok(())
 }
 
-/// The rows of `text` when it is plain: ASCII without quotes and without control characters
-/// other than tabs and line ends (`\n`, `\r\n`), a blank-free header equal to `header` first,
-/// `N` cells in every other non-blank row. Cells are trimmed of spaces and tabs and rows whose
-/// cells are all empty are skipped, as [`read_rows`] does; the rows are `(line, cells)` as
-/// [`read_rows`] numbers them. `None` otherwise (also for a text without data rows): that text
-/// goes through the CSV reader, which also words the errors.
-fn simple_rows<'t, const N: usize>(
-    text: &'t str,
-    header: &[&str; N],
-) -> Option<Vec<(u64, [&'t str; N])>> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let bytes = text.as_bytes();
-    // One pass without early exit (vectorized): printable ASCII but `"`, tabs, line ends.
-    let plain = bytes.iter().fold(true, |plain, &b| {
-        plain & (matches!(b, b'\t' | b'\n' | b'\r') || ((b' '..=b'~').contains(&b) && b != b'"'))
-    });
-    if !plain {
-        return None;
-    }
-    let mut rows = Vec::with_capacity(bytes.iter().filter(|&&b| b == b'\n').count());
-    let mut saw_header = false;
-    let mut line = 0u64;
-    let mut pos = 0;
-    while pos < bytes.len() {
-        line += 1;
-        let (cells, count, next) = line_cells::<N>(bytes, pos)?;
-        pos = next;
-        if cells.iter().all(|c| c.is_empty()) {
-            continue;
-        }
-        if count != N {
-            return None;
-        }
-        // The text is ASCII, so every cell is text.
-        let mut row = [""; N];
-        for (text, cell) in row.iter_mut().zip(cells) {
-            *text = std::str::from_utf8(cell).ok()?;
-        }
-        if saw_header {
-            rows.push((line, row));
-        } else if row == *header {
-            saw_header = true;
-        } else {
-            return None;
-        }
-    }
-    (!rows.is_empty()).then_some(rows)
-}
-
-/// Builds a table from the data rows of `text`: from [`simple_rows`] when the text is plain
-/// and `build` accepts it, otherwise from the CSV reader's [`read_rows`], so that every
-/// refusal is worded by one path.
-fn with_rows<T, const N: usize>(
-    source: &str,
-    text: &str,
-    header: &[&str; N],
-    build: impl Fn(&Ctx<'_>, &[(u64, [&str; N])]) -> Result<T, CsvError>,
-) -> Result<T, CsvError> {
-    let ctx = Ctx { source };
-    if let Some(rows) = simple_rows(text, header)
-        && let Ok(table) = build(&ctx, &rows)
-    {
-        return Ok(table);
-    }
-    by_csv_reader(&ctx, text, header, build)
-}
-
-/// [`with_rows`] through the CSV reader alone.
-fn by_csv_reader<T, const N: usize>(
+/// Checks that the header record `found` (on line `line`) is `expected`, cell by cell.
+fn check_header(
     ctx: &Ctx<'_>,
-    text: &str,
-    header: &[&str; N],
-    build: impl Fn(&Ctx<'_>, &[(u64, [&str; N])]) -> Result<T, CsvError>,
-) -> Result<T, CsvError> {
-    let owned = read_rows(ctx, text, header)?;
-    // `read_rows` returns rows of exactly `N` fields.
-    let rows: Vec<(u64, [&str; N])> = owned
-        .iter()
-        .map(|(line, fields)| (*line, std::array::from_fn(|k| fields[k].as_str())))
-        .collect();
-    build(ctx, &rows)
-}
-
-/// Powers of ten that are exact in `f64`: `10^0 … 10^22`.
-const EXACT_POWERS_OF_TEN: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-];
-
-/// The value of a plain decimal `[+-]digits[.digits]` (at least one digit) whose digits,
-/// read as an integer `m`, are at most 2^53 and which has at most 22 digits after the
-/// point: `±m / 10^f`, both operands exact, so the one correctly rounded division gives the
-/// correctly rounded value, the one `str::parse::<f64>` gives. `None` for every other text
-/// (exponents, more digits, `inf`, white space, anything invalid): parse those with
-/// `str::parse`. Measurement logs and tables written with fixed decimals take this path.
-#[inline]
-pub fn parse_plain_decimal(cell: &[u8]) -> Option<f64> {
-    let (negative, text) = match cell.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        Some((b'+', rest)) => (false, rest),
-        _ => (false, cell),
+    line: u64,
+    found: &::csv::StringRecord,
+    expected: &[&str],
+) -> Result<(), CsvError> {
+    let refuse = |position: usize, column: &str, cell: Option<&str>| {
+        ctx.err(
+            Some(line),
+            Some(column),
+            CsvErrorKind::Header {
+                expected: expected.join(","),
+                position,
+                found: cell.map(str::to_string),
+            },
+        )
     };
-    // Up to 19 digits fit in a u64 (< 10^19 < 2^64); the limit 2^53 is checked after.
-    if text.len() > 20 {
-        return None;
-    }
-    let mut mantissa: u64 = 0;
-    let mut digits = 0usize;
-    let mut digits_before_point = None;
-    for &c in text {
-        let d = c.wrapping_sub(b'0');
-        if d < 10 {
-            mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(d));
-            digits += 1;
-        } else if c == b'.' && digits_before_point.is_none() {
-            digits_before_point = Some(digits);
-        } else {
-            return None;
+    for (i, name) in expected.iter().enumerate() {
+        let cell = found.get(i);
+        if cell != Some(*name) {
+            return Err(refuse(i + 1, name, cell));
         }
     }
-    if digits == 0 || digits > 19 || mantissa > 1 << 53 {
-        return None;
+    match found.get(expected.len()) {
+        Some(extra) => Err(refuse(expected.len() + 1, extra, Some(extra))),
+        None => Ok(()),
     }
-    let fraction_digits = digits - digits_before_point.unwrap_or(digits);
-    let scale = EXACT_POWERS_OF_TEN.get(fraction_digits)?;
-    // `mantissa` ≤ 2^53 converts exactly.
-    let magnitude = mantissa as f64 / scale;
-    Some(if negative { -magnitude } else { magnitude })
 }
 
-/// `str::parse::<f64>` of `cell`, through [`parse_plain_decimal`] when it applies.
-fn parse_f64(cell: &str) -> Option<f64> {
-    parse_plain_decimal(cell.as_bytes()).or_else(|| cell.parse().ok())
-}
-
-#[inline]
+/// The finite number in `cell` (of column `column` on line `line`).
 fn number(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str) -> Result<f64, CsvError> {
-    match parse_f64(cell) {
-        Some(value) if value.is_finite() => Ok(value),
-        other => Err(not_a_number(ctx, line, column, cell, other.is_some())),
+    let found = || cell.to_string();
+    match cell.parse::<f64>() {
+        Ok(value) if value.is_finite() => Ok(value),
+        Ok(_) => Err(ctx.err(
+            Some(line),
+            Some(column),
+            CsvErrorKind::NotFinite { found: found() },
+        )),
+        Err(_) => Err(ctx.err(
+            Some(line),
+            Some(column),
+            CsvErrorKind::NotANumber { found: found() },
+        )),
     }
 }
 
-/// The error of a cell that is no finite number (`parsed`: it is a number, not finite).
-#[cold]
-#[inline(never)]
-fn not_a_number(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str, parsed: bool) -> CsvError {
-    let found = cell.to_string();
-    let kind = if parsed {
-        CsvErrorKind::NotFinite { found }
-    } else {
-        CsvErrorKind::NotANumber { found }
-    };
-    ctx.err(Some(line), Some(column), kind)
-}
-
-#[inline]
+/// The integer in `cell` (of column `column` on line `line`).
 fn integer(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str) -> Result<i32, CsvError> {
-    cell.parse()
-        .map_err(|_| not_an_integer(ctx, line, column, cell))
-}
-
-#[cold]
-#[inline(never)]
-fn not_an_integer(ctx: &Ctx<'_>, line: u64, column: &str, cell: &str) -> CsvError {
-    ctx.err(
-        Some(line),
-        Some(column),
-        CsvErrorKind::NotAnInteger {
-            found: cell.to_string(),
-        },
-    )
+    cell.parse().map_err(|_| {
+        ctx.err(
+            Some(line),
+            Some(column),
+            CsvErrorKind::NotAnInteger { found: cell.into() },
+        )
+    })
 }
 
 /// Parses a 1-D table `x,y` with `x` strictly increasing; `x_to_si` converts the axis.
@@ -416,48 +351,34 @@ fn parse_curve(
     header: [&str; 2],
     x_to_si: f64,
 ) -> Result<Curve, CsvError> {
-    with_rows(source, text, &header, |ctx, rows| {
-        curve_from_rows(ctx, rows, header, x_to_si)
-    })
-}
-
-fn curve_from_rows(
-    ctx: &Ctx<'_>,
-    rows: &[(u64, [&str; 2])],
-    header: [&str; 2],
-    x_to_si: f64,
-) -> Result<Curve, CsvError> {
-    let mut x: Vec<f64> = Vec::with_capacity(rows.len());
-    let mut y = Vec::with_capacity(rows.len());
+    let ctx = Ctx { source };
+    let (mut x, mut y) = (Vec::new(), Vec::new());
     let mut previous: Option<(f64, u64)> = None;
-    for (line, fields) in rows {
-        let xv = number(ctx, *line, header[0], fields[0])?;
-        let yv = number(ctx, *line, header[1], fields[1])?;
+    for_each_row(&ctx, text, &header, |line, [x_cell, y_cell]| {
+        let xv = number(&ctx, line, header[0], x_cell)?;
+        let yv = number(&ctx, line, header[1], y_cell)?;
         if let Some((p, first_line)) = previous {
-            if xv == p {
-                return Err(ctx.err(
-                    Some(*line),
-                    Some(header[0]),
-                    CsvErrorKind::DuplicatePoint { first_line },
-                ));
-            }
-            if xv < p {
-                return Err(ctx.err(
-                    Some(*line),
-                    Some(header[0]),
-                    CsvErrorKind::NotIncreasing {
-                        previous: p,
-                        found: xv,
-                    },
-                ));
+            let kind = if xv == p {
+                Some(CsvErrorKind::DuplicatePoint { first_line })
+            } else if xv < p {
+                Some(CsvErrorKind::NotIncreasing {
+                    previous: p,
+                    found: xv,
+                })
+            } else {
+                None
+            };
+            if let Some(kind) = kind {
+                return Err(ctx.err(Some(line), Some(header[0]), kind));
             }
         }
-        previous = Some((xv, *line));
+        previous = Some((xv, line));
         x.push(xv * x_to_si);
         y.push(yv);
-    }
+        Ok(())
+    })?;
     // Scaling by a positive factor keeps the order, but two distinct close values could
-    // round to one: report that as a duplicate at the later row.
+    // round to one: the curve refuses that.
     Curve::new(x, y)
         .map_err(|e| ctx.err(None, Some(header[0]), CsvErrorKind::Syntax(e.to_string())))
 }
@@ -472,18 +393,9 @@ pub fn parse_residual(source: &str, text: &str) -> Result<Curve, CsvError> {
     parse_curve(source, text, RESIDUAL_HEADER, RAD_S_PER_RPM)
 }
 
+/// One data row of a loss map: its line, axis values in the file's units and loss.
 struct LossRow {
     line: u64,
-    key: [f64; 3],
-    loss: f64,
-}
-
-/// One data row of a loss map as numbers: its line, gear, axis values in the file's units
-/// and loss.
-#[derive(Debug, Clone, Copy)]
-struct LossPoint {
-    line: u64,
-    gear: i32,
     key: [f64; 3],
     loss: f64,
 }
@@ -491,280 +403,22 @@ struct LossPoint {
 /// Parses a loss map (`gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm`); the axes
 /// become K, rad/s and N·m.
 ///
-/// Tables as they are written (plain numbers, see [`plain_loss_points`]) are read in one
-/// pass over the text; any other text, and every refusal, goes through [`with_rows`], so the
-/// result and the wording of each error do not depend on the path.
+/// The rows are checked in file order (a row's cells are read just before its order is
+/// checked, so the first problem in the file is the one reported), then each gear's grid.
 pub fn parse_loss_map(source: &str, text: &str) -> Result<LossMap, CsvError> {
     let ctx = Ctx { source };
-    if let Some(points) = plain_loss_points(text)
-        && let Ok(map) = loss_map_from_points(&ctx, points.into_iter().map(Ok))
-    {
-        return Ok(map);
-    }
-    with_rows(source, text, &LOSS_MAP_HEADER, loss_map_from_rows)
-}
-
-/// Spaces and tabs around a cell (the blank space [`simple_rows`] trims in a plain text).
-fn trim_blank(mut cell: &[u8]) -> &[u8] {
-    while let [b' ' | b'\t', rest @ ..] = cell {
-        cell = rest;
-    }
-    while let [rest @ .., b' ' | b'\t'] = cell {
-        cell = rest;
-    }
-    cell
-}
-
-/// The first position from `pos` on that is not a space or a tab.
-#[inline(always)]
-fn skip_blank(bytes: &[u8], mut pos: usize) -> usize {
-    while let Some(b' ' | b'\t') = bytes.get(pos) {
-        pos += 1;
-    }
-    pos
-}
-
-/// The optional sign at `pos`: whether it is `-`, and the position after it.
-#[inline(always)]
-fn scan_sign(bytes: &[u8], pos: usize) -> (bool, usize) {
-    match bytes.get(pos) {
-        Some(b'-') => (true, pos + 1),
-        Some(b'+') => (false, pos + 1),
-        _ => (false, pos),
-    }
-}
-
-/// The number cell that starts at `pos`, read in place: spaces and tabs, the text
-/// [`parse_plain_decimal`] reads (with the same limits, to the same value), spaces and tabs.
-/// Returns the value and the position of the first byte after the cell, which the caller
-/// checks is the cell's end (a comma, a line end or the end of the text); `None` for any
-/// other cell.
-#[inline(always)]
-fn scan_decimal(bytes: &[u8], pos: usize) -> Option<(f64, usize)> {
-    let (negative, start) = scan_sign(bytes, skip_blank(bytes, pos));
-    let mut pos = start;
-    let mut mantissa: u64 = 0;
-    let mut digits = 0usize;
-    let mut digits_before_point = None;
-    loop {
-        match bytes.get(pos) {
-            Some(&c) if c.is_ascii_digit() => {
-                mantissa = mantissa
-                    .wrapping_mul(10)
-                    .wrapping_add(u64::from(c.wrapping_sub(b'0')));
-                digits += 1;
-            }
-            Some(b'.') if digits_before_point.is_none() => digits_before_point = Some(digits),
-            _ => break,
-        }
-        pos += 1;
-    }
-    if pos - start > 20 || digits == 0 || digits > 19 || mantissa > 1 << 53 {
-        return None;
-    }
-    let fraction_digits = digits - digits_before_point.unwrap_or(digits);
-    let scale = EXACT_POWERS_OF_TEN.get(fraction_digits)?;
-    let magnitude = mantissa as f64 / scale;
-    Some((
-        if negative { -magnitude } else { magnitude },
-        skip_blank(bytes, pos),
-    ))
-}
-
-/// The `gear` cell that starts at `pos`, read in place: spaces and tabs, an optional sign
-/// and one to nine digits (as `str::parse::<i32>` reads them), spaces and tabs; the value and
-/// the position after the cell, as [`scan_decimal`].
-#[inline(always)]
-fn scan_gear(bytes: &[u8], pos: usize) -> Option<(i32, usize)> {
-    let (negative, start) = scan_sign(bytes, skip_blank(bytes, pos));
-    let mut pos = start;
-    let mut value = 0i32;
-    while let Some(&c) = bytes.get(pos)
-        && c.is_ascii_digit()
-        && pos - start < 9
-    {
-        value = value * 10 + i32::from(c - b'0');
-        pos += 1;
-    }
-    if pos == start || bytes.get(pos).is_some_and(u8::is_ascii_digit) {
-        return None;
-    }
-    Some((
-        if negative { -value } else { value },
-        skip_blank(bytes, pos),
-    ))
-}
-
-/// The data row that starts at `pos` when it is five plain cells ([`scan_gear`], then four
-/// [`scan_decimal`]) separated by commas and ended by `\n`, `\r\n` or the end of the text:
-/// the row and the position of the next line.
-#[inline]
-fn scan_loss_point(bytes: &[u8], pos: usize, line: u64) -> Option<(LossPoint, usize)> {
-    let comma = |at: usize| (bytes.get(at) == Some(&b',')).then_some(at + 1);
-    let (gear, pos) = scan_gear(bytes, pos)?;
-    let mut pos = comma(pos)?;
-    let mut key = [0.0; 3];
-    for k in &mut key {
-        let (value, end) = scan_decimal(bytes, pos)?;
-        *k = value;
-        pos = comma(end)?;
-    }
-    let (loss, end) = scan_decimal(bytes, pos)?;
-    let next = match bytes.get(end) {
-        None => end,
-        Some(b'\n') => end + 1,
-        Some(b'\r') if bytes.get(end + 1) == Some(&b'\n') => end + 2,
-        Some(_) => return None,
-    };
-    Some((
-        LossPoint {
-            line,
-            gear,
-            key,
-            loss,
-        },
-        next,
-    ))
-}
-
-/// The cells of the line that starts at `pos` (at most `N`, trimmed of spaces and tabs),
-/// their number and the position of the next line; `None` for a line of more than `N`
-/// cells or with a carriage return that is not part of `\r\n`.
-fn line_cells<const N: usize>(bytes: &[u8], mut pos: usize) -> Option<([&[u8]; N], usize, usize)> {
-    let mut cells = [&[][..]; N];
-    let mut count = 0;
-    let mut start = pos;
-    let (end, next) = loop {
-        match bytes.get(pos) {
-            Some(b',') => {
-                *cells.get_mut(count)? = trim_blank(bytes.get(start..pos)?);
-                count += 1;
-                pos += 1;
-                start = pos;
-            }
-            Some(b'\n') => break (pos, pos + 1),
-            Some(b'\r') if bytes.get(pos + 1) == Some(&b'\n') => break (pos, pos + 2),
-            Some(b'\r') => return None,
-            Some(_) => pos += 1,
-            None => break (pos, pos),
-        }
-    };
-    *cells.get_mut(count)? = trim_blank(bytes.get(start..end)?);
-    Some((cells, count + 1, next))
-}
-
-/// The data rows of a loss map whose text is of the plainest form: lines ending in `\n` or
-/// `\r\n`, an optional byte-order mark, blank lines (cells of spaces and tabs only, at most
-/// five of them) anywhere, the header first, then rows of five cells trimmed of spaces and
-/// tabs, the `gear` a signed integer of up to nine digits and every other cell a number
-/// [`parse_plain_decimal`] reads. The lines are numbered as [`simple_rows`] numbers them and
-/// the values are those [`loss_map_from_rows`] reads from the same cells. `None` for any
-/// other text (also one without data rows).
-fn plain_loss_points(text: &str) -> Option<Vec<LossPoint>> {
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let bytes = text.as_bytes();
-    let mut points = Vec::with_capacity(bytes.len() / 24 + 1);
-    let mut saw_header = false;
-    let mut line = 0u64;
-    let mut pos = 0;
-    while pos < bytes.len() {
-        line += 1;
-        if saw_header && let Some((point, next)) = scan_loss_point(bytes, pos, line) {
-            points.push(point);
-            pos = next;
-            continue;
-        }
-        // The header, a blank line, or a line that is not plain.
-        let (cells, count, next) = line_cells::<5>(bytes, pos)?;
-        pos = next;
-        if cells.iter().all(|c| c.is_empty()) {
-            continue;
-        }
-        if saw_header
-            || count != 5
-            || cells
-                .iter()
-                .zip(LOSS_MAP_HEADER)
-                .any(|(cell, name)| *cell != name.as_bytes())
-        {
-            return None;
-        }
-        saw_header = true;
-    }
-    (!points.is_empty()).then_some(points)
-}
-
-fn loss_map_from_rows(ctx: &Ctx<'_>, rows: &[(u64, [&str; 5])]) -> Result<LossMap, CsvError> {
-    let h = LOSS_MAP_HEADER;
-    // Lazily: a row's cells are read just before its order is checked, so the first
-    // problem in the file is the one reported.
-    let points = rows.iter().map(|(line, fields)| {
-        let line = *line;
-        let gear = integer(ctx, line, h[0], fields[0])?;
-        let mut key = [0.0; 3];
-        for d in 0..3 {
-            key[d] = number(ctx, line, h[d + 1], fields[d + 1])?;
-        }
-        let loss = number(ctx, line, h[4], fields[4])?;
-        Ok(LossPoint {
-            line,
-            gear,
-            key,
-            loss,
-        })
-    });
-    loss_map_from_points(ctx, points)
-}
-
-/// The loss map of the rows `points` in file order: the order rules checked row by row,
-/// then each gear's grid.
-fn loss_map_from_points(
-    ctx: &Ctx<'_>,
-    points: impl Iterator<Item = Result<LossPoint, CsvError>>,
-) -> Result<LossMap, CsvError> {
     let h = LOSS_MAP_HEADER;
     let mut blocks: Vec<(i32, Vec<LossRow>)> = Vec::new();
     let mut previous: Option<(i32, [f64; 3], u64)> = None;
-    for point in points {
-        let LossPoint {
-            line,
-            gear,
-            key,
-            loss,
-        } = point?;
-        if let Some((pg, pk, first_line)) = previous {
-            if gear < pg {
-                return Err(ctx.err(
-                    Some(line),
-                    Some(h[0]),
-                    CsvErrorKind::NotIncreasing {
-                        previous: f64::from(pg),
-                        found: f64::from(gear),
-                    },
-                ));
-            }
-            if gear == pg {
-                match (0..3).find(|&d| key[d] != pk[d]) {
-                    None => {
-                        return Err(ctx.err(
-                            Some(line),
-                            Some(h[3]),
-                            CsvErrorKind::DuplicatePoint { first_line },
-                        ));
-                    }
-                    Some(d) if key[d] < pk[d] => {
-                        return Err(ctx.err(
-                            Some(line),
-                            Some(h[d + 1]),
-                            CsvErrorKind::NotIncreasing {
-                                previous: pk[d],
-                                found: key[d],
-                            },
-                        ));
-                    }
-                    Some(_) => {}
-                }
-            }
+    for_each_row(&ctx, text, &LOSS_MAP_HEADER, |line, cells| {
+        let gear = integer(&ctx, line, h[0], cells[0])?;
+        let mut key = [0.0; 3];
+        for d in 0..3 {
+            key[d] = number(&ctx, line, h[d + 1], cells[d + 1])?;
+        }
+        let loss = number(&ctx, line, h[4], cells[4])?;
+        if let Some(previous) = previous {
+            check_row_order(&ctx, previous, (gear, key, line))?;
         }
         previous = Some((gear, key, line));
         let row = LossRow { line, key, loss };
@@ -772,119 +426,103 @@ fn loss_map_from_points(
             Some((g, block)) if *g == gear => block.push(row),
             _ => blocks.push((gear, vec![row])),
         }
-    }
-
+        Ok(())
+    })?;
     let mut tables = Vec::with_capacity(blocks.len());
     for (gear, block) in blocks {
-        if let Some((axes, values)) = complete_grid(&block) {
-            tables.push((gear, grid_table(ctx, &block, &axes, values)?));
-            continue;
-        }
-        // The axes are the distinct values seen for this gear, increasing.
-        let mut axes: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
-        for row in &block {
-            for (axis, &v) in axes.iter_mut().zip(&row.key) {
-                axis.push(v);
-            }
-        }
-        for axis in &mut axes {
-            axis.sort_by(f64::total_cmp);
-            axis.dedup();
-        }
-        let expected = axes[0].len() * axes[1].len() * axes[2].len();
-        // Rows are strictly increasing, so the grid is complete iff the rows are exactly
-        // the grid points in order; the first mismatch is the first missing point.
-        let mut rows = block.iter();
-        let mut values = Vec::with_capacity(expected);
-        let last_line = block.last().map_or(0, |r| r.line);
-        for &t in &axes[0] {
-            for &w in &axes[1] {
-                for &q in &axes[2] {
-                    let point = [t, w, q];
-                    let row = rows.clone().next();
-                    match row {
-                        Some(r) if r.key == point => {
-                            values.push(r.loss);
-                            rows.next();
-                        }
-                        other => {
-                            let (line, column) = match other {
-                                Some(r) => {
-                                    let d = (0..3).find(|&d| r.key[d] != point[d]).unwrap_or(2);
-                                    (r.line, h[d + 1])
-                                }
-                                None => (last_line, h[3]),
-                            };
-                            return Err(ctx.err(
-                                Some(line),
-                                Some(column),
-                                CsvErrorKind::MissingPoint {
-                                    point: format!(
-                                        "gear={gear}, oil_temperature_degC={t}, speed_rpm={w}, torque_Nm={q}"
-                                    ),
-                                },
-                            ));
-                        }
-                    }
-                }
-            }
-        }
-        tables.push((gear, grid_table(ctx, &block, &axes, values)?));
+        tables.push((gear, gear_grid(&ctx, gear, &block)?));
     }
     LossMap::new(tables).map_err(|e| ctx.err(None, None, CsvErrorKind::Syntax(e.to_string())))
 }
 
-/// The axes and values of one gear's rows when they are exactly the grid points in order,
-/// as the rows of a complete table are: the temperatures as they come, the speeds of the
-/// first temperature, the torques of the first speed, every row checked bit for bit against
-/// its grid point. `None` for any other block (the general code then finds the first
-/// missing point). The axes are those the distinct values of each column give, increasing.
-fn complete_grid(block: &[LossRow]) -> Option<([Vec<f64>; 3], Vec<f64>)> {
-    let first = block.first()?;
-    let mut axes: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
-    for row in block {
-        if axes[0].last() != Some(&row.key[0]) {
-            axes[0].push(row.key[0]);
-        }
+/// Checks that the row `(gear, key, line)` follows `previous` in strictly increasing order of
+/// (`gear`, temperature, speed, torque).
+fn check_row_order(
+    ctx: &Ctx<'_>,
+    (previous_gear, previous_key, first_line): (i32, [f64; 3], u64),
+    (gear, key, line): (i32, [f64; 3], u64),
+) -> Result<(), CsvError> {
+    let h = LOSS_MAP_HEADER;
+    if gear < previous_gear {
+        return Err(ctx.err(
+            Some(line),
+            Some(h[0]),
+            CsvErrorKind::NotIncreasing {
+                previous: f64::from(previous_gear),
+                found: f64::from(gear),
+            },
+        ));
     }
-    for row in block.iter().take_while(|r| r.key[0] == first.key[0]) {
-        if axes[1].last() != Some(&row.key[1]) {
-            axes[1].push(row.key[1]);
-        }
+    if gear > previous_gear {
+        return Ok(());
     }
-    axes[2] = block
-        .iter()
-        .take_while(|r| r.key[0] == first.key[0] && r.key[1] == first.key[1])
-        .map(|r| r.key[2])
-        .collect();
-    let (n_w, n_q) = (axes[1].len(), axes[2].len());
-    if block.len() != axes[0].len() * n_w * n_q {
-        return None;
+    match (0..3).find(|&d| key[d] != previous_key[d]) {
+        None => Err(ctx.err(
+            Some(line),
+            Some(h[3]),
+            CsvErrorKind::DuplicatePoint { first_line },
+        )),
+        Some(d) if key[d] < previous_key[d] => Err(ctx.err(
+            Some(line),
+            Some(h[d + 1]),
+            CsvErrorKind::NotIncreasing {
+                previous: previous_key[d],
+                found: key[d],
+            },
+        )),
+        Some(_) => Ok(()),
     }
-    // As many rows as grid points: walk both in order.
-    let mut rows = block.iter();
-    let on_grid = axes[0].iter().all(|&t| {
-        axes[1].iter().all(|&w| {
-            axes[2].iter().all(|&q| {
-                rows.next()
-                    .is_some_and(|row| row.key.map(f64::to_bits) == [t, w, q].map(f64::to_bits))
-            })
-        })
-    });
-    on_grid.then(|| (axes, block.iter().map(|r| r.loss).collect()))
 }
 
-/// One gear's table in SI units from the axes in the file's units (°C, rpm, N·m).
-fn grid_table(
-    ctx: &Ctx<'_>,
-    block: &[LossRow],
-    axes: &[Vec<f64>; 3],
-    values: Vec<f64>,
-) -> Result<GridTable, CsvError> {
+/// One gear's table in SI units from its rows (strictly increasing, in the file's units):
+/// the axes are the distinct values of each column, and the rows must be exactly the grid
+/// points in order; a gap is reported at the row where the missing point belonged.
+fn gear_grid(ctx: &Ctx<'_>, gear: i32, block: &[LossRow]) -> Result<GridTable, CsvError> {
+    let h = LOSS_MAP_HEADER;
+    let mut axes: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    for (d, axis) in axes.iter_mut().enumerate() {
+        axis.extend(block.iter().map(|row| row.key[d]));
+        axis.sort_by(f64::total_cmp);
+        axis.dedup();
+    }
+    let mut rows = block.iter().peekable();
+    let mut values = Vec::with_capacity(block.len());
+    let last_line = block.last().map_or(0, |r| r.line);
+    for &t in &axes[0] {
+        for &w in &axes[1] {
+            for &q in &axes[2] {
+                let point = [t, w, q];
+                match rows.peek() {
+                    Some(row) if row.key == point => {
+                        values.push(row.loss);
+                        rows.next();
+                    }
+                    other => {
+                        let (line, column) = match other {
+                            Some(r) => {
+                                let d = (0..3).find(|&d| r.key[d] != point[d]).unwrap_or(2);
+                                (r.line, h[d + 1])
+                            }
+                            None => (last_line, h[3]),
+                        };
+                        let point = format!(
+                            "gear={gear}, oil_temperature_degC={t}, speed_rpm={w}, torque_Nm={q}"
+                        );
+                        return Err(ctx.err(
+                            Some(line),
+                            Some(column),
+                            CsvErrorKind::MissingPoint { point },
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    let [t, w, q] = axes;
     let si_axes = vec![
-        axes[0].iter().map(|t| t + KELVIN_AT_0_DEGC).collect(),
-        axes[1].iter().map(|w| w * RAD_S_PER_RPM).collect(),
-        axes[2].clone(),
+        t.iter().map(|t| t + KELVIN_AT_0_DEGC).collect(),
+        w.iter().map(|w| w * RAD_S_PER_RPM).collect(),
+        q,
     ];
     GridTable::from_points(si_axes, values).map_err(|e| {
         ctx.err(
@@ -1198,211 +836,94 @@ mod tests {
             .collect()
     }
 
-    fn curve_bits(curve: &Curve) -> (Vec<u64>, Vec<u64>) {
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect();
-        (bits(curve.x()), bits(curve.y()))
-    }
-
-    /// `parse_loss_map` and the CSV reader's path alone give the same map bit for bit, or the
-    /// same error; returns whether the plain-text path produced the map.
-    fn assert_loss_map_paths_agree(text: &str) -> bool {
-        let ctx = Ctx { source: "map.csv" };
-        let by_reader = by_csv_reader(&ctx, text, &LOSS_MAP_HEADER, loss_map_from_rows);
-        let parsed = parse_loss_map("map.csv", text);
-        match (&parsed, &by_reader) {
-            (Ok(a), Ok(b)) => assert_eq!(loss_map_bits(a), loss_map_bits(b), "{text}"),
-            (a, b) => assert_eq!(a, b, "{text}"),
-        }
-        // The plain-cells path agrees too wherever it gives a map.
-        if let Some(rows) = simple_rows(text, &LOSS_MAP_HEADER)
-            && let Ok(map) = loss_map_from_rows(&ctx, &rows)
-        {
-            let reader = by_reader
-                .as_ref()
-                .expect("the reader's path gives a map too");
-            assert_eq!(loss_map_bits(&map), loss_map_bits(reader), "{text}");
-        }
-        plain_loss_points(text)
-            .is_some_and(|points| loss_map_from_points(&ctx, points.into_iter().map(Ok)).is_ok())
-    }
-
     #[test]
-    fn plain_numbers_take_the_one_pass_path() {
-        let signed = GOOD.replace("\n3,", "\n+3,");
-        let negative = GOOD.replace("\n3,", "\n-3,").replace("\n4,80", "\n-2,80");
-        let padded = GOOD.replace("gear,", " gear\t,").replace(",5\n", " , 5 \n");
-        for text in [&signed, &negative, &padded] {
-            assert!(assert_loss_map_paths_agree(text), "{text:?}");
-        }
-        // A ten-digit gear, an exponent, a carriage return beside a cell and a form feed
-        // (which the reader trims) go the other way, to the same result or error.
-        let long_gear = GOOD.replace("\n4,80", "\n4000000000,80");
-        let exponent = GOOD.replace("3,80,1000,100,5", "3,80,1e3,100,5");
-        let inner_cr = GOOD.replace("3,80,1000,100,5", "3,80\r,1000,100,5");
-        let form_feed = GOOD.replace("3,80,1000,100,5", "3,80,1000,100,\u{c}5");
-        for text in [&long_gear, &exponent, &inner_cr, &form_feed] {
-            assert!(!assert_loss_map_paths_agree(text), "{text:?}");
-        }
-    }
-
-    #[test]
-    fn a_zero_of_the_other_sign_is_no_grid_point() {
-        let row = |line, key| LossRow {
-            line,
-            key,
-            loss: 1.0,
-        };
-        let block = [
-            row(2, [20.0, 0.0, -0.0]),
-            row(3, [20.0, 0.0, 10.0]),
-            row(4, [20.0, 100.0, 0.0]),
-            row(5, [20.0, 100.0, 10.0]),
-        ];
-        assert!(complete_grid(&block).is_none());
-        let block = [
-            row(2, [20.0, 0.0, 0.0]),
-            row(3, [20.0, 0.0, 10.0]),
-            row(4, [20.0, 100.0, 0.0]),
-            row(5, [20.0, 100.0, 10.0]),
-        ];
-        assert!(complete_grid(&block).is_some());
-    }
-
-    #[test]
-    fn the_shipped_tables_parse_the_same_by_both_paths() {
-        for text in [
-            include_str!("../../examples/vehicle/gearbox_loss.csv"),
-            include_str!("../../examples/vehicle/oil_pump_loss.csv"),
-        ] {
-            assert!(assert_loss_map_paths_agree(text), "plain path not taken");
-        }
-        for (text, header) in [
-            (
-                include_str!("../../examples/vehicle/converter.csv"),
-                CONVERTER_HEADER,
-            ),
-            (
-                include_str!("../../examples/vehicle/residual_loss.csv"),
-                RESIDUAL_HEADER,
-            ),
-        ] {
-            let ctx = Ctx {
-                source: "curve.csv",
-            };
-            let scale = if header == RESIDUAL_HEADER {
-                RAD_S_PER_RPM
-            } else {
-                1.0
-            };
-            let build = |ctx: &Ctx<'_>, rows: &[(u64, [&str; 2])]| {
-                curve_from_rows(ctx, rows, header, scale)
-            };
-            let rows = simple_rows(text, &header).expect("plain text");
-            let plain = build(&ctx, &rows).expect("valid");
-            let reader = by_csv_reader(&ctx, text, &header, build).expect("valid");
-            assert_eq!(curve_bits(&plain), curve_bits(&reader));
-        }
-    }
-
-    #[test]
-    fn irregular_text_takes_the_csv_reader_and_keeps_its_errors() {
+    fn other_text_forms_give_the_same_map() {
+        let expected = loss_map_bits(&parse_loss_map("g.csv", GOOD).unwrap());
         let crlf = GOOD.replace('\n', "\r\n");
         let spaced = GOOD
             .replace(',', " ,\t")
             .replace("\n3,80", "\n\n  ,  \n3,80");
         let bom = format!("\u{feff}{GOOD}");
-        for text in [crlf.as_str(), spaced.as_str(), bom.as_str(), GOOD] {
-            assert!(assert_loss_map_paths_agree(text), "{text:?}");
-        }
-        // Quotes, a no-break space, a lone carriage return: the reader's path (which accepts
-        // them all).
         let quoted = GOOD.replace("3,80,1000,100,5", "3,80,1000,\"100\",5");
         let nbsp = GOOD.replace("3,80,1000,100,5", "3,80,1000,\u{a0}100,5");
         let lone_cr = GOOD.replace("3,80,1000,100,5\n", "3,80,1000,100,5\r");
-        // A carriage return that ends the text, with no line end after it.
-        let final_cr = format!("{}\r", GOOD.trim_end());
-        // A blank row of more commas than the header has cells.
-        let wide_blank = GOOD.replace("3,80,1000,-100,3\n", "3,80,1000,-100,3\n,,,,,,\n");
-        for text in [&quoted, &nbsp, &lone_cr, &final_cr, &wide_blank] {
-            assert!(!assert_loss_map_paths_agree(text), "{text:?}");
-        }
-        // Each refusal of the tests above, through both paths.
+        let exponent = GOOD.replace("3,80,1000,100,5", "+3,8e1,1.0E3,100.000,0.5e1");
+        let no_final_end = GOOD.trim_end().to_string();
         for text in [
-            GOOD.replace("3,80,1000,100,5", "3,80,1000,100,abc"),
-            GOOD.replace("4,80,2000", "4.5,80,2000"),
-            GOOD.replace("3,20,1000,100,8", "3,20,1000,100,inf"),
-            GOOD.replace("speed_rpm", "speed"),
-            GOOD.replace("3,80,1000,100,5", "3,80,1000,100"),
-            GOOD.replace("3,80,1000,100,5", "3,80,1000,100,5,7"),
-            GOOD.replace("3,20,1000,100,8", "3,20,1000,-100,8"),
-            GOOD.replace("3,20,1000,100,8\n", ""),
-            "gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm\n".to_string(),
-            String::new(),
+            crlf,
+            spaced,
+            bom,
+            quoted,
+            nbsp,
+            lone_cr,
+            exponent,
+            no_final_end,
         ] {
-            assert!(!assert_loss_map_paths_agree(&text), "{text:?}");
+            let map = parse_loss_map("g.csv", &text).unwrap_or_else(|e| panic!("{text:?}: {e}"));
+            assert_eq!(loss_map_bits(&map), expected, "{text:?}");
         }
-        let e = parse_loss_map(
-            "gearbox_loss.csv",
-            &GOOD.replace("3,20,1000,100,8", "3,20,1000,100,1e999"),
-        )
-        .unwrap_err();
+    }
+
+    #[test]
+    fn errors_name_the_physical_line() {
+        // CRLF line ends, blank lines and a byte-order mark: the bad cell is on line 8.
+        let text = format!(
+            "\u{feff}{}",
+            GOOD.replace("3,20,1000,-100,6\n", "\n3,20,1000,-100,6\n\n \n")
+                .replace("3,80,1000,100,5", "3,80,1000,100,x")
+                .replace('\n', "\r\n")
+        );
+        let e = parse_loss_map("g.csv", &text).unwrap_err();
         assert_eq!(
             e.to_string(),
-            r#"gearbox_loss.csv:3: column "loss_Nm": expected a finite number, found "1e999""#
+            r#"g.csv:8: column "loss_Nm": expected a number, found "x""#
         );
+        let e = parse_residual(
+            "r.csv",
+            "\n\nspeed_rpm,residual_Nm\r\n800,-4\r\n\r\n700,1\r\n",
+        )
+        .unwrap_err();
+        assert_eq!(e.line, Some(6), "{e}");
+        let e = parse_converter("c.csv", "\r\n\r\nspeed,factor\r\n").unwrap_err();
+        assert_eq!(e.line, Some(3), "{e}");
+    }
+
+    #[test]
+    fn record_lines_count_every_line_end() {
+        let text = b"a\r\n\r\nb\n\nc\rd";
+        let mut lines = RecordLines::new(&text[..]);
+        // The crate's offsets of `a`, `b`, `c` and `d` (at the line ends before them).
+        assert_eq!(lines.line_at(0).unwrap(), 1);
+        assert_eq!(lines.line_at(2).unwrap(), 3);
+        assert_eq!(lines.line_at(7).unwrap(), 5);
+        assert_eq!(lines.line_at(10).unwrap(), 5);
+    }
+
+    #[test]
+    fn the_shipped_tables_hold_their_first_rows() {
+        // First data rows of the files, read off by hand.
+        let gearbox = parse_loss_map(
+            "gearbox_loss.csv",
+            include_str!("../../examples/vehicle/gearbox_loss.csv"),
+        )
+        .unwrap();
+        let l = gearbox.lookup(1, 293.15, 0.0, -200.0).unwrap();
+        assert_eq!(l.value, 15.5625);
+        let text = include_str!("../../examples/vehicle/converter.csv");
+        let row: Vec<f64> = text
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|c| c.parse().unwrap())
+            .collect();
+        let converter = parse_converter("converter.csv", text).unwrap();
+        assert_eq!((converter.x()[0], converter.y()[0]), (row[0], row[1]));
     }
 
     proptest::proptest! {
         #[test]
-        fn random_tables_parse_the_same_by_both_paths(
-            gears in proptest::collection::btree_set(-1i32..9, 1..4),
-            temps in proptest::collection::btree_set(-3000i32..15000, 1..4),
-            speeds in proptest::collection::btree_set(0i32..80000, 1..4),
-            torques in proptest::collection::btree_set(-6000i32..15000, 1..5),
-            losses in proptest::collection::vec(-1e4f64..1e4, 80),
-            decimals in 0usize..19,
-            crlf: bool,
-            padded: bool,
-            drop_row in proptest::option::of(0usize..200),
-        ) {
-            // Axis values with up to two decimals, losses with `decimals` of them (beyond
-            // 2^53 significant digits the plain path hands over to `str::parse`).
-            let mut text = LOSS_MAP_HEADER.join(",");
-            text.push('\n');
-            let mut k = 0;
-            for g in &gears {
-                for t in &temps {
-                    for w in &speeds {
-                        for q in &torques {
-                            if drop_row != Some(k) {
-                                let loss = losses[k % losses.len()];
-                                text.push_str(&format!(
-                                    "{g},{},{},{},{loss:.decimals$}\n",
-                                    f64::from(*t) / 100.0,
-                                    f64::from(*w) / 10.0,
-                                    f64::from(*q) / 10.0,
-                                ));
-                            }
-                            k += 1;
-                        }
-                    }
-                }
-            }
-            if padded {
-                text = text.replace(',', " ,\t").replace('\n', " \n");
-            }
-            if crlf {
-                text = text.replace('\n', "\r\n");
-            }
-            // Up to 15 significant digits every number is a plain decimal.
-            let plain = assert_loss_map_paths_agree(&text);
-            if decimals <= 9 && drop_row.is_none() {
-                proptest::prop_assert!(plain, "{}", text);
-            }
-        }
-
-        #[test]
-        fn edited_tables_parse_the_same_by_every_path(
+        fn edited_tables_parse_or_name_a_line_of_the_text(
             edits in proptest::collection::vec(
                 (0usize..200, proptest::sample::select(
                     vec!["", "0", "7", ".", ",", "-", "+", " ", "\t", "\r", "\n", "\r\n", "\"", "e", "\u{a0}"],
@@ -1411,7 +932,7 @@ mod tests {
             ),
         ) {
             // A valid table with a few characters inserted or deleted ("" deletes the
-            // character at the position): each path gives the same map or the same error.
+            // character at the position): a map, or an error on a line the text has.
             let mut text: Vec<char> = GOOD.chars().collect();
             for (at, insert) in edits {
                 let at = at % (text.len() + 1);
@@ -1425,91 +946,12 @@ mod tests {
                     }
                 }
             }
-            assert_loss_map_paths_agree(&text.into_iter().collect::<String>());
-        }
-
-        #[test]
-        fn a_complete_grid_has_the_sorted_distinct_values_as_axes(
-            temps in proptest::collection::btree_set(-300i32..1500, 1..5),
-            speeds in proptest::collection::btree_set(0i32..8000, 1..5),
-            torques in proptest::collection::btree_set(-600i32..1500, 1..6),
-            drop_row in proptest::option::of(0usize..150),
-        ) {
-            let mut block = Vec::new();
-            for t in &temps {
-                for w in &speeds {
-                    for q in &torques {
-                        let key = [f64::from(*t) / 10.0, f64::from(*w), f64::from(*q) / 4.0];
-                        let line = block.len() as u64 + 2;
-                        block.push(LossRow { line, key, loss: key[2] * 0.01 + 1.0 });
-                    }
+            let text: String = text.into_iter().collect();
+            if let Err(e) = parse_loss_map("map.csv", &text) {
+                let lines = text.matches('\n').count() as u64 + 1;
+                if let Some(line) = e.line {
+                    proptest::prop_assert!((1..=lines).contains(&line), "{} in {:?}", e, text);
                 }
-            }
-            // A gear's block has at least one row (the parser makes a block from a row).
-            if let Some(k) = drop_row.filter(|k| *k < block.len() && block.len() > 1) {
-                block.remove(k);
-            }
-            // The distinct values of each column, increasing; the rows are a complete grid
-            // iff there are as many as the axes' product (they are increasing and distinct).
-            let expected: Vec<Vec<f64>> = (0..3)
-                .map(|d| {
-                    let mut axis: Vec<f64> = block.iter().map(|r| r.key[d]).collect();
-                    axis.sort_by(f64::total_cmp);
-                    axis.dedup();
-                    axis
-                })
-                .collect();
-            let complete = block.len() == expected.iter().map(Vec::len).product::<usize>();
-            match complete_grid(&block) {
-                Some((axes, values)) => {
-                    proptest::prop_assert!(complete);
-                    proptest::prop_assert_eq!(axes.to_vec(), expected);
-                    let losses: Vec<f64> = block.iter().map(|r| r.loss).collect();
-                    proptest::prop_assert_eq!(values, losses);
-                }
-                None => proptest::prop_assert!(!complete),
-            }
-        }
-
-        #[test]
-        fn plain_decimals_are_what_str_parse_reads(
-            text in "[+-]?[0-9]{0,20}(\\.[0-9]{0,25})?",
-        ) {
-            match parse_plain_decimal(text.as_bytes()) {
-                Some(v) => {
-                    let expected: f64 = text.parse().expect("str::parse accepts it");
-                    proptest::prop_assert_eq!(v.to_bits(), expected.to_bits(), "{}", text);
-                }
-                None => {
-                    // Refused only when out of the fast path's reach or invalid.
-                    let digits = text.bytes().filter(u8::is_ascii_digit).count();
-                    let fraction = text.split('.').nth(1).map_or(0, str::len);
-                    proptest::prop_assert!(
-                        digits == 0 || digits > 15 || fraction > 22,
-                        "{} refused",
-                        text
-                    );
-                }
-            }
-        }
-
-        #[test]
-        fn arbitrary_text_is_never_read_otherwise(text in "[-+.0-9eE ]{0,12}") {
-            if let Some(v) = parse_plain_decimal(text.as_bytes()) {
-                let expected: f64 = text.parse().expect("str::parse accepts it");
-                proptest::prop_assert_eq!(v.to_bits(), expected.to_bits(), "{}", text);
-            }
-        }
-
-        #[test]
-        fn fixed_decimals_of_any_value_read_back_as_str_parse_does(
-            v in proptest::num::f64::NORMAL | proptest::num::f64::SUBNORMAL | proptest::num::f64::ZERO,
-            decimals in 0usize..23,
-        ) {
-            let text = format!("{v:.decimals$}");
-            if let Some(parsed) = parse_plain_decimal(text.as_bytes()) {
-                let expected: f64 = text.parse().expect("str::parse accepts it");
-                proptest::prop_assert_eq!(parsed.to_bits(), expected.to_bits(), "{}", text);
             }
         }
     }
