@@ -233,10 +233,11 @@ fn for_each_row<const N: usize>(
     mut row: impl FnMut(u64, [&str; N]) -> Result<(), CsvError>,
 ) -> Result<(), CsvError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    // Cells are trimmed here as they are used: the crate's own trimming builds a new record
+    // per row.
     let mut reader = ::csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
-        .trim(::csv::Trim::All)
         .from_reader(text.as_bytes());
     let mut lines = RecordLines::new(text.as_bytes());
     let mut line_of =
@@ -253,7 +254,7 @@ fn for_each_row<const N: usize>(
                 return Err(ctx.err(line, None, CsvErrorKind::Syntax(e.to_string())));
             }
         }
-        if record.iter().all(str::is_empty) {
+        if record.iter().all(|cell| cell.trim().is_empty()) {
             continue;
         }
         let line = line_of(record.position()).unwrap_or(0);
@@ -273,7 +274,7 @@ fn for_each_row<const N: usize>(
                 },
             ));
         }
-        row(line, std::array::from_fn(|k| &record[k]))?;
+        row(line, std::array::from_fn(|k| record[k].trim()))?;
         rows += 1;
     }
     if !saw_header {
@@ -304,12 +305,12 @@ fn check_header(
         )
     };
     for (i, name) in expected.iter().enumerate() {
-        let cell = found.get(i);
+        let cell = found.get(i).map(str::trim);
         if cell != Some(*name) {
             return Err(refuse(i + 1, name, cell));
         }
     }
-    match found.get(expected.len()) {
+    match found.get(expected.len()).map(str::trim) {
         Some(extra) => Err(refuse(expected.len() + 1, extra, Some(extra))),
         None => Ok(()),
     }

@@ -69,7 +69,7 @@ impl PhysicalLines<'_> {
     }
 }
 
-/// The gear and the four numbers of one data row (five trimmed cells on line `line`).
+/// The gear and the four numbers of one data row (five cells on line `line`, trimmed here).
 fn row_values(
     cells: &csv::StringRecord,
     line: usize,
@@ -83,12 +83,13 @@ fn row_values(
             format!("expected 5 columns, got {count}"),
         ));
     }
-    let gear: i32 = cells[0]
+    let gear_cell = cells[0].trim();
+    let gear: i32 = gear_cell
         .parse()
-        .map_err(|_| error(line, 1, format!("`{}` is not an integer gear", &cells[0])))?;
+        .map_err(|_| error(line, 1, format!("`{gear_cell}` is not an integer gear")))?;
     let mut values = [0.0; 4];
     for (k, value) in values.iter_mut().enumerate() {
-        let cell = &cells[k + 1];
+        let cell = cells[k + 1].trim();
         *value = match cell.parse::<f64>() {
             Ok(v) if v.is_finite() => v,
             Ok(_) => return Err(error(line, k + 2, format!("`{cell}` is not finite"))),
@@ -152,10 +153,11 @@ impl LossTable {
             column,
             message,
         };
+        // Cells are trimmed as they are used: the crate's own trimming builds a new record
+        // per row.
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(false)
             .flexible(true)
-            .trim(csv::Trim::All)
             .from_reader(text.as_bytes());
         let mut lines = PhysicalLines {
             text: text.as_bytes(),
@@ -174,13 +176,13 @@ impl LossTable {
                 Ok(false) => break,
                 Err(e) => return Err(error(line_of(e.position()), 1, e.to_string())),
             }
-            if record.iter().all(str::is_empty) {
+            if record.iter().all(|cell| cell.trim().is_empty()) {
                 continue;
             }
             let line = line_of(record.position());
             if header.is_none() {
-                if record.iter().ne(HEADER) {
-                    let found = record.iter().collect::<Vec<_>>().join(",");
+                if record.iter().map(str::trim).ne(HEADER) {
+                    let found = record.iter().map(str::trim).collect::<Vec<_>>().join(",");
                     let expected = HEADER.join(",");
                     return Err(error(
                         line,
