@@ -7,6 +7,7 @@
 //! reads the log once through the vehicle's nomination, then prints one JSON line with the
 //! median wall time over `N` repetitions (default 5) of
 //!
+//! * `tables_s`: reading and parsing the vehicle's four table files (`tables::load`);
 //! * `read_s`: reading and converting the nominated CSV columns alone
 //!   (`crankcheck::cli::log::read_nominated`);
 //! * `chain_s`: the chain over the samples already in memory (`run_offline`, zero-phase), the
@@ -52,7 +53,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         return Ok(());
     };
     let vehicle = Vehicle::load(&vehicle)?;
-    let tables = tables::load(&vehicle.tables)?;
+    let mut tables_times = Vec::with_capacity(repeat);
+    let mut loaded = None;
+    for _ in 0..repeat.max(1) {
+        let t = Instant::now();
+        let l = tables::load(&vehicle.tables)?;
+        tables_times.push(t.elapsed().as_secs_f64());
+        loaded = Some(l);
+    }
+    let tables = loaded.ok_or("no repetition")?;
 
     let mut read = Vec::with_capacity(repeat);
     let mut nominated = None;
@@ -99,8 +108,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let n = samples.len();
     let (read_s, chain_s) = (support::median(read), support::median(chain));
+    let tables_s = support::median(tables_times);
     println!(
-        "{{\"samples\": {n}, \"repeat\": {repeat}, \"read_s\": {read_s:e}, \"chain_s\": {chain_s:e}, \
+        "{{\"samples\": {n}, \"repeat\": {repeat}, \"tables_s\": {tables_s:e}, \"read_s\": {read_s:e}, \"chain_s\": {chain_s:e}, \
          \"chain_samples_per_s\": {:e}, \"checksum\": {checksum:e}, \"bytes_raw_sample\": {}, \
          \"bytes_chain_outputs\": {}}}",
         n as f64 / chain_s,
