@@ -11,11 +11,15 @@
 //!
 //! * `modelDescription.xml`,
 //! * `binaries/linux64/<Name>.so` (from `target/release/lib<crate lib name>.so`),
+//! * `binaries/win64/<Name>.dll` (from `target/x86_64-pc-windows-gnu/release/<lib>.dll`,
+//!   cross-compiled with mingw-w64, see `windows.rs`). Without the Windows toolchain the FMUs
+//!   are packed for Linux only, after a warning that says what is missing and how to install
+//!   it; with `CI=true` that is an error.
 //! * `resources/`: the FMU crate's own `fmus/<Name>/resources/`, plus for the DVM the demo
 //!   vehicle's tables `examples/vehicle/*.csv`.
 //!
 //! Archives are deterministic: sorted entries, fixed timestamps (1980-01-01) and modes. The
-//! shared library and the resource tables are stored uncompressed (an importer then unpacks
+//! shared libraries and the resource tables are stored uncompressed (an importer then unpacks
 //! them by copying instead of inflating them, which was the larger part of unpacking an FMU:
 //! the DVM's and the Driveline's loss tables are 0.5 MB each); the model description and any
 //! other file are deflated.
@@ -189,7 +193,7 @@ fn write_fmu(target: &Path, files: &BTreeMap<String, PathBuf>) -> Result<()> {
     for (archive_path, source) in files {
         let bytes =
             std::fs::read(source).with_context(|| format!("reading {}", source.display()))?;
-        let options = if archive_path.ends_with(".so") {
+        let options = if archive_path.ends_with(".so") || archive_path.ends_with(".dll") {
             stored.unix_permissions(0o755)
         } else if archive_path.starts_with("resources/") && archive_path.ends_with(".csv") {
             stored.unix_permissions(0o644)
@@ -220,6 +224,8 @@ pub fn run() -> Result<Vec<PathBuf>> {
         build.args(["-p", &c.package]);
     }
     run_command(build)?;
+    let packages: Vec<&str> = crates.iter().map(|c| c.package.as_str()).collect();
+    let windows_dir = crate::windows::build_fmu_dlls(&profile, &packages)?;
     let target = target_dir();
     let out_dir = target.join("fmus");
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
@@ -239,6 +245,17 @@ pub fn run() -> Result<Vec<PathBuf>> {
             );
         }
         files.insert(format!("binaries/linux64/{}.so", c.name), library);
+        if let Some(dir) = &windows_dir {
+            let dll = dir.join(format!("{}.dll", c.lib));
+            if !dll.is_file() {
+                bail!(
+                    "{}: the Windows build did not produce {}",
+                    c.name,
+                    dll.display()
+                );
+            }
+            files.insert(format!("binaries/win64/{}.dll", c.name), dll);
+        }
         collect_files(&c.dir.join("resources"), "resources/", false, &mut files)?;
         for (fmu, dir) in SHARED_RESOURCES {
             if *fmu == c.name {
@@ -291,6 +308,41 @@ mod tests {
             std::fs::read(&first).unwrap(),
             std::fs::read(&second).unwrap()
         );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn both_platforms_libraries_are_stored_uncompressed() {
+        let dir = std::env::temp_dir().join(format!("xtask-fmus-dll-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut files = BTreeMap::new();
+        for (archive_path, name) in [
+            ("binaries/linux64/M.so", "M.so"),
+            ("binaries/win64/M.dll", "M.dll"),
+            ("modelDescription.xml", "md.xml"),
+        ] {
+            std::fs::write(dir.join(name), "x".repeat(4096)).unwrap();
+            files.insert(archive_path.to_owned(), dir.join(name));
+        }
+        let fmu = dir.join("m.fmu");
+        write_fmu(&fmu, &files).unwrap();
+        let mut archive = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
+        let method = |archive: &mut zip::ZipArchive<std::fs::File>, name: &str| {
+            archive.by_name(name).unwrap().compression()
+        };
+        assert_eq!(
+            method(&mut archive, "binaries/win64/M.dll"),
+            CompressionMethod::Stored
+        );
+        assert_eq!(
+            method(&mut archive, "binaries/linux64/M.so"),
+            CompressionMethod::Stored
+        );
+        assert_eq!(
+            method(&mut archive, "modelDescription.xml"),
+            CompressionMethod::Deflated
+        );
+        assert!(archive.by_name("binaries/win64/").unwrap().is_dir());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -8,6 +8,7 @@ mod fmus;
 mod generate;
 mod test;
 mod util;
+mod windows;
 
 use clap::{Parser, Subcommand};
 
@@ -28,8 +29,12 @@ enum Command {
         #[arg(long)]
         no_python: bool,
     },
-    /// Builds every FMU in release mode into target/fmus/<modelIdentifier>.fmu.
+    /// Builds every FMU in release mode into target/fmus/<modelIdentifier>.fmu
+    /// (binaries/linux64 and, with mingw-w64, binaries/win64).
     Fmus,
+    /// Cross-compiles crankcheck.exe for Windows x86-64 with mingw-w64
+    /// (target/x86_64-pc-windows-gnu/release/crankcheck.exe).
+    Windows,
     /// Regenerates committed data files from their formulas (demo vehicle tables,
     /// example log, plant reference results).
     Gen {
@@ -44,6 +49,7 @@ fn main() {
         Command::Demo => demo::run(),
         Command::Test { no_python } => test::run(no_python),
         Command::Fmus => fmus::run().map(|_| ()),
+        Command::Windows => windows::build_exe().map(|_| ()),
         Command::Gen { what } => generate::run(what),
     };
     if let Err(error) = result {
