@@ -13,7 +13,7 @@
 
 use crate::fmus::target_dir;
 use crate::util::{cargo, run as run_command};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
 
@@ -133,7 +133,9 @@ fn ensure_mingw() -> Result<()> {
 pub fn ensure_toolchain() -> Result<()> {
     ensure_rust_target()
         .and_then(|()| ensure_mingw())
-        .with_context(|| format!("the Windows toolchain is not available: {INSTALL_HINT}"))
+        .map_err(|error| {
+            anyhow!("the Windows toolchain is not available: {error:#}; {INSTALL_HINT}")
+        })
 }
 
 /// `cargo build --profile PROFILE --locked --target x86_64-pc-windows-gnu` with mingw-w64 as
