@@ -2,6 +2,9 @@
 //!
 //! 1. `cargo test --workspace` (unit, property, integration and doc tests);
 //! 2. `cargo xtask fmus` (release builds of every FMU, packaged into `target/fmus/`);
+//!    then, when Wine is installed, `cargo xtask windows` (`crankcheck.exe`, which
+//!    `tests/test_wine.py` runs); without Wine a SKIPPED line says the Windows tests did not
+//!    run (in CI that is an error);
 //! 3. a Python venv in `.venv/` with the pinned `tests/requirements.txt` (created once);
 //! 4. `pytest tests/` in that venv (fmpy validates and runs every FMU).
 
@@ -18,6 +21,7 @@ pub fn run(no_python: bool) -> Result<()> {
     doc.args(["test", "--workspace", "--doc", "--locked"]);
     run_command(doc)?;
     crate::fmus::run()?;
+    crate::windows::prepare_wine_tests(no_python)?;
     if no_python {
         eprintln!("xtask: Python tests not run (--no-python)");
         return Ok(());
