@@ -22,13 +22,15 @@ pub const PLATFORM: &str = "darwin64";
 #[cfg(all(target_os = "windows", target_pointer_width = "64"))]
 pub const PLATFORM: &str = "win64";
 
-/// Characters kept as they are in a `file://` URI path: RFC 3986 unreserved and `/`.
+/// Characters kept as they are in a `file://` URI path: RFC 3986 unreserved, `/` and `:` (so a
+/// Windows drive reads `file:///C:/…`, the form FMUs written for Windows expect).
 const URI_PATH: &AsciiSet = &NON_ALPHANUMERIC
     .remove(b'-')
     .remove(b'.')
     .remove(b'_')
     .remove(b'~')
-    .remove(b'/');
+    .remove(b'/')
+    .remove(b':');
 
 /// Builds `file:///…` for an absolute path, percent-encoding everything but unreserved characters.
 pub fn file_uri(path: &Path) -> String {
@@ -244,6 +246,15 @@ mod tests {
         assert_eq!(
             file_uri(Path::new("/tmp/a b/ü#/resources")),
             "file:///tmp/a%20b/%C3%BC%23/resources"
+        );
+    }
+
+    #[test]
+    fn file_uri_keeps_a_windows_drive_letter() {
+        // A Windows path as text (the mapping is the same on every host).
+        assert_eq!(
+            file_uri(Path::new("C:\\Users\\a b\\resources")),
+            "file:///C:/Users/a%20b/resources"
         );
     }
 }
