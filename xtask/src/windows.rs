@@ -203,8 +203,8 @@ pub fn build_exe() -> Result<PathBuf> {
 }
 
 /// The Wine step of `cargo xtask test`: builds `crankcheck.exe` for `tests/test_wine.py`
-/// when Wine is installed. Without Wine (or with `--no-python`, as the comparison runs under
-/// pytest) it prints a SKIPPED line; in CI a missing Wine is an error.
+/// when Wine is installed. Without Wine or mingw-w64 (or with `--no-python`, as the comparison
+/// runs under pytest) it prints a SKIPPED line; in CI a missing tool is an error.
 pub fn prepare_wine_tests(no_python: bool) -> Result<()> {
     if !runs("wine") {
         if in_ci() {
@@ -220,6 +220,16 @@ pub fn prepare_wine_tests(no_python: bool) -> Result<()> {
         eprintln!(
             "xtask: SKIPPED: the Windows tests under Wine (tests/test_wine.py) did not run \
              (--no-python)"
+        );
+        return Ok(());
+    }
+    if let Err(error) = ensure_toolchain() {
+        if in_ci() {
+            return Err(error.context("CI=true: crankcheck.exe is needed for the Wine tests"));
+        }
+        eprintln!(
+            "xtask: SKIPPED: the Windows tests under Wine (tests/test_wine.py) did not run: \
+             {error:#}"
         );
         return Ok(());
     }
