@@ -8,6 +8,7 @@ mod fmus;
 mod generate;
 mod test;
 mod util;
+mod windows;
 
 use clap::{Parser, Subcommand};
 
@@ -31,8 +32,12 @@ enum Command {
     /// Prints the shell lines (`export LIBCLANG_PATH=…`) that let a plain `cargo test` build the
     /// `fmi` crate's bindings with the venv's libclang: `eval "$(cargo xtask env)"`.
     Env,
-    /// Builds every FMU in release mode into target/fmus/<modelIdentifier>.fmu.
+    /// Builds every FMU in release mode into target/fmus/<modelIdentifier>.fmu
+    /// (binaries/linux64 and, with mingw-w64, binaries/win64).
     Fmus,
+    /// Cross-compiles crankcheck.exe for Windows x86-64 with mingw-w64
+    /// (target/x86_64-pc-windows-gnu/release/crankcheck.exe).
+    Windows,
     /// Regenerates committed data files from their sources (demo vehicle tables, example
     /// log, plant reference results, the FMUs' modelDescription.xml).
     Gen {
@@ -48,6 +53,7 @@ fn main() {
         Command::Test { no_python } => test::run(no_python),
         Command::Env => test::print_env(),
         Command::Fmus => fmus::run().map(|_| ()),
+        Command::Windows => windows::build_exe().map(|_| ()),
         Command::Gen { what } => generate::run(what),
     };
     if let Err(error) = result {

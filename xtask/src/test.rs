@@ -6,6 +6,9 @@
 //! 2. `cargo test --workspace` (unit, property, integration and doc tests) with bindgen pointed at
 //!    that libclang ([`bindgen_env`]);
 //! 3. `cargo xtask fmus` (release builds of every FMU, packaged into `target/fmus/`);
+//!    then, when Wine is installed, `cargo xtask windows` (`crankcheck.exe`, which
+//!    `tests/test_wine.py` runs); without Wine a SKIPPED line says the Windows tests did not
+//!    run (in CI that is an error);
 //! 4. `pytest tests/` in that venv (fmpy validates and runs every FMU).
 
 use crate::util::{cargo, root, run as run_command};
@@ -25,6 +28,7 @@ pub fn run(no_python: bool) -> Result<()> {
         .envs(bindgen.iter().cloned());
     run_command(doc)?;
     crate::fmus::run()?;
+    crate::windows::prepare_wine_tests(no_python)?;
     if no_python {
         eprintln!("xtask: Python tests not run (--no-python)");
         return Ok(());
