@@ -46,6 +46,9 @@ pub enum InputError {
     },
     #[error("{path}: {message}")]
     File { path: PathBuf, message: String },
+    /// An MDF log the reader refused (its message names the file and the block or channel).
+    #[error(transparent)]
+    Mdf(#[from] crankcheck_mdf4::MdfError),
     /// A table file the library's parser refused (its message names file, line and column).
     #[error(transparent)]
     Table(#[from] crate::table::csv::CsvError),

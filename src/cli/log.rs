@@ -50,6 +50,16 @@ pub struct NominatedLog {
 }
 
 impl NominatedLog {
+    /// A log of `columns` indexed like [`Input::ALL`] (for logs not read from CSV).
+    pub fn from_columns(path: PathBuf, columns: Vec<Vec<f64>>, warnings: Vec<String>) -> Self {
+        NominatedLog {
+            path,
+            columns,
+            warnings,
+            first_data_line: 0,
+        }
+    }
+
     /// The samples of `input` (SI units; gear as a number; lock-up as 0/1).
     pub fn get(&self, input: Input) -> &[f64] {
         &self.columns[input.index()]
@@ -109,6 +119,9 @@ impl NominatedLog {
 
 /// Reads every nominated signal of `vehicle` from the log at `path`.
 pub fn read_nominated(path: &Path, vehicle: &Vehicle) -> Result<NominatedLog, InputError> {
+    if super::mdf::is_mdf(path) {
+        return super::mdf::read_nominated(path, vehicle);
+    }
     let requests: Vec<ColumnRequest> = Input::ALL
         .iter()
         .map(|&input| {
@@ -197,6 +210,9 @@ fn progress_bar(path: &Path, size: u64) -> ProgressBar {
 /// with a problem, is read by the `csv` crate, which also words every error. Both give the
 /// same columns bit for bit.
 pub fn read_columns(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, InputError> {
+    if super::mdf::is_mdf(path) {
+        return super::mdf::read_columns(path, requests);
+    }
     match read_plain(path, requests) {
         Some(columns) => Ok(columns),
         None => read_with_csv(path, requests),
@@ -418,6 +434,9 @@ fn read_with_csv(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, Inp
 
 /// All header names of a log (for `spectrum` on a raw column).
 pub fn headers(path: &Path) -> Result<Vec<String>, InputError> {
+    if super::mdf::is_mdf(path) {
+        return super::mdf::headers(path);
+    }
     let mut csv = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)

@@ -8,10 +8,14 @@
 //! | command | writes |
 //! |---|---|
 //! | `verify LOG.csv [--vehicle V] [--out DIR] [--no-plots]` | `DIR/processed.csv` (`time` + the spec §5 outputs), `DIR/report.md`, `DIR/{torques,deviation,signals,residual}.svg`, `DIR/plateau_<k>.svg` per traction plateau; the plateau tables on stdout |
-//! | `verify FOLDER [--out DIR]` | the same per `*.csv` log in `DIR/<log name>/`, logs processed in parallel |
+//! | `verify FOLDER [--out DIR]` | the same per `*.csv`, `*.mf4` or `*.mdf` log in `DIR/<log name>/`, logs processed in parallel |
 //! | `calibrate COAST.csv [--vehicle V] --out residual.csv [--model line\|piecewise] [--break-rpm N] [--plot]` | `residual.csv` (`speed_rpm,residual_Nm`), `residual.svg` |
 //! | `spectrum LOG.csv --signal NAME [--vehicle V] [--out DIR]` | `DIR/spectrum_<NAME>.{csv,svg}` |
 //! | `cosim SYSTEM.ssd\|.ssp …` | see `crankcheck_cosim` |
+//! | `mdf nominated LOG [--vehicle V]` | the nominated signals as the chain receives them (SI, aligned to one time base), CSV on stdout |
+//! | `mdf dump LOG.mf4 [--channel NAME]…` | every numeric channel (or the named ones) of an MDF log on stdout: a `# channel` line (name, group, unit, samples), then `time value invalid` per sample |
+//!
+//! Logs are CSV or MDF 4 (`.mf4`, `.mdf`, or the MDF identification; see [`mdf`]).
 //!
 //! The vehicle: `--vehicle FILE` names a `vehicle.toml` (schema in [`vehicle`]). Without it,
 //! `vehicle.toml` in the current folder is used, else the demo vehicle
@@ -22,6 +26,7 @@
 pub mod calibrate;
 pub mod error;
 pub mod log;
+pub mod mdf;
 pub mod output;
 pub mod plot;
 pub mod spectrum;
@@ -63,6 +68,29 @@ enum Command {
     Spectrum(SpectrumArgs),
     /// Co-simulation of FMUs from an SSP system description.
     Cosim(crankcheck_cosim::cli::CosimArgs),
+    /// Inspecting MDF 4 logs.
+    #[command(subcommand)]
+    Mdf(MdfCommand),
+}
+
+#[derive(Debug, Subcommand)]
+enum MdfCommand {
+    /// Prints channels of an MDF log as read (name, group, unit; time, value, invalid).
+    Dump {
+        #[arg(value_name = "LOG.mf4")]
+        log: PathBuf,
+        /// A channel to print (repeatable; default: every numeric channel).
+        #[arg(long, value_name = "NAME")]
+        channel: Vec<String>,
+    },
+    /// Prints the nominated signals of a log as the chain receives them (SI units, one time
+    /// base), as CSV.
+    Nominated {
+        #[arg(value_name = "LOG.mf4")]
+        log: PathBuf,
+        #[command(flatten)]
+        vehicle: VehicleArg,
+    },
 }
 
 #[derive(Debug, Args)]
@@ -75,7 +103,7 @@ struct VehicleArg {
 
 #[derive(Debug, Args)]
 struct VerifyArgs {
-    /// The measurement log (CSV with a header row), or a folder of such logs.
+    /// The measurement log (CSV with a header row, or MDF 4), or a folder of such logs.
     #[arg(value_name = "LOG.csv")]
     log: PathBuf,
     #[command(flatten)]
@@ -87,6 +115,16 @@ struct VerifyArgs {
     /// Do not draw plots (processed.csv and report.md only).
     #[arg(long)]
     no_plots: bool,
+    /// Also write the processed signals as MDF 4 (`processed.mf4`, beside `processed.csv`).
+    #[arg(long, value_enum, default_value = "csv")]
+    format: ProcessedFormat,
+}
+
+/// The formats of `verify`'s processed signals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ProcessedFormat {
+    Csv,
+    Mf4,
 }
 
 #[derive(Debug, Args)]
@@ -153,6 +191,13 @@ where
         Command::Calibrate(args) => calibrate_command(args),
         Command::Spectrum(args) => spectrum_command(args),
         Command::Cosim(args) => cosim_command(&args),
+        Command::Mdf(MdfCommand::Dump { log, channel }) => {
+            mdf::dump(&log, &channel, &mut std::io::stdout().lock()).map(|()| EXIT_PASS)
+        }
+        Command::Mdf(MdfCommand::Nominated { log, vehicle }) => resolve_vehicle(vehicle.vehicle)
+            .and_then(|path| Ok(vehicle::Vehicle::load(&path)?))
+            .and_then(|v| mdf::print_nominated(&log, &v, &mut std::io::stdout().lock()))
+            .map(|()| EXIT_PASS),
     };
     match result {
         Ok(code) => code,
@@ -208,11 +253,21 @@ fn verify_jobs(log: &Path, out: Option<PathBuf>) -> anyhow::Result<Vec<verify::J
         let mut logs: Vec<PathBuf> = std::fs::read_dir(log)
             .with_context(|| format!("{}: cannot list the folder", log.display()))?
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.is_file() && p.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")))
+            .filter(|p| {
+                p.is_file()
+                    && p.extension().is_some_and(|e| {
+                        ["csv", "mf4", "mdf"]
+                            .iter()
+                            .any(|x| e.eq_ignore_ascii_case(x))
+                    })
+            })
             .collect();
         logs.sort();
         if logs.is_empty() {
-            anyhow::bail!("{}: no *.csv log in the folder", log.display());
+            anyhow::bail!(
+                "{}: no *.csv, *.mf4 or *.mdf log in the folder",
+                log.display()
+            );
         }
         let base = out.unwrap_or_else(|| default_out(log));
         Ok(logs
@@ -245,6 +300,16 @@ fn verify_command(args: VerifyArgs) -> anyhow::Result<i32> {
         plots: !args.no_plots,
     };
     let results = verify::run(&config);
+    if args.format == ProcessedFormat::Mf4 {
+        for job in config
+            .jobs
+            .iter()
+            .filter(|j| j.out.join("processed.csv").is_file())
+        {
+            let csv = job.out.join("processed.csv");
+            mdf::csv_to_mf4(&csv, &job.out.join("processed.mf4"), mdf::processed_unit)?;
+        }
+    }
     let mut code = EXIT_PASS;
     for result in &results {
         print!("{}", result.text);
@@ -311,7 +376,34 @@ fn spectrum_command(args: SpectrumArgs) -> anyhow::Result<i32> {
     })
 }
 
+/// `cosim`; an `--output` ending in `.mf4` is recorded as CSV beside it first (a file this
+/// run creates and removes), then written as MDF 4.
 fn cosim_command(args: &crankcheck_cosim::cli::CosimArgs) -> anyhow::Result<i32> {
+    if mdf::wants_mdf(&args.output) {
+        let mut csv_args = args.clone();
+        let mut name = args.output.clone().into_os_string();
+        name.push(".partial.csv");
+        csv_args.output = PathBuf::from(name);
+        if csv_args.output.exists() {
+            anyhow::bail!(
+                "{}: exists; it would be used for the CSV record of {}: remove it or choose \
+                 another --output",
+                csv_args.output.display(),
+                args.output.display()
+            );
+        }
+        let code = cosim_command(&csv_args)?;
+        if csv_args.output.is_file() {
+            let converted = mdf::csv_to_mf4(&csv_args.output, &args.output, |_| String::new());
+            std::fs::remove_file(&csv_args.output).ok();
+            println!(
+                "{} rows written as MDF 4 to {}",
+                converted?,
+                args.output.display()
+            );
+        }
+        return Ok(code);
+    }
     match crankcheck_cosim::cli::run(args) {
         Ok(outcome) => {
             println!("{}", outcome.summary);

@@ -14,7 +14,11 @@
 //! - `[signals]` (required): for `time` and each chain input (`wheelTorqueLeft`,
 //!   `wheelTorqueRight`, `engineSpeed`, `turbineSpeed`, `gearboxOutputSpeed`, `gear`,
 //!   `oilTemperature`, `lockupClosed`, `referenceTorque`) the log column and its unit,
-//!   e.g. `engineSpeed = { column = "sVcEc_n_Eng", unit = "rpm" }`.
+//!   e.g. `engineSpeed = { column = "sVcEc_n_Eng", unit = "rpm" }`. For MDF logs an entry may
+//!   add `group` (the channel group's index, or its acquisition name or source) and
+//!   `source` (the channel's source, or the part after `\` of INCA's `name\ETKC:1`) to pick
+//!   one of several channels of the same name; `sample_rate_hz` (default 100) is the rate an
+//!   MDF log recorded at several rates is aligned to (see `docs/mdf4.md`).
 //!
 //! Unknown keys are refused with their line and column, so a misspelt key never silently
 //! falls back to a default.
@@ -107,7 +111,31 @@ pub struct Nomination {
     pub input: Input,
     pub column: String,
     pub unit: Unit,
+    /// MDF logs: the channel group to take the channel from.
+    pub group: Option<GroupSelector>,
+    /// MDF logs: the channel's source.
+    pub source: Option<String>,
 }
+
+/// `group` of a nomination: a channel group's index in the file, or its name or source.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(untagged)]
+pub enum GroupSelector {
+    Index(usize),
+    Name(String),
+}
+
+impl std::fmt::Display for GroupSelector {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GroupSelector::Index(i) => write!(f, "{i}"),
+            GroupSelector::Name(n) => write!(f, "`{n}`"),
+        }
+    }
+}
+
+/// The rate MDF logs recorded at several rates are aligned to, without `signals.sample_rate_hz`.
+pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 100.0;
 
 /// The four table files of the chain, as absolute (or toml-relative resolved) paths.
 #[derive(Debug, Clone, PartialEq)]
@@ -132,6 +160,8 @@ pub struct Vehicle {
     /// `wheel_sensors.auto_zero_window_s`: a standstill window `[start, end]` \[s\] of each log
     /// whose mean raw wheel torques become the sensor offsets.
     pub auto_zero_window_s: Option<(f64, f64)>,
+    /// `signals.sample_rate_hz`: the rate of the common time base of a multi-rate MDF log.
+    pub sample_rate_hz: f64,
 }
 
 impl Vehicle {
@@ -359,6 +389,10 @@ impl Vehicle {
         };
 
         let s = &file.signals;
+        let sample_rate_hz = match &s.sample_rate_hz {
+            Some(rate) => checker.positive(rate, "signals.sample_rate_hz")?,
+            None => DEFAULT_SAMPLE_RATE_HZ,
+        };
         let entries = [
             (Input::Time, &s.time),
             (Input::WheelTorqueLeft, &s.wheel_torque_left),
@@ -412,10 +446,15 @@ impl Vehicle {
                 input,
                 column,
                 unit,
+                group: entry.group.clone(),
+                source: entry.source.clone(),
             });
         }
         for (k, a) in signals.iter().enumerate() {
-            if let Some(b) = signals[..k].iter().find(|b| b.column == a.column) {
+            if let Some(b) = signals[..k]
+                .iter()
+                .find(|b| b.column == a.column && b.group == a.group && b.source == a.source)
+            {
                 let entry = entries[k].1;
                 return Err(checker.error(
                     &entry.column,
@@ -439,6 +478,7 @@ impl Vehicle {
             tables,
             signals,
             auto_zero_window_s,
+            sample_rate_hz,
         })
     }
 }
@@ -622,6 +662,8 @@ struct SignalsSection {
     oil_temperature: SignalEntry,
     lockup_closed: SignalEntry,
     reference_torque: SignalEntry,
+    #[serde(rename = "sample_rate_hz")]
+    sample_rate_hz: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -629,6 +671,8 @@ struct SignalsSection {
 struct SignalEntry {
     column: Spanned<String>,
     unit: Spanned<String>,
+    group: Option<GroupSelector>,
+    source: Option<String>,
 }
 
 #[cfg(test)]

@@ -22,7 +22,7 @@ pub enum Target {
     Text(String),
     /// A nested conversion applied to the raw value.
     Nested(Box<Conversion>),
-    /// No default given (link 0): the sample is invalid.
+    /// No text given (link 0 or an empty text): the sample is invalid.
     Invalid,
 }
 
@@ -252,6 +252,9 @@ impl Conversion {
             return Ok(Target::Nested(Box::new(nested)));
         }
         let text = file.text(offset)?;
+        if text.trim().is_empty() {
+            return Ok(Target::Invalid);
+        }
         Ok(match text_number(&text) {
             Some(value) => Target::Number(value),
             None => Target::Text(text),

@@ -221,6 +221,11 @@ impl<W: Write + Seek> Writer<W> {
         Ok(())
     }
 
+    /// The rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
     /// Writes the record count and the DT length, flushes, and returns the inner writer.
     pub fn finish(mut self) -> std::io::Result<W> {
         let dt_len = 24 + self.rows * 8 * self.columns as u64;
