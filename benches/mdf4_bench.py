@@ -19,11 +19,12 @@ side (interleaved, median of the runs):
 - `crankcheck verify FILE --no-plots`, the whole process.
 
 Usage (from the repository root, after `cargo build --release --bin crankcheck`):
-    .venv/bin/python benches/mdf4_bench.py [--runs 3] [--seconds 3600]
+    .venv/bin/python benches/mdf4_bench.py [--runs 3] [--seconds 3600] [--file one_hour.mf4]
 """
 
 import argparse
 import csv
+import resource
 import statistics
 import subprocess
 import tempfile
@@ -102,17 +103,32 @@ def timed(fn) -> float:
     return time.perf_counter() - start
 
 
+def cpu_timed(fn) -> tuple[float, float]:
+    """Wall and CPU seconds of `fn` (this process's and its children's user + system time: on a
+    shared machine the wall time also counts waiting for a core)."""
+    def cpu() -> float:
+        own = resource.getrusage(resource.RUSAGE_SELF)
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+    start_cpu, start = cpu(), time.perf_counter()
+    fn()
+    return time.perf_counter() - start, cpu() - start_cpu
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--seconds", type=float, default=3600.0)
+    parser.add_argument("--file", type=Path, help="use this generated file (generated there if missing)")
     args = parser.parse_args()
     exe = ROOT / "target" / "release" / "crankcheck"
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        path = folder / "one_hour.mf4"
-        t = timed(lambda: generate(path, args.seconds))
-        print(f"generated {path.name}: {path.stat().st_size / 2**20:.1f} MiB in {t:.1f} s")
+        path = args.file or folder / "one_hour.mf4"
+        if not path.exists():
+            t = timed(lambda: generate(path, args.seconds))
+            print(f"generated {path.name}: {path.stat().st_size / 2**20:.1f} MiB in {t:.1f} s")
         veh = vehicle(folder)
 
         def ours():
@@ -124,17 +140,27 @@ def main() -> None:
             subprocess.run([exe, "verify", path, "--vehicle", veh, "--out", folder / "out", "--no-plots"],
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)
 
-        runs = {"crankcheck read + align": [], "asammdf get + interp": [], "crankcheck verify": []}
+        work = {
+            "crankcheck read + align": ours,
+            "asammdf get + interp": lambda: asammdf_read_and_align(path),
+            "crankcheck verify": verify,
+        }
+        runs = {name: [] for name in work}
         for _ in range(args.runs):
-            runs["crankcheck read + align"].append(timed(ours))
-            runs["asammdf get + interp"].append(timed(lambda: asammdf_read_and_align(path)))
-            runs["crankcheck verify"].append(timed(verify))
-        base = statistics.median(runs["crankcheck read + align"])
+            for name, fn in work.items():
+                runs[name].append(cpu_timed(fn))
+        base_wall = statistics.median(w for w, _ in runs["crankcheck read + align"])
+        base_cpu = statistics.median(c for _, c in runs["crankcheck read + align"])
+        print(f"{'':28s} {'wall':>8s} {'':6s} {'cpu':>8s}")
         for name, r in runs.items():
-            m = statistics.median(r)
-            print(f"{name:28s} {m:7.3f} s  {m / base:5.2f}x  runs {[round(x, 3) for x in r]}")
-        ratio = statistics.median(runs["asammdf get + interp"]) / base
-        print(f"crankcheck is {ratio:.2f}x faster than asammdf at reading and aligning")
+            wall = statistics.median(w for w, _ in r)
+            cpu = statistics.median(c for _, c in r)
+            print(f"{name:28s} {wall:7.3f} s {wall / base_wall:5.2f}x {cpu:7.3f} s {cpu / base_cpu:5.2f}x"
+                  f"  wall runs {[round(w, 3) for w, _ in r]}")
+        theirs = runs["asammdf get + interp"]
+        print(f"asammdf / crankcheck, reading and aligning: wall "
+              f"{statistics.median(w for w, _ in theirs) / base_wall:.2f}x, "
+              f"cpu {statistics.median(c for _, c in theirs) / base_cpu:.2f}x")
 
 
 if __name__ == "__main__":

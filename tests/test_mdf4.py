@@ -659,3 +659,22 @@ def test_written_mdf_is_read_by_asammdf_as_the_csv(crankcheck, tmp_path):
             sig = mdf.get(name)
             np.testing.assert_array_equal(sig.samples.astype(float), values, err_msg=name)
         assert mdf.get("crankshaftTorque").unit == "N.m"
+
+
+def test_spectrum_and_calibrate_on_mdf_give_the_csv_results(crankcheck, tmp_path):
+    head, data = example_columns()
+    path = tmp_path / "same.mf4"
+    with MDF(version="4.10") as mdf:
+        mdf.append([Signal(data[:, k], data[:, 0], name=head[k]) for k in range(1, len(head))])
+        mdf.save(path, compression=1)
+    results = {}
+    for log, name in ((EXAMPLE_LOG, "csv"), (path, "mdf")):
+        out = tmp_path / name
+        for args in (["spectrum", log, "--signal", "engineSpeed", "--vehicle", VEHICLE, "--out", out],
+                     ["spectrum", log, "--signal", "sVcVeh_v_Veh", "--vehicle", VEHICLE, "--out", out],
+                     ["calibrate", log, "--vehicle", VEHICLE, "--out", out / "residual.csv"]):
+            run = subprocess.run([crankcheck, *args], capture_output=True, text=True)
+            assert run.returncode == 0, run.stderr
+        results[name] = [(out / f).read_bytes() for f in
+                         ("spectrum_engineSpeed.csv", "spectrum_sVcVeh_v_Veh.csv", "residual.csv")]
+    assert results["csv"] == results["mdf"]

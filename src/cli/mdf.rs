@@ -18,6 +18,7 @@ use crankcheck_mdf4::resample::{self, Kind};
 use crankcheck_mdf4::{ChannelRef, MdfError, MdfFile, Signal};
 use std::io::Write;
 use std::path::Path;
+use std::sync::Arc;
 
 /// Whether `path` is an MDF log (by its extension or its first bytes).
 pub fn is_mdf(path: &Path) -> bool {
@@ -260,8 +261,8 @@ pub fn read_nominated(path: &Path, vehicle: &Vehicle) -> Result<NominatedLog, In
     let signals = mdf.read(&refs).map_err(mdf_error)?;
     let mut warnings = Vec::new();
     let time_unit = vehicle.signal(Input::Time).unit;
-    let mut columns: Vec<(Vec<f64>, Vec<f64>)> = Vec::with_capacity(inputs.len());
-    for ((&input, signal), r) in inputs.iter().zip(&signals).zip(&refs) {
+    let mut columns: Vec<(Arc<Vec<f64>>, Vec<f64>)> = Vec::with_capacity(inputs.len());
+    for ((&input, signal), r) in inputs.iter().zip(signals).zip(&refs) {
         let group = &mdf.groups[r.group];
         let channel = &group.channels[r.channel];
         let unit = unit_for(
@@ -273,21 +274,30 @@ pub fn read_nominated(path: &Path, vehicle: &Vehicle) -> Result<NominatedLog, In
         )?;
         let master_unit = group.master.map_or("", |m| group.channels[m].unit.as_str());
         let t_unit = unit_for(master_unit, time_unit, "time", path, &mut Vec::new())?;
-        let time: Vec<f64> = signal.time.iter().map(|&t| t_unit.to_si(t)).collect();
+        // Seconds are kept as they are (and the time stays shared between a group's signals).
+        let time = match t_unit {
+            Unit::Second => signal.time,
+            _ => Arc::new(signal.time.iter().map(|&t| t_unit.to_si(t)).collect()),
+        };
         check_time(path, r.group, &time)?;
-        let values = signal.values.iter().map(|&v| unit.to_si(v)).collect();
+        let mut values = signal.values;
+        values.iter_mut().for_each(|v| *v = unit.to_si(*v));
         columns.push((time, values));
     }
     let shared = columns.windows(2).all(|w| {
-        w[0].0.len() == w[1].0.len()
-            && w[0]
-                .0
-                .iter()
-                .zip(&w[1].0)
-                .all(|(a, b)| a.to_bits() == b.to_bits())
+        Arc::ptr_eq(&w[0].0, &w[1].0)
+            || w[0].0.len() == w[1].0.len()
+                && w[0]
+                    .0
+                    .iter()
+                    .zip(w[1].0.iter())
+                    .all(|(a, b)| a.to_bits() == b.to_bits())
     });
     let aligned = if shared {
-        let time = columns.first().map(|c| c.0.clone()).unwrap_or_default();
+        let time = columns
+            .first()
+            .map(|c| c.0.as_ref().clone())
+            .unwrap_or_default();
         std::iter::once(time)
             .chain(columns.into_iter().map(|c| c.1))
             .collect()
@@ -332,7 +342,7 @@ fn align(
     path: &Path,
     rate_hz: f64,
     inputs: &[Input],
-    columns: &[(Vec<f64>, Vec<f64>)],
+    columns: &[(Arc<Vec<f64>>, Vec<f64>)],
     warnings: &mut Vec<String>,
 ) -> Result<Vec<Vec<f64>>, InputError> {
     let (start, end) =
@@ -470,8 +480,8 @@ pub fn dump(path: &Path, names: &[String], out: &mut dyn Write) -> anyhow::Resul
 }
 
 /// `crankcheck mdf nominated LOG`: the nominated signals of a log (CSV or MDF) as the chain
-/// receives them: `time` and each input in SI units on one time base, values printed so that
-/// they read back to the same bits.
+/// receives them: `time` and each input in SI units on one time base, values printed (by
+/// `zmij`) so that they read back to the same bits.
 pub fn print_nominated(path: &Path, vehicle: &Vehicle, out: &mut dyn Write) -> anyhow::Result<()> {
     let log = super::log::read_nominated(path, vehicle)?;
     for warning in &log.warnings {
@@ -480,12 +490,18 @@ pub fn print_nominated(path: &Path, vehicle: &Vehicle, out: &mut dyn Write) -> a
     let mut buffer = std::io::BufWriter::new(out);
     let names: Vec<&str> = Input::ALL.iter().map(|i| i.name()).collect();
     writeln!(buffer, "{}", names.join(","))?;
+    let mut number = zmij::Buffer::new();
+    let mut line = Vec::with_capacity(256);
     for k in 0..log.len() {
-        let row: Vec<String> = Input::ALL
-            .iter()
-            .map(|&i| format!("{:?}", log.get(i)[k]))
-            .collect();
-        writeln!(buffer, "{}", row.join(","))?;
+        line.clear();
+        for (n, &input) in Input::ALL.iter().enumerate() {
+            if n > 0 {
+                line.push(b',');
+            }
+            line.extend_from_slice(number.format(log.get(input)[k]).as_bytes());
+        }
+        line.push(b'\n');
+        buffer.write_all(&line)?;
     }
     buffer.flush()?;
     Ok(())
@@ -589,5 +605,53 @@ fn cell_value(cell: &str) -> Option<f64> {
         "true" => Some(1.0),
         "false" => Some(0.0),
         number => number.parse().ok(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_units_map_to_the_chain_s() {
+        assert_eq!(file_unit("1/min"), Some(Unit::Rpm));
+        assert_eq!(file_unit(" °C "), Some(Unit::DegC));
+        assert_eq!(file_unit("Nm"), Some(Unit::NewtonMetre));
+        assert_eq!(file_unit("km/h"), None);
+    }
+
+    #[test]
+    fn a_unit_of_another_quantity_is_refused_and_an_unknown_one_warned() {
+        let path = Path::new("log.mf4");
+        let mut warnings = Vec::new();
+        let unit = unit_for("rad/s", Unit::Rpm, "nEng", path, &mut warnings).unwrap();
+        assert_eq!(unit, Unit::RadPerS);
+        assert!(
+            warnings[0].contains("converted from `rad/s`"),
+            "{warnings:?}"
+        );
+        let message = unit_for("degC", Unit::Rpm, "nEng", path, &mut warnings)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("`nEng` is recorded in `degC`"),
+            "{message}"
+        );
+        let unit = unit_for("U/s", Unit::Rpm, "nEng", path, &mut warnings).unwrap();
+        assert_eq!(unit, Unit::Rpm);
+        assert!(warnings[1].contains("not recognized"), "{warnings:?}");
+        // Gear and lock-up are not unit-checked.
+        assert_eq!(
+            unit_for("gear", Unit::One, "g", path, &mut warnings).unwrap(),
+            Unit::One
+        );
+    }
+
+    #[test]
+    fn processed_torques_carry_newton_metres() {
+        assert_eq!(processed_unit("crankshaftTorqueVariant[2]"), "N.m");
+        assert_eq!(processed_unit("torque.oilPump"), "N.m");
+        assert_eq!(processed_unit("relativeDeviation"), "");
+        assert!(wants_mdf(Path::new("run.MF4")) && !wants_mdf(Path::new("run.csv")));
     }
 }

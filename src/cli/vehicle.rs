@@ -841,4 +841,39 @@ referenceTorque = { column = "TqRef", unit = "N.m" }
             "{message}"
         );
     }
+
+    #[test]
+    fn mdf_group_source_and_rate_are_optional() {
+        let v = parse(GOOD).expect("valid");
+        assert_eq!(v.sample_rate_hz, DEFAULT_SAMPLE_RATE_HZ);
+        assert_eq!(v.signal(Input::EngineSpeed).group, None);
+        let text = GOOD
+            .replace(
+                r#"column = "nEng", unit = "rpm""#,
+                r#"column = "nEng", unit = "rpm", source = "ETKC:1""#,
+            )
+            .replace(
+                r#"column = "nTurb", unit = "rpm""#,
+                r#"column = "nEng", unit = "rpm", group = 2"#,
+            )
+            .replace(
+                r#"column = "Toil", unit = "degC""#,
+                r#"column = "Toil", unit = "degC", group = "CAN""#,
+            )
+            .replace("[signals]\n", "[signals]\nsample_rate_hz = 50\n");
+        let v = parse(&text).expect("valid");
+        assert_eq!(v.sample_rate_hz, 50.0);
+        let n = v.signal(Input::EngineSpeed);
+        assert_eq!(n.source.as_deref(), Some("ETKC:1"));
+        // The same name twice is fine when the group tells them apart.
+        assert_eq!(
+            v.signal(Input::TurbineSpeed).group,
+            Some(GroupSelector::Index(2))
+        );
+        let oil = v.signal(Input::OilTemperature).group.clone();
+        assert_eq!(oil, Some(GroupSelector::Name("CAN".into())));
+        let bad = GOOD.replace("[signals]\n", "[signals]\nsample_rate_hz = 0\n");
+        let message = parse(&bad).unwrap_err().to_string();
+        assert!(message.contains("signals.sample_rate_hz"), "{message}");
+    }
 }

@@ -192,12 +192,30 @@ pub fn inflate_exact(zipped: &[u8], len: usize) -> std::result::Result<Vec<u8>, 
 /// Undoes MDF's byte transposition: the first `rows × columns` bytes were stored column by
 /// column (`rows = len / columns`); the rest is as it was.
 pub fn untranspose(data: &[u8], columns: usize) -> Vec<u8> {
+    // Rows are restored in tiles of `TILE` records, so that both the column pieces read and
+    // the records written stay in the cache.
+    const TILE: usize = 64;
     let rows = data.len() / columns;
     let mut out = vec![0u8; data.len()];
-    for c in 0..columns {
-        let column = &data[c * rows..(c + 1) * rows];
-        for (r, &b) in column.iter().enumerate() {
-            out[r * columns + c] = b;
+    for r0 in (0..rows).step_by(TILE) {
+        let r1 = (r0 + TILE).min(rows);
+        let tile = &mut out[r0 * columns..r1 * columns];
+        // Eight columns at a time: eight bytes gathered per record, written at once.
+        let mut c = 0;
+        while c + 8 <= columns {
+            let pieces: [&[u8]; 8] =
+                std::array::from_fn(|k| &data[(c + k) * rows + r0..(c + k) * rows + r1]);
+            for (i, record) in tile.chunks_exact_mut(columns).enumerate() {
+                let bytes: [u8; 8] = std::array::from_fn(|k| pieces[k][i]);
+                record[c..c + 8].copy_from_slice(&bytes);
+            }
+            c += 8;
+        }
+        for c in c..columns {
+            let piece = &data[c * rows + r0..c * rows + r1];
+            for (record, &b) in tile.chunks_exact_mut(columns).zip(piece) {
+                record[c] = b;
+            }
         }
     }
     out[rows * columns..].copy_from_slice(&data[rows * columns..]);
@@ -214,6 +232,20 @@ mod tests {
         // Three records of two bytes (a0 a1, b0 b1, c0 c1) plus one trailing byte.
         let transposed = [b'a', b'b', b'c', b'A', b'B', b'C', b'z'];
         assert_eq!(untranspose(&transposed, 2), b"aAbBcCz".to_vec());
+        // More records than a tile, and a remainder: record r, column c holds (r · 7 + c).
+        let (rows, columns) = (1000usize, 5usize);
+        let records: Vec<u8> = (0..rows * columns)
+            .map(|i| ((i / columns) * 7 + i % columns) as u8)
+            .chain([1, 2, 3])
+            .collect();
+        let mut transposed = vec![0u8; records.len()];
+        for r in 0..rows {
+            for c in 0..columns {
+                transposed[c * rows + r] = records[r * columns + c];
+            }
+        }
+        transposed[rows * columns..].copy_from_slice(&[1, 2, 3]);
+        assert_eq!(untranspose(&transposed, columns), records);
     }
 
     fn zlib(data: &[u8]) -> Vec<u8> {

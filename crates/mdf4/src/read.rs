@@ -183,8 +183,13 @@ impl MdfFile {
             self.read_data_group(dg, &refs, &mut decoded, &mut times)?;
         }
         let mut signals = Vec::with_capacity(wanted.len());
-        for &w in wanted {
-            let (values, invalid) = decoded.get(&w).cloned().unwrap_or_default();
+        for (k, &w) in wanted.iter().enumerate() {
+            // A channel wanted twice is copied for all but its last place.
+            let (values, invalid) = if wanted[k + 1..].contains(&w) {
+                decoded.get(&w).cloned().unwrap_or_default()
+            } else {
+                decoded.remove(&w).unwrap_or_default()
+            };
             signals.push(Signal {
                 channel: w,
                 time: times.get(&w.group).cloned().unwrap_or_default(),
@@ -309,14 +314,19 @@ impl MdfFile {
                     group: reader.group,
                     message,
                 })?;
-            if Some(c) == group.master {
-                times.insert(reader.group, Arc::new(values.clone()));
-            }
             let r = ChannelRef {
                 group: reader.group,
                 channel: c,
             };
-            if refs.contains(&r) {
+            let wanted = refs.contains(&r);
+            if Some(c) == group.master {
+                // The master's samples are moved into the shared time, copied only if wanted.
+                let copy = wanted.then(|| values.clone());
+                times.insert(reader.group, Arc::new(values));
+                if let Some(values) = copy {
+                    decoded.insert(r, (values, invalid));
+                }
+            } else if wanted {
                 decoded.insert(r, (values, invalid));
             }
         }
