@@ -643,6 +643,9 @@ def test_written_mdf_is_read_by_asammdf_as_the_csv(crankcheck, tmp_path):
         assert len(mdf.groups) == 1
         names = [c.name for c in mdf.groups[0].channels]
         assert names == list(expected)
+        # Units from the modelDescriptions (modelDescription/Driveline.xml).
+        assert mdf.get("driveline.engineSpeed").unit == "rad/s"
+        assert mdf.get("driveline.wheelTorqueLeft").unit == "N.m"
         for name, values in expected.items():
             sig = mdf.get(name)
             np.testing.assert_array_equal(sig.samples.astype(float), values.astype(float), err_msg=name)

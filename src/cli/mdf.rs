@@ -507,6 +507,43 @@ pub fn print_nominated(path: &Path, vehicle: &Vehicle, out: &mut dyn Write) -> a
     Ok(())
 }
 
+/// The units of a co-simulated system's variables (`component.variable` → unit) from each
+/// FMU's modelDescription (`system`: an `.ssd`, `.ssp` or `.fmu`, as `cosim` takes it); a
+/// variable without a unit, or of a description that cannot be read, has none.
+pub fn cosim_units(system: &Path) -> std::collections::BTreeMap<String, String> {
+    use crankcheck_fmi2_import::{FmuSource, read_model_description_of};
+    let mut components: Vec<(String, FmuSource)> = Vec::new();
+    let is = |ext: &str| {
+        system
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+    };
+    if is("ssd") || is("ssp") {
+        if let Ok(ssd) = crankcheck_cosim::ssp::SystemDescription::open(system) {
+            components = ssd
+                .components
+                .iter()
+                .map(|c| (c.name.clone(), c.source.clone()))
+                .collect();
+        }
+    } else if let Some(stem) = system.file_stem() {
+        let source = FmuSource::Path(system.to_path_buf());
+        components.push((stem.to_string_lossy().into_owned(), source));
+    }
+    let mut units = std::collections::BTreeMap::new();
+    for (name, source) in components {
+        let Ok(md) = read_model_description_of(&source) else {
+            continue;
+        };
+        for v in md.model_variables {
+            if let Some(unit) = v.unit {
+                units.insert(format!("{name}.{}", v.name), unit);
+            }
+        }
+    }
+    units
+}
+
 /// The unit of a `processed.csv` column in an MDF file (`N.m` for the torques, none else).
 pub fn processed_unit(column: &str) -> String {
     let torque = column.starts_with("torque.")

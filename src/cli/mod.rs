@@ -394,7 +394,10 @@ fn cosim_command(args: &crankcheck_cosim::cli::CosimArgs) -> anyhow::Result<i32>
         }
         let code = cosim_command(&csv_args)?;
         if csv_args.output.is_file() {
-            let converted = mdf::csv_to_mf4(&csv_args.output, &args.output, |_| String::new());
+            let units = mdf::cosim_units(&args.system);
+            let converted = mdf::csv_to_mf4(&csv_args.output, &args.output, |name| {
+                units.get(name).cloned().unwrap_or_default()
+            });
             std::fs::remove_file(&csv_args.output).ok();
             println!(
                 "{} rows written as MDF 4 to {}",

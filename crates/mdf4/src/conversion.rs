@@ -165,58 +165,7 @@ impl Conversion {
                     inclusive: integer_raw,
                 }
             }
-            7 => {
-                if refs.len() != vals.len() + 1 {
-                    return Err(MdfError::block(
-                        &path,
-                        offset,
-                        format!(
-                            "value-to-text with {} keys needs {} references, has {}",
-                            vals.len(),
-                            vals.len() + 1,
-                            refs.len()
-                        ),
-                    ));
-                }
-                let mut targets = Vec::with_capacity(vals.len());
-                for &r in &refs[..vals.len()] {
-                    targets.push(Self::target(file, r, integer_raw, depth)?);
-                }
-                let default = Self::target(file, refs[vals.len()], integer_raw, depth)?;
-                Conversion::ValueText {
-                    keys: vals,
-                    targets,
-                    default,
-                }
-            }
-            8 => {
-                let n = vals.len() / 2;
-                if refs.len() != n + 1 {
-                    return Err(MdfError::block(
-                        &path,
-                        offset,
-                        format!(
-                            "range-to-text with {n} ranges needs {} references, has {}",
-                            n + 1,
-                            refs.len()
-                        ),
-                    ));
-                }
-                let mut ranges = Vec::with_capacity(n);
-                for k in 0..n {
-                    ranges.push((
-                        vals[2 * k],
-                        vals[2 * k + 1],
-                        Self::target(file, refs[k], integer_raw, depth)?,
-                    ));
-                }
-                let default = Self::target(file, refs[n], integer_raw, depth)?;
-                Conversion::RangeText {
-                    ranges,
-                    default,
-                    inclusive: integer_raw,
-                }
-            }
+            7 | 8 => Self::text_table(file, offset, cc_type, vals, &refs, integer_raw, depth)?,
             other => {
                 let kind = match other {
                     9 => "text to value",
@@ -234,6 +183,64 @@ impl Conversion {
             }
         };
         Ok(conversion)
+    }
+
+    /// A value-to-text (7) or value-range-to-text (8) table: `vals` are the keys (or the
+    /// range ends), `refs` one entry per key or range plus the default.
+    #[allow(clippy::too_many_arguments)]
+    fn text_table(
+        file: &mut BlockFile,
+        offset: u64,
+        cc_type: u8,
+        vals: Vec<f64>,
+        refs: &[u64],
+        integer_raw: bool,
+        depth: usize,
+    ) -> Result<Conversion> {
+        let n = if cc_type == 7 {
+            vals.len()
+        } else {
+            vals.len() / 2
+        };
+        if refs.len() != n + 1 {
+            let kind = if cc_type == 7 {
+                "value-to-text with"
+            } else {
+                "range-to-text with"
+            };
+            let what = if cc_type == 7 { "keys" } else { "ranges" };
+            return Err(MdfError::block(
+                &file.path,
+                offset,
+                format!(
+                    "{kind} {n} {what} needs {} references, has {}",
+                    n + 1,
+                    refs.len()
+                ),
+            ));
+        }
+        let mut targets = Vec::with_capacity(n);
+        for &r in &refs[..n] {
+            targets.push(Self::target(file, r, integer_raw, depth)?);
+        }
+        let default = Self::target(file, refs[n], integer_raw, depth)?;
+        if cc_type == 7 {
+            return Ok(Conversion::ValueText {
+                keys: vals,
+                targets,
+                default,
+            });
+        }
+        let ranges = targets
+            .into_iter()
+            .enumerate()
+            .map(|(k, t)| (vals[2 * k], vals[2 * k + 1], t))
+            .collect();
+        Ok(Conversion::RangeText {
+            ranges,
+            default,
+            inclusive: integer_raw,
+        })
     }
 
     /// A value-to-text entry: a TX text, a nested CC, or nothing.
