@@ -54,6 +54,16 @@ pub struct NominatedLog {
 }
 
 impl NominatedLog {
+    /// A log of `columns` indexed like [`Input::ALL`] (for logs not read from CSV).
+    pub fn from_columns(path: PathBuf, columns: Vec<Vec<f64>>, warnings: Vec<String>) -> Self {
+        NominatedLog {
+            path,
+            columns,
+            warnings,
+            first_data_line: 0,
+        }
+    }
+
     /// The samples of `input` (SI units; gear as a number; lock-up as 0/1).
     pub fn get(&self, input: Input) -> &[f64] {
         &self.columns[input.index()]
@@ -113,6 +123,9 @@ impl NominatedLog {
 
 /// Reads every nominated signal of `vehicle` from the log at `path`.
 pub fn read_nominated(path: &Path, vehicle: &Vehicle) -> Result<NominatedLog, InputError> {
+    if super::mdf::is_mdf(path)? {
+        return super::mdf::read_nominated(path, vehicle);
+    }
     let requests: Vec<ColumnRequest> = Input::ALL
         .iter()
         .map(|&input| {
@@ -201,6 +214,9 @@ fn progress_bar(path: &Path, size: u64) -> ProgressBar {
 /// The header names are trimmed and must be distinct; only the requested cells of each row are
 /// trimmed and parsed. Every refusal names the log's physical line (see [`RecordLines`]).
 pub fn read_columns(path: &Path, requests: &[ColumnRequest]) -> Result<Columns, InputError> {
+    if super::mdf::is_mdf(path)? {
+        return super::mdf::read_columns(path, requests);
+    }
     let (file, size) = input_file::open(path)?;
     let progress = progress_bar(path, size);
     let mut csv = csv::ReaderBuilder::new()
@@ -350,6 +366,9 @@ fn physical_line(path: &Path, position: &csv::Position) -> u64 {
 
 /// All header names of a log, trimmed (for `spectrum` on a raw column).
 pub fn headers(path: &Path) -> Result<Vec<String>, InputError> {
+    if super::mdf::is_mdf(path)? {
+        return super::mdf::headers(path);
+    }
     let (file, _) = input_file::open(path)?;
     let mut csv = csv::ReaderBuilder::new()
         .has_headers(true)
