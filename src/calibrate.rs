@@ -27,6 +27,11 @@ use thiserror::Error;
 /// rad/s per rpm.
 pub const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 
+/// The smallest engine speed span a fitted line may rest on [rpm]: below it the slope is
+/// not determined by the data (a coast-down spans thousands of rpm; a log at one speed
+/// spans only its noise).
+pub const MIN_SPAN_RPM: f64 = 200.0;
+
 /// Why a residual loss could not be fitted.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CalibrationError {
@@ -53,6 +58,30 @@ pub enum CalibrationError {
         name: &'static str,
         expected: &'static str,
         value: f64,
+    },
+    /// The samples of a line span too small a speed range to determine its slope.
+    #[error(
+        "{what}: the samples span {span_rpm:.1} rpm ({low_rpm:.0} to {high_rpm:.0} rpm); a line \
+         needs at least {min_rpm:.0} rpm"
+    )]
+    SpanTooSmall {
+        what: String,
+        span_rpm: f64,
+        low_rpm: f64,
+        high_rpm: f64,
+        min_rpm: f64,
+    },
+    /// A configured break leaves (almost) no samples on one side.
+    #[error(
+        "break at {break_rpm:.0} rpm: {below} samples below it and {above} at or above it (the \
+         samples span {low_rpm:.0} to {high_rpm:.0} rpm); each side needs at least 2"
+    )]
+    BreakOutsideData {
+        break_rpm: f64,
+        below: usize,
+        above: usize,
+        low_rpm: f64,
+        high_rpm: f64,
     },
     /// No candidate break leaves enough samples on both sides.
     #[error(
@@ -294,9 +323,29 @@ fn range(speeds: &[f64]) -> (f64, f64) {
         })
 }
 
-/// Least-squares line through the coasting samples `(speed_rad_s[i], residual_nm[i])`.
+/// Refuses speeds spanning less than [`MIN_SPAN_RPM`] (`what` names the fit).
+fn check_span(what: &str, speeds: &[f64]) -> Result<(), CalibrationError> {
+    let (lo, hi) = range(speeds);
+    let span_rpm = (hi - lo) / RAD_S_PER_RPM;
+    if speeds.is_empty() || span_rpm >= MIN_SPAN_RPM {
+        return Ok(());
+    }
+    Err(CalibrationError::SpanTooSmall {
+        what: what.to_string(),
+        span_rpm,
+        low_rpm: lo / RAD_S_PER_RPM,
+        high_rpm: hi / RAD_S_PER_RPM,
+        min_rpm: MIN_SPAN_RPM,
+    })
+}
+
+/// Least-squares line through the coasting samples `(speed_rad_s[i], residual_nm[i])`;
+/// refused when the speeds span less than [`MIN_SPAN_RPM`].
 pub fn fit_line(speed_rad_s: &[f64], residual_nm: &[f64]) -> Result<ResidualFit, CalibrationError> {
     validate(speed_rad_s, residual_nm)?;
+    if speed_rad_s.len() >= 2 {
+        check_span("line fit", speed_rad_s)?;
+    }
     let (line, rss) =
         fit_line_raw(speed_rad_s, residual_nm).ok_or_else(|| CalibrationError::TooFewSamples {
             what: "line fit".into(),
@@ -395,18 +444,38 @@ pub fn fit_piecewise(
                     value: break_rpm,
                 });
             }
-            fit_at_break(
-                speed_rad_s,
-                residual_nm,
-                break_rpm * RAD_S_PER_RPM,
-                continuity,
-            )
-            .map(finish)
-            .ok_or_else(|| CalibrationError::TooFewSamples {
-                what: format!("piecewise fit at {break_rpm} rpm (2 per side)"),
-                needed: 4,
-                got: n,
-            })
+            let break_rad_s = break_rpm * RAD_S_PER_RPM;
+            let (lower, upper): (Vec<f64>, Vec<f64>) =
+                speed_rad_s.iter().partition(|&&w| w < break_rad_s);
+            if lower.len() < 2 || upper.len() < 2 {
+                let (lo, hi) = range(speed_rad_s);
+                return Err(CalibrationError::BreakOutsideData {
+                    break_rpm,
+                    below: lower.len(),
+                    above: upper.len(),
+                    low_rpm: lo / RAD_S_PER_RPM,
+                    high_rpm: hi / RAD_S_PER_RPM,
+                });
+            }
+            if continuity == Continuity::Jump {
+                check_span(
+                    &format!("line below the break at {break_rpm:.0} rpm"),
+                    &lower,
+                )?;
+                check_span(
+                    &format!("line above the break at {break_rpm:.0} rpm"),
+                    &upper,
+                )?;
+            } else {
+                check_span("hinge fit", speed_rad_s)?;
+            }
+            fit_at_break(speed_rad_s, residual_nm, break_rad_s, continuity)
+                .map(finish)
+                .ok_or_else(|| CalibrationError::TooFewSamples {
+                    what: format!("piecewise fit at {break_rpm} rpm (2 per side)"),
+                    needed: 4,
+                    got: n,
+                })
         }
         BreakChoice::Detect {
             min_rpm,
@@ -435,6 +504,21 @@ pub fn fit_piecewise(
                 let break_rad_s = (min_rpm + i as f64 * step_rpm) * RAD_S_PER_RPM;
                 let below = speed_rad_s.iter().filter(|&&w| w < break_rad_s).count();
                 if below < per_side || n - below < per_side {
+                    continue;
+                }
+                // Each side's line must rest on a speed span that determines its slope.
+                let side_span = |keep: &dyn Fn(f64) -> bool| {
+                    let (lo, hi) = speed_rad_s
+                        .iter()
+                        .filter(|&&w| keep(w))
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &w| {
+                            (lo.min(w), hi.max(w))
+                        });
+                    (hi - lo) / RAD_S_PER_RPM
+                };
+                if side_span(&|w| w < break_rad_s) < MIN_SPAN_RPM
+                    || side_span(&|w| w >= break_rad_s) < MIN_SPAN_RPM
+                {
                     continue;
                 }
                 if let Some(fit) = fit_at_break(speed_rad_s, residual_nm, break_rad_s, continuity)
@@ -593,6 +677,64 @@ mod tests {
     }
 
     #[test]
+    fn fits_on_too_small_a_speed_span_are_refused() {
+        // One speed (2000 rpm) with rounding noise of 1e-12 rad/s: the slope is not determined.
+        let w: Vec<f64> = (0..100)
+            .map(|i| rpm(2000.0) + 1e-12 * (i % 3) as f64)
+            .collect();
+        let y: Vec<f64> = (0..100).map(|i| -5.0 + wobble(i, 0.5)).collect();
+        let e = fit_line(&w, &y).unwrap_err();
+        assert!(matches!(e, CalibrationError::SpanTooSmall { .. }), "{e}");
+        assert!(
+            e.to_string()
+                .contains("line fit: the samples span 0.0 rpm (2000 to 2000 rpm)"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("at least 200 rpm"), "{e}");
+        // 1000 … 1150 rpm: 150 rpm < 200 rpm.
+        let w: Vec<f64> = (0..100).map(|i| rpm(1000.0 + 1.5 * i as f64)).collect();
+        assert!(matches!(
+            fit_line(&w, &y),
+            Err(CalibrationError::SpanTooSmall { .. })
+        ));
+        // 1000 … 1297 rpm: fitted.
+        let w: Vec<f64> = (0..100).map(|i| rpm(1000.0 + 3.0 * i as f64)).collect();
+        assert!(fit_line(&w, &y).is_ok());
+    }
+
+    #[test]
+    fn a_break_outside_the_data_names_the_empty_side() {
+        // 1200 … 4500 rpm; a break at 900 rpm leaves nothing below it.
+        let w: Vec<f64> = (0..300).map(|i| rpm(1200.0 + 11.0 * i as f64)).collect();
+        let y = vec![-5.0; 300];
+        let e = fit_piecewise(
+            &w,
+            &y,
+            BreakChoice::Fixed { break_rpm: 900.0 },
+            Continuity::Jump,
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "break at 900 rpm: 0 samples below it and 300 at or above it (the samples span \
+             1200 to 4489 rpm); each side needs at least 2"
+        );
+        // A break 50 rpm above the lowest speed: the lower line spans 44 rpm.
+        let e = fit_piecewise(
+            &w,
+            &y,
+            BreakChoice::Fixed { break_rpm: 1250.0 },
+            Continuity::Jump,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("line below the break at 1250 rpm: the samples span 44.0 rpm"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn bad_input_is_refused() {
         assert!(matches!(
             fit_line(&[1.0, 2.0], &[1.0]),
@@ -602,6 +744,10 @@ mod tests {
         assert!(e.to_string().contains("engine speed sample 1"), "{e}");
         assert!(matches!(
             fit_line(&[100.0, 100.0, 100.0], &[1.0, 2.0, 3.0]),
+            Err(CalibrationError::SpanTooSmall { .. })
+        ));
+        assert!(matches!(
+            fit_line(&[100.0], &[1.0]),
             Err(CalibrationError::TooFewSamples { .. })
         ));
         let w = [100.0, 200.0, 300.0];

@@ -1,7 +1,11 @@
 //! Comparison, gating, plateau detection and per-plateau statistics (stage 11).
 //!
 //! Per sample: deviation `e = τ_crank − τ_ref` [N·m], relative deviation `e / |τ_ref|`, and
-//! *within tolerance* when `|e| ≤ tol·|τ_ref|` (tol = `tolerance`, default 0.05 = ±5 %).
+//! *within tolerance* when `|e| ≤ b(τ_ref)`, the **band** `b(τ) = max(tol·|τ|, b_min)`
+//! ([`band_nm`]; tol = `tolerance`, default 0.05 = ±5 %; `b_min` = `toleranceAbsolute`,
+//! default 5 N·m). Above `b_min/tol` (100 N·m by default) the band is the relative one; below
+//! it the band stays at `b_min`, the order of the method's own uncertainty (residual loss,
+//! spin losses), so a low-torque cruise is not judged more finely than it can be measured.
 //!
 //! **Gate** ([`is_evaluated`], [`gate_mask`]): a sample is evaluated when the engaged gear is the
 //! evaluated gear, the lock-up clutch is closed, the oil is warm enough and the last gear change
@@ -12,23 +16,25 @@
 //! **Plateaus** ([`find_plateaus`]): stretches where the reference torque stays at one level.
 //! Only *usable* samples take part (evaluated, with finite `τ_ref` and `τ_crank`). Scanning from
 //! the first usable sample `i`, a window `[i, j]` grows one sample at a time while the next
-//! sample is usable and, with it added, **every** sample of the window lies within
-//! `±level_tolerance·|m|` of the window's mean `m` (checked through the window's minimum and
-//! maximum: `max − m ≤ tol·|m|` and `m − min ≤ tol·|m|`). When it cannot grow further, the window
-//! is a plateau if `t_j − t_i ≥ min_duration_s` (default ±2 %, 1 s); then the scan continues after
+//! sample is usable and, with it added, **every** sample of the window lies within `±w(m)` of
+//! the window's mean `m`, `w(m) = max(level_tolerance·|m|, level_floor_nm)` (checked through
+//! the window's minimum and maximum: `max − m ≤ w(m)` and `m − min ≤ w(m)`). When it cannot
+//! grow further, the window is a plateau if `t_j − t_i ≥ min_duration_s` (default ±2 %, no
+//! floor, 1 s; [`CompareSettings::for_parameters`] gives the level window the same floor as
+//! the band, scaled by `level_tolerance/tolerance`); then the scan continues after
 //! it, otherwise it restarts at `i + 1`. Plateaus therefore do not overlap, and a plateau's
 //! *level* is its mean reference torque.
 //!
 //! **Per-plateau statistics** ([`DeviationStats`]): mean, RMS and maximum |deviation| in N·m and
 //! relative, and the share of samples within tolerance. A plateau **passes** when its mean
-//! deviation lies inside the band, `|ē| ≤ tol·|level|`, and at least `min_share_within` (default
+//! deviation lies inside the band, `|ē| ≤ b(level)`, and at least `min_share_within` (default
 //! 90 %) of its samples are within tolerance. The **verdict** is [`Verdict::Pass`] when there is
 //! at least one plateau and all pass, [`Verdict::Fail`] when one fails, and
 //! [`Verdict::NothingEvaluated`] when there is no plateau.
 //!
 //! Everything here is plain data; the command line turns it into tables and CSV.
 
-use crate::params::Gate;
+use crate::params::{ChainParameters, Gate};
 use thiserror::Error;
 
 /// Why a comparison could not be made.
@@ -121,6 +127,17 @@ pub fn gate_mask(
         .collect())
 }
 
+/// The half-width of the band at the reference `reference_nm` [N·m]:
+/// `max(tolerance·|τ_ref|, floor_nm)` (see the module documentation). A non-finite
+/// reference gives a non-finite band (no sample is within it).
+pub fn band_nm(tolerance: f64, floor_nm: f64, reference_nm: f64) -> f64 {
+    if reference_nm.is_finite() {
+        (tolerance * reference_nm.abs()).max(floor_nm)
+    } else {
+        f64::NAN
+    }
+}
+
 /// The comparison of one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SampleComparison {
@@ -128,12 +145,18 @@ pub struct SampleComparison {
     pub deviation_nm: f64,
     /// `e / |τ_ref|` [1] (±∞ for a zero reference with a non-zero deviation, 0 for 0/0).
     pub relative_deviation: f64,
-    /// `|e| ≤ tolerance·|τ_ref|`.
+    /// `|e| ≤ max(tolerance·|τ_ref|, floor)` ([`band_nm`]).
     pub within_tolerance: bool,
 }
 
-/// Compares one sample of the processed crankshaft torque with the reference.
-pub fn compare_sample(crank_nm: f64, reference_nm: f64, tolerance: f64) -> SampleComparison {
+/// Compares one sample of the processed crankshaft torque with the reference, against the
+/// band `max(tolerance·|τ_ref|, floor_nm)`.
+pub fn compare_sample(
+    crank_nm: f64,
+    reference_nm: f64,
+    tolerance: f64,
+    floor_nm: f64,
+) -> SampleComparison {
     let deviation_nm = crank_nm - reference_nm;
     let relative_deviation = if deviation_nm == 0.0 {
         0.0
@@ -143,7 +166,7 @@ pub fn compare_sample(crank_nm: f64, reference_nm: f64, tolerance: f64) -> Sampl
     SampleComparison {
         deviation_nm,
         relative_deviation,
-        within_tolerance: deviation_nm.abs() <= tolerance * reference_nm.abs(),
+        within_tolerance: deviation_nm.abs() <= band_nm(tolerance, floor_nm, reference_nm),
     }
 }
 
@@ -152,6 +175,8 @@ pub fn compare_sample(crank_nm: f64, reference_nm: f64, tolerance: f64) -> Sampl
 pub struct PlateauSettings {
     /// Relative half-width of the level band (default 0.02 = ±2 %).
     pub level_tolerance: f64,
+    /// Smallest half-width of the level band [N·m] (default 0: purely relative).
+    pub level_floor_nm: f64,
     /// Shortest plateau, first to last sample [s] (default 1 s).
     pub min_duration_s: f64,
 }
@@ -160,6 +185,7 @@ impl Default for PlateauSettings {
     fn default() -> Self {
         Self {
             level_tolerance: 0.02,
+            level_floor_nm: 0.0,
             min_duration_s: 1.0,
         }
     }
@@ -192,8 +218,8 @@ impl Plateau {
     }
 }
 
-fn within_level(min: f64, max: f64, mean: f64, tolerance: f64) -> bool {
-    let band = tolerance * mean.abs();
+fn within_level(min: f64, max: f64, mean: f64, settings: &PlateauSettings) -> bool {
+    let band = band_nm(settings.level_tolerance, settings.level_floor_nm, mean);
     max - mean <= band && mean - min <= band
 }
 
@@ -224,7 +250,7 @@ pub fn find_plateaus(
             let x = reference_nm[j + 1];
             let (s, lo, hi) = (sum + x, min.min(x), max.max(x));
             let mean = s / (j + 2 - i) as f64;
-            if !within_level(lo, hi, mean, settings.level_tolerance) {
+            if !within_level(lo, hi, mean, settings) {
                 break;
             }
             (sum, min, max) = (s, lo, hi);
@@ -252,6 +278,13 @@ fn check_plateau_settings(settings: &PlateauSettings) -> Result<(), CompareError
             name: "plateau level tolerance",
             expected: "a finite number ≥ 0",
             value: settings.level_tolerance,
+        });
+    }
+    if !(settings.level_floor_nm.is_finite() && settings.level_floor_nm >= 0.0) {
+        return Err(CompareError::InvalidSetting {
+            name: "plateau level floor [N·m]",
+            expected: "a finite number ≥ 0",
+            value: settings.level_floor_nm,
         });
     }
     if !(settings.min_duration_s.is_finite() && settings.min_duration_s > 0.0) {
@@ -330,8 +363,12 @@ impl DeviationStats {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlateauReport {
     pub plateau: Plateau,
+    /// Over the plateau's samples not excluded from the verdict.
     pub stats: DeviationStats,
-    /// `|ē| ≤ tolerance·|level|` and share within tolerance ≥ `min_share_within`.
+    /// The plateau's samples excluded from its statistics and verdict (see
+    /// [`compare_excluding`]).
+    pub excluded_samples: usize,
+    /// `|ē| ≤ max(tolerance·|level|, floor)` and share within tolerance ≥ `min_share_within`.
     pub passed: bool,
 }
 
@@ -351,6 +388,8 @@ pub enum Verdict {
 pub struct CompareSettings {
     /// Relative band (default 0.05 = ±5 %; `tolerance` of the chain parameters).
     pub tolerance: f64,
+    /// Smallest half-width of the band [N·m] (default 5; `toleranceAbsolute`).
+    pub tolerance_absolute_nm: f64,
     /// Plateau detection.
     pub plateau: PlateauSettings,
     /// Share of a plateau's samples that must be within tolerance for it to pass (default 0.9).
@@ -361,9 +400,39 @@ impl Default for CompareSettings {
     fn default() -> Self {
         Self {
             tolerance: 0.05,
+            tolerance_absolute_nm: 5.0,
             plateau: PlateauSettings::default(),
             min_share_within: 0.9,
         }
+    }
+}
+
+impl CompareSettings {
+    /// The settings of a chain parameter set: its `tolerance` and `toleranceAbsolute`, and a
+    /// plateau level window that keeps the band's shape: relative ±`level_tolerance`, with
+    /// the band's floor scaled by `level_tolerance/tolerance` (2 N·m for ±2 % against ±5 %
+    /// and 5 N·m), so the level window stays the same fraction of the band at every torque.
+    pub fn for_parameters(params: &ChainParameters) -> Self {
+        let default = Self::default();
+        let level_floor_nm = if params.tolerance > 0.0 {
+            params.tolerance_absolute_nm * default.plateau.level_tolerance / params.tolerance
+        } else {
+            0.0
+        };
+        Self {
+            tolerance: params.tolerance,
+            tolerance_absolute_nm: params.tolerance_absolute_nm,
+            plateau: PlateauSettings {
+                level_floor_nm,
+                ..default.plateau
+            },
+            ..default
+        }
+    }
+
+    /// The band's half-width at `reference_nm` ([`band_nm`]).
+    pub fn band_nm(&self, reference_nm: f64) -> f64 {
+        band_nm(self.tolerance, self.tolerance_absolute_nm, reference_nm)
     }
 }
 
@@ -376,8 +445,10 @@ pub struct Comparison {
     pub usable: Vec<bool>,
     /// Statistics over all usable samples (`None` when there are none).
     pub overall: Option<DeviationStats>,
-    /// The plateaus in time order.
+    /// The plateaus in time order (those with at least one sample not excluded).
     pub plateaus: Vec<PlateauReport>,
+    /// Plateaus whose every sample was excluded (not judged).
+    pub excluded_plateaus: usize,
     pub verdict: Verdict,
 }
 
@@ -390,15 +461,41 @@ pub fn compare(
     evaluated: &[bool],
     settings: &CompareSettings,
 ) -> Result<Comparison, CompareError> {
+    compare_excluding(time_s, crank_nm, reference_nm, evaluated, &[], settings)
+}
+
+/// [`compare`] with the samples flagged in `excluded` (empty: none) left out of every
+/// statistic and verdict, though they take part in finding the plateaus (so a plateau is
+/// not split by them, and each plateau counts its excluded samples): e.g. samples whose
+/// table lookups were clamped, where the chain's result is an extrapolation.
+pub fn compare_excluding(
+    time_s: &[f64],
+    crank_nm: &[f64],
+    reference_nm: &[f64],
+    evaluated: &[bool],
+    excluded: &[bool],
+    settings: &CompareSettings,
+) -> Result<Comparison, CompareError> {
     let n = time_s.len();
     check_len("crankshaft torque", n, crank_nm.len())?;
     check_len("reference torque", n, reference_nm.len())?;
     check_len("evaluation flags", n, evaluated.len())?;
+    if !excluded.is_empty() {
+        check_len("exclusion flags", n, excluded.len())?;
+    }
+    let is_excluded = |k: usize| excluded.get(k).copied().unwrap_or(false);
     if !(settings.tolerance.is_finite() && settings.tolerance >= 0.0) {
         return Err(CompareError::InvalidSetting {
             name: "tolerance",
             expected: "a finite number ≥ 0",
             value: settings.tolerance,
+        });
+    }
+    if !(settings.tolerance_absolute_nm.is_finite() && settings.tolerance_absolute_nm >= 0.0) {
+        return Err(CompareError::InvalidSetting {
+            name: "toleranceAbsolute [N·m]",
+            expected: "a finite number ≥ 0",
+            value: settings.tolerance_absolute_nm,
         });
     }
     if !(0.0..=1.0).contains(&settings.min_share_within) {
@@ -411,33 +508,36 @@ pub fn compare(
     let samples: Vec<SampleComparison> = crank_nm
         .iter()
         .zip(reference_nm)
-        .map(|(&c, &r)| compare_sample(c, r, settings.tolerance))
+        .map(|(&c, &r)| compare_sample(c, r, settings.tolerance, settings.tolerance_absolute_nm))
         .collect();
     let usable: Vec<bool> = (0..n)
         .map(|i| evaluated[i] && crank_nm[i].is_finite() && reference_nm[i].is_finite())
         .collect();
     let overall = DeviationStats::of(
-        samples
-            .iter()
-            .zip(&usable)
-            .filter(|(_, u)| **u)
-            .map(|(s, _)| s),
+        (0..n)
+            .filter(|&k| usable[k] && !is_excluded(k))
+            .map(|k| &samples[k]),
     );
-    let plateaus: Vec<PlateauReport> =
-        find_plateaus(time_s, reference_nm, &usable, &settings.plateau)?
-            .into_iter()
-            .filter_map(|plateau| {
-                let stats = DeviationStats::of(&samples[plateau.start_index..=plateau.end_index])?;
-                let passed = stats.mean_deviation_nm.abs()
-                    <= settings.tolerance * plateau.level_nm.abs()
-                    && stats.share_within_tolerance >= settings.min_share_within;
-                Some(PlateauReport {
-                    plateau,
-                    stats,
-                    passed,
-                })
+    let found = find_plateaus(time_s, reference_nm, &usable, &settings.plateau)?;
+    let total = found.len();
+    let plateaus: Vec<PlateauReport> = found
+        .into_iter()
+        .filter_map(|plateau| {
+            let range = plateau.start_index..=plateau.end_index;
+            let excluded_samples = range.clone().filter(|&k| is_excluded(k)).count();
+            let stats =
+                DeviationStats::of(range.filter(|&k| !is_excluded(k)).map(|k| &samples[k]))?;
+            let passed = stats.mean_deviation_nm.abs() <= settings.band_nm(plateau.level_nm)
+                && stats.share_within_tolerance >= settings.min_share_within;
+            Some(PlateauReport {
+                plateau,
+                stats,
+                excluded_samples,
+                passed,
             })
-            .collect();
+        })
+        .collect();
+    let excluded_plateaus = total - plateaus.len();
     let verdict = if plateaus.is_empty() {
         Verdict::NothingEvaluated
     } else if plateaus.iter().all(|p| p.passed) {
@@ -450,6 +550,7 @@ pub fn compare(
         usable,
         overall,
         plateaus,
+        excluded_plateaus,
         verdict,
     })
 }
@@ -465,21 +566,88 @@ mod tests {
     #[test]
     fn sample_comparison_hand_values() {
         // 262 vs 250: e = 12, 12/250 = 0.048, inside ±5 % (12.5 N·m).
-        let s = compare_sample(262.0, 250.0, 0.05);
+        let s = compare_sample(262.0, 250.0, 0.05, 0.0);
         assert_eq!(s.deviation_nm, 12.0);
         assert!((s.relative_deviation - 0.048).abs() < 1e-15);
         assert!(s.within_tolerance);
-        // Coasting: −30 vs −25: e = −5, −5/25 = −0.2, outside (1.25 N·m).
-        let s = compare_sample(-30.0, -25.0, 0.05);
+        // Coasting: −30 vs −25: e = −5, −5/25 = −0.2, outside (1.25 N·m, no floor).
+        let s = compare_sample(-30.0, -25.0, 0.05, 0.0);
         assert_eq!(s.deviation_nm, -5.0);
         assert!((s.relative_deviation + 0.2).abs() < 1e-15);
         assert!(!s.within_tolerance);
         assert!(
-            compare_sample(1.0, 0.0, 0.05)
+            compare_sample(1.0, 0.0, 0.05, 0.0)
                 .relative_deviation
                 .is_infinite()
         );
-        assert_eq!(compare_sample(0.0, 0.0, 0.05).relative_deviation, 0.0);
+        assert_eq!(compare_sample(0.0, 0.0, 0.05, 0.0).relative_deviation, 0.0);
+    }
+
+    #[test]
+    fn band_has_a_floor_at_low_torque() {
+        // ±5 %, at least 5 N·m: 20 N·m → 5 N·m (1 N·m relative), 100 N·m → 5, 300 N·m → 15.
+        assert_eq!(band_nm(0.05, 5.0, 20.0), 5.0);
+        assert_eq!(band_nm(0.05, 5.0, -30.0), 5.0);
+        assert_eq!(band_nm(0.05, 5.0, 100.0), 5.0);
+        assert_eq!(band_nm(0.05, 5.0, 300.0), 15.0);
+        assert!(band_nm(0.05, 5.0, f64::NAN).is_nan());
+        // +3 N·m at a 20 N·m cruise: +15 %, outside ±5 % alone, inside the 5 N·m floor.
+        assert!(!compare_sample(23.0, 20.0, 0.05, 0.0).within_tolerance);
+        assert!(compare_sample(23.0, 20.0, 0.05, 5.0).within_tolerance);
+        assert!(compare_sample(25.0, 20.0, 0.05, 5.0).within_tolerance);
+        assert!(!compare_sample(25.1, 20.0, 0.05, 5.0).within_tolerance);
+        // Above 100 N·m the relative band rules: 16 N·m at 300 N·m is outside 15 N·m.
+        assert!(!compare_sample(316.0, 300.0, 0.05, 5.0).within_tolerance);
+        assert!(!compare_sample(f64::NAN, 20.0, 0.05, 5.0).within_tolerance);
+    }
+
+    #[test]
+    fn low_torque_plateau_judged_against_the_floor() {
+        // 100 Hz, 2 s at a 20 N·m reference, processed torque 3 N·m below it (−15 %).
+        let t = times(200);
+        let r = vec![20.0; 200];
+        let crank = vec![17.0; 200];
+        let relative_only = CompareSettings {
+            tolerance_absolute_nm: 0.0,
+            ..CompareSettings::default()
+        };
+        let c = compare(&t, &crank, &r, &[true; 200], &relative_only).unwrap();
+        assert_eq!(c.verdict, Verdict::Fail);
+        let c = compare(&t, &crank, &r, &[true; 200], &CompareSettings::default()).unwrap();
+        assert_eq!(c.verdict, Verdict::Pass);
+        assert_eq!(c.plateaus[0].stats.share_within_tolerance, 1.0);
+        // 6 N·m below: outside the 5 N·m floor.
+        let crank = vec![14.0; 200];
+        let c = compare(&t, &crank, &r, &[true; 200], &CompareSettings::default()).unwrap();
+        assert_eq!(c.verdict, Verdict::Fail);
+        let bad = CompareSettings {
+            tolerance_absolute_nm: -1.0,
+            ..CompareSettings::default()
+        };
+        assert!(compare(&t, &crank, &r, &[true; 200], &bad).is_err());
+    }
+
+    #[test]
+    fn settings_for_parameters_scale_the_level_floor() {
+        let p = ChainParameters::default();
+        let s = CompareSettings::for_parameters(&p);
+        assert_eq!((s.tolerance, s.tolerance_absolute_nm), (0.05, 5.0));
+        // 5 N·m · 0.02 / 0.05 = 2 N·m.
+        assert!((s.plateau.level_floor_nm - 2.0).abs() < 1e-12);
+        // A reference wandering ±1.5 N·m about 10 N·m (±15 %) for 2 s is one plateau with
+        // the 2 N·m floor, none with the purely relative ±2 % window.
+        let t = times(200);
+        let r: Vec<f64> = (0..200)
+            .map(|i| 10.0 + if i % 2 == 0 { 1.5 } else { -1.5 })
+            .collect();
+        let with_floor = find_plateaus(&t, &r, &[true; 200], &s.plateau).unwrap();
+        assert_eq!(with_floor.len(), 1);
+        assert_eq!(
+            (with_floor[0].start_index, with_floor[0].end_index),
+            (0, 199)
+        );
+        let relative = find_plateaus(&t, &r, &[true; 200], &PlateauSettings::default()).unwrap();
+        assert!(relative.is_empty());
     }
 
     #[test]
@@ -645,10 +813,40 @@ mod tests {
     }
 
     #[test]
+    fn excluded_samples_leave_the_verdict_but_not_the_plateau() {
+        // 2 s at 250 N·m; the processed torque is exact except 40 samples (0.50–0.89 s)
+        // clamped at +100 N·m.
+        let t = times(200);
+        let r = vec![250.0; 200];
+        let clamped: Vec<bool> = (0..200).map(|k| (50..90).contains(&k)).collect();
+        let crank: Vec<f64> = (0..200)
+            .map(|k| if clamped[k] { 350.0 } else { 250.0 })
+            .collect();
+        let s = CompareSettings::default();
+        let all = compare(&t, &crank, &r, &[true; 200], &s).unwrap();
+        // Mean +20 N·m > 12.5 N·m: fails when the clamped samples count.
+        assert_eq!(all.verdict, Verdict::Fail);
+        assert_eq!(all.plateaus[0].excluded_samples, 0);
+        let c = compare_excluding(&t, &crank, &r, &[true; 200], &clamped, &s).unwrap();
+        assert_eq!(c.verdict, Verdict::Pass);
+        assert_eq!(c.plateaus.len(), 1);
+        let p = &c.plateaus[0];
+        assert_eq!((p.plateau.start_index, p.plateau.end_index), (0, 199));
+        assert_eq!((p.excluded_samples, p.stats.samples), (40, 160));
+        assert_eq!(p.stats.max_abs_deviation_nm, 0.0);
+        assert_eq!(c.overall.unwrap().samples, 160);
+        // Every sample excluded: the plateau is not judged.
+        let c = compare_excluding(&t, &crank, &r, &[true; 200], &[true; 200], &s).unwrap();
+        assert_eq!((c.plateaus.len(), c.excluded_plateaus), (0, 1));
+        assert_eq!(c.verdict, Verdict::NothingEvaluated);
+        assert!(compare_excluding(&t, &crank, &r, &[true; 200], &[true; 3], &s).is_err());
+    }
+
+    #[test]
     fn overall_statistics_hand_values() {
         // Deviations 1, −3 with references 10, 20: mean −1, RMS √5, max 3; relative 0.1, −0.15.
-        let a = compare_sample(11.0, 10.0, 0.05);
-        let b = compare_sample(17.0, 20.0, 0.05);
+        let a = compare_sample(11.0, 10.0, 0.05, 0.0);
+        let b = compare_sample(17.0, 20.0, 0.05, 0.0);
         let s = DeviationStats::of([&a, &b]).unwrap();
         assert_eq!(s.samples, 2);
         assert!((s.mean_deviation_nm + 1.0).abs() < 1e-15);

@@ -161,6 +161,11 @@ pub struct ChainParameters {
     pub loss_iteration: LossIteration,
     /// `tolerance` \[1\]: the relative band (default 0.05 = ±5 %).
     pub tolerance: f64,
+    /// `toleranceAbsolute` [N·m]: the smallest half-width of the band (default 5 N·m): a
+    /// sample or plateau is judged against `max(tolerance·|τ_ref|, toleranceAbsolute)`, so
+    /// that at low torque the band is not narrower than the method's own uncertainty (residual
+    /// loss, spin losses of a few N·m).
+    pub tolerance_absolute_nm: f64,
     /// `referenceDelay` \[s\]: delay applied to the filtered reference before comparison
     /// (online only; offline the delay is estimated).
     pub reference_delay_s: f64,
@@ -182,6 +187,7 @@ impl Default for ChainParameters {
             filter: FilterSpec::default(),
             loss_iteration: LossIteration::default(),
             tolerance: 0.05,
+            tolerance_absolute_nm: 5.0,
             reference_delay_s: 0.0,
             gate: Gate::default(),
             compensate_engine_inertia: true,
@@ -212,6 +218,25 @@ pub struct ParameterError {
     pub value: String,
     /// What the value must be.
     pub expected: String,
+}
+
+/// A number with sensible precision for a message: up to 6 significant digits, in
+/// scientific notation when very large or small (never the 300 digits of `1e300`).
+pub fn format_number(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if !(1e-4..1e6).contains(&a) {
+        format!("{x:.4e}")
+    } else {
+        let digits = (5 - a.log10().floor() as i32).max(0) as usize;
+        let text = format!("{x:.digits$}");
+        if text.contains('.') {
+            text.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            text
+        }
+    }
 }
 
 fn check(
@@ -250,20 +275,30 @@ impl ChainParameters {
             ("wheelOffset.right", w.offset_right_nm),
             ("gate.minOilTemperature", self.gate.min_oil_temperature_k),
         ] {
-            check(v.is_finite(), name, v, FINITE)?;
+            check(v.is_finite(), name, format_number(v), FINITE)?;
         }
         let r = self.final_drive_ratio;
-        check(r.is_finite() && r > 0.0, "finalDriveRatio", r, POSITIVE)?;
+        check(
+            r.is_finite() && r > 0.0,
+            "finalDriveRatio",
+            format_number(r),
+            POSITIVE,
+        )?;
         let e = self.final_drive_efficiency;
         check(
             e > 0.0 && e <= 1.0,
             "finalDriveEfficiency",
-            e,
+            format_number(e),
             "a number in (0, 1]",
         )?;
         for (i, &g) in self.gear_ratios.iter().enumerate() {
             if !(g.is_finite() && g > 0.0) {
-                check(false, &format!("gearRatio[{}]", i + 1), g, POSITIVE)?;
+                check(
+                    false,
+                    &format!("gearRatio[{}]", i + 1),
+                    format_number(g),
+                    POSITIVE,
+                )?;
             }
         }
         let j = &self.inertia;
@@ -273,14 +308,25 @@ impl ChainParameters {
             ("inertia.converter", j.converter_kgm2),
             ("inertia.engine", j.engine_kgm2),
             ("referenceDelay", self.reference_delay_s),
+            ("toleranceAbsolute", self.tolerance_absolute_nm),
             ("gate.settleAfterShift", self.gate.settle_after_shift_s),
         ] {
-            check(v.is_finite() && v >= 0.0, name, v, NON_NEGATIVE)?;
+            check(
+                v.is_finite() && v >= 0.0,
+                name,
+                format_number(v),
+                NON_NEGATIVE,
+            )?;
         }
         if let Some(per_gear) = &j.gearbox_per_gear_kgm2 {
             for (i, &v) in per_gear.iter().enumerate() {
                 let name = format!("inertia.gearbox[{}]", i + 1);
-                check(v.is_finite() && v >= 0.0, &name, v, NON_NEGATIVE)?;
+                check(
+                    v.is_finite() && v >= 0.0,
+                    &name,
+                    format_number(v),
+                    NON_NEGATIVE,
+                )?;
             }
         }
         check(
@@ -293,7 +339,7 @@ impl ChainParameters {
         check(
             fc.is_finite() && fc > 0.0,
             "filter.cutoffFrequency",
-            fc,
+            format_number(fc),
             POSITIVE,
         )?;
         let it = &self.loss_iteration;
@@ -307,16 +353,22 @@ impl ChainParameters {
         check(
             tol.is_finite() && tol > 0.0,
             "lossIteration.tolerance",
-            tol,
+            format_number(tol),
             POSITIVE,
         )?;
         check(
             self.tolerance.is_finite() && self.tolerance > 0.0,
             "tolerance",
-            self.tolerance,
+            format_number(self.tolerance),
             POSITIVE,
         )?;
         Ok(())
+    }
+
+    /// The half-width of the comparison band at the reference torque `reference_nm` [N·m]:
+    /// `max(tolerance·|τ_ref|, toleranceAbsolute)`.
+    pub fn band_nm(&self, reference_nm: f64) -> f64 {
+        crate::compare::band_nm(self.tolerance, self.tolerance_absolute_nm, reference_nm)
     }
 
     /// Checks that the filter can run at the sample interval `step_s`: the cutoff must lie
@@ -331,8 +383,12 @@ impl ChainParameters {
         check(
             false,
             "filter.cutoffFrequency",
-            fc,
-            &format!("below the Nyquist frequency {nyquist} Hz of the step {step_s} s"),
+            format_number(fc),
+            &format!(
+                "below the Nyquist frequency {} Hz of the step {} s",
+                format_number(nyquist),
+                format_number(step_s)
+            ),
         )
     }
 }
@@ -345,6 +401,26 @@ mod tests {
     fn defaults_are_valid() {
         assert_eq!(ChainParameters::default().validate(), Ok(()));
         assert_eq!(ChainParameters::default().validate_step(0.01), Ok(()));
+    }
+
+    #[test]
+    fn numbers_in_messages_have_sensible_precision() {
+        assert_eq!(format_number(0.01), "0.01");
+        assert_eq!(format_number(87.123456789), "87.1235");
+        assert_eq!(format_number(30.7), "30.7");
+        assert_eq!(format_number(1e300), "1.0000e300");
+        assert_eq!(format_number(-2.5e-7), "-2.5000e-7");
+        assert_eq!(format_number(0.0), "0");
+        assert_eq!(format_number(123456.0), "123456");
+        assert_eq!(format_number(f64::NAN), "NaN");
+        let p = ChainParameters {
+            final_drive_ratio: -1e300,
+            ..Default::default()
+        };
+        assert_eq!(
+            p.validate().unwrap_err().to_string(),
+            "parameter finalDriveRatio = -1.0000e300: expected a positive finite number"
+        );
     }
 
     #[test]

@@ -491,7 +491,7 @@ impl CausalChain {
             deviation_nm,
             relative_deviation,
             within_tolerance,
-            evaluation_valid: gate(&self.params, &x, since_change),
+            evaluation_valid: gate(&self.params, &x, since_change, input_valid),
             input_valid,
         })
     }

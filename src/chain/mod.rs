@@ -253,9 +253,11 @@ pub struct ChainOutputs {
     /// `relativeDeviation` \[1\]: `deviation / max(|referenceTorqueFiltered|,`
     /// [`MIN_REFERENCE_TORQUE_NM`]`)`.
     pub relative_deviation: f64,
-    /// `withinTolerance`: `|relativeDeviation| ≤ tolerance`.
+    /// `withinTolerance`: `|deviation| ≤ max(tolerance·|referenceTorqueFiltered|,
+    /// toleranceAbsolute)` (see [`crate::compare::band_nm`]).
     pub within_tolerance: bool,
-    /// `evaluationValid`: the gate of stage 11 holds for this sample.
+    /// `evaluationValid`: the gate of stage 11 holds for this sample and `inputValid` is
+    /// true (a sample with a held input is never evaluated).
     pub evaluation_valid: bool,
     /// `inputValid`: every real input of this sample was finite (non-finite ones were
     /// replaced by their last finite value).
@@ -505,7 +507,8 @@ fn lossless(torque_nm: f64) -> gearbox_loss::Inversion {
     }
 }
 
-/// The comparison of stage 11 for one sample: `(deviation, relative deviation, within)`.
+/// The comparison of stage 11 for one sample: `(deviation, relative deviation, within)`,
+/// within meaning `|deviation| ≤ max(tolerance·|τ_ref|, toleranceAbsolute)`.
 pub fn compare(
     params: &ChainParameters,
     crankshaft_nm: f64,
@@ -513,18 +516,29 @@ pub fn compare(
 ) -> (f64, f64, bool) {
     let deviation = crankshaft_nm - reference_nm;
     let relative = deviation / reference_nm.abs().max(MIN_REFERENCE_TORQUE_NM);
-    (deviation, relative, relative.abs() <= params.tolerance)
+    (
+        deviation,
+        relative,
+        deviation.abs() <= params.band_nm(reference_nm),
+    )
 }
 
-/// The gate of stage 11 for one sample.
-fn gate(params: &ChainParameters, x: &RawSample, time_since_gear_change_s: f64) -> bool {
-    crate::compare::is_evaluated(
-        x.gear,
-        x.lockup_closed,
-        x.oil_temperature_k,
-        time_since_gear_change_s,
-        &params.gate,
-    )
+/// The gate of stage 11 for one sample, which also requires every input of the sample to
+/// have been finite (`input_valid`): a held value is never evaluated.
+fn gate(
+    params: &ChainParameters,
+    x: &RawSample,
+    time_since_gear_change_s: f64,
+    input_valid: bool,
+) -> bool {
+    input_valid
+        && crate::compare::is_evaluated(
+            x.gear,
+            x.lockup_closed,
+            x.oil_temperature_k,
+            time_since_gear_change_s,
+            &params.gate,
+        )
 }
 
 /// Replaces non-finite real inputs by the last finite ones (`held`, updated in place).

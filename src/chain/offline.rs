@@ -1,6 +1,7 @@
 //! The chain over a whole recorded signal.
 //!
-//! 1. Non-finite real inputs are replaced by the last finite value (`inputValid` false).
+//! 1. Non-finite real inputs are replaced by the last finite value (`inputValid` false; such a
+//!    sample is never evaluated, `evaluationValid` false).
 //! 2. Stage 0 conditions the wheel torques into `τ_w` per sample.
 //! 3. Stage 1 filters `τ_w`, the three speeds and the reference with a Butterworth low-pass
 //!    designed for the mean sample rate `(n − 1)/(t_last − t_0)` (the filters assume uniform
@@ -270,7 +271,7 @@ fn run<E>(
             deviation_nm,
             relative_deviation,
             within_tolerance,
-            evaluation_valid: gate(params, &s, t - last_gear_change),
+            evaluation_valid: gate(params, &s, t - last_gear_change, input_valid),
             input_valid,
         };
         sink(k, outputs).map_err(OfflineError::Sink)?;
@@ -420,7 +421,7 @@ mod tests {
                 deviation_nm,
                 relative_deviation,
                 within_tolerance,
-                evaluation_valid: gate(params, s, s.time_s - last_gear_change),
+                evaluation_valid: gate(params, s, s.time_s - last_gear_change, valid[k]),
                 input_valid: valid[k],
             });
         }

@@ -158,9 +158,88 @@ fn compare_guards_small_reference() {
     let p = ChainParameters::default();
     // e = 10.5 − 10 = 0.5, 0.5/10 = 5 % → inside the ±5 % band.
     assert_eq!(compare(&p, 10.5, 10.0), (0.5, 0.05, true));
-    // |τ_ref| = 0.2 < 1 N·m: relative = 0.3/1.
+    // |τ_ref| = 0.2 < 1 N·m: relative = 0.3/1; inside the 5 N·m floor of the band.
     let (e, r, within) = compare(&p, 0.5, 0.2);
-    assert!((e - 0.3).abs() < 1e-15 && (r - 0.3).abs() < 1e-15 && !within);
+    assert!((e - 0.3).abs() < 1e-15 && (r - 0.3).abs() < 1e-15 && within);
+    let relative_only = ChainParameters {
+        tolerance_absolute_nm: 0.0,
+        ..ChainParameters::default()
+    };
+    assert!(!compare(&relative_only, 0.5, 0.2).2);
+}
+
+#[test]
+fn compare_band_has_the_absolute_floor() {
+    let p = ChainParameters::default();
+    // 20 N·m cruise, +3 N·m (+15 %): inside max(1 N·m, 5 N·m); +5.5 N·m is not.
+    assert!(compare(&p, 23.0, 20.0).2);
+    assert!(!compare(&p, 25.5, 20.0).2);
+    // Coasting −30 N·m read as −34: inside 5 N·m.
+    assert!(compare(&p, -34.0, -30.0).2);
+    // 300 N·m: the relative band, 15 N·m.
+    assert!(compare(&p, 314.0, 300.0).2);
+    assert!(!compare(&p, 316.0, 300.0).2);
+    let bad = ChainParameters {
+        tolerance_absolute_nm: -1.0,
+        ..ChainParameters::default()
+    };
+    assert_eq!(bad.validate().unwrap_err().name, "toleranceAbsolute");
+}
+
+/// A steady 3rd-gear sample at `t` with the left wheel torque `left`.
+fn steady_sample(t: f64, left: f64, reference: f64) -> RawSample {
+    RawSample {
+        time_s: t,
+        wheel_torque_left_nm: left,
+        wheel_torque_right_nm: -300.0,
+        engine_speed_rad_s: 250.0,
+        turbine_speed_rad_s: 250.0,
+        gearbox_output_speed_rad_s: 250.0 / 1.95,
+        gear: 3,
+        oil_temperature_k: 353.15,
+        lockup_closed: true,
+        reference_torque_nm: reference,
+    }
+}
+
+#[test]
+fn samples_with_an_invalid_input_are_never_evaluated() {
+    // 3 s at 100 Hz; the left wheel torque is NaN from 1.00 to 1.49 s, the reference +∞ at
+    // 2.00 s. The gate holds everywhere else (warm, locked, 3rd gear since the start).
+    let samples: Vec<RawSample> = (0..300)
+        .map(|k| {
+            let t = 0.01 * k as f64;
+            let left = if (100..150).contains(&k) {
+                f64::NAN
+            } else {
+                300.0
+            };
+            let reference = if k == 200 { f64::INFINITY } else { 150.0 };
+            steady_sample(t, left, reference)
+        })
+        .collect();
+    let p = ChainParameters::default();
+    let invalid = |k: usize| (100..150).contains(&k) || k == 200;
+    for mode in [FilterMode::ZeroPhase, FilterMode::Causal] {
+        let out = run_offline(&p, &linear_tables(), &samples, mode).unwrap();
+        for (k, o) in out.iter().enumerate() {
+            assert_eq!(o.input_valid, !invalid(k), "{mode:?} sample {k}");
+            if invalid(k) {
+                assert!(!o.evaluation_valid, "{mode:?} sample {k}");
+            }
+        }
+        // Valid samples are evaluated (the gate holds).
+        assert!(
+            out[60].evaluation_valid && out[299].evaluation_valid,
+            "{mode:?}"
+        );
+    }
+    let out = run_causal(&p, &linear_tables(), &samples).unwrap();
+    for (k, o) in out.iter().enumerate() {
+        assert_eq!(o.input_valid, !invalid(k), "causal sample {k}");
+        assert!(!(o.evaluation_valid && invalid(k)), "causal sample {k}");
+    }
+    assert!(out[60].evaluation_valid && out[299].evaluation_valid);
 }
 
 proptest! {

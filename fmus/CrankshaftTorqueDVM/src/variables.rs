@@ -2,7 +2,7 @@
 //! causality, units, start values. `modelDescription/CrankshaftTorqueDVM.xml` is checked
 //! against it by a test.
 //!
-//! Value references: inputs 1–9, outputs 100–118, parameters 200–233 (unique across types).
+//! Value references: inputs 1–9, outputs 100–118, parameters 200–234 (unique across types).
 
 use crankcheck::params::{ChainParameters, GEAR_COUNT};
 use crankcheck_fmi2_export::{Causality, Start, VarType, Variability, Variable};
@@ -66,6 +66,7 @@ pub const TABLE_GEARBOX_LOSS: u32 = 230;
 pub const TABLE_OIL_PUMP_LOSS: u32 = 231;
 pub const TABLE_CONVERTER: u32 = 232;
 pub const TABLE_RESIDUAL_LOSS: u32 = 233;
+pub const TOLERANCE_ABSOLUTE: u32 = 234;
 
 /// Start values of the Real inputs, in value-reference order 1–7.
 pub const REAL_INPUT_STARTS: [f64; 7] = [0.0, 0.0, 0.0, 0.0, 0.0, 353.15, 0.0];
@@ -109,6 +110,7 @@ pub fn real_parameter(p: &mut ChainParameters, vr: u32) -> Option<&mut f64> {
         FILTER_CUTOFF => &mut p.filter.cutoff_hz,
         LOSS_TOLERANCE => &mut p.loss_iteration.tolerance_nm,
         TOLERANCE => &mut p.tolerance,
+        TOLERANCE_ABSOLUTE => &mut p.tolerance_absolute_nm,
         REFERENCE_DELAY => &mut p.reference_delay_s,
         GATE_MIN_OIL_TEMPERATURE => &mut p.gate.min_oil_temperature_k,
         _ => return None,
@@ -136,6 +138,7 @@ pub fn real_parameter_references() -> Vec<u32> {
         FILTER_CUTOFF,
         LOSS_TOLERANCE,
         TOLERANCE,
+        TOLERANCE_ABSOLUTE,
         REFERENCE_DELAY,
         GATE_MIN_OIL_TEMPERATURE,
     ]);
@@ -330,7 +333,7 @@ pub fn table() -> Vec<Variable> {
             WITHIN_TOLERANCE,
             VarType::Boolean,
             None,
-            "|relativeDeviation| <= tolerance",
+            "|deviation| <= max(tolerance*|referenceTorqueFiltered|, toleranceAbsolute)",
         ),
         output(
             "evaluationValid",
@@ -471,6 +474,12 @@ pub fn table() -> Vec<Variable> {
             TOLERANCE,
             Some("1"),
             "Relative tolerance band of the comparison",
+        ),
+        real(
+            "toleranceAbsolute",
+            TOLERANCE_ABSOLUTE,
+            nm,
+            "Smallest half-width of the tolerance band (band = max(tolerance*|reference|, toleranceAbsolute))",
         ),
         real(
             "referenceDelay",

@@ -316,6 +316,7 @@ fn variable_table_holds_the_demo_vehicle_defaults_of_the_spec() {
     );
     assert_eq!(start("lossIteration.tolerance"), Some(Start::Real(0.1)));
     assert_eq!(start("tolerance"), Some(Start::Real(0.05)));
+    assert_eq!(start("toleranceAbsolute"), Some(Start::Real(5.0)));
     assert_eq!(start("gate.gear"), Some(Start::Integer(3)));
     assert_eq!(start("gate.minOilTemperature"), Some(Start::Real(343.15)));
     assert_eq!(start("wheelSign.right"), Some(Start::Real(-1.0)));
@@ -382,6 +383,7 @@ fn every_spec_variable_is_in_the_table() {
         "lossIteration.maxIterations",
         "lossIteration.tolerance",
         "tolerance",
+        "toleranceAbsolute",
         "referenceDelay",
         "gate.gear",
         "gate.minOilTemperature",
@@ -396,7 +398,7 @@ fn every_spec_variable_is_in_the_table() {
     for name in spec {
         assert!(table.iter().any(|v| v.name == name), "{name} missing");
     }
-    assert_eq!(table.len(), 9 + 7 + 4 + 3 + 4 + 1 + 8 + 8 + 4 + 8 + 2 + 4);
+    assert_eq!(table.len(), 9 + 7 + 4 + 3 + 4 + 1 + 8 + 8 + 4 + 8 + 3 + 4);
 }
 
 #[test]
