@@ -769,3 +769,463 @@ fn quoted_crlf_and_exponent_logs_give_the_same_processed_csv() {
     assert!(outputs[1] == outputs[0], "the quoted CRLF log differs");
     assert!(outputs[2] == outputs[0], "the exponent log differs");
 }
+
+/// Replaces column `column` (0-based) of every data row from `from_line` to `to_line` (file
+/// lines, the header is line 1; inclusive) by `value`.
+fn overwrite_cells(path: &Path, column: usize, from_line: usize, to_line: usize, value: &str) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let lines: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            let line = i + 1;
+            if line >= from_line && line <= to_line {
+                let mut cells: Vec<&str> = l.split(',').collect();
+                cells[column] = value;
+                cells.join(",")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    std::fs::write(path, lines.join("\n") + "\n").unwrap();
+}
+
+#[test]
+fn low_torque_cruise_is_judged_against_the_absolute_floor() {
+    let dir = vehicle_dir();
+    // Truth 20 N·m, ECM 23 N·m: −3 N·m = −13 % of 23, outside ±5 % (1.15 N·m) but inside the
+    // 5 N·m floor: pass. ECM 26 N·m: −6 N·m, outside the floor too: fail.
+    write_log(
+        &dir.path().join("low.csv"),
+        400,
+        2000.0,
+        0.0,
+        |_| 20.0,
+        |_| 23.0,
+    );
+    let (code, stdout, stderr) = verify_no_plots("low.csv", dir.path());
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("PASS: 0 of 1 plateaus outside ±5.0 % of the reference, at least ±5.0 N·m"),
+        "{stdout}"
+    );
+    let report = std::fs::read_to_string(dir.path().join("out/report.md")).unwrap();
+    assert!(
+        report.contains("| band | ±5.0 % of the reference, at least ±5.0 N·m |"),
+        "{report}"
+    );
+    write_log(
+        &dir.path().join("low6.csv"),
+        400,
+        2000.0,
+        0.0,
+        |_| 20.0,
+        |_| 26.0,
+    );
+    let (code, stdout, _) = verify_no_plots("low6.csv", dir.path());
+    assert_eq!(code, 1, "{stdout}");
+    assert!(stdout.contains("-6.00"), "{stdout}");
+    // Without the floor (tolerance_absolute_Nm = 0) the −3 N·m case fails.
+    let text = VEHICLE_TOML.replace(
+        "[tables]",
+        "[comparison]\ntolerance_absolute_Nm = 0.0\n\n[tables]",
+    );
+    std::fs::write(dir.path().join("vehicle.toml"), text).unwrap();
+    let (code, stdout, _) = verify_no_plots("low.csv", dir.path());
+    assert_eq!(code, 1, "{stdout}");
+    let text = VEHICLE_TOML.replace(
+        "[tables]",
+        "[comparison]\ntolerance_absolute_Nm = -1.0\n\n[tables]",
+    );
+    std::fs::write(dir.path().join("vehicle.toml"), text).unwrap();
+    let (code, _, stderr) = verify_no_plots("low.csv", dir.path());
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("comparison.tolerance_absolute_Nm"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_dead_wheel_sensor_is_not_evaluable_never_an_ecm_fault() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("dead.csv");
+    write_log(&log, 400, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    // The left wheel sensor delivers nothing (empty cells → NaN) on every row.
+    overwrite_cells(&log, 1, 2, 401, "NaN");
+    let (code, stdout, stderr) = verify_no_plots("dead.csv", dir.path());
+    assert_eq!(code, 2, "{stdout}\n{stderr}");
+    assert!(!stdout.contains("FAIL"), "{stdout}");
+    assert!(stdout.contains("NOT EVALUABLE"), "{stdout}");
+    assert!(
+        stdout.contains("wheelTorqueLeft (column `TqL`) is dead: all 400 samples are invalid"),
+        "{stdout}"
+    );
+    assert!(stdout.contains(", 0 evaluated"), "{stdout}");
+    assert!(stderr.contains("not evaluable"), "{stderr}");
+    let report = std::fs::read_to_string(dir.path().join("out/report.md")).unwrap();
+    assert!(report.contains("**NOT EVALUABLE**"), "{report}");
+    // Every row of processed.csv: inputValid 0 and evaluationValid 0.
+    let (header, rows) = read_csv(&dir.path().join("out").join("processed.csv"));
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    assert!(rows.iter().all(|r| r[col("inputValid")] == 0.0));
+    assert!(rows.iter().all(|r| r[col("evaluationValid")] == 0.0));
+
+    // A sensor stuck at one value while the reference torque changes is dead too.
+    write_log(
+        &log,
+        600,
+        2500.0,
+        0.0,
+        |t| 150.0 + 50.0 * (t / 2.0).floor(),
+        |t| 150.0 + 50.0 * (t / 2.0).floor(),
+    );
+    overwrite_cells(&log, 1, 2, 601, "700");
+    let (code, stdout, _) = verify_no_plots("dead.csv", dir.path());
+    assert_eq!(code, 2, "{stdout}");
+    assert!(
+        stdout.contains("constant at 700 over the whole log"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn a_reference_dropout_is_reported_and_never_evaluated() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("drop.csv");
+    // 6 s at 250 N·m; the reference is missing from 2.00 to 3.49 s (file lines 202–351).
+    write_log(&log, 600, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    overwrite_cells(&log, 9, 202, 351, "NaN");
+    let (code, stdout, stderr) = verify_no_plots("drop.csv", dir.path());
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains(
+            "invalid inputs (not finite, held, never evaluated): 150 samples (referenceTorque 150)"
+        ),
+        "{stdout}"
+    );
+    assert!(stdout.contains("450 evaluated"), "{stdout}");
+    assert!(
+        stderr.contains(
+            "referenceTorque (column `TqRef`): dropout of 1.50 s from 2.00 s (150 invalid samples)"
+        ),
+        "{stderr}"
+    );
+    let report = std::fs::read_to_string(dir.path().join("out/report.md")).unwrap();
+    assert!(report.contains("dropout of 1.50 s from 2.00 s"), "{report}");
+    let (header, rows) = read_csv(&dir.path().join("out").join("processed.csv"));
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for (k, r) in rows.iter().enumerate() {
+        let invalid = (200..350).contains(&k);
+        assert_eq!(r[col("inputValid")] == 0.0, invalid, "row {k}");
+        if invalid {
+            assert_eq!(r[col("evaluationValid")], 0.0, "row {k}");
+        }
+    }
+    // spectrum refuses the same samples, naming the first one's line.
+    let (code, _, stderr) = run(
+        &[
+            "spectrum",
+            "drop.csv",
+            "--signal",
+            "referenceTorque",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "spec",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains(
+            "drop.csv:202: `referenceTorque` has 150 invalid (not finite) samples of 600"
+        ),
+        "{stderr}"
+    );
+    assert!(stderr.contains("1.50 s from 2.00 s"), "{stderr}");
+}
+
+#[test]
+fn verify_refuses_to_overwrite_its_input() {
+    let dir = vehicle_dir();
+    let d = dir.path().join("d");
+    std::fs::create_dir(&d).unwrap();
+    write_log(
+        &d.join("processed.csv"),
+        300,
+        2500.0,
+        0.0,
+        |_| 250.0,
+        |_| 250.0,
+    );
+    let before = std::fs::read(d.join("processed.csv")).unwrap();
+    let (code, _, stderr) = run(
+        &[
+            "verify",
+            "d/processed.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "d",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("same file as the input"), "{stderr}");
+    assert_eq!(std::fs::read(d.join("processed.csv")).unwrap(), before);
+    assert!(!d.join("report.md").exists());
+    // A log named like an output in its output folder.
+    std::fs::rename(d.join("processed.csv"), d.join("REPORT.md")).unwrap();
+    let (code, _, stderr) = run(
+        &[
+            "verify",
+            "d/REPORT.md",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "d",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("d/REPORT.md"), "{stderr}");
+    assert_eq!(std::fs::read(d.join("REPORT.md")).unwrap(), before);
+    // A table file in the output folder under an output's name: refused as well.
+    std::fs::copy(dir.path().join("res.csv"), dir.path().join("processed.csv")).unwrap();
+    let text = VEHICLE_TOML.replace("\"res.csv\"", "\"processed.csv\"");
+    std::fs::write(dir.path().join("vehicle.toml"), text).unwrap();
+    let table = std::fs::read(dir.path().join("processed.csv")).unwrap();
+    let (code, _, stderr) = run(
+        &[
+            "verify",
+            "d/REPORT.md",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            ".",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("same file as the input"), "{stderr}");
+    assert_eq!(
+        std::fs::read(dir.path().join("processed.csv")).unwrap(),
+        table
+    );
+}
+
+#[test]
+fn batch_output_names_that_differ_only_in_case_are_refused() {
+    let dir = vehicle_dir();
+    let logs = dir.path().join("logs");
+    std::fs::create_dir(&logs).unwrap();
+    write_log(&logs.join("a.csv"), 300, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    write_log(&logs.join("a.CSV"), 300, 2500.0, 0.0, |_| 250.0, |_| 270.0);
+    let (code, stdout, stderr) = verify_no_plots("logs", dir.path());
+    assert_eq!(code, 2, "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("a.CSV") && stderr.contains("a.csv"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("would both write to"), "{stderr}");
+    assert!(!dir.path().join("out").exists());
+}
+
+#[test]
+fn a_gear_missing_from_a_loss_table_is_refused_at_load_time() {
+    let dir = vehicle_dir();
+    write_log(
+        &dir.path().join("plateau.csv"),
+        300,
+        2500.0,
+        0.0,
+        |_| 250.0,
+        |_| 250.0,
+    );
+    // The gate evaluates gear 4; the tables hold gear 3 only.
+    let text = VEHICLE_TOML.replace("[tables]", "[gate]\ngear = 4\n\n[tables]");
+    std::fs::write(dir.path().join("vehicle.toml"), text).unwrap();
+    let (code, stdout, stderr) = verify_no_plots("plateau.csv", dir.path());
+    assert_eq!(code, 2, "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("gb.csv: no rows for gear 4, the gate's gear"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("the table holds gears [3]"), "{stderr}");
+    assert!(!dir.path().join("out").exists());
+    // A gear of the log that the oil pump table lacks: named with its line.
+    std::fs::write(dir.path().join("vehicle.toml"), VEHICLE_TOML).unwrap();
+    // The gearbox table holds gears 2 and 3 (gear 2 first: the gear axis increases).
+    let third = constant_loss_map(GEARBOX_LOSS);
+    let (header, rows) = third.split_once('\n').unwrap();
+    let second = rows.replace("\n3,", "\n2,").replacen("3,", "2,", 1);
+    let gb = format!("{header}\n{second}{rows}");
+    std::fs::write(dir.path().join("gb.csv"), gb).unwrap();
+    overwrite_cells(&dir.path().join("plateau.csv"), 6, 100, 150, "2");
+    let (code, _, stderr) = verify_no_plots("plateau.csv", dir.path());
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("pump.csv: no rows for gear 2, engaged in"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("plateau.csv:100"), "{stderr}");
+}
+
+#[test]
+fn clamped_samples_are_counted_and_not_judged_by_default() {
+    let dir = vehicle_dir();
+    // The gearbox table's speed axis ends at 2000 rpm: at 2500 rpm every lookup is clamped.
+    let gb = constant_loss_map(GEARBOX_LOSS).replace(",7000,", ",2000,");
+    std::fs::write(dir.path().join("gb.csv"), gb).unwrap();
+    write_log(
+        &dir.path().join("plateau.csv"),
+        300,
+        2500.0,
+        0.0,
+        |_| 250.0,
+        |_| 250.0,
+    );
+    let (code, stdout, stderr) = verify_no_plots("plateau.csv", dir.path());
+    assert_eq!(code, 1, "{stdout}\n{stderr}");
+    assert!(stdout.contains("NO PLATEAU"), "{stdout}");
+    assert!(
+        stderr.contains("300 evaluated samples have clamped table lookups"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("1 plateaus not judged"), "{stderr}");
+    let text = VEHICLE_TOML.replace(
+        "[tables]",
+        "[comparison]\ninclude_clamped = true\n\n[tables]",
+    );
+    std::fs::write(dir.path().join("vehicle.toml"), text).unwrap();
+    let (code, stdout, stderr) = verify_no_plots("plateau.csv", dir.path());
+    assert_eq!(code, 0, "{stdout}\n{stderr}");
+    // The plateau table's clamped column: all 300 samples, judged.
+    let row = stdout
+        .lines()
+        .find(|l| l.contains("250.0") && l.contains("pass"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(row.contains(" 300 "), "{row}");
+    let report = std::fs::read_to_string(dir.path().join("out/report.md")).unwrap();
+    assert!(report.contains("| clamped | fallback |"), "{report}");
+}
+
+#[test]
+fn calibrate_refuses_a_single_speed_log_and_a_break_outside_the_data() {
+    let dir = vehicle_dir();
+    // Coasting at a constant 2000 rpm: no speed span to fit a slope on.
+    write_log(
+        &dir.path().join("flat.csv"),
+        1000,
+        2000.0,
+        0.0,
+        |_| -35.0,
+        |_| -30.0,
+    );
+    let (code, stdout, stderr) = run(
+        &[
+            "calibrate",
+            "flat.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "r.csv",
+            "--model",
+            "line",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("line fit: the samples span 0.0 rpm (2000 to 2000 rpm)"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("at least 200 rpm"), "{stderr}");
+    assert!(!dir.path().join("r.csv").exists());
+    // A coast-down 4500 → 1800 rpm with the break at 900 rpm: nothing below it.
+    let alpha = -150.0 * std::f64::consts::PI / 30.0;
+    write_log(
+        &dir.path().join("coast.csv"),
+        1800,
+        4500.0,
+        -150.0,
+        |_| -35.0 + J_ENGINE * alpha,
+        |_| -30.0,
+    );
+    let (code, _, stderr) = run(
+        &[
+            "calibrate",
+            "coast.csv",
+            "--vehicle",
+            "vehicle.toml",
+            "--out",
+            "r.csv",
+            "--break-rpm",
+            "900",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("break at 900 rpm: 0 samples below it"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("needs at least 4 samples"), "{stderr}");
+}
+
+#[test]
+fn a_logger_gap_and_a_time_column_in_ms_are_errors_that_say_where() {
+    let dir = vehicle_dir();
+    let log = dir.path().join("gap.csv");
+    write_log(&log, 600, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    // Rows from file line 302 on are shifted 30 s later: a gap from 2.99 s to 33.00 s.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let shifted: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i + 1 >= 302 {
+                let (t, rest) = l.split_once(',').unwrap();
+                format!("{},{rest}", t.parse::<f64>().unwrap() + 30.0)
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    std::fs::write(&log, shifted.join("\n") + "\n").unwrap();
+    let (code, stdout, stderr) = verify_no_plots("gap.csv", dir.path());
+    assert_eq!(code, 2, "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("gap.csv:302: a logger gap of 30.01 s from 2.99 s to 33 s"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("split the log at this line"), "{stderr}");
+    assert!(!dir.path().join("out").exists());
+    // The same log with the time in ms but declared in s: the step is named, no 300 digits.
+    write_log(&log, 600, 2500.0, 0.0, |_| 250.0, |_| 250.0);
+    let text = std::fs::read_to_string(&log).unwrap();
+    let ms: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                return l.to_string();
+            }
+            let (t, rest) = l.split_once(',').unwrap();
+            format!("{},{rest}", 1000.0 * t.parse::<f64>().unwrap())
+        })
+        .collect();
+    std::fs::write(&log, ms.join("\n") + "\n").unwrap();
+    let (code, _, stderr) = verify_no_plots("gap.csv", dir.path());
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("the median time step is 10 s (0.1 Hz)"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("ms declared as s"), "{stderr}");
+}

@@ -63,6 +63,7 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
     for warning in &log.warnings {
         eprintln!("crankcheck: warning: {warning}");
     }
+    super::verify::check_steps(&log, params)?;
     let samples = super::verify::raw_samples(&log)?;
     let outputs = run_offline(params, &config.tables, &samples, FilterMode::ZeroPhase)
         .with_context(|| format!("{}: the chain cannot run", config.log.display()))?;

@@ -21,6 +21,7 @@
 
 pub mod calibrate;
 pub mod error;
+pub mod health;
 pub mod log;
 pub mod output;
 pub mod plot;
@@ -244,6 +245,7 @@ fn verify_command(args: VerifyArgs) -> anyhow::Result<i32> {
         tables,
         plots: !args.no_plots,
     };
+    verify::check_jobs(&config)?;
     let results = verify::run(&config);
     let mut code = EXIT_PASS;
     for result in &results {

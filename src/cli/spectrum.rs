@@ -8,6 +8,7 @@
 //! as `frequency_Hz,amplitude` and drawn up to 10 Hz with the configured cutoff marked.
 
 use super::EXIT_PASS;
+use super::health;
 use super::log::{ColumnRequest, check_time, headers, mean_step, read_columns};
 use super::plot::{self, Panel, Series, Style, colors};
 use super::units::Unit;
@@ -26,6 +27,40 @@ pub struct SpectrumConfig {
     pub signal: String,
     pub vehicle: Option<Vehicle>,
     pub out: PathBuf,
+}
+
+/// Refuses a signal with invalid samples ([`health::is_invalid`], the samples `verify` holds
+/// and never evaluates), naming how many, the line of the first and any long dropout: a
+/// spectrum needs every sample.
+fn refuse_invalid(config: &SpectrumConfig, columns: &super::log::Columns) -> Result<()> {
+    let values = &columns.values[1];
+    let Some(first) = values.iter().position(|&v| health::is_invalid(v)) else {
+        return Ok(());
+    };
+    let h = health::channel_health(&columns.values[0], values, true);
+    let dropouts: Vec<String> = h
+        .long_dropouts
+        .iter()
+        .map(|d| format!("{:.2} s from {:.2} s", d.duration_s, d.start_s))
+        .collect();
+    anyhow::bail!(
+        "{}:{}: `{}` has {} invalid (not finite) samples of {}, the first on this line{}; \
+         `verify` holds such samples and does not evaluate them, a spectrum needs every sample",
+        config.log.display(),
+        columns.first_data_line + first as u64,
+        config.signal,
+        h.invalid,
+        values.len(),
+        if dropouts.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " (dropouts longer than {} s: {})",
+                health::LONG_DROPOUT_S,
+                dropouts.join(", ")
+            )
+        }
+    )
 }
 
 pub fn run(config: &SpectrumConfig) -> Result<i32> {
@@ -89,6 +124,7 @@ pub fn run(config: &SpectrumConfig) -> Result<i32> {
     for warning in check_time(&columns, 0)? {
         eprintln!("crankcheck: warning: {warning}");
     }
+    refuse_invalid(config, &columns)?;
     let step = mean_step(&columns.values[0]);
     let spectrum = amplitude_spectrum(&columns.values[1], 1.0 / step, Window::Hann)
         .with_context(|| format!("{}: spectrum of `{}`", config.log.display(), config.signal))?;

@@ -9,7 +9,10 @@
 //! - `[wheel_sensors]`, `[filter]`, `[loss_iteration]`, `[comparison]`, `[gate]` (optional;
 //!   a missing key takes the method's default, see [`ChainParameters::default`]); in
 //!   `[wheel_sensors]`, `auto_zero_window_s = [start, end]` takes both sensor offsets from the
-//!   mean raw torques of a standstill window of each log instead of `offset_*_Nm`;
+//!   mean raw torques of a standstill window of each log instead of `offset_*_Nm`; in
+//!   `[comparison]`, `tolerance` (relative) and `tolerance_absolute_Nm` (the band's floor)
+//!   give the band `max(tolerance·|τ_ref|, tolerance_absolute_Nm)`, and
+//!   `include_clamped = true` judges samples with clamped table lookups too;
 //! - `[tables]` (required): the four table files, relative to the toml file's folder;
 //! - `[signals]` (required): for `time` and each chain input (`wheelTorqueLeft`,
 //!   `wheelTorqueRight`, `engineSpeed`, `turbineSpeed`, `gearboxOutputSpeed`, `gear`,
@@ -132,6 +135,10 @@ pub struct Vehicle {
     /// `wheel_sensors.auto_zero_window_s`: a standstill window `[start, end]` \[s\] of each log
     /// whose mean raw wheel torques become the sensor offsets.
     pub auto_zero_window_s: Option<(f64, f64)>,
+    /// `comparison.include_clamped`: judge the samples whose table lookups were clamped (or
+    /// whose gear a loss table lacks) too (default false: they are counted per plateau and
+    /// left out of the verdict, the chain's result there being an extrapolation).
+    pub include_clamped: bool,
 }
 
 impl Vehicle {
@@ -305,7 +312,11 @@ impl Vehicle {
             }
         }
 
+        let mut include_clamped = false;
         if let Some(c) = &file.comparison {
+            if let Some(on) = c.include_clamped {
+                include_clamped = on;
+            }
             if let Some(tol) = &c.tolerance {
                 parameters.tolerance = checker.check(
                     tol,
@@ -313,6 +324,10 @@ impl Vehicle {
                     |v| v > 0.0 && v < 1.0,
                     "expected a relative band 0 < tolerance < 1 (0.05 = ±5 %)",
                 )?;
+            }
+            if let Some(floor) = &c.tolerance_absolute_Nm {
+                parameters.tolerance_absolute_nm =
+                    checker.non_negative(floor, "comparison.tolerance_absolute_Nm")?;
             }
             if let Some(on) = c.compensate_engine_inertia {
                 parameters.compensate_engine_inertia = on;
@@ -439,6 +454,7 @@ impl Vehicle {
             tables,
             signals,
             auto_zero_window_s,
+            include_clamped,
         })
     }
 }
@@ -480,7 +496,11 @@ impl Checker<'_> {
         if v.is_finite() && ok(v) {
             Ok(v)
         } else {
-            Err(self.error(value, key, format!("{expected}, found {v}")))
+            Err(self.error(
+                value,
+                key,
+                format!("{expected}, found {}", crate::params::format_number(v)),
+            ))
         }
     }
 
@@ -584,8 +604,11 @@ struct LossIterationSection {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
 struct ComparisonSection {
     tolerance: Option<Spanned<f64>>,
+    tolerance_absolute_Nm: Option<Spanned<f64>>,
+    include_clamped: Option<bool>,
     compensate_engine_inertia: Option<bool>,
     compensate_residual_loss: Option<bool>,
 }

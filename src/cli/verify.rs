@@ -9,6 +9,7 @@
 //! gearbox control receives it; the aligned comparison (reference advanced by the estimated
 //! delay) is reported beside it to show how much of the deviation is delay.
 
+use super::health::LogHealth;
 use super::log::{NominatedLog, read_nominated};
 use super::output::{ProcessedWriter, format_table};
 use super::plot::{self, Panel, Series, Style, colors};
@@ -17,6 +18,7 @@ use super::vehicle::{Input, Vehicle};
 use super::{EXIT_ERROR, EXIT_FAIL, EXIT_PASS};
 use crate::chain::{ChainOutputs, FilterMode, OfflineError, RawSample, Tables, run_offline_with};
 use crate::compare::{self as cmp, CompareSettings, Comparison, PlateauReport, Verdict};
+use crate::params::format_number as fmt_number;
 use crate::signal::delay::{advance, estimate_delay};
 use crate::stages::conditioning;
 use anyhow::{Context, Result};
@@ -55,6 +57,124 @@ pub struct JobResult {
     pub text: String,
     pub warnings: Vec<String>,
     pub exit_code: i32,
+}
+
+/// The fixed file names `verify` writes into a log's output folder (plus `plateau_<k>.svg`).
+pub const OUTPUT_FILES: [&str; 6] = [
+    "processed.csv",
+    "report.md",
+    "torques.svg",
+    "deviation.svg",
+    "signals.svg",
+    "residual.svg",
+];
+
+/// Whether `name` is one of the files `verify` writes into an output folder.
+fn is_output_name(name: &str) -> bool {
+    let lower = name.to_lowercase();
+    OUTPUT_FILES.contains(&lower.as_str())
+        || lower
+            .strip_prefix("plateau_")
+            .and_then(|rest| rest.strip_suffix(".svg"))
+            .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Whether two existing paths are the same file (same device and inode on Unix; the same
+/// canonical path elsewhere). A path that does not exist is no file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(a), std::fs::metadata(b)) {
+            (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        match (a.canonicalize(), b.canonicalize()) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => false,
+        }
+    }
+}
+
+/// Checks the jobs before anything is written: no output of a job may be one of the files
+/// it reads (the log, `vehicle.toml`, the tables), no log may lie in its own output folder
+/// under an output's name, and the output folders of a batch must differ case-insensitively
+/// (on a case-insensitive file system `a.csv` and `a.CSV` would share one folder).
+pub fn check_jobs(config: &VerifyConfig) -> Result<()> {
+    let v = &config.vehicle;
+    let tables = [
+        &v.tables.gearbox_loss,
+        &v.tables.oil_pump_loss,
+        &v.tables.converter,
+        &v.tables.residual_loss,
+    ];
+    for job in &config.jobs {
+        let inputs: Vec<&Path> = [job.log.as_path(), v.path.as_path()]
+            .into_iter()
+            .chain(tables.iter().map(|p| p.as_path()))
+            .collect();
+        let mut outputs: Vec<PathBuf> = OUTPUT_FILES.iter().map(|f| job.out.join(f)).collect();
+        if let Ok(entries) = std::fs::read_dir(&job.out) {
+            outputs.extend(
+                entries
+                    .filter_map(|e| e.ok())
+                    .filter(|e| is_output_name(&e.file_name().to_string_lossy()))
+                    .map(|e| e.path()),
+            );
+        }
+        for output in &outputs {
+            if let Some(input) = inputs.iter().find(|input| same_file(input, output)) {
+                anyhow::bail!(
+                    "{}: refusing to write {}: it is the same file as the input {}",
+                    job.log.display(),
+                    output.display(),
+                    input.display()
+                );
+            }
+        }
+        let name = job
+            .log
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let in_out = match (job.log.parent(), job.out.canonicalize()) {
+            (Some(parent), Ok(out)) => {
+                let parent = if parent.as_os_str().is_empty() {
+                    Path::new(".")
+                } else {
+                    parent
+                };
+                parent.canonicalize().is_ok_and(|p| p == out)
+            }
+            _ => false,
+        };
+        if in_out && is_output_name(&name) {
+            anyhow::bail!(
+                "{}: the log lies in its output folder {} under the name of an output `verify` \
+                 writes there; choose another --out",
+                job.log.display(),
+                job.out.display()
+            );
+        }
+    }
+    let mut seen: Vec<(String, &Job)> = Vec::new();
+    for job in &config.jobs {
+        let key = job.out.to_string_lossy().to_lowercase();
+        if let Some((_, other)) = seen.iter().find(|(k, _)| *k == key) {
+            anyhow::bail!(
+                "{} and {} would both write to {} (output folders must differ ignoring case); \
+                 rename one of the logs",
+                other.log.display(),
+                job.log.display(),
+                job.out.display()
+            );
+        }
+        seen.push((key, job));
+    }
+    Ok(())
 }
 
 /// Runs every job (in parallel when there are several) and returns their results in order;
@@ -100,6 +220,15 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     let params = &params;
     let mut warnings = log.warnings.clone();
     check_gears(&log)?;
+    check_table_gears(&log, params, &config.tables, vehicle)?;
+    check_steps(&log, params)?;
+    let health = LogHealth::of(log.time_s(), |input| log.get(input), vehicle);
+    warnings.extend(
+        health
+            .warnings(vehicle)
+            .into_iter()
+            .map(|w| format!("{}: {w}", job.log.display())),
+    );
 
     // The chain streams its outputs: each sample's row goes to `processed.csv` as it is
     // computed, and only the columns the comparison (and the figures) need are kept. The
@@ -145,7 +274,14 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     let step = log.mean_step_s();
     let crank = &kept.crank[..];
     let reference = &kept.reference[..];
-    let valid = &kept.valid[..];
+    // A log with a dead channel is not judged at all: no sample takes part.
+    let none_valid;
+    let valid = if health.not_evaluable.is_some() {
+        none_valid = vec![false; kept.valid.len()];
+        &none_valid[..]
+    } else {
+        &kept.valid[..]
+    };
 
     // Delay of the reference, on the longest evaluated stretch with finite values. The first
     // differences are correlated, not the torques: the timing lies in the transients, and a
@@ -170,18 +306,23 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             reference.to_vec()
         }
     };
-    let settings = CompareSettings {
-        tolerance: params.tolerance,
-        ..CompareSettings::default()
-    };
+    let settings = CompareSettings::for_parameters(params);
     // Beyond the plateaus only the aligned deviations are used (by a figure): the other
     // per-sample results are dropped as soon as they are made.
-    let mut unaligned = cmp::compare(time, crank, reference, valid, &settings)
+    // Clamped samples are counted per plateau and, unless the vehicle includes them, not
+    // judged.
+    let excluded: &[bool] = if vehicle.include_clamped {
+        &[]
+    } else {
+        &kept.clamped
+    };
+    let mut unaligned = cmp::compare_excluding(time, crank, reference, valid, excluded, &settings)
         .with_context(|| format!("{}: comparison", job.log.display()))?;
     unaligned.samples = Vec::new();
     unaligned.usable = Vec::new();
-    let mut aligned = cmp::compare(time, crank, &aligned_reference, valid, &settings)
-        .with_context(|| format!("{}: aligned comparison", job.log.display()))?;
+    let mut aligned =
+        cmp::compare_excluding(time, crank, &aligned_reference, valid, excluded, &settings)
+            .with_context(|| format!("{}: aligned comparison", job.log.display()))?;
     drop(aligned_reference);
     aligned.usable = Vec::new();
     let aligned_deviation: Vec<f64> = if config.plots {
@@ -192,19 +333,49 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     aligned.samples = Vec::new();
 
     let failed = unaligned.plateaus.iter().filter(|r| !r.passed).count();
-    let exit_code = match unaligned.verdict {
-        Verdict::Pass => EXIT_PASS,
-        Verdict::Fail | Verdict::NothingEvaluated => EXIT_FAIL,
+    let exit_code = match (&health.not_evaluable, unaligned.verdict) {
+        (Some(_), _) => EXIT_ERROR,
+        (None, Verdict::Pass) => EXIT_PASS,
+        (None, Verdict::Fail | Verdict::NothingEvaluated) => EXIT_FAIL,
     };
-    if unaligned.verdict == Verdict::NothingEvaluated {
+    if let Some(reason) = &health.not_evaluable {
+        warnings.push(format!(
+            "{}: not evaluable, nothing is verified: {reason}",
+            job.log.display()
+        ));
+    } else if unaligned.verdict == Verdict::NothingEvaluated {
         warnings.push(format!(
             "{}: no plateau was evaluated, nothing is verified (gate: gear {}, lock-up closed, \
-             oil ≥ {:.1} °C; plateau: reference within ±{:.0} % for ≥ {} s)",
+             oil ≥ {:.1} °C; plateau: reference within ±{:.0} %, at least ±{:.1} N·m, for ≥ {} s)",
             job.log.display(),
             params.gate.gear,
             k_to_degc(params.gate.min_oil_temperature_k),
             100.0 * settings.plateau.level_tolerance,
+            settings.plateau.level_floor_nm,
             settings.plateau.min_duration_s
+        ));
+    }
+
+    let clamped_evaluated = (0..valid.len())
+        .filter(|&k| valid[k] && kept.clamped[k])
+        .count();
+    if clamped_evaluated > 0 {
+        warnings.push(format!(
+            "{}: {clamped_evaluated} evaluated samples have clamped table lookups (outside a \
+             table's axes, or a gear a loss table lacks){}",
+            job.log.display(),
+            if vehicle.include_clamped {
+                "; judged, as comparison.include_clamped is set"
+            } else {
+                "; not judged (comparison.include_clamped = true judges them)"
+            }
+        ));
+    }
+    if unaligned.excluded_plateaus > 0 {
+        warnings.push(format!(
+            "{}: {} plateaus not judged: every sample of each is clamped",
+            job.log.display(),
+            unaligned.excluded_plateaus
         ));
     }
 
@@ -220,6 +391,14 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
         1.0 / step,
         evaluated
     )?;
+    if health.invalid_samples > 0 {
+        writeln!(
+            text,
+            "invalid inputs (not finite, held, never evaluated): {} samples ({})",
+            health.invalid_samples,
+            health.invalid_counts()
+        )?;
+    }
     if let Some((left, right)) = offsets {
         writeln!(
             text,
@@ -242,24 +421,35 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
         Err(message) => writeln!(text, "{message}")?,
     }
     writeln!(text, "\nplateaus, unaligned (verdict):")?;
-    text.push_str(&plateau_table(&unaligned.plateaus, false));
+    let flags = TableFlags {
+        clamped: &kept.clamped,
+        fallback: &kept.fallback,
+    };
+    text.push_str(&plateau_table(&unaligned.plateaus, flags, false));
     writeln!(
         text,
         "\nplateaus, reference advanced by the estimated delay:"
     )?;
-    text.push_str(&plateau_table(&aligned.plateaus, false));
-    writeln!(
-        text,
-        "\n{}: {} of {} plateaus outside ±{:.1} % (aligned: {}, {} of {}); results in {}",
-        verdict_word(unaligned.verdict),
-        failed,
-        unaligned.plateaus.len(),
-        100.0 * params.tolerance,
-        verdict_word(aligned.verdict),
-        aligned.plateaus.iter().filter(|r| !r.passed).count(),
-        aligned.plateaus.len(),
-        job.out.display()
-    )?;
+    text.push_str(&plateau_table(&aligned.plateaus, flags, false));
+    match &health.not_evaluable {
+        Some(reason) => writeln!(
+            text,
+            "\nNOT EVALUABLE: {reason}; results in {}",
+            job.out.display()
+        )?,
+        None => writeln!(
+            text,
+            "\n{}: {} of {} plateaus outside {} (aligned: {}, {} of {}); results in {}",
+            verdict_word(unaligned.verdict),
+            failed,
+            unaligned.plateaus.len(),
+            band_text(params),
+            verdict_word(aligned.verdict),
+            aligned.plateaus.iter().filter(|r| !r.passed).count(),
+            aligned.plateaus.len(),
+            job.out.display()
+        )?,
+    }
 
     // Figures: a failure is reported and the rest goes on.
     let mut figures: Vec<(String, String)> = Vec::new();
@@ -282,13 +472,7 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
                 "deviation.svg",
                 "Deviation from the reference with the tolerance band",
                 Box::new(|path| {
-                    deviation_figure(
-                        path,
-                        time,
-                        kept.view(0..n),
-                        &aligned_deviation,
-                        params.tolerance,
-                    )
+                    deviation_figure(path, time, kept.view(0..n), &aligned_deviation, params)
                 }),
             ),
             (
@@ -332,7 +516,7 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
                 &job.out.join(&file),
                 &time[first..last],
                 kept.view(first..last),
-                params.tolerance,
+                params,
                 &caption,
             ) {
                 Ok(()) => figures.push((file, caption)),
@@ -343,6 +527,7 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
 
     let report = report_markdown(
         vehicle, params, offsets, job, &log, &delay, &unaligned, &aligned, &figures, &warnings,
+        &health, flags,
     );
     let report_path = job.out.join("report.md");
     std::fs::write(&report_path, report)
@@ -377,6 +562,107 @@ fn check_gears(log: &NominatedLog) -> Result<()> {
     Ok(())
 }
 
+/// A time step longer than this many median steps is a logger gap [1].
+pub const MAX_GAP_STEPS: f64 = 5.0;
+
+/// The time base must suit the chain: no logger gap (a step longer than [`MAX_GAP_STEPS`]
+/// median steps: the filter and the delay estimate assume one continuous recording, so the
+/// log must be split at the gap), and a median step whose Nyquist frequency lies above the
+/// filter's cutoff (a time column in ms declared as s fails here). Both errors name the line
+/// and the times.
+pub(crate) fn check_steps(
+    log: &NominatedLog,
+    params: &crate::params::ChainParameters,
+) -> Result<()> {
+    let time = log.time_s();
+    if time.len() < 2 {
+        return Ok(());
+    }
+    let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
+    let (k, largest) =
+        steps
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |best, (k, h)| {
+                if h > best.1 { (k, h) } else { best }
+            });
+    steps.sort_by(f64::total_cmp);
+    let median = steps[steps.len() / 2];
+    let line = log.first_data_line + k as u64 + 1;
+    if largest > MAX_GAP_STEPS * median {
+        anyhow::bail!(
+            "{}:{line}: a logger gap of {} s from {} s to {} s ({:.0} median steps of {} s); \
+             verify and calibrate need one continuous recording: split the log at this line",
+            log.path.display(),
+            fmt_number(largest),
+            fmt_number(time[k]),
+            fmt_number(time[k + 1]),
+            largest / median,
+            fmt_number(median)
+        );
+    }
+    let nyquist_hz = 0.5 / median;
+    let cutoff_hz = params.filter.cutoff_hz;
+    if cutoff_hz >= nyquist_hz {
+        anyhow::bail!(
+            "{}: the median time step is {} s ({} Hz), whose Nyquist frequency {} Hz is not \
+             above the filter cutoff {} Hz (filter.cutoff_frequency_Hz); is the time column's \
+             unit right (ms declared as s)?",
+            log.path.display(),
+            fmt_number(median),
+            fmt_number(1.0 / median),
+            fmt_number(nyquist_hz),
+            fmt_number(cutoff_hz)
+        );
+    }
+    Ok(())
+}
+
+/// Every gear the chain walks through must be in both loss tables: the gate's gear and
+/// every gear of the log that has a ratio. A missing one is refused with the table file, the
+/// gear and (for a gear of the log) the line where it first appears; the chain would
+/// otherwise take that loss as 0 on every such sample.
+fn check_table_gears(
+    log: &NominatedLog,
+    params: &crate::params::ChainParameters,
+    tables: &Tables,
+    vehicle: &Vehicle,
+) -> Result<()> {
+    let mut needed: Vec<(i32, Option<u64>)> = vec![(params.gate.gear, None)];
+    for (k, &g) in log.get(Input::Gear).iter().enumerate() {
+        // Gears are integers here (`check_gears`).
+        if !g.is_finite() {
+            continue;
+        }
+        let gear = g as i32;
+        if params.gear_ratio(gear).is_some() && !needed.iter().any(|(n, _)| *n == gear) {
+            needed.push((gear, Some(log.first_data_line + k as u64)));
+        }
+    }
+    for (map, path) in [
+        (&tables.gearbox_loss, &vehicle.tables.gearbox_loss),
+        (&tables.oil_pump_loss, &vehicle.tables.oil_pump_loss),
+    ] {
+        let gears: Vec<i32> = map.gears().collect();
+        for (gear, line) in &needed {
+            if gears.contains(gear) {
+                continue;
+            }
+            let why = match line {
+                None => format!("the gate's gear (gate.gear in {})", vehicle.path.display()),
+                Some(line) => format!("engaged in {}:{line}", log.path.display()),
+            };
+            anyhow::bail!(
+                "{}: no rows for gear {gear}, {why}; the table holds gears {:?}",
+                path.display(),
+                gears
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Row `k` of a nominated log (gears checked by [`check_gears`]) as the chain's raw sample. A
 /// missing (non-finite) gear or lock-up flag, as in the stop row of a co-simulation log,
 /// counts as neutral and open (not evaluated; the chain holds the last finite values of the
@@ -404,6 +690,10 @@ struct Kept {
     crank: Vec<f64>,
     reference: Vec<f64>,
     valid: Vec<bool>,
+    /// `tableClamped`: a lookup was clamped or a loss table lacked the gear.
+    clamped: Vec<bool>,
+    /// A loss inversion (stage 4 or 7) used the bracketed fallback.
+    fallback: Vec<bool>,
     /// Whether the figures' columns below are filled.
     figures: bool,
     variants: [Vec<f64>; 4],
@@ -420,6 +710,8 @@ impl Kept {
             crank: Vec::with_capacity(n),
             reference: Vec::with_capacity(n),
             valid: Vec::with_capacity(n),
+            clamped: Vec::with_capacity(n),
+            fallback: Vec::with_capacity(n),
             figures,
             variants: std::array::from_fn(|_| column()),
             wheel_sum: column(),
@@ -432,6 +724,9 @@ impl Kept {
         self.crank.push(o.stages.crankshaft_torque_nm);
         self.reference.push(o.reference_filtered_nm);
         self.valid.push(o.evaluation_valid);
+        self.clamped.push(o.stages.table_clamped);
+        self.fallback
+            .push(o.stages.gearbox_loss_fallback || o.stages.oil_pump_loss_fallback);
         if self.figures {
             for (c, &v) in self.variants.iter_mut().zip(&o.stages.variants_nm) {
                 c.push(v);
@@ -522,7 +817,7 @@ fn longest_run(valid: &[bool], a: &[f64], b: &[f64]) -> Option<std::ops::Range<u
     best
 }
 
-const PLATEAU_HEADER: [&str; 9] = [
+const PLATEAU_HEADER: [&str; 11] = [
     "#",
     "level N·m",
     "start s",
@@ -531,8 +826,39 @@ const PLATEAU_HEADER: [&str; 9] = [
     "RMS dev N·m",
     "max abs dev N·m",
     "inside band",
+    "clamped",
+    "fallback",
     "result",
 ];
+
+/// Per sample: table lookup clamped, loss inversion by the bracketed fallback (for the
+/// counts of the plateau table).
+#[derive(Clone, Copy)]
+struct TableFlags<'a> {
+    clamped: &'a [bool],
+    fallback: &'a [bool],
+}
+
+impl TableFlags<'_> {
+    /// `(clamped, fallback)` sample counts over `range`.
+    fn counts(&self, range: std::ops::RangeInclusive<usize>) -> (usize, usize) {
+        let count = |flags: &[bool]| {
+            flags
+                .get(range.clone())
+                .map_or(0, |f| f.iter().filter(|x| **x).count())
+        };
+        (count(self.clamped), count(self.fallback))
+    }
+}
+
+/// The band in words: `±5.0 % of the reference, at least ±5.0 N·m`.
+fn band_text(params: &crate::params::ChainParameters) -> String {
+    format!(
+        "±{:.1} % of the reference, at least ±{:.1} N·m",
+        100.0 * params.tolerance,
+        params.tolerance_absolute_nm
+    )
+}
 
 fn verdict_word(verdict: Verdict) -> &'static str {
     match verdict {
@@ -542,7 +868,7 @@ fn verdict_word(verdict: Verdict) -> &'static str {
     }
 }
 
-fn plateau_table(rows: &[PlateauReport], markdown: bool) -> String {
+fn plateau_table(rows: &[PlateauReport], flags: TableFlags<'_>, markdown: bool) -> String {
     if rows.is_empty() {
         return "(no plateau)\n".to_string();
     }
@@ -551,6 +877,12 @@ fn plateau_table(rows: &[PlateauReport], markdown: bool) -> String {
         .enumerate()
         .map(|(k, r)| {
             let (p, s) = (&r.plateau, &r.stats);
+            let (clamped, fallback) = flags.counts(p.start_index..=p.end_index);
+            let clamped = if r.excluded_samples > 0 {
+                format!("{clamped} (not judged)")
+            } else {
+                clamped.to_string()
+            };
             vec![
                 format!("{}", k + 1),
                 format!("{:.1}", p.level_nm),
@@ -560,6 +892,8 @@ fn plateau_table(rows: &[PlateauReport], markdown: bool) -> String {
                 format!("{:.2}", s.rms_deviation_nm),
                 format!("{:.2}", s.max_abs_deviation_nm),
                 format!("{:.1} %", 100.0 * s.share_within_tolerance),
+                clamped,
+                fallback.to_string(),
                 if r.passed { "pass" } else { "FAIL" }.to_string(),
             ]
         })
@@ -646,24 +980,24 @@ fn deviation_figure(
     time: &[f64],
     outputs: KeptView<'_>,
     aligned_deviation: &[f64],
-    tolerance: f64,
+    params: &crate::params::ChainParameters,
 ) -> Result<(), plot::PlotError> {
     // Only evaluated samples are drawn (the rest is NaN, which breaks the lines).
     let gated = |o: &KeptRow, v: f64| if o.evaluation_valid { v } else { f64::NAN };
     let mut series = vec![
         Series::line(
-            &format!("+{:.0} % of reference", 100.0 * tolerance),
+            &format!("upper band ({})", band_text(params)),
             time,
             column(&outputs, move |o| {
-                gated(o, tolerance * o.reference_filtered_nm.abs())
+                gated(o, params.band_nm(o.reference_filtered_nm))
             }),
             colors::RED,
         ),
         Series::line(
-            &format!("−{:.0} % of reference", 100.0 * tolerance),
+            "lower band",
             time,
             column(&outputs, move |o| {
-                gated(o, -tolerance * o.reference_filtered_nm.abs())
+                gated(o, -params.band_nm(o.reference_filtered_nm))
             }),
             colors::RED,
         ),
@@ -720,23 +1054,21 @@ fn plateau_figure(
     path: &Path,
     time: &[f64],
     outputs: KeptView<'_>,
-    tolerance: f64,
+    params: &crate::params::ChainParameters,
     caption: &str,
 ) -> Result<(), plot::PlotError> {
     let mut torques = Vec::new();
     let mut deviations = vec![
         Series::line(
-            &format!("±{:.0} % of reference", 100.0 * tolerance),
+            &format!("band ({})", band_text(params)),
             time,
-            column(&outputs, move |o| tolerance * o.reference_filtered_nm.abs()),
+            column(&outputs, move |o| params.band_nm(o.reference_filtered_nm)),
             colors::RED,
         ),
         Series::line(
             "",
             time,
-            column(&outputs, move |o| {
-                -tolerance * o.reference_filtered_nm.abs()
-            }),
+            column(&outputs, move |o| -params.band_nm(o.reference_filtered_nm)),
             colors::RED,
         ),
     ];
@@ -887,19 +1219,28 @@ fn report_markdown(
     aligned: &Comparison,
     figures: &[(String, String)],
     warnings: &[String],
+    health: &LogHealth,
+    flags: TableFlags<'_>,
 ) -> String {
     let failed = unaligned.plateaus.iter().filter(|r| !r.passed).count();
     let time = log.time_s();
     let mut md = String::new();
     let _ = writeln!(md, "# Crankshaft torque verification\n");
-    let _ = writeln!(
-        md,
-        "**{}**: {} of {} evaluated plateaus outside ±{:.1} % of the reference.\n",
-        verdict_word(unaligned.verdict),
-        failed,
-        unaligned.plateaus.len(),
-        100.0 * p.tolerance
-    );
+    match &health.not_evaluable {
+        Some(reason) => {
+            let _ = writeln!(md, "**NOT EVALUABLE**: {reason}.\n");
+        }
+        None => {
+            let _ = writeln!(
+                md,
+                "**{}**: {} of {} evaluated plateaus outside {}.\n",
+                verdict_word(unaligned.verdict),
+                failed,
+                unaligned.plateaus.len(),
+                band_text(p)
+            );
+        }
+    }
     let _ = writeln!(md, "| | |\n|:--|:--|");
     let _ = writeln!(md, "| log | `{}` |", job.log.display());
     let _ = writeln!(
@@ -915,11 +1256,20 @@ fn report_markdown(
         time[time.len() - 1] - time[0],
         1.0 / log.mean_step_s()
     );
+    if health.invalid_samples > 0 {
+        let _ = writeln!(
+            md,
+            "| invalid inputs | {} samples not evaluated ({}) |",
+            health.invalid_samples,
+            health.invalid_counts()
+        );
+    }
     let _ = writeln!(
         md,
         "| filter | Butterworth order {}, cutoff {} Hz, zero-phase |",
         p.filter.order, p.filter.cutoff_hz
     );
+    let _ = writeln!(md, "| band | {} |", band_text(p));
     let _ = writeln!(
         md,
         "| gate | gear {}, lock-up closed: {}, oil ≥ {:.1} °C, {} s after a shift |",
@@ -969,12 +1319,12 @@ fn report_markdown(
     }
     let _ = writeln!(md, "\nPer-sample results: `processed.csv`.\n");
     let _ = writeln!(md, "## Plateaus (verdict: reference as received)\n");
-    md.push_str(&plateau_table(&unaligned.plateaus, true));
+    md.push_str(&plateau_table(&unaligned.plateaus, flags, true));
     let _ = writeln!(
         md,
         "\n## Plateaus, reference advanced by the estimated delay\n"
     );
-    md.push_str(&plateau_table(&aligned.plateaus, true));
+    md.push_str(&plateau_table(&aligned.plateaus, flags, true));
     if let Some(o) = &unaligned.overall {
         let _ = writeln!(
             md,
