@@ -349,10 +349,27 @@ def test_nominal_car_within_half_percent_mean_and_one_percent_rms(demo):
     for f in plateau_figures(log, processed):
         assert abs(f["mean_vs_truth"]) <= 0.005, f
         assert f["rms_vs_truth"] <= 0.01, f
-    # The ECM as shipped (+2 %, +3 N·m below the VVT point) is outside ±5 % at the 20 and 60 N·m
-    # cruise plateaus (+17 %, +7 %): the DVM says so, and passes every thesis level.
-    assert verdict.returncode == 1, verdict.stdout
-    assert re.search(r"FAIL: 3 of \d+ plateaus outside", verdict.stdout), verdict.stdout
+    # The ECM as shipped (+2 %, +3 N·m below the VVT point) stays inside the band ±5 %, at least
+    # ±5 N·m, at every plateau, the 20 and 60 N·m cruise plateaus included.
+    assert verdict.returncode == 0, verdict.stdout
+    assert re.search(r"PASS: 0 of \d+ plateaus outside ±5\.0 % of the reference, at least ±5\.0 N·m", verdict.stdout), verdict.stdout
+
+
+def test_cruise_plateaus_judged_against_the_absolute_floor(demo):
+    # The low cruise plateaus (≈ 23 and 64 N·m) deviate by 3–4.3 N·m: more than ±5 % of their
+    # level, less than the 5 N·m floor; each is listed and passes.
+    _, _, verdict = demo["nominal"]
+    rows = [
+        line.split()
+        for line in verdict.stdout.split("plateaus, reference advanced")[0].splitlines()
+        if re.match(r"^\d+\s+-?[0-9.]+\s", line)
+    ]
+    low = [r for r in rows if 0.0 < float(r[1]) < 100.0]
+    assert low, verdict.stdout
+    for r in low:
+        level, mean_dev = float(r[1]), float(r[4])
+        assert 0.05 * level < abs(mean_dev) <= 5.0, r
+        assert r[-1] == "pass", r
 
 
 def test_off_nominal_car_within_two_percent_after_calibration(demo):

@@ -64,8 +64,8 @@ const DELAY_TOLERANCE_S: f64 = 0.005;
 /// What a variant must show.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Promise {
-    /// |mean| ≤ 0.5 %, RMS ≤ 1 % against the truth (the verdict is reported: the ECM as
-    /// shipped reads +3 N·m high below the VVT point, outside ±5 % at the cruise plateaus).
+    /// |mean| ≤ 0.5 %, RMS ≤ 1 % against the truth, and the verdict is pass (the ECM as
+    /// shipped reads +2 % and ±3 N·m off, inside ±5 %, at least ±5 N·m, at every plateau).
     Nominal,
     /// |mean| ≤ 2 % against the truth.
     OffNominal,
@@ -184,7 +184,8 @@ struct PhaseFigures {
     ecm_reported: f64,
     /// The ECM's true reading: (mean ref − mean truth) / mean truth [1].
     ecm_true: f64,
-    /// Whether the DVM's reading of the ECM is within the chain's tolerance (±5 %).
+    /// Whether the DVM's reading of the ECM is within the chain's band (±5 %, at least
+    /// ±5 N·m), taken about the processed torque.
     within_tolerance: bool,
 }
 
@@ -460,10 +461,7 @@ fn measure(log: &Path, processed: &Path) -> Result<Vec<PhaseFigures>> {
     let sos = butter_lowpass(params.filter.order, params.filter.cutoff_hz, rate_hz)?;
     let truth = sos.filtfilt(&cosim[1])?;
 
-    let settings = CompareSettings {
-        tolerance: params.tolerance,
-        ..CompareSettings::default()
-    };
+    let settings = CompareSettings::for_parameters(&params);
     let comparison = compare::compare(time, crank, reference, &valid, &settings)?;
     let mut figures = Vec::new();
     for (k, phase) in SCENARIO_1_TIMELINE.iter().enumerate() {
@@ -504,7 +502,7 @@ fn measure(log: &Path, processed: &Path) -> Result<Vec<PhaseFigures>> {
             mean_vs_reference_nm: crank_nm - reference_nm,
             rms_vs_reference_nm: rms(&|i| crank[i] - reference[i]),
             ecm_reported: (reference_nm - crank_nm) / crank_nm,
-            within_tolerance: ((reference_nm - crank_nm) / crank_nm).abs() <= params.tolerance,
+            within_tolerance: (reference_nm - crank_nm).abs() <= params.band_nm(crank_nm),
             ecm_true: (reference_nm - truth_nm) / truth_nm,
         });
     }
@@ -584,7 +582,7 @@ fn checks(variant: &Variant, result: &VariantResult) -> Vec<Check> {
         }
     }
     match variant.promise {
-        Promise::EcmHighPasses(_) => out.push(Check {
+        Promise::Nominal | Promise::EcmHighPasses(_) => out.push(Check {
             what: "verify passes (exit 0)".to_string(),
             measured: format!("exit {}", result.verify_exit),
             met: result.verify_exit == 0,
@@ -594,7 +592,7 @@ fn checks(variant: &Variant, result: &VariantResult) -> Vec<Check> {
             measured: format!("exit {}", result.verify_exit),
             met: result.verify_exit == 1,
         }),
-        Promise::Nominal | Promise::OffNominal => {}
+        Promise::OffNominal => {}
     }
     out
 }
@@ -603,7 +601,7 @@ fn summary_table(results: &[(Variant, PathBuf, VariantResult)]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "| system | level N·m | mean vs truth | RMS vs truth | mean vs ECM N·m | ECM reads (DVM) | ECM reads (truth) | delay ms | level within ±5 % |"
+        "| system | level N·m | mean vs truth | RMS vs truth | mean vs ECM N·m | ECM reads (DVM) | ECM reads (truth) | delay ms | level within the band |"
     );
     let _ = writeln!(s, "|:--|--:|--:|--:|--:|--:|--:|--:|:--|");
     for (variant, _, r) in results {
