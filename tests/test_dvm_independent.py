@@ -140,7 +140,7 @@ def python_chain(signal, p, resources):
             "torque.gearboxInput": tau_in, "torque.converterEfficiency": tau_eff,
             "torque.oilPump": tau_oil, "torque.converter": tau_conv, "referenceTorqueFiltered": ref[k],
             "deviation": deviation, "relativeDeviation": relative,
-            "withinTolerance": abs(relative) <= p["tolerance"],
+            "withinTolerance": abs(deviation) <= max(p["tolerance"] * abs(ref[k]), p["toleranceAbsolute"]),
             "evaluationValid": gear == p["gate.gear"] and lockup and theta >= p["gate.minOilTemperature"],
             "gearboxLossIterations": iterations,
         }
@@ -155,7 +155,7 @@ DEFAULTS = {  # spec §6 demo vehicle and §4 method defaults
     "finalDriveEfficiency": 0.97, "inertia.output": 0.05, "inertia.gearbox": 0.035,
     "inertia.converter": 0.12, "inertia.engine": 0.18, "filter.order": 2,
     "filter.cutoffFrequency": 1.0, "lossIteration.maxIterations": 5, "lossIteration.tolerance": 0.1,
-    "tolerance": 0.05, "gate.gear": 3, "gate.minOilTemperature": 343.15,
+    "tolerance": 0.05, "toleranceAbsolute": 5.0, "gate.gear": 3, "gate.minOilTemperature": 343.15,
     "compensateEngineInertia": True, "compensateResidualLoss": True,
     **{f"gearRatio[{i + 1}]": r for i, r in enumerate([5.250, 3.029, 1.950, 1.457, 1.221, 1.000, 0.809, 0.673])},
 }
@@ -166,7 +166,7 @@ OTHER = {
     "finalDriveEfficiency": 0.95, "gearRatio[3]": 2.05, "inertia.output": 0.4,
     "inertia.gearbox": 0.05, "inertia.converter": 0.1, "inertia.engine": 0.22,
     "filter.order": 3, "filter.cutoffFrequency": 2.0, "lossIteration.maxIterations": 8,
-    "lossIteration.tolerance": 0.01, "tolerance": 0.04, "gate.minOilTemperature": 352.0,
+    "lossIteration.tolerance": 0.01, "tolerance": 0.04, "toleranceAbsolute": 2.0, "gate.minOilTemperature": 352.0,
     "compensateEngineInertia": False, "compensateResidualLoss": True,
 }
 

@@ -5,6 +5,15 @@
 //! the delay of the reference; evaluate the plateaus unaligned and aligned; print the plateau
 //! table; draw the figures (a failed figure is reported, not fatal); write `report.md`.
 //!
+//! Before anything is written, [`check_jobs`] refuses outputs that would overwrite an input
+//! and batch outputs that differ only in case; before the chain runs, a loss table lacking a
+//! gear of the log or the gate's gear and a log with a logger gap are refused.
+//!
+//! The band is `max(tolerance·|τ_ref|, toleranceAbsolute)`. Samples with an invalid (not
+//! finite) input are never evaluated; samples with clamped table lookups are counted per
+//! plateau and not judged unless `comparison.include_clamped`. A log whose wheel torque
+//! channel is dead ([`super::health`]) is *not evaluable* (exit 2), never an ECM fault.
+//!
 //! The verdict (exit code) is taken on the *unaligned* comparison — the reference as the
 //! gearbox control receives it; the aligned comparison (reference advanced by the estimated
 //! delay) is reported beside it to show how much of the deviation is delay.
