@@ -27,7 +27,7 @@ use thiserror::Error;
 /// rad/s per rpm.
 pub const RAD_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
 
-/// The smallest engine speed span a fitted line may rest on [rpm]: below it the slope is
+/// The smallest engine speed span a fitted line may rest on \[rpm\]: below it the slope is
 /// not determined by the data (a coast-down spans thousands of rpm; a log at one speed
 /// spans only its noise).
 pub const MIN_SPAN_RPM: f64 = 200.0;

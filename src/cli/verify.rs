@@ -571,7 +571,7 @@ fn check_gears(log: &NominatedLog) -> Result<()> {
     Ok(())
 }
 
-/// A time step longer than this many median steps is a logger gap [1].
+/// A time step longer than this many median steps is a logger gap \[1\].
 pub const MAX_GAP_STEPS: f64 = 5.0;
 
 /// The time base must suit the chain: no logger gap (a step longer than [`MAX_GAP_STEPS`]
