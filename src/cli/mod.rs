@@ -26,6 +26,7 @@
 pub mod calibrate;
 pub mod cosim;
 pub mod error;
+pub mod health;
 pub mod input_file;
 pub mod log;
 pub mod mdf;
@@ -302,6 +303,7 @@ fn verify_command(args: VerifyArgs) -> anyhow::Result<i32> {
         tables,
         plots: !args.no_plots,
     };
+    verify::check_jobs(&config)?;
     let results = verify::run(&config);
     if args.format == ProcessedFormat::Mf4 {
         for job in config

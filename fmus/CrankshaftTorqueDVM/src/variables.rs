@@ -3,7 +3,7 @@
 //! ([`INFO`]). `modelDescription/CrankshaftTorqueDVM.xml` is written from them by `cargo xtask
 //! gen model-descriptions`; a test fails while the committed file differs.
 //!
-//! Value references: inputs 1–9, outputs 100–118, parameters 200–233 (unique across types).
+//! Value references: inputs 1–9, outputs 100–118, parameters 200–234 (unique across types).
 
 use crankcheck::params::{ChainParameters, GEAR_COUNT};
 use crankcheck_fmi2_export::{
@@ -82,6 +82,7 @@ pub const TABLE_GEARBOX_LOSS: u32 = 230;
 pub const TABLE_OIL_PUMP_LOSS: u32 = 231;
 pub const TABLE_CONVERTER: u32 = 232;
 pub const TABLE_RESIDUAL_LOSS: u32 = 233;
+pub const TOLERANCE_ABSOLUTE: u32 = 234;
 
 /// Every input: each output depends on all of them at the same instant.
 pub const INPUTS: [u32; 9] = [
@@ -138,6 +139,7 @@ pub fn real_parameter(p: &mut ChainParameters, vr: u32) -> Option<&mut f64> {
         FILTER_CUTOFF => &mut p.filter.cutoff_hz,
         LOSS_TOLERANCE => &mut p.loss_iteration.tolerance_nm,
         TOLERANCE => &mut p.tolerance,
+        TOLERANCE_ABSOLUTE => &mut p.tolerance_absolute_nm,
         REFERENCE_DELAY => &mut p.reference_delay_s,
         GATE_MIN_OIL_TEMPERATURE => &mut p.gate.min_oil_temperature_k,
         _ => return None,
@@ -165,6 +167,7 @@ pub fn real_parameter_references() -> Vec<u32> {
         FILTER_CUTOFF,
         LOSS_TOLERANCE,
         TOLERANCE,
+        TOLERANCE_ABSOLUTE,
         REFERENCE_DELAY,
         GATE_MIN_OIL_TEMPERATURE,
     ]);
@@ -375,7 +378,7 @@ pub fn table() -> Vec<Variable> {
             WITHIN_TOLERANCE,
             VarType::Boolean,
             None,
-            "|relativeDeviation| <= tolerance",
+            "|deviation| <= max(tolerance*|referenceTorqueFiltered|, toleranceAbsolute)",
         ),
         output(
             "evaluationValid",
@@ -516,6 +519,12 @@ pub fn table() -> Vec<Variable> {
             TOLERANCE,
             Some("1"),
             "Relative tolerance band of the comparison",
+        ),
+        real(
+            "toleranceAbsolute",
+            TOLERANCE_ABSOLUTE,
+            nm,
+            "Smallest half-width of the tolerance band (band = max(tolerance*|reference|, toleranceAbsolute))",
         ),
         real(
             "referenceDelay",
