@@ -388,8 +388,8 @@ fn filter_is_designed_for_the_actual_step() {
     for (k, (a, b)) in online.iter().zip(&offline).enumerate() {
         assert_outputs_close(a, b, 1e-9, k);
     }
-    // Variable steps run, and a step whose Nyquist frequency is below the cutoff is refused
-    // naming the parameter.
+    // Variable steps run, and a step whose Nyquist frequency is below the cutoff runs too:
+    // the filter is bounded (the pre-warping is clamped), never refused.
     let p = ChainParameters {
         filter: FilterSpec {
             order: 2,
@@ -400,16 +400,20 @@ fn filter_is_designed_for_the_actual_step() {
     let mut c = CausalChain::new(p, tables()).unwrap();
     let mut x = s[0];
     c.step(&x).unwrap();
-    x.time_s = 0.01;
-    c.step(&x).unwrap();
-    x.time_s = 0.015;
-    c.step(&x).unwrap();
-    x.time_s = 0.035; // h = 0.02 s: Nyquist 25 Hz < 30 Hz
-    let e = c.evaluate(&x).unwrap_err();
-    assert!(e.to_string().contains("filter.cutoffFrequency"), "{e}");
-    // Nothing was committed: the chain continues with a valid step.
-    x.time_s = 0.025;
-    c.step(&x).unwrap();
+    for (t, wheel) in [
+        (0.01, 800.0),
+        (0.015, 600.0),
+        (0.035, 900.0),
+        (0.535, 700.0),
+    ] {
+        // h = 0.02 s: Nyquist 25 Hz < 30 Hz; h = 0.5 s: 1 Hz.
+        x.time_s = t;
+        x.wheel_torque_left_nm = 0.5 * wheel;
+        x.wheel_torque_right_nm = -0.5 * wheel;
+        let o = c.step(&x).unwrap();
+        let y = o.inputs.wheel_torque_nm;
+        assert!((500.0..=1000.0).contains(&y), "t = {t}: {y}");
+    }
 }
 
 #[test]
@@ -552,4 +556,163 @@ fn time_rounding_far_from_zero_keeps_the_filter_design() {
     chain.step(&s).unwrap();
     let redesigned = chain.state().design_step_s();
     assert!((redesigned - 2.0 * h).abs() < 1e-9, "{redesigned}");
+}
+
+/// The regression of a communication step change: with constant inputs, one step of 5 ms
+/// after 10 ms steps, one of 1 µs and one of 2 s (far beyond the 1 Hz filter's Nyquist
+/// limit) leave every output where it was.
+#[test]
+fn constant_inputs_stay_constant_across_step_changes() {
+    let s0 = signal(1, 0.01)[0];
+    let mut chain = CausalChain::new(ChainParameters::default(), tables()).unwrap();
+    let first = chain.step(&s0).unwrap();
+    assert!(first.stages.crankshaft_torque_nm > 50.0);
+    let steps = [0.01; 40]
+        .into_iter()
+        .chain([0.005])
+        .chain([0.01; 40])
+        .chain([1e-6])
+        .chain([0.01; 10])
+        .chain([2.0])
+        .chain([0.01; 10]);
+    let mut t = 0.0;
+    for (k, h) in steps.enumerate() {
+        t += h;
+        let o = chain.step(&RawSample { time_s: t, ..s0 }).unwrap();
+        let torque_off = (o.stages.crankshaft_torque_nm - first.stages.crankshaft_torque_nm).abs();
+        assert!(
+            torque_off <= 1e-9,
+            "step {k} (h = {h} s): {torque_off} N·m off"
+        );
+        assert_eq!(o.inputs.engine_acceleration_rad_s2, 0.0, "step {k}");
+        assert_eq!(o.reference_filtered_nm, s0.reference_torque_nm, "step {k}");
+    }
+}
+
+proptest::proptest! {
+    /// Constant inputs give constant outputs to 1e-9 N·m over any sequence of steps from
+    /// 1 µs to 100 s, any filter order and cutoff.
+    #[test]
+    fn constant_inputs_give_constant_outputs_over_any_steps(
+        order in 1usize..=6,
+        cutoff_hz in 0.2f64..20.0,
+        k in 0usize..500,
+        log_steps in proptest::collection::vec(-6.0f64..2.0, 1..40),
+    ) {
+        let p = ChainParameters {
+            filter: FilterSpec { order, cutoff_hz },
+            ..Default::default()
+        };
+        let s0 = signal(500, 0.01)[k];
+        let mut chain = CausalChain::new(p, tables()).unwrap();
+        let first = chain.step(&s0).unwrap();
+        let mut t = s0.time_s;
+        for e in log_steps {
+            t += 10f64.powf(e);
+            let o = chain.step(&RawSample { time_s: t, ..s0 }).unwrap();
+            let off = |a: f64, b: f64| (a - b).abs() <= 1e-9 || (a.is_nan() && b.is_nan());
+            let (a, b) = (&o.stages, &first.stages);
+            proptest::prop_assert!(off(a.crankshaft_torque_nm, b.crankshaft_torque_nm));
+            proptest::prop_assert!(off(a.gearbox_input_nm, b.gearbox_input_nm));
+            proptest::prop_assert!(off(a.converter_nm, b.converter_nm));
+            proptest::prop_assert!(off(o.reference_filtered_nm, first.reference_filtered_nm));
+            proptest::prop_assert!(off(o.deviation_nm, first.deviation_nm));
+        }
+    }
+}
+
+/// The chain under a seeded sequence of steps from 1 µs to 2 s against the independent
+/// numpy/scipy filter (`tests/vectors/generate_step_filter_vectors.py`): the reference
+/// torque's filtered value (no delay) and the engine acceleration, the backward difference
+/// of the filtered engine speed, for the default filter (order 2, 1 Hz).
+#[test]
+fn random_steps_match_the_scipy_step_filter_reference() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/vectors/step_filter.csv");
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    let headers = reader.headers().unwrap().clone();
+    let column = |name: &str| headers.iter().position(|h| h == name).unwrap();
+    let (ct, cx, cy, cd) = (
+        column("t"),
+        column("x"),
+        column("y_o2_fc1"),
+        column("dydt_o2_fc1"),
+    );
+    let rows: Vec<[f64; 4]> = reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            [ct, cx, cy, cd].map(|c| r[c].parse().unwrap())
+        })
+        .collect();
+    let base = signal(1, 0.01)[0];
+    let mut chain = CausalChain::new(ChainParameters::default(), tables()).unwrap();
+    let y_scale = rows.iter().map(|r| r[2].abs()).fold(0.0, f64::max);
+    let d_scale = rows.iter().map(|r| r[3].abs()).fold(0.0, f64::max);
+    let mut changes = 0;
+    for (k, [t, x, y, dydt]) in rows.iter().copied().enumerate() {
+        let o = chain
+            .step(&RawSample {
+                time_s: t,
+                engine_speed_rad_s: x,
+                reference_torque_nm: x,
+                ..base
+            })
+            .unwrap();
+        if k >= 2 && rows[k][0] - rows[k - 1][0] != rows[k - 1][0] - rows[k - 2][0] {
+            changes += 1;
+        }
+        let ey = (o.reference_filtered_nm - y).abs();
+        let ed = (o.inputs.engine_acceleration_rad_s2 - dydt).abs();
+        assert!(
+            ey <= 1e-9 * y_scale,
+            "sample {k}: filtered {} vs {y}",
+            o.reference_filtered_nm
+        );
+        assert_eq!(
+            o.inputs.engine_speed_rad_s, o.reference_filtered_nm,
+            "sample {k}"
+        );
+        // Values that agree to ε give difference quotients that agree to 2ε/h.
+        let h = if k > 0 { t - rows[k - 1][0] } else { 1.0 };
+        assert!(
+            ed <= 2e-9 * y_scale / h + 1e-9 * d_scale,
+            "sample {k}: α {} vs {dydt}",
+            o.inputs.engine_acceleration_rad_s2
+        );
+    }
+    assert!(changes > 100, "the steps change {changes} times");
+}
+
+/// `commit_at` with the importer's time leaves the memories exactly as evaluating and
+/// committing at that time: for the rounding of a run of equal steps (time replaced) and for
+/// a time whose step differs (evaluated again).
+#[test]
+fn commit_at_another_time_equals_evaluating_there() {
+    let s = signal(60, 0.01);
+    let run = |times: &dyn Fn(usize) -> (f64, f64)| {
+        let mut chain = CausalChain::new(ChainParameters::default(), tables()).unwrap();
+        for (k, x) in s.iter().enumerate() {
+            let (shown, committed) = times(k);
+            chain
+                .evaluate(&RawSample {
+                    time_s: shown,
+                    ..*x
+                })
+                .unwrap();
+            chain.commit_at(committed).unwrap();
+        }
+        chain.state_bytes()
+    };
+    let grid = |k: usize| k as f64 * 0.01;
+    let direct = run(&|k| (grid(k), grid(k)));
+    // Shown at the running sum, committed at the grid (they differ in the last bit).
+    let sum: Vec<f64> = (0..60)
+        .map(|k| if k == 0 { 0.0 } else { grid(k - 1) + 0.01 })
+        .collect();
+    assert!((1..60).filter(|&k| sum[k] != grid(k)).count() > 5);
+    assert_eq!(run(&|k| (sum[k], grid(k))), direct);
+    // Shown 1e-10 s late (another step, evaluated again), committed at the grid.
+    assert_eq!(run(&|k| (grid(k) + 1e-10, grid(k))), direct);
+    let mut chain = CausalChain::new(ChainParameters::default(), tables()).unwrap();
+    assert_eq!(chain.commit_at(0.0), Err(ChainError::NothingToCommit));
 }

@@ -2,6 +2,11 @@
 //! scipy 1.16.3 / numpy 2.3.5
 //! (`tests/vectors/generate_filter_vectors.py` writes them).
 //!
+//! The causal chain's filter for any sequence of steps (`signal::step_filter`) is checked
+//! against the same `sosfilt` vectors at constant steps, and against an independent numpy
+//! implementation of its per-step discretization under a seeded sequence of changing steps
+//! (`tests/vectors/generate_step_filter_vectors.py` writes `step_filter.csv`).
+//!
 //! Agreement criteria (all must hold to 1e-9):
 //! * filter coefficients and `sosfilt_zi`: elementwise relative, `|r − s| ≤ 1e-9·|s|`; an exact
 //!   zero in scipy (the padded first-order section) must be an exact zero here;
@@ -10,9 +15,10 @@
 //!   anywhere, so a pure elementwise relative error is meaningless near zero; the error is
 //!   measured against the size of the signal itself, with every sample checked.
 
-use crankcheck::signal::derivative::gradient;
+use crankcheck::signal::derivative::{BackwardDifference, gradient};
 use crankcheck::signal::filter::{Sos, butter_lowpass};
 use crankcheck::signal::spectrum::{Window, amplitude_spectrum};
+use crankcheck::signal::step_filter::{StepFilterState, StepSections};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -218,4 +224,83 @@ fn amplitude_spectrum_matches_numpy_rfft() {
             "{label}: {f_err:e} {a_err:e}"
         );
     }
+}
+
+/// Runs the step filter of `order`/`cutoff_hz` over `x` at the times `t`, returning the
+/// output and its backward difference with each sample's step.
+fn run_step_filter(order: usize, cutoff_hz: f64, t: &[f64], x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut sos = StepSections::new(order, cutoff_hz, t[1] - t[0]).unwrap();
+    let mut state = StepFilterState::steady(sos.len(), x[0]);
+    let mut rate = BackwardDifference::new();
+    let (mut y, mut dydt) = (vec![x[0]], vec![rate.update(0.0, x[0])]);
+    for k in 1..x.len() {
+        let h = t[k] - t[k - 1];
+        if h != sos.step_s() {
+            sos.set_step(h).unwrap();
+        }
+        let v = state.step(&sos, x[k]);
+        y.push(v);
+        dydt.push(rate.update(h, v));
+    }
+    (y, dydt)
+}
+
+#[test]
+fn step_filter_at_a_constant_step_matches_sosfilt() {
+    let x = &read_columns("signal.csv")["x"];
+    let expected = read_columns("sosfilt.csv");
+    let rows = read_sos_rows();
+    let mut worst = 0.0_f64;
+    for (order, fs, fc) in cases(&rows) {
+        let t: Vec<f64> = (0..x.len()).map(|k| k as f64 / fs).collect();
+        let (y, _) = run_step_filter(order, fc, &t, x);
+        let err = scaled_error(&y, &expected[&case_name(order, fs, fc)]);
+        worst = worst.max(err);
+        assert!(
+            err <= TOLERANCE,
+            "step filter {order}/{fs}/{fc}: error {err:e}"
+        );
+    }
+    println!("largest scaled step filter error against sosfilt: {worst:e}");
+}
+
+#[test]
+fn step_filter_under_changing_steps_matches_the_numpy_reference() {
+    let columns = read_columns("step_filter.csv");
+    let (t, x) = (&columns["t"], &columns["x"]);
+    let steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    // The sequence really is what the generator says: 1 µs steps, steps beyond the 1 Hz
+    // filter's Nyquist limit (0.45 s), many changes.
+    assert!(steps.iter().any(|&h| h < 1.001e-6) && steps.iter().any(|&h| h > 0.45));
+    assert!(steps.windows(2).filter(|w| w[0] != w[1]).count() > 200);
+    let mut cases = 0;
+    let mut worst = (0.0_f64, 0.0_f64);
+    for name in columns.keys().filter_map(|k| k.strip_prefix("y_")) {
+        // `o{order}_fc{cutoff}`
+        let (order, cutoff) = name[1..].split_once("_fc").unwrap();
+        let (order, cutoff): (usize, f64) = (order.parse().unwrap(), cutoff.parse().unwrap());
+        let (y, dydt) = run_step_filter(order, cutoff, t, x);
+        let expected_y = &columns[&format!("y_{name}")];
+        let expected_d = &columns[&format!("dydt_{name}")];
+        let err = scaled_error(&y, expected_y);
+        assert!(err <= TOLERANCE, "{name}: output error {err:e}");
+        // Outputs that agree to ε give differences that agree to 2ε/h (1 µs steps!).
+        let eps = err * expected_y.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        for k in 1..y.len() {
+            let allowed = 2.0 * eps.max(1e-300) / steps[k - 1] + 1e-9 * expected_d[k].abs();
+            assert!(
+                (dydt[k] - expected_d[k]).abs() <= allowed,
+                "{name} sample {k}: {} vs {}",
+                dydt[k],
+                expected_d[k]
+            );
+        }
+        worst = (worst.0.max(err), worst.1.max(eps));
+        cases += 1;
+    }
+    assert_eq!(cases, 7);
+    println!(
+        "largest scaled step filter error under changing steps: {:e} ({:e} absolute)",
+        worst.0, worst.1
+    );
 }

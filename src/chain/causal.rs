@@ -1,25 +1,32 @@
 //! The causal (online) chain: the state machine `CrankshaftTorqueDVM.fmu` wraps.
 //!
-//! Timing (spec §5): after the inputs of communication point `t_k` are known,
+//! Timing: after the inputs of communication point `t_k` are known,
 //! [`CausalChain::evaluate`] returns the outputs of sample `k` — filters and differences
 //! updated with sample `k` on top of the memories of samples `0…k−1` — **without**
 //! changing those memories; it may be called any number of times. [`CausalChain::commit`]
-//! makes the last evaluated sample part of the memories (what `fmi2DoStep(t_k, h)` does).
+//! makes the last evaluated sample part of the memories (what `fmi2DoStep(t_k, h)` does);
+//! [`CausalChain::commit_at`] does so at a time that may differ from the evaluated one by
+//! rounding (an importer's own communication point).
 //!
-//! * Filters: the Butterworth low-pass of `filter.order` / `filter.cutoffFrequency`
-//!   designed for the actual interval `h_k = t_k − t_{k−1}` (variable steps allowed). The
-//!   design is kept while later steps agree with the designed step to
+//! * Steps: each sample runs with its actual step `h_k = t_k − t_{k−1}`, any sequence of
+//!   them. A step that agrees with the step of the previous sample to
 //!   [`STEP_REUSE_TOLERANCE`] relative, or to the rounding of the times themselves
 //!   ([`TIME_ROUNDING_ULPS`] units in the last place of `t_k`: `t_k = t_0 + k·h` computed in
 //!   floating point jitters in its last bits, which after 10⁵ s of 10 ms steps exceeds the
-//!   relative tolerance); a different step redesigns and keeps the section states as they are.
-//!   The designed step is part of the state, so a restored state filters exactly as the
-//!   original would. Each filter starts in the steady state of its first sample
-//!   (`sosfilt_zi · x_0`), so a constant input gives a constant output from the first step;
-//!   sample 0 outputs its inputs unchanged (`sosfilt` returns them to rounding) and the
-//!   states are set up on sample 1, when the first step is known, exactly as `sosfilt` from
-//!   `zi·x_0` has them after `x_0`.
-//! * Accelerations: backward differences of the filtered speeds,
+//!   relative tolerance), is taken as that same step, so a run of equal steps uses one
+//!   value of `h` bit for bit, whichever way the importer computes its points. The step in
+//!   use is part of the state, so a restored state continues exactly as the original would.
+//! * Filters: the Butterworth low-pass of `filter.order` / `filter.cutoffFrequency`
+//!   discretized for the step of each sample ([`crate::signal::step_filter`]: bilinear
+//!   transform pre-warped at the cutoff, equal to `scipy.signal.butter` + `sosfilt` at a
+//!   constant step). Its memory is the prototype's continuous state, which a change of step
+//!   carries over unchanged; the discretization of the last step is cached, so equal steps
+//!   cost no design. Each filter starts in the steady state of its first sample, so a
+//!   constant input gives exactly itself from the first sample on, over any steps. A step
+//!   whose Nyquist frequency is below the cutoff (within
+//!   [`crate::signal::step_filter::PREWARP_LIMIT_OF_NYQUIST`]) is filtered as the longest
+//!   step the pre-warping allows: bounded, and never refused.
+//! * Accelerations: backward differences of the filtered speeds with the same step,
 //!   `α_k = (ω_k − ω_{k−1})/h_k`, `α_0 = 0`.
 //! * Reference: the same filter, then `referenceDelay` ([`super::DelayLine`]), then the
 //!   deviation, relative deviation and band.
@@ -31,8 +38,8 @@
 //! * Times must be finite and strictly increasing from commit to commit; otherwise
 //!   `evaluate` returns an error and nothing changes.
 //!
-//! Allocation: none per sample once the filters are set up (sample 1), except a redesign
-//! when the step changes and the amortized growth of the delay buffer.
+//! Allocation: none per sample once sample 0 is committed, except the amortized growth of
+//! the delay buffer.
 
 use thiserror::Error;
 
@@ -42,12 +49,12 @@ use super::{
 };
 use crate::params::ChainParameters;
 use crate::signal::derivative::BackwardDifference;
-use crate::signal::filter::{Sos, SosState, butter_lowpass};
+use crate::signal::step_filter::{StepFilterState, StepSections};
 
-/// A cached filter design is reused for steps within this relative difference.
+/// A step within this relative difference of the previous sample's step is that step.
 pub const STEP_REUSE_TOLERANCE: f64 = 1e-9;
 
-/// A cached filter design is also reused for steps that differ from it by at most this many
+/// A step is also the previous sample's step when it differs from it by at most this many
 /// machine epsilons of the sample time (the rounding of `t_k` and `t_{k−1}`).
 pub const TIME_ROUNDING_ULPS: f64 = 4.0;
 
@@ -62,14 +69,12 @@ pub struct CausalState {
     committed: u64,
     /// Time of the last committed sample \[s\].
     previous_time_s: f64,
-    /// The step \[s\] the filters were last designed for (0 before the first step).
+    /// The step \[s\] the last committed sample ran with (0 before the first step).
     design_step_s: f64,
     /// Last finite value of each guarded real input.
     held: [f64; HELD_INPUTS],
-    /// Filter inputs of sample 0 (for the steady-state start on sample 1).
-    first_inputs: [f64; FILTERS],
-    /// Section states of the five filters; empty until sample 1 is committed.
-    filters: Vec<SosState>,
+    /// Memories of the five filters (step-independent); empty until sample 0 is committed.
+    filters: Vec<StepFilterState>,
     /// Backward differences of the filtered engine, turbine and output speeds.
     derivatives: [BackwardDifference; 3],
     /// Gear of the last committed sample.
@@ -87,7 +92,6 @@ impl Default for CausalState {
             previous_time_s: 0.0,
             design_step_s: 0.0,
             held: INITIAL_HELD,
-            first_inputs: [0.0; FILTERS],
             filters: Vec::new(),
             derivatives: [BackwardDifference::new(); 3],
             last_gear: 0,
@@ -115,7 +119,7 @@ pub enum StateError {
 }
 
 const MAGIC: &[u8; 8] = b"CRKDVMST";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 const HEADER_LEN: usize = 8 + 4 + 8;
 
 struct Writer(Vec<u8>);
@@ -167,7 +171,7 @@ impl CausalState {
         self.committed
     }
 
-    /// The step \[s\] the filters are designed for (0 before the first step).
+    /// The step \[s\] the last committed sample ran with (0 before the first step).
     pub fn design_step_s(&self) -> f64 {
         self.design_step_s
     }
@@ -180,9 +184,11 @@ impl CausalState {
         w.f64(self.previous_time_s);
         w.f64(self.design_step_s);
         self.held.iter().for_each(|&v| w.f64(v));
-        self.first_inputs.iter().for_each(|&v| w.f64(v));
         w.u64(self.filters.len() as u64);
-        let sections = self.filters.first().map_or(0, SosState::section_count);
+        let sections = self
+            .filters
+            .first()
+            .map_or(0, StepFilterState::section_count);
         w.u64(sections as u64);
         for f in &self.filters {
             f.as_slice().iter().for_each(|&v| w.f64(v));
@@ -206,8 +212,8 @@ impl CausalState {
         out
     }
 
-    /// A state from [`CausalState::to_bytes`]; bad bytes give an error, never a panic.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, StateError> {
+    /// The body of [`CausalState::to_bytes`] after checking the header.
+    fn body(bytes: &[u8]) -> Result<&[u8], StateError> {
         if bytes.len() < HEADER_LEN {
             return Err(StateError::Length {
                 found: bytes.len(),
@@ -236,18 +242,19 @@ impl CausalState {
                 expected: usize::try_from(expected).unwrap_or(usize::MAX),
             });
         }
+        Ok(&bytes[HEADER_LEN..])
+    }
+
+    /// A state from [`CausalState::to_bytes`]; bad bytes give an error, never a panic.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, StateError> {
         let mut r = Reader {
-            bytes: &bytes[HEADER_LEN..],
+            bytes: Self::body(bytes)?,
         };
         let committed = r.u64()?;
         let previous_time_s = r.f64()?;
         let design_step_s = r.f64()?;
         let mut held = [0.0; HELD_INPUTS];
         for v in &mut held {
-            *v = r.f64()?;
-        }
-        let mut first_inputs = [0.0; FILTERS];
-        for v in &mut first_inputs {
             *v = r.f64()?;
         }
         let n_filters = r.count("filter", FILTERS)?;
@@ -258,18 +265,19 @@ impl CausalState {
         }
         let sections = r.count("section", 1 << 16)?;
         let mut filters = Vec::with_capacity(n_filters);
-        let mut values = vec![0.0; 2 * sections];
+        let mut values = vec![0.0; 1 + 2 * sections];
         for _ in 0..n_filters {
             for v in &mut values {
                 *v = r.f64()?;
             }
             filters.push(
-                SosState::from_slice(&values).map_err(|e| StateError::Invalid(e.to_string()))?,
+                StepFilterState::from_slice(&values)
+                    .map_err(|e| StateError::Invalid(e.to_string()))?,
             );
         }
         let mut derivatives = [BackwardDifference::new(); 3];
         for d in &mut derivatives {
-            let mut a = [0.0; 4];
+            let mut a = [0.0; 3];
             for v in &mut a {
                 *v = r.f64()?;
             }
@@ -291,7 +299,7 @@ impl CausalState {
         let delay = DelayLine::from_entries(entries).ok_or_else(|| {
             StateError::Invalid("delay buffer times are not finite and increasing".into())
         })?;
-        if (committed >= 2) != (n_filters == FILTERS) {
+        if (committed >= 1) != (n_filters == FILTERS) {
             return Err(StateError::Invalid(format!(
                 "{committed} samples committed but {n_filters} filter states"
             )));
@@ -299,11 +307,7 @@ impl CausalState {
         if !(previous_time_s.is_finite() && design_step_s.is_finite() && design_step_s >= 0.0) {
             return Err(StateError::Invalid("times are not finite".into()));
         }
-        if let Some(i) = held
-            .iter()
-            .chain(&first_inputs)
-            .position(|v| !v.is_finite())
-        {
+        if let Some(i) = held.iter().position(|v| !v.is_finite()) {
             return Err(StateError::Invalid(format!("held input {i} is not finite")));
         }
         Ok(Self {
@@ -311,7 +315,6 @@ impl CausalState {
             previous_time_s,
             design_step_s,
             held,
-            first_inputs,
             filters,
             derivatives,
             last_gear,
@@ -324,14 +327,13 @@ impl CausalState {
 /// The last evaluated, not yet committed sample.
 #[derive(Debug, Clone)]
 struct Pending {
-    time_s: f64,
-    design_step_s: f64,
+    /// The sample as given (for evaluating it again at another time).
+    input: RawSample,
+    /// The step \[s\] it ran with (0 for sample 0).
+    step_s: f64,
     held: [f64; HELD_INPUTS],
-    gear: i32,
     filter_inputs: [f64; FILTERS],
     filtered: [f64; FILTERS],
-    /// Filter states set up on sample 1 (steady state of sample 0, after sample 0).
-    initial_filters: Option<Vec<SosState>>,
 }
 
 /// The online chain (see the module documentation).
@@ -339,8 +341,9 @@ struct Pending {
 pub struct CausalChain {
     params: ChainParameters,
     tables: Tables,
-    /// The filter designed for the step `.0`.
-    design: Option<(f64, Sos)>,
+    /// The filter discretized for the step it last ran with (a cache: the step is in the
+    /// state).
+    sections: Option<StepSections>,
     state: CausalState,
     pending: Option<Pending>,
     /// Where the last sample's table lookups fell (search hints only: not part of the
@@ -349,14 +352,13 @@ pub struct CausalChain {
 }
 
 impl CausalChain {
-    /// A chain at its initial state; the parameters are validated (the cutoff against the
-    /// Nyquist frequency is checked when the first step is known).
+    /// A chain at its initial state; the parameters are validated.
     pub fn new(params: ChainParameters, tables: Tables) -> Result<Self, ChainError> {
         params.validate()?;
         Ok(Self {
             params,
             tables,
-            design: None,
+            sections: None,
             state: CausalState::default(),
             pending: None,
             hints: LookupHints::default(),
@@ -373,22 +375,35 @@ impl CausalChain {
         &self.tables
     }
 
-    /// The filter designed for `step_s` (memoized for the last step designed).
-    fn design_for<'a>(
-        design: &'a mut Option<(f64, Sos)>,
+    /// The step a sample at `time_s` runs with: the previous sample's step when the two
+    /// agree to rounding (module documentation), else `time_s − t_{k−1}`.
+    fn step_for(&self, time_s: f64) -> f64 {
+        let step = time_s - self.state.previous_time_s;
+        let previous = self.state.design_step_s;
+        let same = previous > 0.0
+            && (step - previous).abs()
+                <= STEP_REUSE_TOLERANCE * previous
+                    + TIME_ROUNDING_ULPS * f64::EPSILON * time_s.abs();
+        if same { previous } else { step }
+    }
+
+    /// The filter discretized for `step_s` (cached for the last step; a new step reuses the
+    /// memory of the old one).
+    fn sections_for<'a>(
+        sections: &'a mut Option<StepSections>,
         params: &ChainParameters,
         step_s: f64,
-    ) -> Result<&'a Sos, ChainError> {
-        let entry = match design.take() {
-            Some((h, sos)) if h == step_s => (h, sos),
-            _ => {
-                params.validate_step(step_s)?;
-                let sos =
-                    butter_lowpass(params.filter.order, params.filter.cutoff_hz, 1.0 / step_s)?;
-                (step_s, sos)
+    ) -> Result<&'a StepSections, ChainError> {
+        let cached = match sections.take() {
+            Some(mut s) => {
+                if s.step_s().to_bits() != step_s.to_bits() {
+                    s.set_step(step_s)?;
+                }
+                s
             }
+            None => StepSections::new(params.filter.order, params.filter.cutoff_hz, step_s)?,
         };
-        Ok(&design.insert(entry).1)
+        Ok(sections.insert(cached))
     }
 
     /// The outputs of the sample `input` on top of the committed memories (which do not
@@ -411,40 +426,14 @@ impl CausalChain {
         let mut held = self.state.held;
         let input_valid = hold_inputs(&mut x, &mut held);
         let u = filter_inputs(&self.params.wheel, &x);
+        // Sample 0 starts every filter in its steady state: the output is the input.
         let mut y = u;
-        let mut initial_filters = None;
-        // Keep the committed design while the step agrees with it (the design is part of
-        // the state, so a restored state filters exactly as the original would).
-        let designed = self.state.design_step_s;
-        let design_step_s = if designed > 0.0
-            && (step - designed).abs()
-                <= STEP_REUSE_TOLERANCE * designed + TIME_ROUNDING_ULPS * f64::EPSILON * t.abs()
-        {
-            designed
-        } else {
-            step
-        };
+        let mut step_s = 0.0;
         if index > 0 {
-            let first = self.state.first_inputs;
-            let needs_setup = self.state.filters.is_empty();
-            let sos = Self::design_for(&mut self.design, &self.params, design_step_s)?;
-            if needs_setup {
-                let states: Vec<SosState> = first
-                    .iter()
-                    .map(|&x0| {
-                        let mut s = SosState::steady(sos, x0);
-                        s.step(sos, x0);
-                        s
-                    })
-                    .collect();
-                for (i, s) in states.iter().enumerate() {
-                    y[i] = s.output(sos, u[i]);
-                }
-                initial_filters = Some(states);
-            } else {
-                for (i, s) in self.state.filters.iter().enumerate() {
-                    y[i] = s.output(sos, u[i]);
-                }
+            step_s = self.step_for(t);
+            let sos = Self::sections_for(&mut self.sections, &self.params, step_s)?;
+            for (y, (f, &u)) in y.iter_mut().zip(self.state.filters.iter().zip(&u)) {
+                *y = f.output(sos, u);
             }
         }
         let d = &self.state.derivatives;
@@ -454,9 +443,9 @@ impl CausalChain {
             engine_speed_rad_s: y[1],
             turbine_speed_rad_s: y[2],
             output_speed_rad_s: y[3],
-            engine_acceleration_rad_s2: d[0].rate(t, y[1]),
-            turbine_acceleration_rad_s2: d[1].rate(t, y[2]),
-            output_acceleration_rad_s2: d[2].rate(t, y[3]),
+            engine_acceleration_rad_s2: d[0].rate(step_s, y[1]),
+            turbine_acceleration_rad_s2: d[1].rate(step_s, y[2]),
+            output_acceleration_rad_s2: d[2].rate(step_s, y[3]),
             gear: x.gear,
             oil_temperature_k: x.oil_temperature_k,
             lockup_closed: x.lockup_closed,
@@ -476,13 +465,11 @@ impl CausalChain {
             t - self.state.last_gear_change_s
         };
         self.pending = Some(Pending {
-            time_s: t,
-            design_step_s,
+            input: *input,
+            step_s,
             held,
-            gear: x.gear,
             filter_inputs: u,
             filtered: y,
-            initial_filters,
         });
         Ok(ChainOutputs {
             inputs,
@@ -500,33 +487,60 @@ impl CausalChain {
     pub fn commit(&mut self) -> Result<(), ChainError> {
         let p = self.pending.take().ok_or(ChainError::NothingToCommit)?;
         let s = &mut self.state;
+        let time_s = p.input.time_s;
         if s.committed == 0 {
-            s.first_inputs = p.filter_inputs;
+            let sections = self.params.filter.order.div_ceil(2);
+            s.filters = p
+                .filter_inputs
+                .iter()
+                .map(|&u| StepFilterState::steady(sections, u))
+                .collect();
         } else {
-            if let Some(states) = p.initial_filters {
-                s.filters = states;
+            let sos = Self::sections_for(&mut self.sections, &self.params, p.step_s)?;
+            for (f, &u) in s.filters.iter_mut().zip(&p.filter_inputs) {
+                f.step(sos, u);
             }
-            s.design_step_s = p.design_step_s;
-            // `evaluate` designed the filter for this sample's step.
-            if let Some((_, sos)) = &self.design {
-                for (f, &u) in s.filters.iter_mut().zip(&p.filter_inputs) {
-                    f.step(sos, u);
-                }
-            }
-            if p.gear != s.last_gear {
-                s.last_gear_change_s = p.time_s;
+            s.design_step_s = p.step_s;
+            if p.input.gear != s.last_gear {
+                s.last_gear_change_s = time_s;
             }
         }
         for (d, &y) in s.derivatives.iter_mut().zip(&p.filtered[1..4]) {
-            d.update(p.time_s, y);
+            d.update(p.step_s, y);
         }
         s.delay
-            .push(self.params.reference_delay_s, p.time_s, p.filtered[4]);
-        s.last_gear = p.gear;
+            .push(self.params.reference_delay_s, time_s, p.filtered[4]);
+        s.last_gear = p.input.gear;
         s.held = p.held;
-        s.previous_time_s = p.time_s;
+        s.previous_time_s = time_s;
         s.committed += 1;
         Ok(())
+    }
+
+    /// Commits the last evaluated sample as taken at `time_s`, which may differ from the
+    /// evaluated time (an importer's communication point, equal to it up to rounding).
+    ///
+    /// The memories are then exactly those of evaluating the sample at `time_s` and
+    /// committing it: when the sample's step at `time_s` is the step it ran with (the
+    /// rounding of a run of equal steps), no filtered value or difference depends on the
+    /// time, and only the time is replaced; otherwise the sample is evaluated again at
+    /// `time_s` first.
+    pub fn commit_at(&mut self, time_s: f64) -> Result<(), ChainError> {
+        let p = self.pending.as_ref().ok_or(ChainError::NothingToCommit)?;
+        let (evaluated_s, step_s, input) = (p.input.time_s, p.step_s, p.input);
+        if evaluated_s.to_bits() != time_s.to_bits() {
+            let same_step = time_s.is_finite()
+                && (self.state.committed == 0
+                    || self.step_for(time_s).to_bits() == step_s.to_bits());
+            if same_step {
+                if let Some(p) = self.pending.as_mut() {
+                    p.input.time_s = time_s;
+                }
+            } else {
+                self.evaluate(&RawSample { time_s, ..input })?;
+            }
+        }
+        self.commit()
     }
 
     /// [`CausalChain::evaluate`] then [`CausalChain::commit`].

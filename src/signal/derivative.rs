@@ -11,7 +11,8 @@
 //!   which for uniform spacing `h` (all differences of `t` exactly equal) is evaluated as
 //!   numpy does, `(y_{i+1} − y_{i−1}) / (2h)`; the end points by first-order one-sided
 //!   differences `(y_1 − y_0)/h_1` and `(y_{n−1} − y_{n−2})/h_{n−1}`.
-//! * Online: [`BackwardDifference`], `α_k = (ω_k − ω_{k−1}) / h_k` with `h_k = t_k − t_{k−1}`
+//! * Online: [`BackwardDifference`], `α_k = (ω_k − ω_{k−1}) / h_k` with the step `h_k` the
+//!   sample ran with (the causal chain's `t_k − t_{k−1}`, see [`crate::chain::CausalChain`])
 //!   and `α_0 = 0`.
 //!
 //! Units follow the inputs: rad/s over s gives rad/s².
@@ -62,15 +63,16 @@ pub fn gradient(y: &[f64], t: &[f64]) -> Vec<f64> {
     out
 }
 
-/// Online backward difference `α_k = (ω_k − ω_{k−1}) / (t_k − t_{k−1})`, `α_0 = 0`.
+/// Online backward difference `α_k = (ω_k − ω_{k−1}) / h_k` with the step `h_k` the sample
+/// ran with, `α_0 = 0`.
 ///
 /// [`BackwardDifference::rate`] gives the value for a new sample without committing it (the
 /// FMU's `fmi2GetReal` before `fmi2DoStep`); [`BackwardDifference::update`] commits it.
-/// A sample whose time does not advance (`h_k ≤ 0` or not finite) gives the last rate again
+/// After the first sample, a step that is not positive and finite gives the last rate again
 /// and is not committed.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BackwardDifference {
-    previous: Option<(f64, f64)>,
+    previous: Option<f64>,
     last_rate: f64,
 }
 
@@ -80,51 +82,39 @@ impl BackwardDifference {
         Self::default()
     }
 
-    /// The rate for sample `(time_s, value)` on top of the memory, without changing it.
-    pub fn rate(&self, time_s: f64, value: f64) -> f64 {
+    /// The rate for `value` a step of `step_s` after the memory, without changing it.
+    pub fn rate(&self, step_s: f64, value: f64) -> f64 {
         match self.previous {
             None => 0.0,
-            Some((t_prev, v_prev)) => {
-                let h = time_s - t_prev;
-                if h.is_finite() && h > 0.0 {
-                    (value - v_prev) / h
-                } else {
-                    self.last_rate
-                }
-            }
+            Some(_) if !(step_s.is_finite() && step_s > 0.0) => self.last_rate,
+            Some(v_prev) => (value - v_prev) / step_s,
         }
     }
 
-    /// The rate for sample `(time_s, value)`, which then becomes the memory.
-    pub fn update(&mut self, time_s: f64, value: f64) -> f64 {
-        let rate = self.rate(time_s, value);
-        let advances = match self.previous {
-            None => true,
-            Some((t_prev, _)) => {
-                let h = time_s - t_prev;
-                h.is_finite() && h > 0.0
-            }
-        };
-        if advances {
-            self.previous = Some((time_s, value));
+    /// The rate for `value` a step of `step_s` after the memory; `value` then becomes the
+    /// memory.
+    pub fn update(&mut self, step_s: f64, value: f64) -> f64 {
+        let rate = self.rate(step_s, value);
+        if self.previous.is_none() || (step_s.is_finite() && step_s > 0.0) {
+            self.previous = Some(value);
             self.last_rate = rate;
         }
         rate
     }
 
-    /// The memory as `[has_previous (0 or 1), previous time, previous value, last rate]`.
-    pub fn to_array(&self) -> [f64; 4] {
+    /// The memory as `[has_previous (0 or 1), previous value, last rate]`.
+    pub fn to_array(&self) -> [f64; 3] {
         match self.previous {
-            None => [0.0, 0.0, 0.0, self.last_rate],
-            Some((t, v)) => [1.0, t, v, self.last_rate],
+            None => [0.0, 0.0, self.last_rate],
+            Some(v) => [1.0, v, self.last_rate],
         }
     }
 
     /// The memory restored from [`BackwardDifference::to_array`].
-    pub fn from_array(values: [f64; 4]) -> Self {
+    pub fn from_array(values: [f64; 3]) -> Self {
         Self {
-            previous: (values[0] != 0.0).then_some((values[1], values[2])),
-            last_rate: values[3],
+            previous: (values[0] != 0.0).then_some(values[1]),
+            last_rate: values[2],
         }
     }
 }
@@ -163,12 +153,15 @@ mod tests {
         assert_eq!(d.rate(0.01, 10.5), 50.0);
         assert_eq!(d.update(0.01, 10.5), 50.0);
         // h = 0.02: (10.1 − 10.5)/0.02 = −20.
-        assert!((d.update(0.03, 10.1) + 20.0).abs() < 1e-9);
-        // Time does not advance: last rate, memory unchanged.
-        assert!((d.update(0.03, 99.0) + 20.0).abs() < 1e-9);
+        assert!((d.update(0.02, 10.1) + 20.0).abs() < 1e-9);
+        // A step that does not advance: last rate, memory unchanged.
+        assert!((d.update(0.0, 99.0) + 20.0).abs() < 1e-9);
+        assert!((d.update(f64::NAN, 99.0) + 20.0).abs() < 1e-9);
         let restored = BackwardDifference::from_array(d.to_array());
         assert_eq!(restored, d);
-        assert!((restored.rate(0.04, 10.2) - 10.0).abs() < 1e-9);
+        // 1 µs: (10.1 + 1e-5 − 10.1)/1e-6 = 10.
+        assert!((restored.rate(1e-6, 10.1 + 1e-5) - 10.0).abs() < 1e-6);
+        assert_eq!(restored.rate(1e-6, 10.1), 0.0);
     }
 
     proptest::proptest! {
