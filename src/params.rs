@@ -232,13 +232,23 @@ fn check(
 }
 
 const POSITIVE: &str = "a positive finite number";
+
+/// The most iterations `lossIteration.maxIterations` may ask for.
+pub const MAX_LOSS_ITERATIONS: u32 = 1000;
+
+/// What `gate.gear` may be: a forward gear `1…GEAR_COUNT`, or `−1` (reverse).
+pub fn is_gate_gear(gear: i64) -> bool {
+    gear == -1 || (1..=GEAR_COUNT as i64).contains(&gear)
+}
 const NON_NEGATIVE: &str = "a finite number ≥ 0";
 const FINITE: &str = "a finite number";
 
 impl ChainParameters {
     /// Checks every parameter that does not depend on the sample interval; the first bad
-    /// one is reported by its FMU name. See [`ChainParameters::validate_step`] for the
-    /// cutoff against the Nyquist frequency.
+    /// one is reported by its FMU name. The one rule for the FMU and the command line (whose
+    /// `vehicle.toml` checks use the same limits). See [`ChainParameters::validate_step`] for
+    /// the offline chain's cutoff against the Nyquist frequency (the causal chain clamps it
+    /// instead, [`crate::signal::step_filter`]).
     pub fn validate(&self) -> Result<(), ParameterError> {
         let w = &self.wheel;
         for (name, v) in [
@@ -298,10 +308,10 @@ impl ChainParameters {
         )?;
         let it = &self.loss_iteration;
         check(
-            it.max_iterations >= 1,
+            (1..=MAX_LOSS_ITERATIONS).contains(&it.max_iterations),
             "lossIteration.maxIterations",
             it.max_iterations,
-            "an integer ≥ 1",
+            &format!("an integer 1 to {MAX_LOSS_ITERATIONS}"),
         )?;
         let tol = it.tolerance_nm;
         check(
@@ -315,6 +325,12 @@ impl ChainParameters {
             "tolerance",
             self.tolerance,
             POSITIVE,
+        )?;
+        check(
+            is_gate_gear(i64::from(self.gate.gear)),
+            "gate.gear",
+            self.gate.gear,
+            &format!("a forward gear 1 to {GEAR_COUNT} or -1 (reverse)"),
         )?;
         Ok(())
     }
@@ -399,5 +415,45 @@ mod tests {
         assert_eq!(q.validate().unwrap_err().name, "inertia.gearbox[3]");
         assert_eq!(e.name, "filter.cutoffFrequency");
         assert!(e.to_string().contains("Nyquist frequency 50 Hz"), "{e}");
+    }
+
+    #[test]
+    fn gate_gear_and_iteration_limits_are_those_of_the_command_line() {
+        for gear in [-1, 1, 3, 8] {
+            let mut p = ChainParameters::default();
+            p.gate.gear = gear;
+            assert_eq!(p.validate(), Ok(()), "gear {gear}");
+        }
+        for gear in [0, 9, 99, -5, i32::MIN] {
+            let mut p = ChainParameters::default();
+            p.gate.gear = gear;
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.name, "gate.gear");
+            assert_eq!(e.value, gear.to_string());
+            assert!(e.expected.contains("1 to 8 or -1"), "{e}");
+        }
+        for (n, ok) in [
+            (1, true),
+            (1000, true),
+            (0, false),
+            (1001, false),
+            (u32::MAX, false),
+        ] {
+            let mut p = ChainParameters::default();
+            p.loss_iteration.max_iterations = n;
+            match p.validate() {
+                Ok(()) => assert!(ok, "{n}"),
+                Err(e) => {
+                    assert!(!ok, "{n}: {e}");
+                    assert_eq!(e.name, "lossIteration.maxIterations");
+                    assert_eq!(
+                        e.to_string(),
+                        format!(
+                            "parameter lossIteration.maxIterations = {n}: expected an integer 1 to 1000"
+                        )
+                    );
+                }
+            }
+        }
     }
 }

@@ -21,7 +21,7 @@
 
 use super::error::{InputError, line_column};
 use super::units::{Quantity, Unit};
-use crate::params::{ChainParameters, GEAR_COUNT};
+use crate::params::{ChainParameters, GEAR_COUNT, MAX_LOSS_ITERATIONS, is_gate_gear};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -294,8 +294,8 @@ impl Vehicle {
                 let max = checker.check_int(
                     max,
                     "loss_iteration.max_iterations",
-                    |v| (1..=1000).contains(&v),
-                    "expected 1 to 1000 iterations",
+                    |v| (1..=i64::from(MAX_LOSS_ITERATIONS)).contains(&v),
+                    &format!("expected 1 to {MAX_LOSS_ITERATIONS} iterations"),
                 )?;
                 parameters.loss_iteration.max_iterations = max as u32;
             }
@@ -327,8 +327,8 @@ impl Vehicle {
                 let gear = checker.check_int(
                     gear,
                     "gate.gear",
-                    |v| v == -1 || (1..=GEAR_COUNT as i64).contains(&v),
-                    "expected a forward gear 1 to 8 or -1 (reverse)",
+                    is_gate_gear,
+                    &format!("expected a forward gear 1 to {GEAR_COUNT} or -1 (reverse)"),
                 )?;
                 parameters.gate.gear = gear as i32;
             }
