@@ -1,15 +1,15 @@
 //! `CrankshaftTorqueDVM.fmu`: the causal compensation chain
-//! ([`crankcheck::chain::CausalChain`]) as an FMI 2.0 Co-Simulation FMU (spec §5).
+//! ([`crankcheck::chain::CausalChain`]) as an FMI 2.0 Co-Simulation FMU.
 //!
 //! A thin adapter: the variable table is in [`variables`], the FMI side in
-//! `crankcheck_fmi2_export`. Timing (spec §5): after the inputs of communication point `t_k`
-//! are set, `fmi2GetReal` returns the chain's outputs for sample `k` (evaluated lazily,
-//! cached until an input is set); `fmi2DoStep(t_k, h)` commits sample `k`. Until the
-//! importer sets an input again, the outputs stay those of sample `k`: an importer that
-//! reads right after `fmi2DoStep` (as `fmpy.simulate_fmu` does) records `y_k` at `t_(k+1)`,
-//! the causal chain's output series one sample late. (Internally sample `k` enters the
-//! chain's memories when the next input is set or the next step begins, so that its
-//! outputs can be shown until then; the FMU state records it.)
+//! `crankcheck_fmi2_export`. Timing: after the inputs of communication point `t_k` are set,
+//! `fmi2GetReal` returns the chain's outputs for sample `k`, evaluated at the FMU's time
+//! (the start time, then `t_(k−1) + h` after each step) and cached until an input is set;
+//! `fmi2DoStep(t_k, h)` commits sample `k` at the importer's `t_k`
+//! ([`CausalChain::commit_at`]). Until the importer sets an input again, the outputs stay
+//! those of sample `k`: an importer that reads right after `fmi2DoStep` (as
+//! `fmpy.simulate_fmu` does) records `y_k` at `t_(k+1)`, the causal chain's output series
+//! one sample late.
 //!
 //! Parameters are fixed: they are set before `fmi2ExitInitializationMode`, which validates
 //! them (a bad one is named in the error) and reads the four tables from `resources/`.
@@ -20,11 +20,13 @@ use crankcheck::chain::{
     CausalChain, ChainError, ChainOutputs, FLAG_OUTPUT_COUNT, REAL_OUTPUT_COUNT, RawSample, Tables,
 };
 use crankcheck::params::ChainParameters;
+use crankcheck::signal::step_filter::{PREWARP_LIMIT_OF_NYQUIST, prewarp_clamped};
 use crankcheck::table::csv::{parse_converter, parse_loss_map, parse_residual};
 use crankcheck_fmi2_export::{
     InstantiateContext, Logger, Model, ModelError, Reader, StepOutcome, Variable, Warnings, Writer,
     export_fmi2,
 };
+use std::io::Read as _;
 use std::path::{Path, PathBuf};
 use variables as v;
 
@@ -133,6 +135,35 @@ impl Shown {
         }
     }
 
+    /// Appends the outputs to an FMU state.
+    fn write(&self, w: &mut Writer) {
+        for x in self.reals {
+            w.f64(x);
+        }
+        for flag in self.flags {
+            w.bool(flag);
+        }
+        w.u32(self.iterations as u32);
+    }
+
+    /// The outputs written by [`Shown::write`].
+    fn read(r: &mut Reader<'_>) -> Result<Self, String> {
+        let mut reals = [0.0; REAL_OUTPUT_COUNT];
+        for x in &mut reals {
+            *x = r.f64("an output")?;
+        }
+        let mut flags = [false; FLAG_OUTPUT_COUNT];
+        for flag in &mut flags {
+            *flag = r.bool("a flag output")?;
+        }
+        let iterations = r.u32("gearboxLossIterations")? as i32;
+        Ok(Self {
+            reals,
+            flags,
+            iterations,
+        })
+    }
+
     fn real(&self, vr: u32) -> Option<f64> {
         self.reals
             .get(vr.checked_sub(v::CRANKSHAFT_TORQUE)? as usize)
@@ -146,84 +177,35 @@ impl Shown {
     }
 }
 
-/// The communication points the importer steps through, to predict the next one.
-///
-/// Importers compute the next point either on a grid, `t₀ + n·h` (fmpy, `crankcheck cosim`),
-/// or as the sum `t + h`; the two differ in the last bit on some steps. The outputs read
-/// before `fmi2DoStep(t, h)` are those of a sample at the predicted `t`; if the importer then
-/// passes another `t`, the sample is evaluated again at that `t` (the memories see exactly the
-/// importer's times either way). The clock predicts with the form that matched last.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-struct Clock {
-    /// The first point of the current run of equal steps, the step [s] and the steps since.
-    origin_s: f64,
-    step_s: f64,
-    steps: u64,
-    /// The importer's points were last on the grid and not the sum (the sum at first; kept
-    /// while both or neither match).
-    on_grid: bool,
-    /// The last predictions: on the grid, and the sum.
-    grid_next_s: f64,
-    sum_next_s: f64,
-}
-
-impl Clock {
-    /// After `fmi2DoStep(current_s, step_s)`: the predicted next communication point.
-    fn advance(&mut self, current_s: f64, step_s: f64) -> f64 {
-        let on_grid = current_s.to_bits() == self.grid_next_s.to_bits();
-        let on_sum = current_s.to_bits() == self.sum_next_s.to_bits();
-        if self.steps > 0 && on_grid != on_sum {
-            self.on_grid = on_grid;
-        }
-        // The same step, up to the rounding of an importer's `t₀+(n+1)·h − (t₀+n·h)`.
-        let same_step = (step_s - self.step_s).abs() <= 8.0 * f64::EPSILON * current_s.abs();
-        let continues = self.steps > 0 && on_grid && same_step;
-        if !continues {
-            self.origin_s = current_s;
-            self.step_s = step_s;
-            self.steps = 0;
-        }
-        self.steps += 1;
-        // `steps` counts communication steps; far below 2⁵³, so exact as f64.
-        self.grid_next_s = self.origin_s + self.steps as f64 * self.step_s;
-        self.sum_next_s = current_s + step_s;
-        if self.on_grid {
-            self.grid_next_s
-        } else {
-            self.sum_next_s
-        }
-    }
-}
+/// The largest table file the FMU reads \[bytes\] (64 MiB; the demo vehicle's are ~100 kB).
+pub const MAX_TABLE_FILE_BYTES: u64 = 64 * 1024 * 1024;
 
 /// One instance of the FMU.
 pub struct Dvm {
     resources: Option<PathBuf>,
     settings: Settings,
     inputs: Inputs,
-    /// Time of the next sample [s]: the communication point reached, as the importer is
-    /// expected to pass it to the next `fmi2DoStep` ([`Clock`]).
+    /// The FMU's time \[s\]: the start time, then `t + h` after `fmi2DoStep(t, h)`; the
+    /// time of the sample whose outputs are read before the next step.
     time_s: f64,
-    /// A sample stepped over by `fmi2DoStep` but not yet in the chain's memories: its time
-    /// and inputs. Its outputs are shown until an input is set or the next step begins.
-    stepped: Option<(f64, Inputs)>,
-    /// The chain's uncommitted evaluation is the `stepped` sample (false after a restore).
-    stepped_is_pending: bool,
     /// Built on first use in initialization mode or at its exit, from `settings`.
     chain: Option<CausalChain>,
     /// The tables last parsed and the files they came from: a rebuild with the same files
     /// (initialization mode, then its exit) parses them once.
     parsed_tables: Option<([String; 4], Tables)>,
-    /// Outputs of the pending sample, while no input changed.
-    cached: Option<Shown>,
-    /// How the importer advances its communication points, to take the next sample at the
-    /// time it will pass to `fmi2DoStep`.
-    clock: Clock,
-    /// The communication step size (bits) last checked against the filter cutoff.
-    step_checked: Option<u64>,
+    /// The outputs on show: of the sample at `time_s` with the current inputs, or after a
+    /// step, of the sample just committed.
+    shown: Option<Shown>,
+    /// `shown` is the chain's uncommitted evaluation of the sample at `time_s`.
+    evaluated: bool,
     /// A non-finite input has been reported to the log.
     non_finite_logged: bool,
+    /// A step beyond the filter's Nyquist limit has been reported to the log.
+    clamp_logged: bool,
 }
 
+/// The text of the table file `file` under `resources`, for the parameter `parameter`:
+/// only a regular file (or a link to one) of at most [`MAX_TABLE_FILE_BYTES`] is read.
 fn read_table(resources: Option<&Path>, parameter: &str, file: &str) -> Result<String, ModelError> {
     let Some(dir) = resources else {
         return Err(ModelError::parameter(
@@ -232,9 +214,30 @@ fn read_table(resources: Option<&Path>, parameter: &str, file: &str) -> Result<S
         ));
     };
     let path = dir.join(file);
-    std::fs::read_to_string(&path).map_err(|e| {
+    let failed = |e: &dyn std::fmt::Display| {
         ModelError::parameter(parameter, format!("cannot read {}: {e}", path.display()))
-    })
+    };
+    let metadata = std::fs::metadata(&path).map_err(|e| failed(&e))?;
+    if !metadata.is_file() {
+        return Err(failed(&"not a regular file"));
+    }
+    let too_large = |size: u64| {
+        failed(&format!(
+            "{size} bytes, more than the {MAX_TABLE_FILE_BYTES} bytes a table file may have"
+        ))
+    };
+    if metadata.len() > MAX_TABLE_FILE_BYTES {
+        return Err(too_large(metadata.len()));
+    }
+    // The file may grow between the check and the read: read one byte past the limit at most.
+    let mut text = String::new();
+    std::fs::File::open(&path)
+        .and_then(|f| f.take(MAX_TABLE_FILE_BYTES + 1).read_to_string(&mut text))
+        .map_err(|e| failed(&e))?;
+    if text.len() as u64 > MAX_TABLE_FILE_BYTES {
+        return Err(too_large(text.len() as u64));
+    }
+    Ok(text)
 }
 
 fn load_tables(resources: Option<&Path>, files: &[String; 4]) -> Result<Tables, ModelError> {
@@ -268,14 +271,12 @@ impl Dvm {
             settings: Settings::new(),
             inputs: Inputs::start(),
             time_s: 0.0,
-            stepped: None,
-            stepped_is_pending: false,
             chain: None,
             parsed_tables: None,
-            cached: None,
-            clock: Clock::default(),
-            step_checked: None,
+            shown: None,
+            evaluated: false,
             non_finite_logged: false,
+            clamp_logged: false,
         }
     }
 
@@ -301,64 +302,31 @@ impl Dvm {
             .ok_or_else(|| ModelError::other("the chain is not built"))
     }
 
-    /// The outputs shown now: of the stepped sample, else of the sample at `time_s` with
-    /// the current inputs. Evaluated once, then served by reference from the cache, so the
+    /// The outputs on show: evaluated once per sample, then served by reference, so the
     /// many `fmi2Get*` calls of one step read the same outputs without copying them.
     #[inline]
     fn outputs(&mut self) -> Result<&Shown, ModelError> {
-        if self.cached.is_none() {
-            return self.evaluate();
+        if self.shown.is_none() {
+            return self.evaluate(self.time_s);
         }
-        self.cached
+        self.shown
             .as_ref()
             .ok_or_else(|| ModelError::other("the outputs are not evaluated"))
     }
 
-    /// Evaluates the sample on show ([`Dvm::outputs`]) and caches its outputs.
+    /// Evaluates the sample of the current inputs at `time_s` (uncommitted) and shows it.
     #[inline(never)]
-    fn evaluate(&mut self) -> Result<&Shown, ModelError> {
-        let sample = match self.stepped {
-            Some((time_s, inputs)) => inputs.sample(time_s),
-            None => self.inputs.sample(self.time_s),
-        };
+    fn evaluate(&mut self, time_s: f64) -> Result<&Shown, ModelError> {
+        let sample = self.inputs.sample(time_s);
         let outputs = self.chain()?.evaluate(&sample).map_err(chain_error)?;
-        self.stepped_is_pending = self.stepped.is_some();
-        Ok(self.cached.insert(Shown::new(&outputs)))
+        self.evaluated = true;
+        Ok(self.shown.insert(Shown::new(&outputs)))
     }
 
-    /// Commits the stepped sample, if any, to the chain's memories.
-    #[inline]
-    fn settle(&mut self) -> Result<(), ModelError> {
-        if self.stepped.is_none() {
-            return Ok(());
-        }
-        self.commit_stepped()
-    }
-
-    #[inline(never)]
-    fn commit_stepped(&mut self) -> Result<(), ModelError> {
-        let Some((time_s, inputs)) = self.stepped else {
-            return Ok(());
-        };
-        let pending = self.stepped_is_pending;
-        let chain = self.chain()?;
-        if !pending {
-            chain
-                .evaluate(&inputs.sample(time_s))
-                .map_err(chain_error)?;
-        }
-        chain.commit().map_err(chain_error)?;
-        self.stepped = None;
-        self.stepped_is_pending = false;
-        self.cached = None;
-        Ok(())
-    }
-
-    /// Before an input changes: the stepped sample goes into the memories.
-    fn input_set(&mut self) -> Result<(), ModelError> {
-        self.settle()?;
-        self.cached = None;
-        Ok(())
+    /// Before an input changes: the outputs on show are no longer the current sample's.
+    fn input_set(&mut self) {
+        self.shown = None;
+        self.evaluated = false;
     }
 
     /// The value of a Real input or parameter; `None` for any other reference.
@@ -371,8 +339,26 @@ impl Dvm {
 
     fn parameter_changed(&mut self) {
         self.chain = None;
-        self.cached = None;
-        self.step_checked = None;
+        self.shown = None;
+        self.evaluated = false;
+    }
+
+    /// Logs, once per instance, a step after which the filter's cutoff lies beyond the
+    /// pre-warping limit of the step's Nyquist frequency (the chain filters it as the
+    /// longest step the limit allows).
+    fn report_clamped_step(&mut self, step_s: f64, log: &Logger) {
+        let cutoff_hz = self.settings.params.filter.cutoff_hz;
+        if self.clamp_logged || !prewarp_clamped(cutoff_hz, step_s) {
+            return;
+        }
+        self.clamp_logged = true;
+        log.warning(&format!(
+            "communication step {step_s} s: its Nyquist frequency {} Hz is below \
+             filter.cutoffFrequency {cutoff_hz} Hz / {PREWARP_LIMIT_OF_NYQUIST}; the filter \
+             advances as for a step of {} s (reported once per instance)",
+            0.5 / step_s,
+            PREWARP_LIMIT_OF_NYQUIST / (2.0 * cutoff_hz)
+        ));
     }
 }
 
@@ -395,14 +381,14 @@ impl Model for Dvm {
         _tol: Option<f64>,
     ) -> Result<(), ModelError> {
         self.time_s = start;
-        self.cached = None;
+        self.input_set();
         Ok(())
     }
 
     fn exit_initialization_mode(&mut self, log: &Logger) -> Result<Warnings, ModelError> {
         // Rebuild from the final parameter values; the tables are read here.
         self.chain = Some(self.build_chain()?);
-        self.cached = None;
+        self.input_set();
         log.info(&format!(
             "chain ready: filter order {}, cutoff {} Hz",
             self.settings.filter_order, self.settings.params.filter.cutoff_hz
@@ -442,25 +428,18 @@ impl Model for Dvm {
         Ok(())
     }
 
-    /// The stepped sample is settled once for all the inputs of the call.
+    /// Every finite input of the call is stored at once, until something else comes.
     fn set_reals(&mut self, vrs: &[u32], values: &[f64], log: &Logger) -> Result<(), ModelError> {
-        // Setting an input first settles the stepped sample (`set_real`); then every finite
-        // input is stored, as `set_real` would, until something else comes.
-        if vrs
-            .first()
-            .is_some_and(|vr| real_input_index(*vr).is_some())
-        {
-            self.input_set()?;
-        }
         let mut stored = 0;
-        if self.stepped.is_none() {
-            for (vr, value) in vrs.iter().zip(values) {
-                match real_input_index(*vr) {
-                    Some(i) if value.is_finite() => self.inputs.reals[i] = *value,
-                    _ => break,
-                }
-                stored += 1;
+        for (vr, value) in vrs.iter().zip(values) {
+            match real_input_index(*vr) {
+                Some(i) if value.is_finite() => self.inputs.reals[i] = *value,
+                _ => break,
             }
+            stored += 1;
+        }
+        if stored > 0 {
+            self.input_set();
         }
         for (vr, value) in vrs.iter().zip(values).skip(stored) {
             self.set_real(*vr, *value, log)?;
@@ -477,7 +456,7 @@ impl Model for Dvm {
                      held and inputValid is false (reported once per instance)"
                 ));
             }
-            self.input_set()?;
+            self.input_set();
             self.inputs.reals[i] = value;
             return Ok(());
         }
@@ -505,7 +484,7 @@ impl Model for Dvm {
     fn set_integer(&mut self, vr: u32, value: i32, _log: &Logger) -> Result<(), ModelError> {
         match vr {
             v::GEAR => {
-                self.input_set()?;
+                self.input_set();
                 self.inputs.gear = value;
                 return Ok(());
             }
@@ -553,7 +532,7 @@ impl Model for Dvm {
 
     fn set_boolean(&mut self, vr: u32, value: bool, _log: &Logger) -> Result<(), ModelError> {
         if vr == v::LOCKUP_CLOSED {
-            self.input_set()?;
+            self.input_set();
             self.inputs.lockup_closed = value;
             return Ok(());
         }
@@ -584,32 +563,22 @@ impl Model for Dvm {
         &mut self,
         current_time: f64,
         step: f64,
-        _log: &Logger,
+        log: &Logger,
     ) -> Result<StepOutcome, ModelError> {
-        // A sample stepped over before, with no input set since, goes into the memories
-        // now; this step's sample then has the held inputs.
-        self.settle()?;
-        // The layer checked `current_time` against the time reached (equal up to rounding);
-        // the sample is taken at the importer's time, so the memories see its exact grid.
-        if self.time_s.to_bits() != current_time.to_bits() {
-            self.time_s = current_time;
-            self.cached = None;
+        // The sample of the current inputs: evaluated already if its outputs were read
+        // (at the FMU's time, which the layer checked equals `current_time` up to
+        // rounding), else now at `current_time`. The chain's memories take the importer's
+        // own time either way.
+        if self.evaluated {
+            self.chain()?.commit_at(current_time).map_err(chain_error)?;
+        } else {
+            self.evaluate(current_time)?;
+            self.chain()?.commit().map_err(chain_error)?;
         }
-        // The next sample's filter is designed for this step: a cutoff at or above its
-        // Nyquist frequency is refused now, naming filter.cutoffFrequency (checked once per
-        // step size while the parameters stay).
-        if self.step_checked != Some(step.to_bits()) {
-            self.chain()?
-                .params()
-                .validate_step(step)
-                .map_err(|e| ModelError::parameter(e.name.clone(), e.to_string()))?;
-            self.step_checked = Some(step.to_bits());
-        }
-        self.outputs()?;
-        // Sample k is stepped over; its outputs stay visible (the cache) until an input is set.
-        self.stepped = Some((self.time_s, self.inputs));
-        self.stepped_is_pending = true;
-        self.time_s = self.clock.advance(current_time, step);
+        // Its outputs stay on show until an input is set.
+        self.evaluated = false;
+        self.time_s = current_time + step;
+        self.report_clamped_step(step, log);
         Ok(StepOutcome::Complete)
     }
 
@@ -640,18 +609,15 @@ impl Model for Dvm {
             w.u32(inputs.gear as u32).bool(inputs.lockup_closed);
         };
         inputs(&mut w, &self.inputs);
-        w.f64(self.time_s).bool(self.non_finite_logged);
-        let c = &self.clock;
-        w.f64(c.origin_s)
-            .f64(c.step_s)
-            .u64(c.steps)
-            .bool(c.on_grid)
-            .f64(c.grid_next_s)
-            .f64(c.sum_next_s);
-        match &self.stepped {
-            Some((time_s, stepped)) => {
-                w.bool(true).f64(*time_s);
-                inputs(&mut w, stepped);
+        w.f64(self.time_s)
+            .bool(self.non_finite_logged)
+            .bool(self.clamp_logged);
+        // The outputs of a committed sample stay on show after the step; an uncommitted
+        // evaluation is not part of the state (it is evaluated again, identically).
+        match self.shown.as_ref().filter(|_| !self.evaluated) {
+            Some(shown) => {
+                w.bool(true);
+                shown.write(&mut w);
             }
             None => {
                 w.bool(false);
@@ -703,17 +669,9 @@ impl Model for Dvm {
         let inputs = read_inputs(&mut r)?;
         let time_s = r.f64("the time").map_err(bad)?;
         let non_finite_logged = r.bool("the log flag").map_err(bad)?;
-        let clock = Clock {
-            origin_s: r.f64("the clock's origin").map_err(bad)?,
-            step_s: r.f64("the clock's step").map_err(bad)?,
-            steps: r.u64("the clock's steps").map_err(bad)?,
-            on_grid: r.bool("the clock's form").map_err(bad)?,
-            grid_next_s: r.f64("the clock's grid point").map_err(bad)?,
-            sum_next_s: r.f64("the clock's sum").map_err(bad)?,
-        };
-        let stepped = if r.bool("the stepped flag").map_err(bad)? {
-            let time_s = r.f64("the stepped time").map_err(bad)?;
-            Some((time_s, read_inputs(&mut r)?))
+        let clamp_logged = r.bool("the step log flag").map_err(bad)?;
+        let shown = if r.bool("the shown flag").map_err(bad)? {
+            Some(Shown::read(&mut r).map_err(bad)?)
         } else {
             None
         };
@@ -730,11 +688,9 @@ impl Model for Dvm {
         self.inputs = inputs;
         self.time_s = time_s;
         self.non_finite_logged = non_finite_logged;
-        self.stepped = stepped;
-        self.stepped_is_pending = false;
-        self.cached = None;
-        self.clock = clock;
-        self.step_checked = None;
+        self.clamp_logged = clamp_logged;
+        self.shown = shown;
+        self.evaluated = false;
         match chain_bytes {
             Some(bytes) => {
                 if !same_settings {

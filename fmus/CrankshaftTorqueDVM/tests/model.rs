@@ -129,13 +129,13 @@ fn assert_equals_run_causal(got: &[[f64; 3]], samples: &[RawSample]) {
 #[test]
 fn outputs_equal_the_causal_chain_bit_for_bit() {
     // The importer's points are on the grid t_k = k·h (as fmpy and `crankcheck cosim` compute
-    // them); the outputs read before fmi2DoStep(t_k) are those of sample k at exactly t_k.
+    // them); the outputs read before fmi2DoStep(t_k) are bit for bit those of sample k at t_k.
     let h = 0.01;
     let samples = signal(300, h);
     let mut f = fixture();
     let got = run(&mut f, &samples, h);
-    // The grid differs from the running sum t_(k-1) + h on some steps, so the prediction
-    // is put to the test.
+    // The grid differs from the running sum t_(k-1) + h (the FMU's own time) on some steps,
+    // so committing at the importer's time is put to the test.
     let sums_differ = (1..samples.len())
         .filter(|&k| (samples[k - 1].time_s + h).to_bits() != samples[k].time_s.to_bits())
         .count();
@@ -183,7 +183,7 @@ fn parameters_reach_the_chain() {
 #[test]
 fn bad_parameters_fail_exit_initialization_naming_them() {
     type Setter = fn(&mut Fixture);
-    let cases: [(&str, Setter); 4] = [
+    let cases: [(&str, Setter); 8] = [
         ("finalDriveRatio", |f| {
             f.dvm.set_real(v::FINAL_DRIVE_RATIO, 0.0, &f.log).unwrap()
         }),
@@ -198,6 +198,21 @@ fn bad_parameters_fail_exit_initialization_naming_them() {
                 .set_string(v::TABLE_CONVERTER, "missing.csv", &f.log)
                 .unwrap()
         }),
+        // The command line's limits (`ChainParameters::validate`).
+        ("gate.gear", |f| {
+            f.dvm.set_integer(v::GATE_GEAR, 0, &f.log).unwrap()
+        }),
+        ("gate.gear", |f| {
+            f.dvm.set_integer(v::GATE_GEAR, 99, &f.log).unwrap()
+        }),
+        ("gate.gear", |f| {
+            f.dvm.set_integer(v::GATE_GEAR, -5, &f.log).unwrap()
+        }),
+        ("lossIteration.maxIterations", |f| {
+            f.dvm
+                .set_integer(v::LOSS_MAX_ITERATIONS, i32::MAX, &f.log)
+                .unwrap()
+        }),
     ];
     for (name, set) in cases {
         let mut f = fixture();
@@ -208,18 +223,30 @@ fn bad_parameters_fail_exit_initialization_naming_them() {
             "{name}: {error}"
         );
     }
-}
-
-#[test]
-fn cutoff_above_nyquist_of_the_step_fails_naming_it() {
+    // The message names the expected range and the actual value.
     let mut f = fixture();
-    f.dvm.set_real(v::FILTER_CUTOFF, 60.0, &f.log).unwrap();
-    f.dvm.exit_initialization_mode(&f.log).unwrap();
-    set_inputs(&mut f, &signal(1, 0.01)[0]);
-    let error = f.dvm.do_step(0.0, 0.01, &f.log).unwrap_err();
+    f.dvm.set_integer(v::GATE_GEAR, 99, &f.log).unwrap();
+    let text = f
+        .dvm
+        .exit_initialization_mode(&f.log)
+        .unwrap_err()
+        .to_string();
     assert!(
-        error.to_string().contains("filter.cutoffFrequency"),
-        "{error}"
+        text.contains("gate.gear = 99: expected a forward gear 1 to 8 or -1 (reverse)"),
+        "{text}"
+    );
+    let mut f = fixture();
+    f.dvm
+        .set_integer(v::LOSS_MAX_ITERATIONS, i32::MAX, &f.log)
+        .unwrap();
+    let text = f
+        .dvm
+        .exit_initialization_mode(&f.log)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.contains("lossIteration.maxIterations = 2147483647: expected an integer 1 to 1000"),
+        "{text}"
     );
 }
 
@@ -598,4 +625,221 @@ fn runs_of_consecutive_references_read_what_single_reads_give() {
         }
         f.dvm.do_step(s.time_s, h, &f.log).unwrap();
     }
+}
+
+#[test]
+fn a_step_beyond_the_nyquist_limit_is_filtered_and_logged_once() {
+    // 60 Hz at 10 ms steps: the cutoff is above the 50 Hz Nyquist frequency. The step runs
+    // (the pre-warping is clamped), the outputs stay finite and bounded, and the log says so.
+    let h = 0.01;
+    let samples = signal(40, h);
+    let mut f = fixture();
+    f.dvm.set_real(v::FILTER_CUTOFF, 60.0, &f.log).unwrap();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    for s in &samples {
+        set_inputs(&mut f, s);
+        let y = f.dvm.get_real(v::TORQUE_WHEEL_SUM).unwrap();
+        let x = s.wheel_torque_left_nm - s.wheel_torque_right_nm;
+        assert!((y - x).abs() < 100.0, "{y} vs {x}");
+        assert_eq!(
+            f.dvm.do_step(s.time_s, h, &f.log),
+            Ok(StepOutcome::Complete)
+        );
+    }
+    let warnings: Vec<_> = f
+        .log
+        .messages()
+        .iter()
+        .filter(|(_, m)| m.contains("Nyquist"))
+        .map(|(_, m)| m.clone())
+        .collect();
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0].contains("filter.cutoffFrequency 60 Hz"),
+        "{}",
+        warnings[0]
+    );
+}
+
+/// Steps `h_k` from a seeded generator: mostly 10 ms, otherwise log-uniform in 1 µs … 2 s.
+fn random_steps(n: usize, seed: u64) -> Vec<f64> {
+    let mut state = seed;
+    let mut uniform = move || {
+        // xorshift64*: deterministic, no dependency.
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            if uniform() < 0.6 {
+                0.01
+            } else {
+                10f64.powf(-6.0 + uniform() * (6.0 + 2f64.log10()))
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn any_step_sequence_equals_the_causal_chain_bit_for_bit() {
+    // An importer that sums its steps: t_k = t_(k-1) + h_(k-1), with steps from 1 µs to 2 s.
+    let steps = random_steps(300, 7);
+    let mut samples = signal(300, 0.01);
+    for k in 1..samples.len() {
+        samples[k].time_s = samples[k - 1].time_s + steps[k - 1];
+    }
+    let mut f = fixture();
+    f.dvm.setup_experiment(0.0, None, None).unwrap();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    let got: Vec<[f64; 3]> = samples
+        .iter()
+        .zip(&steps)
+        .map(|(s, &h)| {
+            set_inputs(&mut f, s);
+            let out = [
+                f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap(),
+                f.dvm.get_real(v::REFERENCE_TORQUE_FILTERED).unwrap(),
+                f.dvm.get_real(v::TORQUE_GEARBOX_INPUT).unwrap(),
+            ];
+            f.dvm.do_step(s.time_s, h, &f.log).unwrap();
+            out
+        })
+        .collect();
+    assert!(steps.iter().any(|&h| h < 1e-5) && steps.iter().any(|&h| h > 0.45));
+    assert_equals_run_causal(&got, &samples);
+}
+
+#[test]
+fn constant_inputs_give_constant_outputs_over_step_changes() {
+    let steps: Vec<f64> = [0.01; 30]
+        .into_iter()
+        .chain([0.005])
+        .chain([0.01; 30])
+        .chain([1e-6])
+        .chain([0.01; 30])
+        .chain([2.0])
+        .chain([0.01; 10])
+        .collect();
+    let s = signal(1, 0.01)[0];
+    let mut f = fixture();
+    f.dvm.setup_experiment(0.0, None, None).unwrap();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    set_inputs(&mut f, &s);
+    let all: Vec<u32> = (v::CRANKSHAFT_TORQUE..=v::RELATIVE_DEVIATION).collect();
+    let mut first = vec![0.0; all.len()];
+    f.dvm.get_reals(&all, &mut first).unwrap();
+    assert!(first[0] > 50.0, "{first:?}");
+    let mut t = 0.0;
+    for (k, h) in steps.iter().enumerate() {
+        let mut now = vec![0.0; all.len()];
+        f.dvm.get_reals(&all, &mut now).unwrap();
+        for (i, (a, b)) in now.iter().zip(&first).enumerate() {
+            assert!((a - b).abs() <= 1e-9, "step {k}, vr {}: {a} vs {b}", all[i]);
+        }
+        f.dvm.do_step(t, *h, &f.log).unwrap();
+        t += h;
+    }
+}
+
+#[test]
+fn with_a_reference_delay_on_a_grid_the_outputs_agree_to_rounding_and_the_memories_exactly() {
+    // The outputs read before fmi2DoStep(t_k) are evaluated at the FMU's time t_(k-1) + h;
+    // on a grid t_k = k·h the delayed reference is interpolated at a time one ulp off on
+    // some steps (a rounding difference), while the memories take the importer's t_k.
+    let h = 0.01;
+    let samples = signal(200, h);
+    let mut f = fixture();
+    f.dvm.set_real(v::REFERENCE_DELAY, 0.035, &f.log).unwrap();
+    let got = run(&mut f, &samples, h);
+    let params = ChainParameters {
+        reference_delay_s: 0.035,
+        ..ChainParameters::default()
+    };
+    let expected = run_causal(&params, &tables(), &samples).unwrap();
+    for (k, (g, e)) in got.iter().zip(&expected).enumerate() {
+        let want = e.reference_filtered_nm;
+        assert!(
+            (g[1] - want).abs() <= 1e-12 * want.abs(),
+            "sample {k}: {} vs {want}",
+            g[1]
+        );
+        assert_eq!(
+            g[0].to_bits(),
+            e.stages.crankshaft_torque_nm.to_bits(),
+            "sample {k}"
+        );
+    }
+    // The memories are the chain's on the importer's grid: the next sample agrees exactly.
+    let mut chain = crankcheck::chain::CausalChain::new(params, tables()).unwrap();
+    for s in &samples {
+        chain.step(s).unwrap();
+    }
+    let next = RawSample {
+        time_s: 200.0 * h,
+        ..samples[199]
+    };
+    set_inputs(&mut f, &next);
+    let y = f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap();
+    assert_eq!(
+        y.to_bits(),
+        chain
+            .evaluate(&next)
+            .unwrap()
+            .stages
+            .crankshaft_torque_nm
+            .to_bits()
+    );
+}
+
+#[test]
+fn table_files_must_be_regular_and_not_too_large() {
+    let big = {
+        let f = fixture();
+        let path = f._dir.path().join("huge.csv");
+        let file = std::fs::File::create(&path).unwrap();
+        // Sparse: no disk is used.
+        file.set_len(crankshaft_torque_dvm::MAX_TABLE_FILE_BYTES + 1)
+            .unwrap();
+        (f, "huge.csv")
+    };
+    let mut cases = vec![
+        (fixture(), "/dev/zero", "not a regular file"),
+        (fixture(), ".", "not a regular file"),
+    ];
+    cases.push((big.0, big.1, "more than the 67108864 bytes"));
+    for (mut f, file, why) in cases {
+        f.dvm
+            .set_string(v::TABLE_GEARBOX_LOSS, file, &f.log)
+            .unwrap();
+        let error = f.dvm.exit_initialization_mode(&f.log).unwrap_err();
+        let text = error.to_string();
+        assert!(
+            matches!(&error, ModelError::Parameter { name, .. } if name == "table.gearboxLoss"),
+            "{text}"
+        );
+        assert!(
+            text.contains(why) && text.contains(file.trim_start_matches('.')),
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn the_outputs_shown_after_a_step_survive_a_state_round_trip() {
+    let h = 0.01;
+    let samples = signal(20, h);
+    let mut f = fixture();
+    f.dvm.exit_initialization_mode(&f.log).unwrap();
+    for s in &samples {
+        set_inputs(&mut f, s);
+        f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap();
+        f.dvm.do_step(s.time_s, h, &f.log).unwrap();
+    }
+    let shown = f.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap();
+    let saved = f.dvm.state();
+    let mut other = fixture();
+    other.dvm.set_state(&saved).unwrap();
+    assert_eq!(other.dvm.get_real(v::CRANKSHAFT_TORQUE).unwrap(), shown);
 }
