@@ -172,6 +172,10 @@ def test_nan_input_holds_the_last_value_and_flags_it(dvm_unzipped):
         ("finalDriveEfficiency", 1.5, "finalDriveEfficiency"),
         ("gearRatio[2]", -3.0, "gearRatio[2]"),
         ("lossIteration.maxIterations", -1, "lossIteration.maxIterations"),
+        ("lossIteration.maxIterations", 2**31 - 1, "expected an integer 1 to 1000"),
+        ("gate.gear", 0, "gate.gear = 0: expected a forward gear 1 to 8 or -1 (reverse)"),
+        ("gate.gear", 99, "gate.gear = 99"),
+        ("gate.gear", -5, "gate.gear = -5"),
         ("table.gearboxLoss", "no_such_table.csv", "table.gearboxLoss"),
     ],
 )
@@ -204,14 +208,74 @@ def test_bad_table_is_refused_with_file_line_and_column(dvm_fmu, tmp_path):
     slave.free()
 
 
-def test_cutoff_above_nyquist_fails_naming_it(dvm_unzipped):
+def test_a_step_beyond_the_nyquist_limit_is_filtered_bounded_and_logged_once(dvm_unzipped):
+    signal = drive_and_coast_signal(h=0.01, duration=2.0, seed=21)
+    steps = np.full(len(signal), 0.01)
+    steps[[40, 41, 90]] = [0.02, 0.5, 3.0]  # Nyquist 25, 1, 0.17 Hz against a 30 Hz cutoff
+    signal["time"] = np.concatenate([[0.0], np.cumsum(steps)[:-1]])
     slave = Slave(dvm_unzipped).instantiate()
-    slave.initialize(**{"filter.cutoffFrequency": 60.0})
-    # 60 Hz is above the 50 Hz Nyquist frequency of the 0.01 s step: refused by that step
-    slave.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.005)
+    slave.initialize(**{"filter.cutoffFrequency": 30.0})
+    got = run_slave(slave, signal, steps=steps)
+    for name in REAL_OUTPUTS:
+        assert np.isfinite(got[name]).all(), name
+    # bounded: the filtered torque stays within the range of the wheel torque sum it filters
+    wheel_sum = signal["wheelTorqueLeft"] - signal["wheelTorqueRight"]
+    assert np.ptp(got["torque.wheelSum"]) <= 1.5 * np.ptp(wheel_sum)
+    warnings = [m for s, _, m in slave.messages if "Nyquist" in m]
+    assert len(warnings) == 1 and "filter.cutoffFrequency" in warnings[0], slave.messages
+    slave.free()
+
+
+def test_constant_inputs_give_constant_outputs_over_any_step_sequence(dvm_unzipped):
+    # 0.01 s steps, one of 0.005 s, 0.01 s again, one of 1 us, a long one of 2 s (beyond the
+    # 1 Hz filter's Nyquist limit), then 0.01 s: every output of every sample equals sample 0's.
+    steps = [0.01] * 60 + [0.005] + [0.01] * 250 + [1e-6] + [0.01] * 60 + [2.0] + [0.01] * 30
+    sample = drive_and_coast_signal(h=0.01, duration=2.0, seed=22)[150]
+    slave = Slave(dvm_unzipped).instantiate()
+    slave.initialize()
+    for name, _ in DVM_INPUTS:
+        slave.set(name, sample[name])
+    t = 0.0
+    rows = []
+    for h in steps:
+        rows.append([slave.get(name) for name in OUTPUTS])
+        slave.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        t += h
+    rows = np.array(rows, dtype=float)
+    assert rows[0, 0] > 50.0  # a real torque, not a trivial zero
+    for i, name in enumerate(OUTPUTS):
+        error = np.max(np.abs(rows[:, i] - rows[0, i]))
+        assert error <= 1e-9, f"{name}: {error} N·m off the constant output"
+    slave.free()
+
+
+def test_random_steps_from_1us_to_2s_equal_the_rust_causal_chain(dvm_unzipped, causal_reference):
+    rng = np.random.default_rng(23)
+    steps = np.where(rng.random(200) < 0.7, 0.01, 10.0 ** rng.uniform(-6.0, np.log10(2.0), 200))
+    base = drive_and_coast_signal(h=0.01, duration=6.0, seed=24)
+    signal = base[:200].copy()
+    signal["time"] = np.concatenate([[0.0], np.cumsum(steps)[:-1]])
+    slave = Slave(dvm_unzipped).instantiate()
+    slave.initialize()
+    got = run_slave(slave, signal, steps=steps)
+    expected = causal_reference(signal)
+    for name in REAL_OUTPUTS:
+        assert_close(got[name], expected[name], name)
+    for name in FLAG_OUTPUTS + ["gearboxLossIterations"]:
+        np.testing.assert_array_equal(got[name], expected[name], err_msg=name)
+    slave.free()
+
+
+@pytest.mark.parametrize("table", ["/dev/zero", "/dev", "."])
+def test_a_table_parameter_that_is_no_regular_file_is_refused(dvm_unzipped, table):
+    slave = Slave(dvm_unzipped).instantiate()
+    slave.fmu.setupExperiment(startTime=0.0)
+    slave.set("table.gearboxLoss", table)
+    slave.fmu.enterInitializationMode()
     with pytest.raises(FMICallException):
-        slave.fmu.doStep(currentCommunicationPoint=0.005, communicationStepSize=0.01)
-    assert "fmi2DoStep" in slave.text() and "filter.cutoffFrequency" in slave.text()
+        slave.fmu.exitInitializationMode()
+    text = slave.text()
+    assert "table.gearboxLoss" in text and "not a regular file" in text, text
     slave.free()
 
 
