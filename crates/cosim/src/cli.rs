@@ -19,6 +19,10 @@
 //! [`crate::out_file`] describes: never one of the inputs, never emptied before the first row
 //! is ready, never removed unless the run created it.
 //!
+//! A caller may add start values of a single FMU's parameters and input tables held in
+//! memory ([`Supplied`], [`run_supplied`]); `crankcheck cosim --log` uses this to replay a
+//! measurement log into the DVM FMU.
+//!
 //! Exit codes: 0 the stop time was reached, or a component asked to end the run
 //! (`fmi2Terminated` after `fmi2Discard`); 1 an FMU stopped it with `fmi2Discard` or
 //! `fmi2Error`; 2 the run could not start or its output could not be written; 130 cancelled
@@ -26,7 +30,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crankcheck_fmi2_import::model_description::VariableType;
+use crankcheck_fmi2_import::model_description::{Causality, VariableType};
 use crankcheck_fmi2_import::{
     FmuSource, ImportError, Logger, read_model_description, read_model_description_of,
 };
@@ -39,7 +43,7 @@ use crate::master::{
 };
 use crate::num::short;
 use crate::out_file::{OutputFile, SameFileError, refuse_inputs};
-use crate::ssp::{SspError, SystemDescription};
+use crate::ssp::{Parameter, SspError, SystemDescription};
 
 /// Arguments of `crankcheck cosim` (the binary parses them; see its `--help`).
 #[derive(Debug, Clone)]
@@ -248,9 +252,55 @@ pub fn run(args: &CosimArgs) -> Result<CosimOutcome, CosimError> {
     )
 }
 
+/// What a caller supplies in memory, besides the files named in [`CosimArgs`]: start values
+/// of a single FMU's parameters and input tables (e.g. built from a measurement log).
+#[derive(Debug, Clone, Default)]
+pub struct Supplied {
+    /// Parameter bindings of a single FMU, set after those of the files (so they win).
+    pub parameters: Vec<Parameter>,
+    /// Input tables, sampled like input files (after those of `--input`).
+    pub inputs: Vec<InputTable>,
+    /// Every file the supplied values were read from (the output must be none of them).
+    pub read: Vec<PathBuf>,
+}
+
+/// The names of the inputs (`causality="input"`) of the FMU at `path`, in declaration order.
+pub fn fmu_input_names(path: &Path) -> Result<Vec<String>, CosimError> {
+    let md = read_model_description(path)?;
+    Ok(md
+        .model_variables
+        .iter()
+        .filter(|v| v.causality == Causality::Input)
+        .map(|v| v.name.clone())
+        .collect())
+}
+
 /// Runs `crankcheck cosim`, reporting through `hooks`.
 pub fn run_with(args: &CosimArgs, hooks: &Hooks<'_>) -> Result<CosimOutcome, CosimError> {
-    let plan = plan(&args.system)?;
+    run_supplied(args, Supplied::default(), hooks)
+}
+
+/// Runs `crankcheck cosim` with in-memory parameters and inputs besides the files of `args`,
+/// reporting through `hooks`. Parameters are accepted for a single FMU only.
+pub fn run_supplied(
+    args: &CosimArgs,
+    supplied: Supplied,
+    hooks: &Hooks<'_>,
+) -> Result<CosimOutcome, CosimError> {
+    let mut plan = plan(&args.system)?;
+    if !supplied.parameters.is_empty() {
+        match plan.system.components.as_mut_slice() {
+            [single] if plan.system.single_fmu => {
+                single.parameters.extend(supplied.parameters);
+            }
+            _ => {
+                return Err(CosimError::Usage(format!(
+                    "{}: start values can be supplied to a single FMU only",
+                    args.system.display()
+                )));
+            }
+        }
+    }
     let (start, stop, step) = experiment(args, &plan)?;
     let texts = if args.input.is_empty() {
         Vec::new()
@@ -263,6 +313,7 @@ pub fn run_with(args: &CosimArgs, hooks: &Hooks<'_>) -> Result<CosimOutcome, Cos
         .iter()
         .map(|p| InputTable::read_with(p, &is_text))
         .collect::<Result<Vec<_>, _>>()?;
+    let inputs = inputs.into_iter().chain(supplied.inputs).collect();
     let options = RunOptions {
         start_time: start,
         stop_time: stop,
@@ -275,6 +326,7 @@ pub fn run_with(args: &CosimArgs, hooks: &Hooks<'_>) -> Result<CosimOutcome, Cos
     };
     let mut read = plan.inputs.clone();
     read.extend(args.input.iter().cloned());
+    read.extend(supplied.read);
     refuse_inputs(&args.output, &read)?;
     let mut out = OutputFile::open(&args.output).map_err(|e| CosimError::Output {
         path: args.output.clone(),
