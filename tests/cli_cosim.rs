@@ -139,3 +139,189 @@ fn negative_numbers_are_values_of_the_time_options() {
         "{stderr}"
     );
 }
+
+/// The repository's root (the example vehicle, the model descriptions).
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// An unpacked "FMU" holding only the DVM's model description: enough for the checks of
+/// `--log`, which all come before an FMU is loaded.
+fn dvm_description_only(dir: &Path) -> std::path::PathBuf {
+    let fmu = dir.join("CrankshaftTorqueDVM");
+    std::fs::create_dir(&fmu).unwrap();
+    std::fs::copy(
+        root().join("modelDescription/CrankshaftTorqueDVM.xml"),
+        fmu.join("modelDescription.xml"),
+    )
+    .unwrap();
+    fmu
+}
+
+/// The example vehicle with absolute table paths, `edit` applied, written to `dir`.
+fn vehicle(dir: &Path, edit: &dyn Fn(String) -> String) -> std::path::PathBuf {
+    let folder = root().join("examples/vehicle");
+    let mut text = std::fs::read_to_string(folder.join("vehicle.toml")).unwrap();
+    for table in [
+        "gearbox_loss",
+        "oil_pump_loss",
+        "converter",
+        "residual_loss",
+    ] {
+        let relative = format!("\"{table}.csv\"");
+        let absolute = format!("{:?}", folder.join(format!("{table}.csv")));
+        assert!(text.contains(&relative));
+        text = text.replace(&relative, &absolute);
+    }
+    let path = dir.join("vehicle.toml");
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+/// The first `rows` samples of the example log, the time of each data row `row` (0-based) of
+/// `shifts` moved by its `shift_s`.
+fn short_log(dir: &Path, rows: usize, shifts: &[(usize, f64)]) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(root().join("examples/logs/thesis_3rd_gear.csv")).unwrap();
+    let mut lines: Vec<String> = text.lines().take(rows + 1).map(str::to_string).collect();
+    for &(row, shift_s) in shifts {
+        let line = &mut lines[row + 1];
+        let (time, rest) = line.split_once(',').unwrap();
+        *line = format!("{},{rest}", time.parse::<f64>().unwrap() + shift_s);
+    }
+    let path = dir.join("log.csv");
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    path
+}
+
+/// Runs `crankcheck cosim` with `args`; returns the exit code and stderr.
+fn cosim(args: &[&std::ffi::OsStr]) -> (Option<i32>, String) {
+    let output = Command::new(BIN).arg("cosim").args(args).output().unwrap();
+    (
+        output.status.code(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn log_replay_refuses_vehicle_keys_the_fmu_has_no_parameter_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = dvm_description_only(dir.path());
+    let log = short_log(dir.path(), 5, &[]);
+    let out = dir.path().join("out.csv");
+    // (the key in the message, the replacements that set it)
+    let edits: [(&str, &[(&str, &str)]); 3] = [
+        (
+            "gate.settle_after_shift_s = 1",
+            &[("settle_after_shift_s = 0.5", "settle_after_shift_s = 1.0")],
+        ),
+        (
+            "gate.require_lockup_closed = false",
+            &[(
+                "require_lockup_closed = true",
+                "require_lockup_closed = false",
+            )],
+        ),
+        (
+            "wheel_sensors.auto_zero_window_s = [0, 1]",
+            &[
+                ("offset_left_Nm = 0.0", "auto_zero_window_s = [0.0, 1.0]"),
+                ("offset_right_Nm = 0.0", ""),
+            ],
+        ),
+    ];
+    for (key, replacements) in edits {
+        let edit = |mut text: String| {
+            for (from, to) in replacements {
+                assert!(text.contains(from), "{from}");
+                text = text.replace(from, to);
+            }
+            text
+        };
+        let vehicle = vehicle(dir.path(), &edit);
+        let (code, stderr) = cosim(&[
+            fmu.as_os_str(),
+            "--log".as_ref(),
+            log.as_os_str(),
+            "--vehicle".as_ref(),
+            vehicle.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ]);
+        assert_eq!(code, Some(2), "{stderr}");
+        assert!(
+            stderr.contains(key)
+                && stderr.contains(&vehicle.display().to_string())
+                && stderr.contains("has no parameter"),
+            "{key}: {stderr}"
+        );
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn log_replay_refuses_an_uneven_log_naming_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = dvm_description_only(dir.path());
+    let log = short_log(dir.path(), 6, &[(3, 0.004), (4, 0.002)]);
+    let vehicle = vehicle(dir.path(), &|t| t);
+    let out = dir.path().join("out.csv");
+    let (code, stderr) = cosim(&[
+        fmu.as_os_str(),
+        "--log".as_ref(),
+        log.as_os_str(),
+        "--vehicle".as_ref(),
+        vehicle.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(code, Some(2), "{stderr}");
+    // Steps 0.01, 0.01, 0.014, 0.008, 0.008 s around the unchanged mean 0.01 s: the worst
+    // ends at data row 3, line 5.
+    let line = format!("{}:5:", log.display());
+    assert!(
+        stderr.contains(&line) && stderr.contains("evenly sampled"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn log_replay_needs_the_dvm_fmu_and_no_input_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let fixture = build_fixture_fmu(dir.path(), "Fixture.fmu", &FixtureOptions::default());
+    let log = short_log(dir.path(), 5, &[]);
+    let vehicle = vehicle(dir.path(), &|t| t);
+    let out = dir.path().join("out.csv");
+    let with = |system: &Path, extra: &[&str]| {
+        let mut args = vec![
+            system.as_os_str(),
+            "--log".as_ref(),
+            log.as_os_str(),
+            "--vehicle".as_ref(),
+            vehicle.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ];
+        args.extend(extra.iter().map(|a| std::ffi::OsStr::new(*a)));
+        cosim(&args)
+    };
+    let (code, stderr) = with(&fixture, &[]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("this FMU's inputs are [flag, n, u]") && stderr.contains("wheelTorqueLeft"),
+        "{stderr}"
+    );
+    let (code, stderr) = with(&dir.path().join("system.ssd"), &[]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("not a system"), "{stderr}");
+    let (code, stderr) = with(&fixture, &["--input", "in.csv"]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--input") && stderr.contains("--log"),
+        "{stderr}"
+    );
+    let (code, stderr) = cosim(&[fixture.as_os_str(), "--log".as_ref(), log.as_os_str()]);
+    assert_eq!(code, Some(2), "{stderr}");
+    assert!(stderr.contains("--vehicle"), "{stderr}");
+    assert!(!out.exists());
+}

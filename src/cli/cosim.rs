@@ -8,14 +8,20 @@
 //! the rows so far, marks the stop in the last row, removes its temporary folders, and the
 //! process exits with 128 + the signal's number (130, 143). A second one ends the process at
 //! once with that code.
+//!
+//! `--log LOG --vehicle vehicle.toml` replays a measurement log into the DVM FMU: the log is
+//! read and mapped by [`super::replay`], then run by the same master with in-memory inputs and
+//! start values.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
-use crankcheck_cosim::cli::{CosimArgs, EXIT_CANCELLED, Hooks};
+use crankcheck_cosim::cli::{CosimArgs, EXIT_CANCELLED, Hooks, Supplied};
 use crankcheck_cosim::master::{Algorithm, LogRecord, Logger, Observer};
+
+use super::replay::{self, ReplayError};
 
 /// Arguments of `crankcheck cosim`.
 #[derive(Debug, Clone, clap::Args)]
@@ -45,6 +51,12 @@ pub struct CosimCommand {
     /// Input CSV files driving component inputs (time first, columns `component.variable`; a String variable's column is text).
     #[arg(long)]
     pub input: Vec<PathBuf>,
+    /// Measurement log replayed into the DVM FMU (`SYSTEM` must be `CrankshaftTorqueDVM.fmu`): the columns `--vehicle` nominates drive the inputs of the same names, in SI units; its parameters and tables become the FMU's start values; the communication points are the log's samples (start, stop and step from the log unless given). Not combined with `--input`.
+    #[arg(long, requires = "vehicle", conflicts_with = "input")]
+    pub log: Option<PathBuf>,
+    /// The `vehicle.toml` of `--log`: signal nomination, parameters and tables.
+    #[arg(long, requires = "log")]
+    pub vehicle: Option<PathBuf>,
     /// Variables to record (`component.variable`, comma-separated or repeated); default: every output of every component.
     #[arg(long, num_args = 1.., value_delimiter = ',')]
     pub record: Vec<String>,
@@ -62,19 +74,31 @@ fn algorithm_parser() -> impl TypedValueParser<Value = Algorithm> {
 }
 
 impl CosimCommand {
-    /// The library's arguments.
-    fn to_args(&self) -> CosimArgs {
-        CosimArgs {
+    /// The library's arguments and what `--log` supplies (its start, stop and step are the
+    /// defaults of the command line's).
+    fn to_args(&self) -> Result<(CosimArgs, Supplied), ReplayError> {
+        let (mut start_time, mut stop_time, mut step) =
+            (self.start_time, self.stop_time, self.step);
+        let mut supplied = Supplied::default();
+        if let (Some(log), Some(vehicle)) = (&self.log, &self.vehicle) {
+            let replay = replay::prepare(&self.system, log, vehicle)?;
+            start_time = start_time.or(Some(replay.start_s));
+            stop_time = stop_time.or(Some(replay.stop_s));
+            step = step.or(Some(replay.step_s));
+            supplied = replay.supplied;
+        }
+        let args = CosimArgs {
             system: self.system.clone(),
-            stop_time: self.stop_time,
-            start_time: self.start_time,
-            step: self.step,
+            stop_time,
+            start_time,
+            step,
             algorithm: self.algorithm,
             output: self.output.clone(),
             input: self.input.clone(),
             record: self.record.clone(),
             quiet: self.quiet,
-        }
+        };
+        Ok((args, supplied))
     }
 }
 
@@ -166,6 +190,13 @@ fn catch_signals(signal: &Arc<AtomicUsize>) -> Vec<signal_hook::SigId> {
 /// Runs `crankcheck cosim` and returns the exit code: the summary on stdout, an error on
 /// stderr.
 pub fn command(command: &CosimCommand) -> i32 {
+    let (args, supplied) = match command.to_args() {
+        Ok(prepared) => prepared,
+        Err(error) => {
+            eprintln!("crankcheck: error: {error}");
+            return 2;
+        }
+    };
     let signal = Arc::new(AtomicUsize::new(0));
     let ids = catch_signals(&signal);
     let bar = Bar::new(!command.quiet, Arc::clone(&signal));
@@ -173,7 +204,7 @@ pub fn command(command: &CosimCommand) -> i32 {
         observer: &bar,
         logger: Some(bar.logger()),
     };
-    let code = match crankcheck_cosim::cli::run_with(&command.to_args(), &hooks) {
+    let code = match crankcheck_cosim::cli::run_supplied(&args, supplied, &hooks) {
         Ok(outcome) => {
             println!("{}", outcome.summary);
             outcome.exit_code

@@ -25,6 +25,7 @@ pub mod error;
 pub mod log;
 pub mod output;
 pub mod plot;
+pub mod replay;
 pub mod spectrum;
 pub mod tables;
 pub mod units;
