@@ -5,7 +5,9 @@
   same samples (fmpy records sample k at t_(k+1), the FMU's documented timing);
 * `cutoff_sweep.py`: the plateau deviations at each cutoff are the log's known ECM error (the
   example log's reference reads 1.5 % high: `τ_ref = 1.015·τ_true(t − 30 ms)`);
-* `demo_system_ssp.py`: the demo system runs in fmpy.ssp and the DVM follows the true torque.
+* `demo_system_ssp.py`: the demo system runs in fmpy.ssp and the DVM follows the true torque;
+* `crankcheck cosim DVM.fmu --log LOG --vehicle vehicle.toml` (the master's replay of the same
+  log) gives the same rows as `dvm_on_log.py`'s fmpy run and the Rust causal chain.
 """
 
 import subprocess
@@ -15,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT, packaged_fmu
+from conftest import ROOT, packaged_fmu, read_output_csv, target_dir
 
 EXAMPLES = ROOT / "examples" / "fmpy"
 sys.path.insert(0, str(EXAMPLES))
@@ -35,6 +37,17 @@ REAL_OUTPUTS = [
     "referenceTorqueFiltered",
     "deviation",
 ]
+
+
+@pytest.fixture(scope="module")
+def crankcheck() -> Path:
+    """The debug `crankcheck` binary, built (or found up to date) by cargo right here."""
+    build = subprocess.run(["cargo", "build", "--quiet", "--bin", "crankcheck"], cwd=ROOT, capture_output=True, text=True)
+    if build.returncode != 0:
+        pytest.fail(f"building crankcheck failed:\n{build.stderr}")
+    exe = target_dir() / "debug" / "crankcheck"
+    assert exe.is_file()
+    return exe
 
 
 def assert_close(actual, expected, name, rel=1e-9):
@@ -122,3 +135,35 @@ def test_demo_system_runs_in_fmpy_ssp():
     processed = result["dvm.crankshaftTorque"][late]
     assert np.ptp(truth) > 1.0 or np.mean(np.abs(truth)) > 10.0
     assert np.mean(np.abs(processed - truth)) < 0.05 * np.mean(np.abs(truth)) + 5.0
+
+
+def test_cosim_log_replay_equals_fmpy_and_the_rust_causal_chain(crankcheck, tmp_path, causal_reference):
+    import dvm_on_log
+
+    fmu = packaged_fmu("CrankshaftTorqueDVM")
+    out = tmp_path / "replay.csv"
+    run = subprocess.run(
+        [str(crankcheck), "cosim", str(fmu), "--log", str(LOG), "--vehicle", str(VEHICLE), "-o", str(out), "--quiet"],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr
+    table = read_output_csv(out)
+    result, vehicle = dvm_on_log.run(LOG, VEHICLE, fmu)
+    # Both masters record the row t0 after initialization and the row t_(k+1) after
+    # doStep(t_k, h) with sample k's inputs set: the same rows, one per log sample.
+    assert len(table["time"]) == len(result)
+    np.testing.assert_allclose(table["time"], result["time"], rtol=0, atol=1e-9)
+    assert np.all(table["status"] == 0)
+    for name in REAL_OUTPUTS:
+        assert_close(table[f"CrankshaftTorqueDVM.{name}"], result[name], name)
+    valid = table["CrankshaftTorqueDVM.evaluationValid"]
+    np.testing.assert_array_equal(valid.astype(int), result["evaluationValid"].astype(int))
+    # The Rust chain's causal run on the same samples: row k+1 holds sample k.
+    log = cf.read_log(LOG, vehicle)
+    expected = causal_reference(log, cf.start_values(vehicle))
+    for name in REAL_OUTPUTS:
+        want = np.concatenate([expected[name][:1], expected[name][:-1]])
+        assert_close(table[f"CrankshaftTorqueDVM.{name}"], want, name)
+    assert valid.sum() > 1000
+
