@@ -292,3 +292,82 @@ fn start_values(vehicle: &Vehicle) -> Result<Vec<Parameter>, ReplayError> {
         })
         .collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The repository's root (the example log and vehicle, the model descriptions).
+    fn root() -> &'static Path {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+    }
+
+    /// The DVM's model description as an unpacked FMU folder (the replay reads only that).
+    fn dvm_folder(dir: &Path) -> PathBuf {
+        let fmu = dir.join("CrankshaftTorqueDVM");
+        std::fs::create_dir(&fmu).unwrap();
+        std::fs::copy(
+            root().join("modelDescription/CrankshaftTorqueDVM.xml"),
+            fmu.join("modelDescription.xml"),
+        )
+        .unwrap();
+        fmu
+    }
+
+    fn value<'a>(replay: &'a Replay, name: &str) -> &'a ParameterValue {
+        let found: Vec<_> = replay
+            .supplied
+            .parameters
+            .iter()
+            .filter(|p| p.name == name)
+            .collect();
+        assert_eq!(found.len(), 1, "{name}");
+        &found[0].value
+    }
+
+    #[test]
+    fn the_example_log_maps_onto_the_dvm_inputs_and_parameters() {
+        let dir = tempfile::tempdir().unwrap();
+        let replay = prepare(
+            &dvm_folder(dir.path()),
+            &root().join("examples/logs/thesis_3rd_gear.csv"),
+            &root().join("examples/vehicle/vehicle.toml"),
+        )
+        .unwrap();
+        // The log: 11495 samples 0.00 … 114.94 s every 10 ms.
+        assert_eq!((replay.start_s, replay.stop_s), (0.0, 114.94));
+        assert!((replay.step_s - 0.01).abs() < 1e-15, "{}", replay.step_s);
+        // Its first row, converted by hand: 1200.56 rpm, 82.00 °C, gear 3, lock-up 1.
+        let table = &replay.supplied.inputs[0];
+        let first = |name: &str| {
+            let column = table.columns.iter().find(|(n, _)| n == name).unwrap();
+            column.1[0]
+        };
+        assert_eq!(first("engineSpeed"), 1200.56 * std::f64::consts::PI / 30.0);
+        assert_eq!(first("oilTemperature"), 82.0 + 273.15);
+        assert_eq!(first("wheelTorqueRight"), -147.77);
+        assert_eq!((first("gear"), first("lockupClosed")), (3.0, 1.0));
+        assert_eq!(table.columns.len(), 9);
+        // The vehicle: 70 °C in K, the 3rd gear's ratio, types of the FMU's variables.
+        assert_eq!(
+            value(&replay, "gate.minOilTemperature"),
+            &ParameterValue::Real(343.15)
+        );
+        assert_eq!(value(&replay, "gearRatio[3]"), &ParameterValue::Real(1.95));
+        assert_eq!(
+            value(&replay, "wheelSign.right"),
+            &ParameterValue::Real(-1.0)
+        );
+        assert_eq!(value(&replay, "filter.order"), &ParameterValue::Integer(2));
+        assert_eq!(value(&replay, "gate.gear"), &ParameterValue::Integer(3));
+        assert_eq!(
+            value(&replay, "compensateResidualLoss"),
+            &ParameterValue::Boolean(true)
+        );
+        let ParameterValue::String(table) = value(&replay, "table.gearboxLoss") else {
+            panic!("table.gearboxLoss is not a String");
+        };
+        assert!(Path::new(table).is_absolute() && Path::new(table).is_file());
+        assert!(table.ends_with("gearbox_loss.csv"));
+    }
+}
