@@ -32,6 +32,7 @@ pub mod log;
 pub mod mdf;
 pub mod output;
 pub mod plot;
+pub mod replay;
 pub mod spectrum;
 pub mod tables;
 pub mod units;
