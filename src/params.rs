@@ -1,8 +1,8 @@
 //! Parameters of the compensation chain: the vehicle data and the method's settings.
 //!
-//! Every field maps one-to-one to a parameter of `CrankshaftTorqueDVM.fmu` (spec §5); the
+//! Every field maps one-to-one to a parameter of `CrankshaftTorqueDVM.fmu` (`docs/interface.md`); the
 //! FMU name is given on each field. Units are SI and are in the field names.
-//! [`ChainParameters::default`] is the demo vehicle (spec §6).
+//! [`ChainParameters::default`] is the demo vehicle.
 
 /// Number of forward gears the parameter set holds ratios for.
 pub const GEAR_COUNT: usize = 8;
@@ -107,7 +107,7 @@ pub struct Inertias {
     /// `inertia.gearbox` [kg·m²]: gearbox, referred to its input shaft.
     pub gearbox_kgm2: f64,
     /// Gearbox inertia per forward gear [kg·m²] (index 0 = 1st), referred to the input shaft;
-    /// when set it replaces `gearbox_kgm2` for gears 1…8 (spec §4 stage 5, "optionally per
+    /// when set it replaces `gearbox_kgm2` for gears 1…8 (stage 5, "optionally per
     /// gear"). Not an FMU parameter.
     pub gearbox_per_gear_kgm2: Option<[f64; GEAR_COUNT]>,
     /// `inertia.converter` [kg·m²].
@@ -118,7 +118,7 @@ pub struct Inertias {
 
 impl Default for Inertias {
     fn default() -> Self {
-        // Demo vehicle (spec §6). The wheel torque sensors sit on the wheel hubs, so the wheel
+        // Demo vehicle. The wheel torque sensors sit on the wheel hubs, so the wheel
         // and tyre inertias are on the road side of them; what lies between the gearbox output
         // and the sensors is the final drive and differential with the half-shafts, 0.05 kg·m²
         // referred to the gearbox output shaft. (The thesis's case, `J_final + J_wheel`, is
@@ -212,7 +212,7 @@ impl ChainParameters {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("parameter {name} = {value}: expected {expected}")]
 pub struct ParameterError {
-    /// The FMU parameter name (spec §5), e.g. `gearRatio[3]`.
+    /// The FMU parameter name (`docs/interface.md`), e.g. `gearRatio[3]`.
     pub name: String,
     /// The offending value as given.
     pub value: String,

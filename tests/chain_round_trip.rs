@@ -24,7 +24,7 @@ fn ax(p: Vec<f64>) -> Axis {
     Axis::new(p).unwrap()
 }
 
-/// Nominal tables from formulas of the demo vehicle's kind (spec §6).
+/// Nominal tables from formulas of the demo vehicle's kind.
 fn tables() -> Tables {
     let temps = ax(vec![293.15, 323.15, 353.15, 383.15]);
     let speeds = ax((0..=7).map(|i| f64::from(i) * 1000.0 * RPM).collect());

@@ -1,7 +1,7 @@
 //! The whole chain against an independent numpy/scipy implementation
 //! (`tests/vectors/chain/generate_chain_vectors.py` writes the vectors and says how they are
 //! computed): the offline chain (zero-phase) and the online chain (causal), every output of
-//! spec §5 on a 10 s log with plateaus, coasting, an open lock-up phase and a shift.
+//! the FMU interface on a 10 s log with plateaus, coasting, an open lock-up phase and a shift.
 //!
 //! Criterion: `|rust − python| ≤ 1e-8·max(1, |python|)` per sample and output (the filters
 //! agree to ~1e-12, the Python loss inversion is exact and the Rust one iterates to 1e-11 N·m);

@@ -118,7 +118,7 @@ fn vehicle_dir() -> tempfile::TempDir {
 
 /// Wheel torque sum for a converter-side torque `tau_conv` (after the residual, before the
 /// engine inertia) at engine acceleration `alpha_e`, 3rd gear, lock-up closed, pushed forward
-/// by hand through the chain's stages (spec §4, stages 8 → 3).
+/// by hand through the chain's stages (stages 8 → 3).
 fn wheel_sum_from_converter(tau_conv: f64, alpha_e: f64) -> f64 {
     let tau_oil = tau_conv - J_CONVERTER * alpha_e; // stage 8
     let tau_eff = tau_oil - PUMP_LOSS; // stage 7, constant loss

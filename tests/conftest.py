@@ -17,7 +17,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 DVM = "CrankshaftTorqueDVM"
 
-# Inputs of CrankshaftTorqueDVM (spec §5) with their numpy types in an fmpy input signal.
+# Inputs of CrankshaftTorqueDVM (`docs/interface.md`) with their numpy types in an fmpy input signal.
 DVM_INPUTS = [
     ("wheelTorqueLeft", np.float64),
     ("wheelTorqueRight", np.float64),

@@ -1,5 +1,5 @@
 """CrankshaftTorqueDVM.fmu against an independent Python implementation of the causal chain
-of spec §4 (scipy's Butterworth design and `sosfilt` from `sosfilt_zi`, backward
+of the chain (scipy's Butterworth design and `sosfilt` from `sosfilt_zi`, backward
 differences, the stage equations, scipy's grid interpolation of the packaged tables), at two
 parameter settings, with the lock-up clutch closed and open.
 
@@ -52,7 +52,7 @@ class LossMap:
 
 
 def invert(base, loss, max_iterations, tol):
-    """τ = base + L(τ) by the fixed-point scheme of spec §4 stage 4; (τ, iterations)."""
+    """τ = base + L(τ) by the fixed-point scheme of stage 4; (τ, iterations)."""
     previous = loss(base)
     for k in range(1, max_iterations + 1):
         current = loss(base + previous)
@@ -76,7 +76,7 @@ def backward_difference(y, t):
 
 
 def python_chain(signal, p, resources):
-    """The causal chain of spec §4, stages 0–11, sample by sample."""
+    """The causal chain, stages 0–11, sample by sample."""
     gearbox_loss = LossMap(resources / "gearbox_loss.csv")
     pump_loss = LossMap(resources / "oil_pump_loss.csv")
     _, conv = read_rows(resources / "converter.csv")
@@ -149,7 +149,7 @@ def python_chain(signal, p, resources):
     return out
 
 
-DEFAULTS = {  # spec §6 demo vehicle and §4 method defaults
+DEFAULTS = {  # demo vehicle and method defaults
     "wheelSign.left": 1.0, "wheelSign.right": -1.0, "wheelGain.left": 1.0, "wheelGain.right": 1.0,
     "wheelOffset.left": 0.0, "wheelOffset.right": 0.0, "finalDriveRatio": 3.075,
     "finalDriveEfficiency": 0.97, "inertia.output": 0.05, "inertia.gearbox": 0.035,

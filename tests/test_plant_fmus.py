@@ -178,7 +178,7 @@ def test_true_torques_equal_the_truth_through_the_nominal_tables(parameters):
     alpha = result["trueEngineAcceleration"]
     omega = result["engineSpeed"]
     theta = result["oilTemperature"]
-    # Demo vehicle (spec §6): J_e 0.18, J_conv 0.12, J_gb 0.035, J_o 0.05 kg·m², i_3 1.95,
+    # Demo vehicle: J_e 0.18, J_conv 0.12, J_gb 0.035, J_o 0.05 kg·m², i_3 1.95,
     # i_fd 3.075, η_fd 0.97 (LossyGear).
     s = p["truth.inertiaScale"]
     tau_oil = tau_c - p["accessoryTorque"] - s * (0.18 + 0.12) * alpha

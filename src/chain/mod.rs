@@ -47,7 +47,7 @@
 //! ```
 //!
 //! Output names: every field of [`StageOutputs`] and [`ChainOutputs`] that is an FMU output
-//! names it in its doc comment (spec §5).
+//! names it in its doc comment (`docs/interface.md`).
 //!
 //! Gears: a gear without a ratio (neutral 0, or beyond [`crate::params::GEAR_COUNT`])
 //! transmits nothing the chain could walk back: the torques from `torque.gearboxInput` on
@@ -106,7 +106,7 @@ impl Tables {
     }
 }
 
-/// One sample as the FMU receives it: the raw inputs of spec §5.
+/// One sample as the FMU receives it: the DVM FMU's raw inputs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RawSample {
     /// Time \[s\] of the sample (the communication point `t_k`).
@@ -208,7 +208,7 @@ pub struct StageOutputs {
     pub loss_table_missing: bool,
 }
 
-/// The spec §5 names of the per-sample outputs, in the order the chain's CSV writers use
+/// The FMU interface's names of the per-sample outputs, in the order the chain's CSV writers use
 /// (`processed.csv`, the FMU test references): torques, variants, comparison, flags, count.
 pub const OUTPUT_NAMES: [&str; 19] = [
     "crankshaftTorque",
@@ -239,7 +239,7 @@ pub const REAL_OUTPUT_COUNT: usize = 14;
 pub const FLAG_OUTPUT_COUNT: usize = 4;
 const _: () = assert!(REAL_OUTPUT_COUNT + FLAG_OUTPUT_COUNT + 1 == OUTPUT_NAMES.len());
 
-/// The chain's result for one sample: the stages plus the comparison (spec §5 outputs).
+/// The chain's result for one sample: the stages plus the comparison (the FMU's outputs).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChainOutputs {
     /// The conditioned, filtered inputs the stages ran on (speeds, accelerations, …).

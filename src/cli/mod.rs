@@ -7,7 +7,7 @@
 //!
 //! | command | writes |
 //! |---|---|
-//! | `verify LOG.csv [--vehicle V] [--out DIR] [--no-plots]` | `DIR/processed.csv` (`time` + the spec §5 outputs), `DIR/report.md`, `DIR/{torques,deviation,signals,residual}.svg`, `DIR/plateau_<k>.svg` per traction plateau; the plateau tables on stdout |
+//! | `verify LOG.csv [--vehicle V] [--out DIR] [--no-plots]` | `DIR/processed.csv` (`time` + the DVM FMU's outputs), `DIR/report.md`, `DIR/{torques,deviation,signals,residual}.svg`, `DIR/plateau_<k>.svg` per traction plateau; the plateau tables on stdout |
 //! | `verify FOLDER [--out DIR]` | the same per `*.csv`, `*.mf4` or `*.mdf` log in `DIR/<log name>/`, logs processed in parallel |
 //! | `calibrate COAST.csv [--vehicle V] --out residual.csv [--model line\|piecewise] [--break-rpm N] [--plot]` | `residual.csv` (`speed_rpm,residual_Nm`), `residual.svg` |
 //! | `spectrum LOG.csv --signal NAME [--vehicle V] [--out DIR]` | `DIR/spectrum_<NAME>.{csv,svg}` |

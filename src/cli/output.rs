@@ -1,13 +1,13 @@
-//! Output files: `processed.csv` (the chain's per-sample outputs under their spec §5 names)
+//! Output files: `processed.csv` (the chain's per-sample outputs under their FMU interface names)
 //! and small formatting helpers for tables printed to the terminal and the report.
 
 use crate::chain::ChainOutputs;
 use std::path::Path;
 
-/// The columns of `processed.csv` after `time`, in order: every output of spec §5.
+/// The columns of `processed.csv` after `time`, in order: every output of the DVM FMU.
 pub const PROCESSED_COLUMNS: [&str; 19] = crate::chain::OUTPUT_NAMES;
 
-/// The spec §5 column names.
+/// The FMU interface's column names.
 pub fn processed_columns() -> &'static [&'static str] {
     &PROCESSED_COLUMNS
 }

@@ -49,7 +49,7 @@ pub enum Input {
 }
 
 impl Input {
-    /// Every input, in the order of spec §5 (time first).
+    /// Every input, in the DVM FMU's order (time first).
     pub const ALL: [Input; 10] = [
         Input::Time,
         Input::WheelTorqueLeft,
@@ -63,7 +63,7 @@ impl Input {
         Input::ReferenceTorque,
     ];
 
-    /// The name in `[signals]`, equal to the FMU input name of spec §5.
+    /// The name in `[signals]`, equal to the FMU input name.
     pub fn name(self) -> &'static str {
         match self {
             Input::Time => "time",

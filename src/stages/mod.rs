@@ -1,4 +1,4 @@
-//! The stages of the compensation chain (spec §4), one module each, in chain order.
+//! The stages of the compensation chain, one module each, in chain order.
 //!
 //! Sign conventions shared by every stage: positive torque drives the vehicle (traction),
 //! coasting torques are negative; losses are positive numbers the engine side must supply,

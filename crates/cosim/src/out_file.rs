@@ -47,7 +47,10 @@ pub fn refuse_inputs(output: &Path, inputs: &[PathBuf]) -> Result<(), SameFileEr
     let Some(out) = identity(output) else {
         return Ok(());
     };
-    match inputs.iter().find(|input| identity(input) == Some(out)) {
+    match inputs
+        .iter()
+        .find(|input| identity(input).as_ref() == Some(&out))
+    {
         Some(input) => Err(SameFileError {
             output: output.to_path_buf(),
             input: input.clone(),

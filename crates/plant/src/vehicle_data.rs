@@ -1,4 +1,4 @@
-//! The demo vehicle (spec §6): a 2014 mid-size car, 2.0 L turbo petrol, 8-speed FWD automatic.
+//! The demo vehicle: a 2014 mid-size car, 2.0 L turbo petrol, 8-speed FWD automatic.
 //!
 //! This module holds the formulas behind the DVM's nominal tables (`examples/vehicle/*.csv`,
 //! written by `cargo xtask gen vehicle`) and the plant's true tables (the same files, scaled by
@@ -12,11 +12,11 @@
 //!
 //! `L_g = k_θ(θ)·(2.5 + 0.1·i_g + 5·n/7000) + f_T(gear)·|τ_in|`, `n` the input speed in rpm,
 //!
-//! - spin (drag) loss 3–8 N·m at 80 °C over 0–7000 rpm (spec §6), slightly larger in the low
+//! - spin (drag) loss 3–8 N·m at 80 °C over 0–7000 rpm, slightly larger in the low
 //!   gears (more meshes and clutch packs turning: `+0.1·i_g`);
-//! - `k_θ(θ) = 2.5^((80 °C − θ)/60 K)`: 2.5× at 20 °C against 80 °C (spec: 2–3×), 0.54× at
+//! - `k_θ(θ) = 2.5^((80 °C − θ)/60 K)`: 2.5× at 20 °C against 80 °C (demo vehicle data: 2–3×), 0.54× at
 //!   120 °C, the exponential fall of the oil's viscosity;
-//! - `f_T` = 4.0, 3.5, 3.0, 2.5, 2.0, 1.0, 2.0, 2.5 % for gears 1–8 (spec: 2–4 %, 1 % in the
+//! - `f_T` = 4.0, 3.5, 3.0, 2.5, 2.0, 1.0, 2.0, 2.5 % for gears 1–8 (demo vehicle data: 2–4 %, 1 % in the
 //!   direct gear, 6th, where the torque passes the planetary sets without meshing).
 //!
 //! # Oil pump loss `L_p(gear, θ, ω_e, τ)` [N·m, at the converter pump = engine speed]
@@ -26,12 +26,12 @@
 //!
 //! `L_p = k_p(θ)·(1 + 1.5·n/7000) + 2.5·(|τ|/500 N·m)·(0.5 + 0.5·n/7000)`, `n` the engine speed
 //! in rpm, `τ` the converter input torque, `k_p(θ) = 1.3^((80 °C − θ)/60 K)`:
-//! 1 N·m at idle without load, 5 N·m at 7000 rpm and 500 N·m (spec: 1–5 N·m rising with speed
+//! 1 N·m at idle without load, 5 N·m at 7000 rpm and 500 N·m (demo vehicle data: 1–5 N·m rising with speed
 //! and line pressure). The same in every gear.
 //!
 //! # Torque converter
 //!
-//! Torque ratio `TR(SR)`, piecewise linear through the spec's points (the shape of the
+//! Torque ratio `TR(SR)`, piecewise linear through the demo vehicle data's points (the shape of the
 //! MathWorks `sldemo_autotrans` tables): 2.23 at SR 0, 1.56 at 0.5, 1.10 at 0.8, 1.0 from
 //! 0.86. The DVM's factor table is `F(SR) = 1/TR(SR)`. The capacity factor
 //! `K(SR) = ω_e/√τ_pump` rises from 12.4 at SR 0 to 22 rad/s/√(N·m) at 0.94 (kept for the open
@@ -41,10 +41,10 @@
 //!
 //! Full-load curve (piecewise linear, N·m over rpm): 140 @ 700, 200 @ 1000, 280 @ 1250,
 //! 350 @ 1500–4500, 320 @ 5500, 295 @ 6000, 260 @ 6500, 200 @ 7000: the 350 N·m plateau of a
-//! 2.0 L turbo (spec §6), so the 300 and 350 N·m plateaus of the thesis test are full-load
+//! 2.0 L turbo, so the 300 and 350 N·m plateaus of the thesis test are full-load
 //! limited at the start of the sweep.
 //! Fuel-cut drag (friction and pumping): `D(n) = 18 + 2.5·n_k + 0.2·n_k²` N·m with `n_k` the
-//! speed in 1000 rpm: 20 N·m at 800 rpm, 27 at 3000, 38 at 5500 (spec: 20–40 N·m).
+//! speed in 1000 rpm: 20 N·m at 800 rpm, 27 at 3000, 38 at 5500 (demo vehicle data: 20–40 N·m).
 //!
 //! # Residual loss
 //!

@@ -7,7 +7,7 @@
 //!     --input in.csv --output expected.csv --resources DIR [name=value …]
 //! ```
 //!
-//! `in.csv`: a `time` column and one column per FMU input (spec §5 names; `gear` an integer,
+//! `in.csv`: a `time` column and one column per FMU input (the FMU's interface names; `gear` an integer,
 //! `lockupClosed` 0/1). `name=value` sets an FMU parameter by its name. The output has
 //! `time` and one column per FMU output, every real printed so that it reads back exactly.
 

@@ -327,8 +327,8 @@ fn variable_table_holds_the_demo_vehicle_defaults_of_the_spec() {
             .start
             .clone()
     };
-    // spec §6: final drive 3.075, 3rd gear 1.950, 8th 0.673; inertias 0.18 / 0.12 / 0.035;
-    // spec §4: filter order 2, cutoff 1 Hz, 5 iterations, 0.1 N·m; ±5 %; gate gear 3, 70 °C.
+    // Demo vehicle: final drive 3.075, 3rd gear 1.950, 8th 0.673; inertias 0.18 / 0.12 / 0.035;
+    // Method defaults: filter order 2, cutoff 1 Hz, 5 iterations, 0.1 N·m; ±5 %; gate gear 3, 70 °C.
     assert_eq!(start("finalDriveRatio"), Some(Start::Real(3.075)));
     assert_eq!(start("gearRatio[3]"), Some(Start::Real(1.950)));
     assert_eq!(start("gearRatio[8]"), Some(Start::Real(0.673)));

@@ -1,5 +1,5 @@
 //! `Driveline.fmu`: the driveline, vehicle and wheel torque sensors of
-//! [`crankcheck_plant::driveline`] as an FMI 2.0 Co-Simulation FMU (spec §6).
+//! [`crankcheck_plant::driveline`] as an FMI 2.0 Co-Simulation FMU.
 //!
 //! A thin adapter: the variable table is in [`variables`], the FMI side in
 //! `crankcheck_fmi2_export`. Parameters are fixed; `fmi2ExitInitializationMode` validates them

@@ -1,5 +1,5 @@
 //! `DriverScenario.fmu`: the built-in driver scenarios of [`crankcheck_plant::driver`] as an
-//! FMI 2.0 Co-Simulation FMU (spec §6).
+//! FMI 2.0 Co-Simulation FMU.
 //!
 //! Integer parameter `scenario` (1: the thesis test, 2: coast-down only; see the module docs
 //! of `crankcheck_plant::driver` for the timelines); outputs `torqueRequest`, `gearRequest`,

@@ -1,5 +1,5 @@
 //! `EngineEcm.fmu`: the engine and ECM of [`crankcheck_plant::engine_ecm`] as an FMI 2.0
-//! Co-Simulation FMU (spec §6).
+//! Co-Simulation FMU.
 //!
 //! Inputs `torqueRequest` (≤ 0 N·m: fuel cut) and `engineSpeed`; outputs
 //! `trueCrankshaftTorque` (first-order lag to min(request, full load), or minus the fuel-cut
