@@ -170,6 +170,13 @@ def drive_and_coast_signal(h: float = 0.01, duration: float = 8.0, seed: int = 7
     return signal_array(t, values)
 
 
+# fmpy's native logger proxy keeps the Python logger of the last `addLoggerProxy` call in one
+# process-wide pointer, which fmpy's own default callbacks (used by `simulate_fmu` and
+# `fmpy.ssp`) also go through. A Slave's logger must therefore outlive the Slave: once freed,
+# any later FMU message through the proxy would call freed memory and crash the process.
+_PROXIED_LOGGERS = []
+
+
 class Slave:
     """An FMU2Slave with a logger that keeps every message (formatted by fmpy's native proxy
     from the variadic arguments, as a C importer would)."""
@@ -195,6 +202,7 @@ class Slave:
             self.messages.append((status, category.decode(), message.decode()))
 
         self._log = fmi2CallbackLoggerTYPE(log)
+        _PROXIED_LOGGERS.append(self._log)
         self.callbacks = fmi2CallbackFunctions()
         self.callbacks.logger = self._log
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
