@@ -28,22 +28,20 @@ fn initialized_dvm(log: &Logger) -> Dvm {
 /// Restores `model_bytes` into a fresh initialized instance; if the model accepts them, reads
 /// its outputs and takes three steps from `time_s`, as an importer continues after
 /// `fmi2SetFMUstate`. Refusals of the state or of a step are fine; panics are not. Returns
-/// how many steps completed (none when the state is refused).
-pub fn restore_and_step(model_bytes: &[u8], time_s: f64) -> usize {
+/// how many steps completed, or the model's message when it refuses the state.
+pub fn restore_and_step(model_bytes: &[u8], time_s: f64) -> Result<usize, String> {
     let log = Logger::memory("fuzz");
     let mut dvm = initialized_dvm(&log);
-    if dvm.set_state(model_bytes).is_err() {
-        return 0;
-    }
+    dvm.set_state(model_bytes).map_err(|e| e.to_string())?;
     let mut t = time_s;
     for steps in 0..3 {
         let _ = dvm.get_real(v::CRANKSHAFT_TORQUE);
         if dvm.do_step(t, STEP_S, &log).is_err() {
-            return steps;
+            return Ok(steps);
         }
         t += STEP_S;
     }
-    3
+    Ok(3)
 }
 
 /// The layer's `deserialize` for the DVM; an accepted state's model bytes restored into a
@@ -51,9 +49,9 @@ pub fn restore_and_step(model_bytes: &[u8], time_s: f64) -> usize {
 /// (what `Model::set_state` receives), which a fuzzer reaches more easily without the header.
 pub fn fmu_state(data: &[u8]) {
     if let Ok(saved) = deserialize::<Dvm>(data) {
-        restore_and_step(&saved.model, saved.time);
+        let _ = restore_and_step(&saved.model, saved.time);
     }
-    restore_and_step(data, 0.0);
+    let _ = restore_and_step(data, 0.0);
 }
 
 /// A serialized state of the DVM after thirty steps of a plausible drive: the seed of the

@@ -81,15 +81,14 @@ fn the_seed_state_is_accepted_and_steps() {
             .unwrap();
     assert_eq!(
         crankcheck_fuzz_targets::restore_and_step(&saved.model, saved.time),
-        3
+        Ok(3)
     );
     let model =
         std::fs::read(fuzz_dir().join("corpus/fmu_state/dvm_model_after_30_steps")).unwrap();
     assert_eq!(model, saved.model);
     // A truncated model state is refused, so the count above is not a constant.
-    assert_eq!(
-        crankcheck_fuzz_targets::restore_and_step(&model[..model.len() - 1], saved.time),
-        0
+    assert!(
+        crankcheck_fuzz_targets::restore_and_step(&model[..model.len() - 1], saved.time).is_err()
     );
 }
 
@@ -159,4 +158,17 @@ fn the_log_and_ssv_seeds_are_accepted_through_their_files() {
     )
     .unwrap();
     assert_eq!(system.component("a").unwrap().parameters.len(), 4);
+}
+
+#[test]
+fn a_state_naming_a_device_as_table_is_refused_without_reading_it() {
+    // fuzz/regressions/fmu_state/table_name_dev_zero: the seed's model state with the gearbox
+    // loss table renamed to /dev/zero. Read to the end, it took all the memory there was.
+    let path = fuzz_dir().join("regressions/fmu_state/table_name_dev_zero");
+    let bytes = std::fs::read(path).unwrap();
+    let error = crankcheck_fuzz_targets::restore_and_step(&bytes, 0.3).unwrap_err();
+    assert!(
+        error.contains("/dev/zero") && error.contains("not a regular file"),
+        "{error}"
+    );
 }

@@ -232,9 +232,32 @@ fn read_table(resources: Option<&Path>, parameter: &str, file: &str) -> Result<S
         ));
     };
     let path = dir.join(file);
-    std::fs::read_to_string(&path).map_err(|e| {
+    read_bounded(&path).map_err(|e| {
         ModelError::parameter(parameter, format!("cannot read {}: {e}", path.display()))
     })
+}
+
+/// The largest table file read [bytes]; the demo vehicle's loss maps are about 250 kB.
+const MAX_TABLE_BYTES: u64 = 16 * 1024 * 1024;
+
+/// Reads a regular file of at most [`MAX_TABLE_BYTES`] as UTF-8 text. A table name comes from a
+/// parameter or a restored FMU state, so it may name a device or a pipe (`/dev/zero`), whose
+/// unbounded read would exhaust memory.
+fn read_bounded(path: &Path) -> std::io::Result<String> {
+    use std::io::{Error, ErrorKind, Read as _};
+    let file = std::fs::File::open(path)?;
+    if !file.metadata()?.is_file() {
+        return Err(Error::new(ErrorKind::InvalidInput, "not a regular file"));
+    }
+    let mut text = String::new();
+    file.take(MAX_TABLE_BYTES + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_TABLE_BYTES {
+        return Err(Error::new(
+            ErrorKind::InvalidData,
+            format!("larger than the limit of {MAX_TABLE_BYTES} bytes"),
+        ));
+    }
+    Ok(text)
 }
 
 fn load_tables(resources: Option<&Path>, files: &[String; 4]) -> Result<Tables, ModelError> {
