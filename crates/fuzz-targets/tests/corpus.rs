@@ -66,6 +66,18 @@ fn every_fixed_regression_runs_without_a_panic() {
 }
 
 #[test]
+#[ignore = "each input of KNOWN_UNFIXED still breaks its reader (the reason is listed beside it)"]
+fn known_unfixed_regressions_run_without_a_panic() {
+    for (target, file, reason) in KNOWN_UNFIXED {
+        let (_, body) = TARGETS.iter().find(|(name, _)| name == target).unwrap();
+        let path = fuzz_dir().join("regressions").join(target).join(file);
+        let data = std::fs::read(&path).unwrap();
+        let outcome = std::panic::catch_unwind(|| body(&data));
+        assert!(outcome.is_ok(), "{}: {reason}", path.display());
+    }
+}
+
+#[test]
 fn the_seed_state_is_accepted_and_steps() {
     // Without this the fmu_state corpus could hold a state the layer refuses, and the fuzzer
     // would never reach the model's `set_state`.
