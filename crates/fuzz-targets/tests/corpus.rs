@@ -8,7 +8,12 @@ use std::path::{Path, PathBuf};
 use crankcheck_fuzz_targets::{TARGETS, Target};
 
 /// Regression inputs of bugs not fixed yet: target, file name, and why.
-const KNOWN_UNFIXED: &[(&str, &str, &str)] = &[];
+const KNOWN_UNFIXED: &[(&str, &str, &str)] = &[(
+    "fmu_state",
+    "timeout_locate_near",
+    "a restored DVM state makes the first evaluation after it run for more than 10 s (libFuzzer \
+     timeout, in the gearbox-loss inversion's table look-ups, src/stages/gearbox_loss.rs:113)",
+)];
 
 fn fuzz_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz")
