@@ -8,12 +8,7 @@ use std::path::{Path, PathBuf};
 use crankcheck_fuzz_targets::{TARGETS, Target};
 
 /// Regression inputs of bugs not fixed yet: target, file name, and why.
-const KNOWN_UNFIXED: &[(&str, &str, &str)] = &[(
-    "fmu_state",
-    "timeout_locate_near",
-    "a restored DVM state makes the first evaluation after it run for more than 10 s (libFuzzer \
-     timeout, in the gearbox-loss inversion's table look-ups, src/stages/gearbox_loss.rs:113)",
-)];
+const KNOWN_UNFIXED: &[(&str, &str, &str)] = &[];
 
 fn fuzz_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz")
@@ -175,6 +170,17 @@ fn the_log_and_ssv_seeds_are_accepted_through_their_files() {
     )
     .unwrap();
     assert_eq!(system.component("a").unwrap().parameters.len(), 4);
+}
+
+#[test]
+fn a_state_with_an_unbounded_iteration_limit_is_refused() {
+    // fuzz/regressions/fmu_state/max_iterations_huge: the seed's model state with
+    // lossIteration.maxIterations = 2^31 - 1. Unchecked, one step of the loss inversion ran for
+    // seconds (a libFuzzer timeout); the restored parameters are validated as at initialization.
+    let path = fuzz_dir().join("regressions/fmu_state/max_iterations_huge");
+    let bytes = std::fs::read(path).unwrap();
+    let error = crankcheck_fuzz_targets::restore_and_step(&bytes, 0.3).unwrap_err();
+    assert!(error.contains("lossIteration.maxIterations"), "{error}");
 }
 
 #[test]
