@@ -222,6 +222,9 @@ pub fn run(config: &VerifyConfig) -> Vec<JobResult> {
     results
 }
 
+/// Verifies one log: reads and checks it, streams the chain into `processed.csv`, estimates
+/// the delay of the reference, compares unaligned and aligned, then prints, draws and writes
+/// the report — in that order, so that no error loses a result already written.
 fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     let vehicle = &config.vehicle;
     let log = read_nominated(&job.log, vehicle)?;
@@ -238,11 +241,103 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             .into_iter()
             .map(|w| format!("{}: {w}", job.log.display())),
     );
+    let kept = stream_chain(config, job, &log, params)?;
 
-    // The chain streams its outputs: each sample's row goes to `processed.csv` as it is
-    // computed, and only the columns the comparison (and the figures) need are kept. The
-    // folder and the file are created with the first sample, so a chain that cannot run
-    // leaves nothing behind.
+    let step = log.mean_step_s();
+    let crank = &kept.crank[..];
+    let reference = &kept.reference[..];
+    // A log with a dead channel is not judged at all: no sample takes part.
+    let none_valid;
+    let valid = if health.not_evaluable.is_some() {
+        none_valid = vec![false; kept.valid.len()];
+        &none_valid[..]
+    } else {
+        &kept.valid[..]
+    };
+    let delay = reference_delay(valid, crank, reference, step);
+    let aligned_reference = match &delay {
+        Ok(d) => advance(reference, d.delay_samples),
+        Err(message) => {
+            warnings.push(format!("{}: {message}", job.log.display()));
+            reference.to_vec()
+        }
+    };
+    let settings = CompareSettings::for_parameters(params);
+    let (unaligned, aligned, aligned_deviation) = compare_both(
+        config,
+        job,
+        &log,
+        &kept,
+        valid,
+        aligned_reference,
+        &settings,
+    )?;
+
+    let exit_code = match (&health.not_evaluable, unaligned.verdict) {
+        (Some(_), _) => EXIT_ERROR,
+        (None, Verdict::Pass) => EXIT_PASS,
+        (None, Verdict::Fail | Verdict::NothingEvaluated) => EXIT_FAIL,
+    };
+    let judged = Judged {
+        job,
+        log: &log,
+        params,
+        health: &health,
+        delay: &delay,
+        unaligned: &unaligned,
+        aligned: &aligned,
+    };
+    warnings.extend(verdict_warning(&judged, &settings));
+    warnings.extend(clamped_warnings(&judged, vehicle, valid, &kept.clamped));
+    let flags = TableFlags {
+        clamped: &kept.clamped,
+        fallback: &kept.fallback,
+    };
+    let text = terminal_text(&judged, offsets, valid, flags)?;
+    let figures = if config.plots {
+        draw_figures(config, &judged, &kept, &aligned_deviation, &mut warnings)
+    } else {
+        Vec::new()
+    };
+
+    let report = report_markdown(
+        vehicle, params, offsets, job, &log, &delay, &unaligned, &aligned, &figures, &warnings,
+        &health, flags,
+    );
+    let report_path = job.out.join("report.md");
+    std::fs::write(&report_path, report)
+        .with_context(|| format!("{}: cannot write", report_path.display()))?;
+
+    Ok(JobResult {
+        log: job.log.clone(),
+        text,
+        warnings,
+        exit_code,
+    })
+}
+
+/// One log's judged results, borrowed by the steps that turn them into warnings, the
+/// terminal text and the figures.
+struct Judged<'a> {
+    job: &'a Job,
+    log: &'a NominatedLog,
+    params: &'a crate::params::ChainParameters,
+    health: &'a LogHealth,
+    delay: &'a Result<crate::signal::delay::DelayEstimate, String>,
+    unaligned: &'a Comparison,
+    aligned: &'a Comparison,
+}
+
+/// Runs the chain over the log and streams its outputs: each sample's row goes to
+/// `processed.csv` as it is computed, and only the columns the comparison (and the figures)
+/// need are kept. The folder and the file are created with the first sample, so a chain that
+/// cannot run leaves nothing behind.
+fn stream_chain(
+    config: &VerifyConfig,
+    job: &Job,
+    log: &NominatedLog,
+    params: &crate::params::ChainParameters,
+) -> Result<Kept> {
     let processed = job.out.join("processed.csv");
     let time = log.time_s();
     let mut kept = Kept::with_capacity(log.len(), config.plots);
@@ -251,7 +346,7 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
         params,
         &config.tables,
         log.len(),
-        |k| sample_at(&log, k),
+        |k| sample_at(log, k),
         FilterMode::ZeroPhase,
         |k, o| -> Result<()> {
             let w = match &mut writer {
@@ -279,58 +374,62 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
     if let Some(w) = writer {
         w.finish()?;
     }
+    Ok(kept)
+}
 
-    let step = log.mean_step_s();
-    let crank = &kept.crank[..];
-    let reference = &kept.reference[..];
-    // A log with a dead channel is not judged at all: no sample takes part.
-    let none_valid;
-    let valid = if health.not_evaluable.is_some() {
-        none_valid = vec![false; kept.valid.len()];
-        &none_valid[..]
-    } else {
-        &kept.valid[..]
-    };
-
-    // Delay of the reference, on the longest evaluated stretch with finite values. The first
-    // differences are correlated, not the torques: the timing lies in the transients, and a
-    // slowly varying model error of the reference (a gain that holds only in fired operation, a
-    // step at the VVT point) would otherwise pull the correlation peak.
+/// Delay of the reference, on the longest evaluated stretch with finite values, or the
+/// message saying why it is not estimated. The first differences are correlated, not the
+/// torques: the timing lies in the transients, and a slowly varying model error of the
+/// reference (a gain that holds only in fired operation, a step at the VVT point) would
+/// otherwise pull the correlation peak.
+fn reference_delay(
+    valid: &[bool],
+    crank: &[f64],
+    reference: &[f64],
+    step_s: f64,
+) -> Result<crate::signal::delay::DelayEstimate, String> {
     let stretch = longest_run(valid, crank, reference);
     let differences = |x: &[f64]| x.windows(2).map(|w| w[1] - w[0]).collect::<Vec<f64>>();
-    let delay = match &stretch {
+    match &stretch {
         Some(range) => estimate_delay(
             &differences(&reference[range.clone()]),
             &differences(&crank[range.clone()]),
-            1.0 / step,
+            1.0 / step_s,
             MAX_DELAY_S,
         )
         .map_err(|e| format!("delay not estimated: {e}")),
         None => Err("delay not estimated: no evaluated samples".to_string()),
-    };
-    let aligned_reference = match &delay {
-        Ok(d) => advance(reference, d.delay_samples),
-        Err(message) => {
-            warnings.push(format!("{}: {message}", job.log.display()));
-            reference.to_vec()
-        }
-    };
-    let settings = CompareSettings::for_parameters(params);
-    // Beyond the plateaus only the aligned deviations are used (by a figure): the other
-    // per-sample results are dropped as soon as they are made.
-    // Clamped samples are counted per plateau and, unless the vehicle includes them, not
-    // judged.
-    let excluded: &[bool] = if vehicle.include_clamped {
+    }
+}
+
+/// Compares the processed torque with the reference as logged and as advanced by the delay;
+/// returns both comparisons and, when figures are drawn, the aligned deviations. Beyond the
+/// plateaus only the aligned deviations are used (by a figure): the other per-sample results
+/// are dropped as soon as they are made. Clamped samples are counted per plateau and, unless
+/// the vehicle includes them, not judged.
+fn compare_both(
+    config: &VerifyConfig,
+    job: &Job,
+    log: &NominatedLog,
+    kept: &Kept,
+    valid: &[bool],
+    aligned_reference: Vec<f64>,
+    settings: &CompareSettings,
+) -> Result<(Comparison, Comparison, Vec<f64>)> {
+    let time = log.time_s();
+    let crank = &kept.crank[..];
+    let excluded: &[bool] = if config.vehicle.include_clamped {
         &[]
     } else {
         &kept.clamped
     };
-    let mut unaligned = cmp::compare_excluding(time, crank, reference, valid, excluded, &settings)
-        .with_context(|| format!("{}: comparison", job.log.display()))?;
+    let mut unaligned =
+        cmp::compare_excluding(time, crank, &kept.reference, valid, excluded, settings)
+            .with_context(|| format!("{}: comparison", job.log.display()))?;
     unaligned.samples = Vec::new();
     unaligned.usable = Vec::new();
     let mut aligned =
-        cmp::compare_excluding(time, crank, &aligned_reference, valid, excluded, &settings)
+        cmp::compare_excluding(time, crank, &aligned_reference, valid, excluded, settings)
             .with_context(|| format!("{}: aligned comparison", job.log.display()))?;
     drop(aligned_reference);
     aligned.usable = Vec::new();
@@ -340,20 +439,20 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
         Vec::new()
     };
     aligned.samples = Vec::new();
+    Ok((unaligned, aligned, aligned_deviation))
+}
 
-    let failed = unaligned.plateaus.iter().filter(|r| !r.passed).count();
-    let exit_code = match (&health.not_evaluable, unaligned.verdict) {
-        (Some(_), _) => EXIT_ERROR,
-        (None, Verdict::Pass) => EXIT_PASS,
-        (None, Verdict::Fail | Verdict::NothingEvaluated) => EXIT_FAIL,
-    };
-    if let Some(reason) = &health.not_evaluable {
-        warnings.push(format!(
+/// The warning that nothing is verified, when the log is not evaluable or no plateau was
+/// evaluated (with the gate and plateau rules that found none).
+fn verdict_warning(judged: &Judged<'_>, settings: &CompareSettings) -> Option<String> {
+    let (job, params) = (judged.job, judged.params);
+    if let Some(reason) = &judged.health.not_evaluable {
+        Some(format!(
             "{}: not evaluable, nothing is verified: {reason}",
             job.log.display()
-        ));
-    } else if unaligned.verdict == Verdict::NothingEvaluated {
-        warnings.push(format!(
+        ))
+    } else if judged.unaligned.verdict == Verdict::NothingEvaluated {
+        Some(format!(
             "{}: no plateau was evaluated, nothing is verified (gate: gear {}, lock-up closed, \
              oil ≥ {:.1} °C; plateau: reference within ±{:.0} %, at least ±{:.1} N·m, for ≥ {} s)",
             job.log.display(),
@@ -362,12 +461,23 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             100.0 * settings.plateau.level_tolerance,
             settings.plateau.level_floor_nm,
             settings.plateau.min_duration_s
-        ));
+        ))
+    } else {
+        None
     }
+}
 
-    let clamped_evaluated = (0..valid.len())
-        .filter(|&k| valid[k] && kept.clamped[k])
-        .count();
+/// The warnings about clamped table lookups: how many evaluated samples have one (and
+/// whether they are judged), and how many plateaus are not judged because all of theirs do.
+fn clamped_warnings(
+    judged: &Judged<'_>,
+    vehicle: &Vehicle,
+    valid: &[bool],
+    clamped: &[bool],
+) -> Vec<String> {
+    let job = judged.job;
+    let mut warnings = Vec::new();
+    let clamped_evaluated = (0..valid.len()).filter(|&k| valid[k] && clamped[k]).count();
     if clamped_evaluated > 0 {
         warnings.push(format!(
             "{}: {clamped_evaluated} evaluated samples have clamped table lookups (outside a \
@@ -380,15 +490,35 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             }
         ));
     }
-    if unaligned.excluded_plateaus > 0 {
+    if judged.unaligned.excluded_plateaus > 0 {
         warnings.push(format!(
             "{}: {} plateaus not judged: every sample of each is clamped",
             job.log.display(),
-            unaligned.excluded_plateaus
+            judged.unaligned.excluded_plateaus
         ));
     }
+    warnings
+}
 
-    // The text printed to the terminal.
+/// The text printed to the terminal: the log's size and rate, invalid inputs, auto-zero
+/// offsets, the delay, both plateau tables and the verdict line.
+fn terminal_text(
+    judged: &Judged<'_>,
+    offsets: Option<(f64, f64)>,
+    valid: &[bool],
+    flags: TableFlags<'_>,
+) -> Result<String> {
+    let Judged {
+        job,
+        log,
+        params,
+        health,
+        delay,
+        unaligned,
+        aligned,
+    } = *judged;
+    let time = log.time_s();
+    let step = log.mean_step_s();
     let mut text = String::new();
     let evaluated = valid.iter().filter(|v| **v).count();
     writeln!(
@@ -414,7 +544,7 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             "auto-zero: wheel sensor offsets {left:+.2} N·m (left), {right:+.2} N·m (right)"
         )?;
     }
-    match &delay {
+    match delay {
         Ok(d) => writeln!(
             text,
             "delay of the reference: {:.1} ms ({:.2} samples, correlation {:.4}{})",
@@ -430,10 +560,6 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
         Err(message) => writeln!(text, "{message}")?,
     }
     writeln!(text, "\nplateaus, unaligned (verdict):")?;
-    let flags = TableFlags {
-        clamped: &kept.clamped,
-        fallback: &kept.fallback,
-    };
     text.push_str(&plateau_table(&unaligned.plateaus, flags, false));
     writeln!(
         text,
@@ -450,7 +576,7 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             text,
             "\n{}: {} of {} plateaus outside {} (aligned: {}, {} of {}); results in {}",
             verdict_word(unaligned.verdict),
-            failed,
+            unaligned.plateaus.iter().filter(|r| !r.passed).count(),
             unaligned.plateaus.len(),
             band_text(params),
             verdict_word(aligned.verdict),
@@ -459,95 +585,93 @@ fn verify_one(config: &VerifyConfig, job: &Job) -> Result<JobResult> {
             job.out.display()
         )?,
     }
+    Ok(text)
+}
 
-    // Figures: a failure is reported and the rest goes on.
+/// Draws the four overview figures, then one zoom per traction plateau (like the thesis's
+/// Figures 21–26); returns the (file, caption) of each figure drawn. A failed figure is
+/// added to the warnings and the rest goes on.
+fn draw_figures(
+    config: &VerifyConfig,
+    judged: &Judged<'_>,
+    kept: &Kept,
+    aligned_deviation: &[f64],
+    warnings: &mut Vec<String>,
+) -> Vec<(String, String)> {
+    let Judged {
+        job, log, params, ..
+    } = *judged;
+    let time = log.time_s();
     let mut figures: Vec<(String, String)> = Vec::new();
-    if config.plots {
-        let n = log.len();
-        let raw_sum: Vec<f64> = log
-            .get(Input::WheelTorqueLeft)
-            .iter()
-            .zip(log.get(Input::WheelTorqueRight))
-            .map(|(&l, &r)| conditioning::wheel_sum(&params.wheel, l, r))
-            .collect();
-        type Draw<'a> = Box<dyn Fn(&Path) -> Result<(), plot::PlotError> + 'a>;
-        let figure_list: [(&str, &str, Draw); 4] = [
-            (
-                "torques.svg",
-                "Processed crankshaft torque and its variants against the reference",
-                Box::new(|path| torques_figure(path, time, kept.view(0..n), &raw_sum, &log)),
-            ),
-            (
-                "deviation.svg",
-                "Deviation from the reference with the tolerance band",
-                Box::new(|path| {
-                    deviation_figure(path, time, kept.view(0..n), &aligned_deviation, params)
-                }),
-            ),
-            (
-                "signals.svg",
-                "Speeds, engine acceleration and oil temperature",
-                Box::new(|path| signals_figure(path, time, kept.view(0..n), &log)),
-            ),
-            (
-                "residual.svg",
-                "Residual loss Δ over engine speed",
-                Box::new(|path| residual_figure(path, &config.tables)),
-            ),
-        ];
-        for (file, caption, draw) in figure_list {
-            match draw(&job.out.join(file)) {
-                Ok(()) => figures.push((file.to_string(), caption.to_string())),
-                Err(error) => warnings.push(error.to_string()),
-            }
-        }
-
-        // One zoom per traction plateau, like the thesis's Figures 21–26.
-        let traction = unaligned
-            .plateaus
-            .iter()
-            .enumerate()
-            .filter(|(_, r)| r.plateau.level_nm > 0.0)
-            .take(MAX_PLATEAU_FIGURES);
-        for (k, r) in traction {
-            let p = &r.plateau;
-            let first = time.partition_point(|&t| t < p.start_s - PLATEAU_MARGIN_S);
-            let last = time.partition_point(|&t| t <= p.end_s + PLATEAU_MARGIN_S);
-            let file = format!("plateau_{}.svg", k + 1);
-            let caption = format!(
-                "Plateau {} at {:.0} N·m ({:.1}–{:.1} s)",
-                k + 1,
-                p.level_nm,
-                p.start_s,
-                p.end_s
-            );
-            match plateau_figure(
-                &job.out.join(&file),
-                &time[first..last],
-                kept.view(first..last),
-                params,
-                &caption,
-            ) {
-                Ok(()) => figures.push((file, caption)),
-                Err(error) => warnings.push(error.to_string()),
-            }
+    let n = log.len();
+    let raw_sum: Vec<f64> = log
+        .get(Input::WheelTorqueLeft)
+        .iter()
+        .zip(log.get(Input::WheelTorqueRight))
+        .map(|(&l, &r)| conditioning::wheel_sum(&params.wheel, l, r))
+        .collect();
+    type Draw<'a> = Box<dyn Fn(&Path) -> Result<(), plot::PlotError> + 'a>;
+    let figure_list: [(&str, &str, Draw); 4] = [
+        (
+            "torques.svg",
+            "Processed crankshaft torque and its variants against the reference",
+            Box::new(|path| torques_figure(path, time, kept.view(0..n), &raw_sum, log)),
+        ),
+        (
+            "deviation.svg",
+            "Deviation from the reference with the tolerance band",
+            Box::new(|path| {
+                deviation_figure(path, time, kept.view(0..n), aligned_deviation, params)
+            }),
+        ),
+        (
+            "signals.svg",
+            "Speeds, engine acceleration and oil temperature",
+            Box::new(|path| signals_figure(path, time, kept.view(0..n), log)),
+        ),
+        (
+            "residual.svg",
+            "Residual loss Δ over engine speed",
+            Box::new(|path| residual_figure(path, &config.tables)),
+        ),
+    ];
+    for (file, caption, draw) in figure_list {
+        match draw(&job.out.join(file)) {
+            Ok(()) => figures.push((file.to_string(), caption.to_string())),
+            Err(error) => warnings.push(error.to_string()),
         }
     }
-
-    let report = report_markdown(
-        vehicle, params, offsets, job, &log, &delay, &unaligned, &aligned, &figures, &warnings,
-        &health, flags,
-    );
-    let report_path = job.out.join("report.md");
-    std::fs::write(&report_path, report)
-        .with_context(|| format!("{}: cannot write", report_path.display()))?;
-
-    Ok(JobResult {
-        log: job.log.clone(),
-        text,
-        warnings,
-        exit_code,
-    })
+    let traction = judged
+        .unaligned
+        .plateaus
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.plateau.level_nm > 0.0)
+        .take(MAX_PLATEAU_FIGURES);
+    for (k, r) in traction {
+        let p = &r.plateau;
+        let first = time.partition_point(|&t| t < p.start_s - PLATEAU_MARGIN_S);
+        let last = time.partition_point(|&t| t <= p.end_s + PLATEAU_MARGIN_S);
+        let file = format!("plateau_{}.svg", k + 1);
+        let caption = format!(
+            "Plateau {} at {:.0} N·m ({:.1}–{:.1} s)",
+            k + 1,
+            p.level_nm,
+            p.start_s,
+            p.end_s
+        );
+        match plateau_figure(
+            &job.out.join(&file),
+            &time[first..last],
+            kept.view(first..last),
+            params,
+            &caption,
+        ) {
+            Ok(()) => figures.push((file, caption)),
+            Err(error) => warnings.push(error.to_string()),
+        }
+    }
+    figures
 }
 
 /// The chain's raw samples from a nominated log ([`check_gears`], then [`sample_at`] for
