@@ -101,7 +101,8 @@ pub fn run_offline_with<E>(
 }
 
 /// [`run_offline_with`] with the outputs handed over by value (a collecting sink moves them
-/// into place).
+/// into place): checks the parameters and the times, filters the inputs, then runs the
+/// differences and stages 3–11 sample by sample.
 #[inline(always)]
 fn run<E>(
     params: &ChainParameters,
@@ -115,103 +116,14 @@ fn run<E>(
     if n == 0 {
         return Err(ChainError::EmptySignal.into());
     }
-    // Times: finite, increasing; uniform steps (for `numpy.gradient`'s uniform formula)?
-    let mut previous = f64::NAN;
-    let mut first_step = f64::NAN;
-    let mut uniform = true;
-    for i in 0..n {
-        let t = sample(i).time_s;
-        if !t.is_finite() {
-            return Err(ChainError::TimeNotFinite {
-                index: i as u64,
-                time_s: t,
-            }
-            .into());
-        }
-        if i > 0 {
-            if t <= previous {
-                return Err(ChainError::TimeNotAdvancing {
-                    index: i as u64,
-                    time_s: t,
-                    previous_s: previous,
-                }
-                .into());
-            }
-            let d = t - previous;
-            if i == 1 {
-                first_step = d;
-            } else if d != first_step {
-                uniform = false;
-            }
-        }
-        previous = t;
-    }
-    let t_first = sample(0).time_s;
-
-    // Stages 0 and 1: the held, conditioned filter inputs, one row per sample, filtered in
-    // place. Zero-phase filtering needs room for the odd extensions at both ends.
-    let sos = if n == 1 {
-        None
-    } else {
-        let step = (previous - t_first) / (n - 1) as f64;
-        params.validate_step(step).map_err(ChainError::from)?;
-        Some(
-            butter_lowpass(params.filter.order, params.filter.cutoff_hz, 1.0 / step)
-                .map_err(ChainError::from)?,
-        )
-    };
-    let edge = match (&sos, mode) {
-        (Some(sos), FilterMode::ZeroPhase) => sos.padlen(),
-        _ => 0,
-    };
-    // The extensions' room is written by the filter; the signal rows are pushed (no zero
-    // fill of the whole buffer).
-    let mut rows = Vec::with_capacity(n + 2 * edge);
-    rows.resize(edge, [0.0; FILTERED]);
-    let mut held = INITIAL_HELD;
-    rows.extend((0..n).map(|k| {
-        let mut x = sample(k);
-        hold_inputs(&mut x, &mut held);
-        filter_inputs(&params.wheel, &x)
-    }));
-    rows.resize(n + 2 * edge, [0.0; FILTERED]);
-    if let Some(sos) = &sos {
-        match mode {
-            FilterMode::ZeroPhase => sos.filtfilt_rows(&mut rows).map_err(ChainError::from)?,
-            FilterMode::Causal => sos.filter_causal_rows(&mut rows),
-        }
-    }
+    let times = check_times(n, &sample)?;
+    let (rows, edge) = filter_rows(params, n, &sample, mode, &times)?;
     let filtered = &rows[edge..edge + n];
-
-    // Stage 2 (accelerations of the three filtered speeds) and stages 3–11, per sample.
-    // `numpy.gradient(y, t)`: uniform steps `(y[k+1] − y[k−1])/(2h)`, otherwise the
-    // three-point formula; one-sided differences at the ends. Causal: backward differences.
-    let acceleration = |k: usize, t_prev: f64, t: f64, t_next: f64| -> [f64; 3] {
-        let y = |j: usize, c: usize| filtered[j][c + 1];
-        match mode {
-            FilterMode::ZeroPhase if n < 2 => [0.0; 3],
-            FilterMode::ZeroPhase if k == 0 => {
-                let h = t_next - t;
-                std::array::from_fn(|c| (y(1, c) - y(0, c)) / h)
-            }
-            FilterMode::ZeroPhase if k == n - 1 => {
-                let h = if uniform { first_step } else { t - t_prev };
-                std::array::from_fn(|c| (y(k, c) - y(k - 1, c)) / h)
-            }
-            FilterMode::ZeroPhase if uniform => {
-                std::array::from_fn(|c| (y(k + 1, c) - y(k - 1, c)) / (2.0 * first_step))
-            }
-            FilterMode::ZeroPhase => {
-                let dx1 = t - t_prev;
-                let dx2 = t_next - t;
-                let a = -dx2 / (dx1 * (dx1 + dx2));
-                let b = (dx2 - dx1) / (dx1 * dx2);
-                let c3 = dx1 / (dx2 * (dx1 + dx2));
-                std::array::from_fn(|c| a * y(k - 1, c) + b * y(k, c) + c3 * y(k + 1, c))
-            }
-            FilterMode::Causal if k == 0 => [0.0; 3],
-            FilterMode::Causal => std::array::from_fn(|c| (y(k, c) - y(k - 1, c)) / (t - t_prev)),
-        }
+    let differences = Differences {
+        filtered,
+        mode,
+        uniform: times.uniform,
+        first_step_s: times.first_step_s,
     };
 
     // Past the filter only the oil temperature of the held inputs is used (the gate and the
@@ -235,7 +147,7 @@ fn run<E>(
             s.oil_temperature_k = held_oil_temperature_k;
         }
         let t = s.time_s;
-        let accel = acceleration(k, t_prev, t, next.time_s);
+        let accel = differences.at(k, t_prev, t, next.time_s);
         let inputs = StageInputs {
             time_s: t,
             wheel_torque_nm: row[0],
@@ -278,6 +190,145 @@ fn run<E>(
         t_prev = t;
     }
     Ok(())
+}
+
+/// The time axis of the samples, as [`check_times`] found it.
+struct TimeSteps {
+    first_s: f64,
+    last_s: f64,
+    /// The step between the first two samples (NaN for a single sample).
+    first_step_s: f64,
+    /// Whether every step equals the first (for `numpy.gradient`'s uniform formula).
+    uniform: bool,
+}
+
+/// Checks that the `n` sample times are finite and strictly increasing (the first offender
+/// is the error) and whether their steps are uniform.
+#[inline(always)]
+fn check_times(n: usize, sample: &impl Fn(usize) -> RawSample) -> Result<TimeSteps, ChainError> {
+    let mut previous = f64::NAN;
+    let mut first_step = f64::NAN;
+    let mut uniform = true;
+    for i in 0..n {
+        let t = sample(i).time_s;
+        if !t.is_finite() {
+            return Err(ChainError::TimeNotFinite {
+                index: i as u64,
+                time_s: t,
+            });
+        }
+        if i > 0 {
+            if t <= previous {
+                return Err(ChainError::TimeNotAdvancing {
+                    index: i as u64,
+                    time_s: t,
+                    previous_s: previous,
+                });
+            }
+            let d = t - previous;
+            if i == 1 {
+                first_step = d;
+            } else if d != first_step {
+                uniform = false;
+            }
+        }
+        previous = t;
+    }
+    Ok(TimeSteps {
+        first_s: sample(0).time_s,
+        last_s: previous,
+        first_step_s: first_step,
+        uniform,
+    })
+}
+
+/// Stages 0 and 1: the held, conditioned filter inputs, one row per sample, filtered in
+/// place, with `edge` rows of room on each side (returned with the rows): zero-phase
+/// filtering needs room for the odd extensions at both ends. The extensions' room is written
+/// by the filter; the signal rows are pushed (no zero fill of the whole buffer).
+#[inline(always)]
+fn filter_rows(
+    params: &ChainParameters,
+    n: usize,
+    sample: &impl Fn(usize) -> RawSample,
+    mode: FilterMode,
+    times: &TimeSteps,
+) -> Result<(Vec<[f64; FILTERED]>, usize), ChainError> {
+    let sos = if n == 1 {
+        None
+    } else {
+        let step = (times.last_s - times.first_s) / (n - 1) as f64;
+        params.validate_step(step)?;
+        Some(butter_lowpass(
+            params.filter.order,
+            params.filter.cutoff_hz,
+            1.0 / step,
+        )?)
+    };
+    let edge = match (&sos, mode) {
+        (Some(sos), FilterMode::ZeroPhase) => sos.padlen(),
+        _ => 0,
+    };
+    let mut rows = Vec::with_capacity(n + 2 * edge);
+    rows.resize(edge, [0.0; FILTERED]);
+    let mut held = INITIAL_HELD;
+    rows.extend((0..n).map(|k| {
+        let mut x = sample(k);
+        hold_inputs(&mut x, &mut held);
+        filter_inputs(&params.wheel, &x)
+    }));
+    rows.resize(n + 2 * edge, [0.0; FILTERED]);
+    if let Some(sos) = &sos {
+        match mode {
+            FilterMode::ZeroPhase => sos.filtfilt_rows(&mut rows)?,
+            FilterMode::Causal => sos.filter_causal_rows(&mut rows),
+        }
+    }
+    Ok((rows, edge))
+}
+
+/// Stage 2: the accelerations of the three filtered speeds. Zero-phase, as
+/// `numpy.gradient(y, t)`: uniform steps `(y[k+1] − y[k−1])/(2h)`, otherwise the
+/// three-point formula; one-sided differences at the ends. Causal: backward differences.
+struct Differences<'a> {
+    filtered: &'a [[f64; FILTERED]],
+    mode: FilterMode,
+    uniform: bool,
+    first_step_s: f64,
+}
+
+impl Differences<'_> {
+    /// The accelerations at sample `k` (time `t`, between `t_prev` and `t_next`).
+    #[inline(always)]
+    fn at(&self, k: usize, t_prev: f64, t: f64, t_next: f64) -> [f64; 3] {
+        let n = self.filtered.len();
+        let y = |j: usize, c: usize| self.filtered[j][c + 1];
+        let (uniform, first_step) = (self.uniform, self.first_step_s);
+        match self.mode {
+            FilterMode::ZeroPhase if n < 2 => [0.0; 3],
+            FilterMode::ZeroPhase if k == 0 => {
+                let h = t_next - t;
+                std::array::from_fn(|c| (y(1, c) - y(0, c)) / h)
+            }
+            FilterMode::ZeroPhase if k == n - 1 => {
+                let h = if uniform { first_step } else { t - t_prev };
+                std::array::from_fn(|c| (y(k, c) - y(k - 1, c)) / h)
+            }
+            FilterMode::ZeroPhase if uniform => {
+                std::array::from_fn(|c| (y(k + 1, c) - y(k - 1, c)) / (2.0 * first_step))
+            }
+            FilterMode::ZeroPhase => {
+                let dx1 = t - t_prev;
+                let dx2 = t_next - t;
+                let a = -dx2 / (dx1 * (dx1 + dx2));
+                let b = (dx2 - dx1) / (dx1 * dx2);
+                let c3 = dx1 / (dx2 * (dx1 + dx2));
+                std::array::from_fn(|c| a * y(k - 1, c) + b * y(k, c) + c3 * y(k + 1, c))
+            }
+            FilterMode::Causal if k == 0 => [0.0; 3],
+            FilterMode::Causal => std::array::from_fn(|c| (y(k, c) - y(k - 1, c)) / (t - t_prev)),
+        }
+    }
 }
 
 #[cfg(test)]
