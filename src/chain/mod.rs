@@ -362,31 +362,7 @@ pub fn compute_stages_from(
         x.output_acceleration_rad_s2,
     );
     let Some(ratio) = params.gear_ratio(x.gear) else {
-        let nan = f64::NAN;
-        return StageOutputs {
-            wheel_sum_nm: x.wheel_torque_nm,
-            gearbox_output_nm,
-            gearbox_mesh_nm: nan,
-            gearbox_loss_nm: nan,
-            gearbox_input_nm: nan,
-            speed_ratio: converter::speed_ratio(x.turbine_speed_rad_s, x.engine_speed_rad_s),
-            converter_efficiency_nm: nan,
-            oil_pump_loss_nm: nan,
-            oil_pump_nm: nan,
-            converter_nm: nan,
-            residual_nm: nan,
-            engine_inertia_nm: nan,
-            variants_nm: [nan; 4],
-            crankshaft_torque_nm: nan,
-            gearbox_loss_iterations: 0,
-            gearbox_loss_converged: false,
-            gearbox_loss_fallback: false,
-            oil_pump_loss_iterations: 0,
-            oil_pump_loss_fallback: false,
-            table_clamped: false,
-            gear_supported: false,
-            loss_table_missing: false,
-        };
+        return unsupported_gear(x, gearbox_output_nm);
     };
 
     // Stage 4.
@@ -455,21 +431,7 @@ pub fn compute_stages_from(
     // Stage 10 (both ways).
     let j_e = params.inertia.engine_kgm2;
     let a_e = x.engine_acceleration_rad_s2;
-    let variants_nm = [
-        engine_inertia::crankshaft_torque(converter_nm, j_e, a_e, false),
-        engine_inertia::crankshaft_torque(with_residual.value, j_e, a_e, false),
-        engine_inertia::crankshaft_torque(converter_nm, j_e, a_e, true),
-        engine_inertia::crankshaft_torque(with_residual.value, j_e, a_e, true),
-    ];
-    let chosen = match (
-        params.compensate_engine_inertia,
-        params.compensate_residual_loss,
-    ) {
-        (false, false) => 0,
-        (false, true) => 1,
-        (true, false) => 2,
-        (true, true) => 3,
-    };
+    let (variants_nm, chosen) = crankshaft_variants(params, converter_nm, with_residual.value, a_e);
     StageOutputs {
         wheel_sum_nm: x.wheel_torque_nm,
         gearbox_output_nm,
@@ -494,6 +456,67 @@ pub fn compute_stages_from(
         gear_supported: true,
         loss_table_missing,
     }
+}
+
+/// The outputs for a gear the parameters have no ratio for: the wheel sum, stage 3 and the
+/// speed ratio are known, every torque past stage 3 is NaN and the gear is marked unsupported.
+#[inline(always)]
+fn unsupported_gear(x: &StageInputs, gearbox_output_nm: f64) -> StageOutputs {
+    let nan = f64::NAN;
+    StageOutputs {
+        wheel_sum_nm: x.wheel_torque_nm,
+        gearbox_output_nm,
+        gearbox_mesh_nm: nan,
+        gearbox_loss_nm: nan,
+        gearbox_input_nm: nan,
+        speed_ratio: converter::speed_ratio(x.turbine_speed_rad_s, x.engine_speed_rad_s),
+        converter_efficiency_nm: nan,
+        oil_pump_loss_nm: nan,
+        oil_pump_nm: nan,
+        converter_nm: nan,
+        residual_nm: nan,
+        engine_inertia_nm: nan,
+        variants_nm: [nan; 4],
+        crankshaft_torque_nm: nan,
+        gearbox_loss_iterations: 0,
+        gearbox_loss_converged: false,
+        gearbox_loss_fallback: false,
+        oil_pump_loss_iterations: 0,
+        oil_pump_loss_fallback: false,
+        table_clamped: false,
+        gear_supported: false,
+        loss_table_missing: false,
+    }
+}
+
+/// Stage 10 both ways, with and without the residual: the four crankshaft torque variants
+/// (\[1\] neither term, \[2\] residual only, \[3\] engine inertia only, \[4\] both) and the
+/// index of the one `compensateEngineInertia` and `compensateResidualLoss` choose.
+#[inline(always)]
+fn crankshaft_variants(
+    params: &ChainParameters,
+    converter_nm: f64,
+    with_residual_nm: f64,
+    engine_acceleration_rad_s2: f64,
+) -> ([f64; 4], usize) {
+    let j_e = params.inertia.engine_kgm2;
+    let a_e = engine_acceleration_rad_s2;
+    let variants_nm = [
+        engine_inertia::crankshaft_torque(converter_nm, j_e, a_e, false),
+        engine_inertia::crankshaft_torque(with_residual_nm, j_e, a_e, false),
+        engine_inertia::crankshaft_torque(converter_nm, j_e, a_e, true),
+        engine_inertia::crankshaft_torque(with_residual_nm, j_e, a_e, true),
+    ];
+    let chosen = match (
+        params.compensate_engine_inertia,
+        params.compensate_residual_loss,
+    ) {
+        (false, false) => 0,
+        (false, true) => 1,
+        (true, false) => 2,
+        (true, true) => 3,
+    };
+    (variants_nm, chosen)
 }
 
 fn lossless(torque_nm: f64) -> gearbox_loss::Inversion {
