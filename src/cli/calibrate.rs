@@ -53,6 +53,9 @@ pub struct CalibrateConfig {
     pub plot: bool,
 }
 
+/// Calibrates the residual loss Δ from a coast-down log: runs the chain, collects the
+/// coasting points, fits a line and a two-segment model, writes the chosen one as a table
+/// (and, if asked, a figure of the fit) and prints a summary.
 pub fn run(config: &CalibrateConfig) -> Result<i32> {
     let log = read_nominated(&config.log, &config.vehicle)?;
     let (params, offsets) = log.parameters(&config.vehicle)?;
@@ -67,11 +70,68 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
     let samples = super::verify::raw_samples(&log)?;
     let outputs = run_offline(params, &config.tables, &samples, FilterMode::ZeroPhase)
         .with_context(|| format!("{}: the chain cannot run", config.log.display()))?;
+    let points = coast_down(config, params, log.time_s(), &outputs)?;
+    let line = fit_line(&points.speeds_rad_s, &points.residuals_nm)
+        .with_context(|| format!("{}: line fit", config.log.display()))?;
+    let break_choice = match config.break_rpm {
+        Some(break_rpm) => BreakChoice::Fixed { break_rpm },
+        None => BreakChoice::detect_default(),
+    };
+    let piecewise = fit_piecewise(
+        &points.speeds_rad_s,
+        &points.residuals_nm,
+        break_choice,
+        Continuity::Jump,
+    );
 
-    // Coasting samples: evaluated, finite, negative filtered reference, and inside a plateau
-    // of the reference (±2 % for ≥ 1 s, the comparison's plateau rule), which leaves out the
-    // torque transitions into and out of fuel cut.
-    let time = log.time_s();
+    let mut text = fit_text(config, &points, &line, &piecewise)?;
+    let chosen = match config.model {
+        Model::Line => &line,
+        Model::Piecewise => piecewise
+            .as_ref()
+            .map_err(|e| anyhow::anyhow!("{}: piecewise fit: {e}", config.log.display()))?,
+    };
+    write_table(config, chosen)?;
+    writeln!(
+        text,
+        "wrote the {} model to {}",
+        match config.model {
+            Model::Line => "line",
+            Model::Piecewise => "piecewise",
+        },
+        config.out.display()
+    )?;
+    print!("{text}");
+
+    if config.plot {
+        plot_fit(config, &points, &line, &piecewise);
+    }
+    Ok(EXIT_PASS)
+}
+
+/// The coast-down points the residual is fitted to, with the other variant for comparison.
+struct CoastDown {
+    speeds_rad_s: Vec<f64>,
+    /// The fitted difference (with or without the engine inertia term, as the chain).
+    residuals_nm: Vec<f64>,
+    /// The difference the fit does not take, for comparison.
+    other_nm: Vec<f64>,
+    stretches: usize,
+    fitted_label: &'static str,
+    other_label: &'static str,
+}
+
+/// Collects the coasting samples: evaluated, finite, negative filtered reference, and inside
+/// a plateau of the reference (±2 % for ≥ 1 s, the comparison's plateau rule), which leaves
+/// out the torque transitions into and out of fuel cut. Beside the fitted difference it keeps
+/// the thesis's Fig. 17 comparison: the difference with and without the engine inertia term;
+/// the fit takes the one that matches the chain's `compensate_engine_inertia`.
+fn coast_down(
+    config: &CalibrateConfig,
+    params: &crate::params::ChainParameters,
+    time: &[f64],
+    outputs: &[crate::chain::ChainOutputs],
+) -> Result<CoastDown> {
     let reference: Vec<f64> = outputs.iter().map(|o| o.reference_filtered_nm).collect();
     let coasting: Vec<bool> = outputs
         .iter()
@@ -86,8 +146,6 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
         .with_context(|| format!("{}: plateau detection", config.log.display()))?;
     let mut speeds = Vec::new();
     let mut residuals = Vec::new();
-    // The thesis's Fig. 17 comparison: the difference with and without the engine inertia
-    // term. The fit takes the one that matches the chain's `compensate_engine_inertia`.
     let with_inertia = params.compensate_engine_inertia;
     let mut other = Vec::new();
     for plateau in &plateaus {
@@ -117,42 +175,54 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
             config.log.display()
         );
     }
-    let line = fit_line(&speeds, &residuals)
-        .with_context(|| format!("{}: line fit", config.log.display()))?;
-    let break_choice = match config.break_rpm {
-        Some(break_rpm) => BreakChoice::Fixed { break_rpm },
-        None => BreakChoice::detect_default(),
-    };
-    let piecewise = fit_piecewise(&speeds, &residuals, break_choice, Continuity::Jump);
+    Ok(CoastDown {
+        speeds_rad_s: speeds,
+        residuals_nm: residuals,
+        other_nm: other,
+        stretches: plateaus.len(),
+        fitted_label,
+        other_label,
+    })
+}
 
+/// The summary of the fits: the coasting points, the line, the other variant as a line for
+/// comparison, and the piecewise fit (or why it was not fitted).
+fn fit_text(
+    config: &CalibrateConfig,
+    points: &CoastDown,
+    line: &ResidualFit,
+    piecewise: &Result<ResidualFit, crate::calibrate::CalibrationError>,
+) -> Result<String> {
     let mut text = String::new();
     writeln!(
         text,
         "{}: {} coasting samples in {} stretches, from {:.0} to {:.0} rpm",
         config.log.display(),
-        speeds.len(),
-        plateaus.len(),
+        points.speeds_rad_s.len(),
+        points.stretches,
         rad_s_to_rpm(line.speed_range_rad_s.0),
         rad_s_to_rpm(line.speed_range_rad_s.1)
     )?;
-    writeln!(text, "line:      {}", describe(&line))?;
-    if let Ok(fit) = fit_line(&speeds, &other) {
+    writeln!(text, "line:      {}", describe(line))?;
+    if let Ok(fit) = fit_line(&points.speeds_rad_s, &points.other_nm) {
         writeln!(
             text,
-            "(fitted: {fitted_label}; for comparison, {other_label} as a line: {})",
+            "(fitted: {}; for comparison, {} as a line: {})",
+            points.fitted_label,
+            points.other_label,
             describe(&fit)
         )?;
     }
-    match &piecewise {
+    match piecewise {
         Ok(fit) => writeln!(text, "piecewise: {}", describe(fit))?,
         Err(error) => writeln!(text, "piecewise: not fitted: {error}")?,
     }
-    let chosen = match config.model {
-        Model::Line => &line,
-        Model::Piecewise => piecewise
-            .as_ref()
-            .map_err(|e| anyhow::anyhow!("{}: piecewise fit: {e}", config.log.display()))?,
-    };
+    Ok(text)
+}
+
+/// Writes the chosen fit as the residual table (its step as a ramp of [`JUMP_WIDTH_RPM`]),
+/// creating the output folder if needed.
+fn write_table(config: &CalibrateConfig, chosen: &ResidualFit) -> Result<()> {
     let points = chosen.curve_points(JUMP_WIDTH_RPM);
     let curve = Curve::new(
         points
@@ -172,64 +242,66 @@ pub fn run(config: &CalibrateConfig) -> Result<i32> {
             .with_context(|| format!("{}: cannot create the folder", dir.display()))?;
     }
     std::fs::write(&config.out, write_residual(&curve))
-        .with_context(|| format!("{}: cannot write", config.out.display()))?;
-    writeln!(
-        text,
-        "wrote the {} model to {}",
-        match config.model {
-            Model::Line => "line",
-            Model::Piecewise => "piecewise",
-        },
-        config.out.display()
-    )?;
-    print!("{text}");
+        .with_context(|| format!("{}: cannot write", config.out.display()))
+}
 
-    if config.plot {
-        let path = config.out.with_extension("svg");
-        let rpm: Vec<f64> = speeds.iter().map(|&w| rad_s_to_rpm(w)).collect();
-        let mut order: Vec<usize> = (0..speeds.len()).collect();
-        order.sort_by(|&a, &b| speeds[a].total_cmp(&speeds[b]));
-        let sorted_rpm: Vec<f64> = order.iter().map(|&k| rpm[k]).collect();
-        let mut series = vec![
-            Series::line(fitted_label, &rpm, residuals.clone(), colors::GREY)
-                .with_style(Style::Points),
-            Series::line(
-                &format!("{other_label}, for comparison"),
-                &rpm,
-                other.clone(),
-                colors::CYAN,
-            )
-            .with_style(Style::Points),
-            Series::line(
-                "line fit",
-                &sorted_rpm,
-                order.iter().map(|&k| line.model.at(speeds[k])).collect(),
-                colors::BLUE,
-            ),
-        ];
-        if let Ok(fit) = &piecewise {
-            series.push(Series::line(
-                "two-segment fit",
-                &sorted_rpm,
-                order.iter().map(|&k| fit.model.at(speeds[k])).collect(),
-                colors::RED,
-            ));
-        }
-        let drawn = plot::figure(
-            &path,
-            "engine speed [rpm]",
-            &[Panel {
-                title: "Residual loss from the coast-down".to_string(),
-                y_label: "Δ [N·m]".to_string(),
-                series,
-            }],
-        );
-        match drawn {
-            Ok(()) => println!("plot: {}", path.display()),
-            Err(error) => eprintln!("crankcheck: warning: {error}"),
-        }
+/// Draws the coasting points and the fits over engine speed next to the table (`.svg`); a
+/// failure is a warning, not an error.
+fn plot_fit(
+    config: &CalibrateConfig,
+    points: &CoastDown,
+    line: &ResidualFit,
+    piecewise: &Result<ResidualFit, crate::calibrate::CalibrationError>,
+) {
+    let speeds = &points.speeds_rad_s;
+    let path = config.out.with_extension("svg");
+    let rpm: Vec<f64> = speeds.iter().map(|&w| rad_s_to_rpm(w)).collect();
+    let mut order: Vec<usize> = (0..speeds.len()).collect();
+    order.sort_by(|&a, &b| speeds[a].total_cmp(&speeds[b]));
+    let sorted_rpm: Vec<f64> = order.iter().map(|&k| rpm[k]).collect();
+    let mut series = vec![
+        Series::line(
+            points.fitted_label,
+            &rpm,
+            points.residuals_nm.clone(),
+            colors::GREY,
+        )
+        .with_style(Style::Points),
+        Series::line(
+            &format!("{}, for comparison", points.other_label),
+            &rpm,
+            points.other_nm.clone(),
+            colors::CYAN,
+        )
+        .with_style(Style::Points),
+        Series::line(
+            "line fit",
+            &sorted_rpm,
+            order.iter().map(|&k| line.model.at(speeds[k])).collect(),
+            colors::BLUE,
+        ),
+    ];
+    if let Ok(fit) = piecewise {
+        series.push(Series::line(
+            "two-segment fit",
+            &sorted_rpm,
+            order.iter().map(|&k| fit.model.at(speeds[k])).collect(),
+            colors::RED,
+        ));
     }
-    Ok(EXIT_PASS)
+    let drawn = plot::figure(
+        &path,
+        "engine speed [rpm]",
+        &[Panel {
+            title: "Residual loss from the coast-down".to_string(),
+            y_label: "Δ [N·m]".to_string(),
+            series,
+        }],
+    );
+    match drawn {
+        Ok(()) => println!("plot: {}", path.display()),
+        Err(error) => eprintln!("crankcheck: warning: {error}"),
+    }
 }
 
 fn describe(fit: &ResidualFit) -> String {
