@@ -63,7 +63,57 @@ fn refuse_invalid(config: &SpectrumConfig, columns: &super::log::Columns) -> Res
     )
 }
 
+/// Computes the amplitude spectrum of the chosen signal: reads the time base and the signal,
+/// refuses invalid samples, writes the spectrum as a table and a figure and prints a summary.
 pub fn run(config: &SpectrumConfig) -> Result<i32> {
+    let (time_request, signal_request, unit_label) = column_requests(config)?;
+    let columns = read_columns(&config.log, &[time_request, signal_request])?;
+    for warning in check_time(&columns, 0)? {
+        eprintln!("crankcheck: warning: {warning}");
+    }
+    refuse_invalid(config, &columns)?;
+    let step = mean_step(&columns.values[0]);
+    let spectrum = amplitude_spectrum(&columns.values[1], 1.0 / step, Window::Hann)
+        .with_context(|| format!("{}: spectrum of `{}`", config.log.display(), config.signal))?;
+
+    std::fs::create_dir_all(&config.out)
+        .with_context(|| format!("{}: cannot create the folder", config.out.display()))?;
+    let stem: String = config
+        .signal
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let csv_path = config.out.join(format!("spectrum_{stem}.csv"));
+    write_spectrum_csv(&csv_path, &spectrum)?;
+
+    println!(
+        "{}: `{}`, {} samples at {:.2} Hz, resolution {:.4} Hz; amplitude unit: {unit_label}",
+        config.log.display(),
+        config.signal,
+        columns.values[1].len(),
+        1.0 / step,
+        spectrum.frequency_hz.get(1).copied().unwrap_or(0.0)
+    );
+    if let Some((f, a)) = spectrum.peak_above(0.1) {
+        println!("largest component above 0.1 Hz: {a:.4} at {f:.3} Hz");
+    }
+    println!("table: {}", csv_path.display());
+    let svg_path = config.out.join(format!("spectrum_{stem}.svg"));
+    plot_spectrum(config, &svg_path, &spectrum, &unit_label);
+    Ok(EXIT_PASS)
+}
+
+/// The columns to read — the time base, then the signal — and the signal's amplitude unit.
+/// The time base is the nominated `time` column when a vehicle is known, else `time` in
+/// seconds; the signal is a nominated input (converted to SI) or a raw column of the log
+/// (kept as recorded), which must exist.
+fn column_requests(config: &SpectrumConfig) -> Result<(ColumnRequest, ColumnRequest, String)> {
     let time_request = match &config.vehicle {
         Some(v) => {
             let n = v.signal(Input::Time);
@@ -120,30 +170,15 @@ pub fn run(config: &SpectrumConfig) -> Result<i32> {
             )
         }
     };
-    let columns = read_columns(&config.log, &[time_request, signal_request])?;
-    for warning in check_time(&columns, 0)? {
-        eprintln!("crankcheck: warning: {warning}");
-    }
-    refuse_invalid(config, &columns)?;
-    let step = mean_step(&columns.values[0]);
-    let spectrum = amplitude_spectrum(&columns.values[1], 1.0 / step, Window::Hann)
-        .with_context(|| format!("{}: spectrum of `{}`", config.log.display(), config.signal))?;
+    Ok((time_request, signal_request, unit_label))
+}
 
-    std::fs::create_dir_all(&config.out)
-        .with_context(|| format!("{}: cannot create the folder", config.out.display()))?;
-    let stem: String = config
-        .signal
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    let csv_path = config.out.join(format!("spectrum_{stem}.csv"));
-    let mut writer = csv::Writer::from_path(&csv_path)
+/// Writes the spectrum as `frequency_Hz,amplitude` rows to `csv_path`.
+fn write_spectrum_csv(
+    csv_path: &std::path::Path,
+    spectrum: &crate::signal::spectrum::Spectrum,
+) -> Result<()> {
+    let mut writer = csv::Writer::from_path(csv_path)
         .with_context(|| format!("{}: cannot create", csv_path.display()))?;
     writer
         .write_record(["frequency_Hz", "amplitude"])
@@ -155,22 +190,17 @@ pub fn run(config: &SpectrumConfig) -> Result<i32> {
     }
     writer
         .flush()
-        .with_context(|| format!("{}: cannot write", csv_path.display()))?;
+        .with_context(|| format!("{}: cannot write", csv_path.display()))
+}
 
-    println!(
-        "{}: `{}`, {} samples at {:.2} Hz, resolution {:.4} Hz; amplitude unit: {unit_label}",
-        config.log.display(),
-        config.signal,
-        columns.values[1].len(),
-        1.0 / step,
-        spectrum.frequency_hz.get(1).copied().unwrap_or(0.0)
-    );
-    if let Some((f, a)) = spectrum.peak_above(0.1) {
-        println!("largest component above 0.1 Hz: {a:.4} at {f:.3} Hz");
-    }
-    println!("table: {}", csv_path.display());
-
-    let svg_path = config.out.join(format!("spectrum_{stem}.svg"));
+/// Draws the spectrum up to [`PLOT_MAX_HZ`] with the vehicle's filter cutoff marked (when a
+/// vehicle is known); a failure is a warning, not an error.
+fn plot_spectrum(
+    config: &SpectrumConfig,
+    svg_path: &std::path::Path,
+    spectrum: &crate::signal::spectrum::Spectrum,
+    unit_label: &str,
+) {
     let keep: Vec<usize> = (0..spectrum.frequency_hz.len())
         .filter(|&k| spectrum.frequency_hz[k] <= PLOT_MAX_HZ)
         .collect();
@@ -199,7 +229,7 @@ pub fn run(config: &SpectrumConfig) -> Result<i32> {
         });
     }
     match plot::figure(
-        &svg_path,
+        svg_path,
         "frequency [Hz]",
         &[Panel {
             title: format!("Amplitude spectrum of {} (Hann window)", config.signal),
@@ -210,7 +240,6 @@ pub fn run(config: &SpectrumConfig) -> Result<i32> {
         Ok(()) => println!("plot: {}", svg_path.display()),
         Err(error) => eprintln!("crankcheck: warning: {error}"),
     }
-    Ok(EXIT_PASS)
 }
 
 fn si_unit(unit: Unit) -> &'static str {
