@@ -194,202 +194,24 @@ impl Vehicle {
         let base = path.parent().unwrap_or(Path::new("."));
         let mut parameters = ChainParameters::default();
 
-        let d = &file.driveline;
-        parameters.final_drive_ratio =
-            checker.positive(&d.final_drive_ratio, "driveline.final_drive_ratio")?;
-        parameters.final_drive_efficiency = checker.check(
-            &d.final_drive_efficiency,
-            "driveline.final_drive_efficiency",
-            |v| v > 0.0 && v <= 1.0,
-            "expected 0 < efficiency ≤ 1",
-        )?;
-        let ratios = d.gear_ratios.get_ref();
-        if ratios.len() != GEAR_COUNT {
-            return Err(checker.error(
-                &d.gear_ratios,
-                "driveline.gear_ratios",
-                format!(
-                    "expected {GEAR_COUNT} ratios (1st to {GEAR_COUNT}th gear), found {}",
-                    ratios.len()
-                ),
-            ));
-        }
-        for (slot, ratio) in parameters.gear_ratios.iter_mut().zip(ratios) {
-            *slot = checker.positive(ratio, "driveline.gear_ratios")?;
-        }
-
-        let i = &file.inertia;
-        parameters.inertia.output_kgm2 =
-            checker.non_negative(&i.output_kgm2, "inertia.output_kgm2")?;
-        parameters.inertia.gearbox_kgm2 =
-            checker.non_negative(&i.gearbox_kgm2, "inertia.gearbox_kgm2")?;
-        parameters.inertia.converter_kgm2 =
-            checker.non_negative(&i.converter_kgm2, "inertia.converter_kgm2")?;
-        parameters.inertia.engine_kgm2 =
-            checker.non_negative(&i.engine_kgm2, "inertia.engine_kgm2")?;
-
-        let mut auto_zero_window_s = None;
-        if let Some(w) = &file.wheel_sensors {
-            if let Some(window) = &w.auto_zero_window_s {
-                let key = "wheel_sensors.auto_zero_window_s";
-                let v = window.get_ref();
-                if v.len() != 2 || !v.iter().all(|x| x.is_finite()) || v[0] >= v[1] {
-                    return Err(checker.error(
-                        window,
-                        key,
-                        format!("expected [start_s, end_s] with start < end, found {v:?}"),
-                    ));
-                }
-                if w.offset_left_Nm.is_some() || w.offset_right_Nm.is_some() {
-                    return Err(checker.error(
-                        window,
-                        key,
-                        "the offsets come from the standstill window: remove offset_left_Nm and \
-                         offset_right_Nm, or the window"
-                            .to_string(),
-                    ));
-                }
-                auto_zero_window_s = Some((v[0], v[1]));
-            }
-            let wheel = &mut parameters.wheel;
-            for (value, slot, key) in [
-                (
-                    &w.sign_left,
-                    &mut wheel.sign_left,
-                    "wheel_sensors.sign_left",
-                ),
-                (
-                    &w.sign_right,
-                    &mut wheel.sign_right,
-                    "wheel_sensors.sign_right",
-                ),
-            ] {
-                if let Some(value) = value {
-                    *slot = checker.check(
-                        value,
-                        key,
-                        |v| v == 1.0 || v == -1.0,
-                        "expected +1 or -1",
-                    )?;
-                }
-            }
-            for (value, slot, key) in [
-                (
-                    &w.gain_left,
-                    &mut wheel.gain_left,
-                    "wheel_sensors.gain_left",
-                ),
-                (
-                    &w.gain_right,
-                    &mut wheel.gain_right,
-                    "wheel_sensors.gain_right",
-                ),
-            ] {
-                if let Some(value) = value {
-                    *slot = checker.check(value, key, |v| v != 0.0, "expected a non-zero gain")?;
-                }
-            }
-            for (value, slot, key) in [
-                (
-                    &w.offset_left_Nm,
-                    &mut wheel.offset_left_nm,
-                    "wheel_sensors.offset_left_Nm",
-                ),
-                (
-                    &w.offset_right_Nm,
-                    &mut wheel.offset_right_nm,
-                    "wheel_sensors.offset_right_Nm",
-                ),
-            ] {
-                if let Some(value) = value {
-                    *slot = checker.finite(value, key)?;
-                }
-            }
-        }
-
+        parse_driveline(&checker, &file.driveline, &mut parameters)?;
+        parse_inertia(&checker, &file.inertia, &mut parameters)?;
+        let auto_zero_window_s = match &file.wheel_sensors {
+            Some(w) => parse_wheel_sensors(&checker, w, &mut parameters)?,
+            None => None,
+        };
         if let Some(f) = &file.filter {
-            if let Some(order) = &f.order {
-                let order = checker.check_int(
-                    order,
-                    "filter.order",
-                    |v| v >= 1,
-                    "expected an order ≥ 1",
-                )?;
-                parameters.filter.order = order as usize;
-            }
-            if let Some(cutoff) = &f.cutoff_frequency_Hz {
-                parameters.filter.cutoff_hz =
-                    checker.positive(cutoff, "filter.cutoff_frequency_Hz")?;
-            }
+            parse_filter(&checker, f, &mut parameters)?;
         }
-
         if let Some(l) = &file.loss_iteration {
-            if let Some(max) = &l.max_iterations {
-                let max = checker.check_int(
-                    max,
-                    "loss_iteration.max_iterations",
-                    |v| (1..=i64::from(MAX_LOSS_ITERATIONS)).contains(&v),
-                    &format!("expected 1 to {MAX_LOSS_ITERATIONS} iterations"),
-                )?;
-                parameters.loss_iteration.max_iterations = max as u32;
-            }
-            if let Some(tol) = &l.tolerance_Nm {
-                parameters.loss_iteration.tolerance_nm =
-                    checker.positive(tol, "loss_iteration.tolerance_Nm")?;
-            }
+            parse_loss_iteration(&checker, l, &mut parameters)?;
         }
-
-        let mut include_clamped = false;
-        if let Some(c) = &file.comparison {
-            if let Some(on) = c.include_clamped {
-                include_clamped = on;
-            }
-            if let Some(tol) = &c.tolerance {
-                parameters.tolerance = checker.check(
-                    tol,
-                    "comparison.tolerance",
-                    |v| v > 0.0 && v < 1.0,
-                    "expected a relative band 0 < tolerance < 1 (0.05 = ±5 %)",
-                )?;
-            }
-            if let Some(floor) = &c.tolerance_absolute_Nm {
-                parameters.tolerance_absolute_nm =
-                    checker.non_negative(floor, "comparison.tolerance_absolute_Nm")?;
-            }
-            if let Some(on) = c.compensate_engine_inertia {
-                parameters.compensate_engine_inertia = on;
-            }
-            if let Some(on) = c.compensate_residual_loss {
-                parameters.compensate_residual_loss = on;
-            }
-        }
-
+        let include_clamped = match &file.comparison {
+            Some(c) => parse_comparison(&checker, c, &mut parameters)?,
+            None => false,
+        };
         if let Some(g) = &file.gate {
-            if let Some(gear) = &g.gear {
-                let gear = checker.check_int(
-                    gear,
-                    "gate.gear",
-                    is_gate_gear,
-                    &format!("expected a forward gear 1 to {GEAR_COUNT} or -1 (reverse)"),
-                )?;
-                parameters.gate.gear = gear as i32;
-            }
-            if let Some(t) = &g.oil_min_temperature_degC {
-                let t = checker.check(
-                    t,
-                    "gate.oil_min_temperature_degC",
-                    |v| v > -273.15,
-                    "expected a temperature above absolute zero",
-                )?;
-                parameters.gate.min_oil_temperature_k = Unit::DegC.to_si(t);
-            }
-            if let Some(s) = &g.settle_after_shift_s {
-                parameters.gate.settle_after_shift_s =
-                    checker.non_negative(s, "gate.settle_after_shift_s")?;
-            }
-            if let Some(on) = g.require_lockup_closed {
-                parameters.gate.require_lockup_closed = on;
-            }
+            parse_gate(&checker, g, &mut parameters)?;
         }
 
         let t = &file.tables;
@@ -400,85 +222,7 @@ impl Vehicle {
             residual_loss: base.join(t.residual_loss.get_ref()),
         };
 
-        let s = &file.signals;
-        let sample_rate_hz = match &s.sample_rate_hz {
-            Some(rate) => checker.positive(rate, "signals.sample_rate_hz")?,
-            None => DEFAULT_SAMPLE_RATE_HZ,
-        };
-        let entries = [
-            (Input::Time, &s.time),
-            (Input::WheelTorqueLeft, &s.wheel_torque_left),
-            (Input::WheelTorqueRight, &s.wheel_torque_right),
-            (Input::EngineSpeed, &s.engine_speed),
-            (Input::TurbineSpeed, &s.turbine_speed),
-            (Input::GearboxOutputSpeed, &s.gearbox_output_speed),
-            (Input::Gear, &s.gear),
-            (Input::OilTemperature, &s.oil_temperature),
-            (Input::LockupClosed, &s.lockup_closed),
-            (Input::ReferenceTorque, &s.reference_torque),
-        ];
-        let mut signals = Vec::with_capacity(entries.len());
-        for (input, entry) in entries {
-            let key = format!("signals.{}.unit", input.name());
-            let unit_text = entry.unit.get_ref();
-            let expected = Unit::names_for(input.quantity());
-            let unit = Unit::parse(unit_text).ok_or_else(|| {
-                checker.error(
-                    &entry.unit,
-                    &key,
-                    format!(
-                        "unknown unit `{unit_text}`; {} expects {}",
-                        input.name(),
-                        list(&expected)
-                    ),
-                )
-            })?;
-            if unit.quantity() != input.quantity() {
-                return Err(checker.error(
-                    &entry.unit,
-                    &key,
-                    format!(
-                        "`{unit}` measures {}, but {} is {} (expected {})",
-                        unit.quantity(),
-                        input.name(),
-                        input.quantity(),
-                        list(&expected)
-                    ),
-                ));
-            }
-            let column = entry.column.get_ref().trim().to_string();
-            if column.is_empty() {
-                return Err(checker.error(
-                    &entry.column,
-                    &format!("signals.{}.column", input.name()),
-                    "empty column name".to_string(),
-                ));
-            }
-            signals.push(Nomination {
-                input,
-                column,
-                unit,
-                group: entry.group.clone(),
-                source: entry.source.clone(),
-            });
-        }
-        for (k, a) in signals.iter().enumerate() {
-            if let Some(b) = signals[..k]
-                .iter()
-                .find(|b| b.column == a.column && b.group == a.group && b.source == a.source)
-            {
-                let entry = entries[k].1;
-                return Err(checker.error(
-                    &entry.column,
-                    &format!("signals.{}.column", a.input.name()),
-                    format!(
-                        "column `{}` is already nominated for {}",
-                        a.column,
-                        b.input.name()
-                    ),
-                ));
-            }
-        }
+        let (signals, sample_rate_hz) = parse_signals(&checker, &file.signals)?;
 
         Ok(Vehicle {
             path: path.to_path_buf(),
@@ -494,6 +238,328 @@ impl Vehicle {
             include_clamped,
         })
     }
+}
+
+/// `[driveline]`: the final drive ratio and efficiency and one positive ratio per gear.
+fn parse_driveline(
+    checker: &Checker<'_>,
+    d: &DrivelineSection,
+    parameters: &mut ChainParameters,
+) -> Result<(), InputError> {
+    parameters.final_drive_ratio =
+        checker.positive(&d.final_drive_ratio, "driveline.final_drive_ratio")?;
+    parameters.final_drive_efficiency = checker.check(
+        &d.final_drive_efficiency,
+        "driveline.final_drive_efficiency",
+        |v| v > 0.0 && v <= 1.0,
+        "expected 0 < efficiency ≤ 1",
+    )?;
+    let ratios = d.gear_ratios.get_ref();
+    if ratios.len() != GEAR_COUNT {
+        return Err(checker.error(
+            &d.gear_ratios,
+            "driveline.gear_ratios",
+            format!(
+                "expected {GEAR_COUNT} ratios (1st to {GEAR_COUNT}th gear), found {}",
+                ratios.len()
+            ),
+        ));
+    }
+    for (slot, ratio) in parameters.gear_ratios.iter_mut().zip(ratios) {
+        *slot = checker.positive(ratio, "driveline.gear_ratios")?;
+    }
+    Ok(())
+}
+
+/// `[inertia]`: the four inertias, each non-negative.
+fn parse_inertia(
+    checker: &Checker<'_>,
+    i: &InertiaSection,
+    parameters: &mut ChainParameters,
+) -> Result<(), InputError> {
+    parameters.inertia.output_kgm2 = checker.non_negative(&i.output_kgm2, "inertia.output_kgm2")?;
+    parameters.inertia.gearbox_kgm2 =
+        checker.non_negative(&i.gearbox_kgm2, "inertia.gearbox_kgm2")?;
+    parameters.inertia.converter_kgm2 =
+        checker.non_negative(&i.converter_kgm2, "inertia.converter_kgm2")?;
+    parameters.inertia.engine_kgm2 = checker.non_negative(&i.engine_kgm2, "inertia.engine_kgm2")?;
+    Ok(())
+}
+
+/// `[wheel_sensors]`: the standstill window for auto-zero (which excludes fixed offsets),
+/// then the signs (±1), the gains (non-zero) and the fixed offsets (finite) of both sensors.
+/// Returns the auto-zero window, if any.
+fn parse_wheel_sensors(
+    checker: &Checker<'_>,
+    w: &WheelSensorsSection,
+    parameters: &mut ChainParameters,
+) -> Result<Option<(f64, f64)>, InputError> {
+    let mut auto_zero_window_s = None;
+    if let Some(window) = &w.auto_zero_window_s {
+        let key = "wheel_sensors.auto_zero_window_s";
+        let v = window.get_ref();
+        if v.len() != 2 || !v.iter().all(|x| x.is_finite()) || v[0] >= v[1] {
+            return Err(checker.error(
+                window,
+                key,
+                format!("expected [start_s, end_s] with start < end, found {v:?}"),
+            ));
+        }
+        if w.offset_left_Nm.is_some() || w.offset_right_Nm.is_some() {
+            return Err(checker.error(
+                window,
+                key,
+                "the offsets come from the standstill window: remove offset_left_Nm and \
+                 offset_right_Nm, or the window"
+                    .to_string(),
+            ));
+        }
+        auto_zero_window_s = Some((v[0], v[1]));
+    }
+    let wheel = &mut parameters.wheel;
+    for (value, slot, key) in [
+        (
+            &w.sign_left,
+            &mut wheel.sign_left,
+            "wheel_sensors.sign_left",
+        ),
+        (
+            &w.sign_right,
+            &mut wheel.sign_right,
+            "wheel_sensors.sign_right",
+        ),
+    ] {
+        if let Some(value) = value {
+            *slot = checker.check(value, key, |v| v == 1.0 || v == -1.0, "expected +1 or -1")?;
+        }
+    }
+    for (value, slot, key) in [
+        (
+            &w.gain_left,
+            &mut wheel.gain_left,
+            "wheel_sensors.gain_left",
+        ),
+        (
+            &w.gain_right,
+            &mut wheel.gain_right,
+            "wheel_sensors.gain_right",
+        ),
+    ] {
+        if let Some(value) = value {
+            *slot = checker.check(value, key, |v| v != 0.0, "expected a non-zero gain")?;
+        }
+    }
+    for (value, slot, key) in [
+        (
+            &w.offset_left_Nm,
+            &mut wheel.offset_left_nm,
+            "wheel_sensors.offset_left_Nm",
+        ),
+        (
+            &w.offset_right_Nm,
+            &mut wheel.offset_right_nm,
+            "wheel_sensors.offset_right_Nm",
+        ),
+    ] {
+        if let Some(value) = value {
+            *slot = checker.finite(value, key)?;
+        }
+    }
+    Ok(auto_zero_window_s)
+}
+
+/// `[filter]`: the Butterworth order (≥ 1) and cutoff frequency (positive).
+fn parse_filter(
+    checker: &Checker<'_>,
+    f: &FilterSection,
+    parameters: &mut ChainParameters,
+) -> Result<(), InputError> {
+    if let Some(order) = &f.order {
+        let order =
+            checker.check_int(order, "filter.order", |v| v >= 1, "expected an order ≥ 1")?;
+        parameters.filter.order = order as usize;
+    }
+    if let Some(cutoff) = &f.cutoff_frequency_Hz {
+        parameters.filter.cutoff_hz = checker.positive(cutoff, "filter.cutoff_frequency_Hz")?;
+    }
+    Ok(())
+}
+
+/// `[loss_iteration]`: the iteration limit of the loss inversions and their tolerance.
+fn parse_loss_iteration(
+    checker: &Checker<'_>,
+    l: &LossIterationSection,
+    parameters: &mut ChainParameters,
+) -> Result<(), InputError> {
+    if let Some(max) = &l.max_iterations {
+        let max = checker.check_int(
+            max,
+            "loss_iteration.max_iterations",
+            |v| (1..=i64::from(MAX_LOSS_ITERATIONS)).contains(&v),
+            &format!("expected 1 to {MAX_LOSS_ITERATIONS} iterations"),
+        )?;
+        parameters.loss_iteration.max_iterations = max as u32;
+    }
+    if let Some(tol) = &l.tolerance_Nm {
+        parameters.loss_iteration.tolerance_nm =
+            checker.positive(tol, "loss_iteration.tolerance_Nm")?;
+    }
+    Ok(())
+}
+
+/// `[comparison]`: the tolerance band and the compensation switches; returns
+/// `include_clamped` (false unless set).
+fn parse_comparison(
+    checker: &Checker<'_>,
+    c: &ComparisonSection,
+    parameters: &mut ChainParameters,
+) -> Result<bool, InputError> {
+    let mut include_clamped = false;
+    if let Some(on) = c.include_clamped {
+        include_clamped = on;
+    }
+    if let Some(tol) = &c.tolerance {
+        parameters.tolerance = checker.check(
+            tol,
+            "comparison.tolerance",
+            |v| v > 0.0 && v < 1.0,
+            "expected a relative band 0 < tolerance < 1 (0.05 = ±5 %)",
+        )?;
+    }
+    if let Some(floor) = &c.tolerance_absolute_Nm {
+        parameters.tolerance_absolute_nm =
+            checker.non_negative(floor, "comparison.tolerance_absolute_Nm")?;
+    }
+    if let Some(on) = c.compensate_engine_inertia {
+        parameters.compensate_engine_inertia = on;
+    }
+    if let Some(on) = c.compensate_residual_loss {
+        parameters.compensate_residual_loss = on;
+    }
+    Ok(include_clamped)
+}
+
+/// `[gate]`: the gear, the minimum oil temperature, the settling time after a shift and
+/// whether the lock-up must be closed.
+fn parse_gate(
+    checker: &Checker<'_>,
+    g: &GateSection,
+    parameters: &mut ChainParameters,
+) -> Result<(), InputError> {
+    if let Some(gear) = &g.gear {
+        let gear = checker.check_int(
+            gear,
+            "gate.gear",
+            is_gate_gear,
+            &format!("expected a forward gear 1 to {GEAR_COUNT} or -1 (reverse)"),
+        )?;
+        parameters.gate.gear = gear as i32;
+    }
+    if let Some(t) = &g.oil_min_temperature_degC {
+        let t = checker.check(
+            t,
+            "gate.oil_min_temperature_degC",
+            |v| v > -273.15,
+            "expected a temperature above absolute zero",
+        )?;
+        parameters.gate.min_oil_temperature_k = Unit::DegC.to_si(t);
+    }
+    if let Some(s) = &g.settle_after_shift_s {
+        parameters.gate.settle_after_shift_s =
+            checker.non_negative(s, "gate.settle_after_shift_s")?;
+    }
+    if let Some(on) = g.require_lockup_closed {
+        parameters.gate.require_lockup_closed = on;
+    }
+    Ok(())
+}
+
+/// `[signals]`: the common sample rate and one nomination per input — a known unit of the
+/// input's quantity and a non-empty column, no column nominated twice. Returns the
+/// nominations in the order of [`Input::ALL`] and the sample rate.
+fn parse_signals(
+    checker: &Checker<'_>,
+    s: &SignalsSection,
+) -> Result<(Vec<Nomination>, f64), InputError> {
+    let sample_rate_hz = match &s.sample_rate_hz {
+        Some(rate) => checker.positive(rate, "signals.sample_rate_hz")?,
+        None => DEFAULT_SAMPLE_RATE_HZ,
+    };
+    let entries = [
+        (Input::Time, &s.time),
+        (Input::WheelTorqueLeft, &s.wheel_torque_left),
+        (Input::WheelTorqueRight, &s.wheel_torque_right),
+        (Input::EngineSpeed, &s.engine_speed),
+        (Input::TurbineSpeed, &s.turbine_speed),
+        (Input::GearboxOutputSpeed, &s.gearbox_output_speed),
+        (Input::Gear, &s.gear),
+        (Input::OilTemperature, &s.oil_temperature),
+        (Input::LockupClosed, &s.lockup_closed),
+        (Input::ReferenceTorque, &s.reference_torque),
+    ];
+    let mut signals = Vec::with_capacity(entries.len());
+    for (input, entry) in entries {
+        let key = format!("signals.{}.unit", input.name());
+        let unit_text = entry.unit.get_ref();
+        let expected = Unit::names_for(input.quantity());
+        let unit = Unit::parse(unit_text).ok_or_else(|| {
+            checker.error(
+                &entry.unit,
+                &key,
+                format!(
+                    "unknown unit `{unit_text}`; {} expects {}",
+                    input.name(),
+                    list(&expected)
+                ),
+            )
+        })?;
+        if unit.quantity() != input.quantity() {
+            return Err(checker.error(
+                &entry.unit,
+                &key,
+                format!(
+                    "`{unit}` measures {}, but {} is {} (expected {})",
+                    unit.quantity(),
+                    input.name(),
+                    input.quantity(),
+                    list(&expected)
+                ),
+            ));
+        }
+        let column = entry.column.get_ref().trim().to_string();
+        if column.is_empty() {
+            return Err(checker.error(
+                &entry.column,
+                &format!("signals.{}.column", input.name()),
+                "empty column name".to_string(),
+            ));
+        }
+        signals.push(Nomination {
+            input,
+            column,
+            unit,
+            group: entry.group.clone(),
+            source: entry.source.clone(),
+        });
+    }
+    for (k, a) in signals.iter().enumerate() {
+        if let Some(b) = signals[..k]
+            .iter()
+            .find(|b| b.column == a.column && b.group == a.group && b.source == a.source)
+        {
+            let entry = entries[k].1;
+            return Err(checker.error(
+                &entry.column,
+                &format!("signals.{}.column", a.input.name()),
+                format!(
+                    "column `{}` is already nominated for {}",
+                    a.column,
+                    b.input.name()
+                ),
+            ));
+        }
+    }
+    Ok((signals, sample_rate_hz))
 }
 
 fn list(names: &[&str]) -> String {
