@@ -194,168 +194,165 @@ impl Default for DrivelineParams {
     }
 }
 
-impl DrivelineParams {
-    pub fn validate(&self) -> Result<(), PlantError> {
-        const POSITIVE: &str = "> 0";
-        const NON_NEGATIVE: &str = ">= 0";
-        for ratio in self.gear_ratios {
-            check("gearRatio", ratio, POSITIVE, |v| v > 0.0)?;
+/// The rule a scalar parameter of [`DrivelineParams`] must follow (besides being finite).
+#[derive(Debug, Clone, Copy)]
+enum Rule {
+    Positive,
+    NonNegative,
+    Finite,
+    /// `0 < eta <= 1`.
+    Efficiency,
+    /// `-1 <= grade <= 1`.
+    Grade,
+    /// `0 < h <= 0.1 s`.
+    SubStep,
+}
+
+impl Rule {
+    /// The rule as the error message states it.
+    fn text(self) -> &'static str {
+        match self {
+            Rule::Positive => "> 0",
+            Rule::NonNegative => ">= 0",
+            Rule::Finite => "a finite number",
+            Rule::Efficiency => "0 < eta <= 1",
+            Rule::Grade => "-1 <= grade <= 1",
+            Rule::SubStep => "0 < h <= 0.1 s",
         }
-        check("finalDriveRatio", self.final_drive_ratio, POSITIVE, |v| {
-            v > 0.0
-        })?;
-        check(
-            "finalDriveEfficiency",
-            self.final_drive_efficiency,
-            "0 < eta <= 1",
-            |v| v > 0.0 && v <= 1.0,
-        )?;
-        check("inertia.engine", self.engine_inertia_kgm2, POSITIVE, |v| {
-            v > 0.0
-        })?;
-        check(
-            "inertia.converter",
-            self.converter_inertia_kgm2,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check(
-            "inertia.gearbox",
-            self.gearbox_inertia_kgm2,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check(
-            "inertia.output",
-            self.output_inertia_kgm2,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check(
-            "inertia.wheel",
-            self.wheel_inertia_kgm2,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check(
-            "truth.gearboxLossScale",
-            self.gearbox_loss_scale,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check(
-            "truth.oilPumpLossScale",
-            self.oil_pump_loss_scale,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check("truth.inertiaScale", self.inertia_scale, POSITIVE, |v| {
-            v > 0.0
-        })?;
-        check(
-            "accessoryTorque",
-            self.accessory_torque_nm,
-            "a finite number",
-            |_| true,
-        )?;
-        check(
-            "halfShaft.stiffness",
-            self.halfshaft_stiffness_nm_per_rad,
-            POSITIVE,
-            |v| v > 0.0,
-        )?;
-        check(
-            "halfShaft.damping",
-            self.halfshaft_damping_nms_per_rad,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check("vehicleMass", self.vehicle_mass_kg, POSITIVE, |v| v > 0.0)?;
-        check("tyreRadius", self.tyre_radius_m, POSITIVE, |v| v > 0.0)?;
-        check(
-            "road.rollingCoefficient",
-            self.rolling_coefficient,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check("road.dragArea", self.drag_area_m2, NON_NEGATIVE, |v| {
-            v >= 0.0
-        })?;
-        check(
-            "road.airDensity",
-            self.air_density_kg_m3,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check("road.grade", self.road_grade, "-1 <= grade <= 1", |v| {
-            v.abs() <= 1.0
-        })?;
-        check(
-            "initialVehicleSpeed",
-            self.initial_vehicle_speed_m_s,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check(
-            "initialOilTemperature",
-            self.initial_oil_temperature_k,
-            POSITIVE,
-            |v| v > 0.0,
-        )?;
-        check(
-            "oil.ambientTemperature",
-            self.ambient_temperature_k,
-            POSITIVE,
-            |v| v > 0.0,
-        )?;
-        check(
-            "oil.heatCapacity",
-            self.oil_heat_capacity_j_per_k,
-            POSITIVE,
-            |v| v > 0.0,
-        )?;
-        check(
-            "oil.heatConductance",
-            self.oil_heat_conductance_w_per_k,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check(
-            "sensor.noiseStdDev",
-            self.sensor.noise_std_dev_nm,
-            NON_NEGATIVE,
-            |v| v >= 0.0,
-        )?;
-        check(
-            "sensor.gainLeft",
-            self.sensor.gain_left,
-            "a finite number",
-            |_| true,
-        )?;
-        check(
-            "sensor.gainRight",
-            self.sensor.gain_right,
-            "a finite number",
-            |_| true,
-        )?;
-        check(
-            "sensor.offsetLeft",
-            self.sensor.offset_left_nm,
-            "a finite number",
-            |_| true,
-        )?;
-        check(
-            "sensor.offsetRight",
-            self.sensor.offset_right_nm,
-            "a finite number",
-            |_| true,
-        )?;
-        check(
-            "solver.maxStepSize",
-            self.max_sub_step_s,
-            "0 < h <= 0.1 s",
-            |v| v > 0.0 && v <= 0.1,
-        )
+    }
+
+    /// Whether the (finite) `value` follows the rule.
+    fn holds(self, value: f64) -> bool {
+        let v = value;
+        match self {
+            Rule::Positive => v > 0.0,
+            Rule::NonNegative => v >= 0.0,
+            Rule::Finite => true,
+            Rule::Efficiency => v > 0.0 && v <= 1.0,
+            Rule::Grade => v.abs() <= 1.0,
+            Rule::SubStep => v > 0.0 && v <= 0.1,
+        }
+    }
+}
+
+impl DrivelineParams {
+    /// Checks every parameter: each gear ratio positive, then the rows of [`Self::rules`] in
+    /// order. The first value that is not finite or breaks its rule is the error, naming the
+    /// parameter, the rule and the value.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        for ratio in self.gear_ratios {
+            check("gearRatio", ratio, Rule::Positive.text(), |v| {
+                Rule::Positive.holds(v)
+            })?;
+        }
+        for (name, value, rule) in self.rules() {
+            check(name, value, rule.text(), |v| rule.holds(v))?;
+        }
+        Ok(())
+    }
+
+    /// The scalar parameters as (name, value, rule), in the order they are checked.
+    fn rules(&self) -> [(&'static str, f64, Rule); 30] {
+        [
+            ("finalDriveRatio", self.final_drive_ratio, Rule::Positive),
+            (
+                "finalDriveEfficiency",
+                self.final_drive_efficiency,
+                Rule::Efficiency,
+            ),
+            ("inertia.engine", self.engine_inertia_kgm2, Rule::Positive),
+            (
+                "inertia.converter",
+                self.converter_inertia_kgm2,
+                Rule::NonNegative,
+            ),
+            (
+                "inertia.gearbox",
+                self.gearbox_inertia_kgm2,
+                Rule::NonNegative,
+            ),
+            (
+                "inertia.output",
+                self.output_inertia_kgm2,
+                Rule::NonNegative,
+            ),
+            ("inertia.wheel", self.wheel_inertia_kgm2, Rule::NonNegative),
+            (
+                "truth.gearboxLossScale",
+                self.gearbox_loss_scale,
+                Rule::NonNegative,
+            ),
+            (
+                "truth.oilPumpLossScale",
+                self.oil_pump_loss_scale,
+                Rule::NonNegative,
+            ),
+            ("truth.inertiaScale", self.inertia_scale, Rule::Positive),
+            ("accessoryTorque", self.accessory_torque_nm, Rule::Finite),
+            (
+                "halfShaft.stiffness",
+                self.halfshaft_stiffness_nm_per_rad,
+                Rule::Positive,
+            ),
+            (
+                "halfShaft.damping",
+                self.halfshaft_damping_nms_per_rad,
+                Rule::NonNegative,
+            ),
+            ("vehicleMass", self.vehicle_mass_kg, Rule::Positive),
+            ("tyreRadius", self.tyre_radius_m, Rule::Positive),
+            (
+                "road.rollingCoefficient",
+                self.rolling_coefficient,
+                Rule::NonNegative,
+            ),
+            ("road.dragArea", self.drag_area_m2, Rule::NonNegative),
+            ("road.airDensity", self.air_density_kg_m3, Rule::NonNegative),
+            ("road.grade", self.road_grade, Rule::Grade),
+            (
+                "initialVehicleSpeed",
+                self.initial_vehicle_speed_m_s,
+                Rule::NonNegative,
+            ),
+            (
+                "initialOilTemperature",
+                self.initial_oil_temperature_k,
+                Rule::Positive,
+            ),
+            (
+                "oil.ambientTemperature",
+                self.ambient_temperature_k,
+                Rule::Positive,
+            ),
+            (
+                "oil.heatCapacity",
+                self.oil_heat_capacity_j_per_k,
+                Rule::Positive,
+            ),
+            (
+                "oil.heatConductance",
+                self.oil_heat_conductance_w_per_k,
+                Rule::NonNegative,
+            ),
+            (
+                "sensor.noiseStdDev",
+                self.sensor.noise_std_dev_nm,
+                Rule::NonNegative,
+            ),
+            ("sensor.gainLeft", self.sensor.gain_left, Rule::Finite),
+            ("sensor.gainRight", self.sensor.gain_right, Rule::Finite),
+            (
+                "sensor.offsetLeft",
+                self.sensor.offset_left_nm,
+                Rule::Finite,
+            ),
+            (
+                "sensor.offsetRight",
+                self.sensor.offset_right_nm,
+                Rule::Finite,
+            ),
+            ("solver.maxStepSize", self.max_sub_step_s, Rule::SubStep),
+        ]
     }
 
     /// Scaled engine-side inertias `(J_e + J_conv, J_gb, J_o)`.
