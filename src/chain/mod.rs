@@ -366,20 +366,8 @@ pub fn compute_stages_from(
     };
 
     // Stage 4.
-    let gearbox = gearbox_loss::gearbox_mesh_torque_from(
-        gearbox_output_nm,
-        ratio,
-        &tables.gearbox_loss,
-        x.gear,
-        x.oil_temperature_k,
-        x.turbine_speed_rad_s,
-        &params.loss_iteration,
-        &mut hints.gearbox_loss,
-    )
-    .unwrap_or_else(|_| {
-        loss_table_missing = true;
-        lossless(gearbox_output_nm / ratio)
-    });
+    let (gearbox, missing) = gearbox_mesh(params, tables, x, gearbox_output_nm, ratio, hints);
+    loss_table_missing |= missing;
     clamped |= gearbox.clamped;
     // Stage 5.
     let gearbox_input_nm = gearbox_inertia::gearbox_input_torque(
@@ -398,19 +386,8 @@ pub fn compute_stages_from(
     );
     clamped |= eff.clamped;
     // Stage 7.
-    let pump = oil_pump::oil_pump_torque_from(
-        eff.value,
-        &tables.oil_pump_loss,
-        x.gear,
-        x.oil_temperature_k,
-        x.engine_speed_rad_s,
-        &params.loss_iteration,
-        &mut hints.oil_pump_loss,
-    )
-    .unwrap_or_else(|_| {
-        loss_table_missing = true;
-        lossless(eff.value)
-    });
+    let (pump, missing) = oil_pump_stage(params, tables, x, eff.value, hints);
+    loss_table_missing |= missing;
     clamped |= pump.clamped;
     // Stage 8.
     let converter_nm = converter_inertia::converter_torque(
@@ -456,6 +433,64 @@ pub fn compute_stages_from(
         gear_supported: true,
         loss_table_missing,
     }
+}
+
+/// Stage 4: the gearbox input torque before gearbox inertia, the loss table inverted by
+/// iteration. A loss table lacking the gear gives the lossless torque (marked clamped) and
+/// `true`: the table is missing.
+#[inline(always)]
+fn gearbox_mesh(
+    params: &ChainParameters,
+    tables: &Tables,
+    x: &StageInputs,
+    gearbox_output_nm: f64,
+    ratio: f64,
+    hints: &mut LookupHints,
+) -> (gearbox_loss::Inversion, bool) {
+    let mut missing = false;
+    let gearbox = gearbox_loss::gearbox_mesh_torque_from(
+        gearbox_output_nm,
+        ratio,
+        &tables.gearbox_loss,
+        x.gear,
+        x.oil_temperature_k,
+        x.turbine_speed_rad_s,
+        &params.loss_iteration,
+        &mut hints.gearbox_loss,
+    )
+    .unwrap_or_else(|_| {
+        missing = true;
+        lossless(gearbox_output_nm / ratio)
+    });
+    (gearbox, missing)
+}
+
+/// Stage 7: the torque after the oil pump loss, the loss table inverted by iteration. A loss
+/// table lacking the gear gives the lossless torque (marked clamped) and `true`: the table
+/// is missing.
+#[inline(always)]
+fn oil_pump_stage(
+    params: &ChainParameters,
+    tables: &Tables,
+    x: &StageInputs,
+    converter_efficiency_nm: f64,
+    hints: &mut LookupHints,
+) -> (gearbox_loss::Inversion, bool) {
+    let mut missing = false;
+    let pump = oil_pump::oil_pump_torque_from(
+        converter_efficiency_nm,
+        &tables.oil_pump_loss,
+        x.gear,
+        x.oil_temperature_k,
+        x.engine_speed_rad_s,
+        &params.loss_iteration,
+        &mut hints.oil_pump_loss,
+    )
+    .unwrap_or_else(|_| {
+        missing = true;
+        lossless(converter_efficiency_nm)
+    });
+    (pump, missing)
 }
 
 /// The outputs for a gear the parameters have no ratio for: the wheel sum, stage 3 and the
