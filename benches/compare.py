@@ -23,15 +23,15 @@ Workloads:
    without an observer), and a container FMU of the same system built by
    fmu-manipulation-toolbox's ``fmucontainer`` and run by ``fmpy.simulate_fmu``; beside them
    ``crankcheck cosim`` recording one variable instead of every output (the cost of the CSV),
-   and the models alone as plain Rust calls in process (``benches/system_inproc.rs``: no FMI,
+   and the models alone as plain Rust calls in process (``crates/cli/benches/system_inproc.rs``: no FMI,
    no master, no output), the work no master can avoid, so fmpy.ssp's time over it is the
    largest ratio any master could reach on this system;
 3. ``crankcheck verify --no-plots`` on a one-hour 100 Hz log (360,000 rows, the example log
    repeated) against the chain library's own per-sample loop on the same data in memory and
-   against reading the CSV alone (both from ``benches/inproc.rs``), and the peak memory for a
+   against reading the CSV alone (both from ``crates/cli/benches/inproc.rs``), and the peak memory for a
    half-hour and a one-hour log;
 4. batch: ``crankcheck verify`` over a folder of four logs with ``RAYON_NUM_THREADS`` 1 and 2;
-5. when ``cargo bench --bench fmu_step`` has been run: the importer's cost per DVM step
+5. when ``cargo bench -p crankcheck-cli --bench fmu_step`` has been run: the importer's cost per DVM step
    against the chain's in process (criterion's estimates).
 
 The targets of the benchmark issue are printed beside the measured ratios. ``--only dvm,system``
@@ -232,8 +232,8 @@ def target_dir() -> Path:
 
 
 def bench_exe(name: str) -> Path:
-    """The executable of ``cargo bench --bench NAME`` (built if needed)."""
-    out = cargo("bench", "--no-run", "--bench", name, "--message-format=json")
+    """The executable of ``cargo bench -p crankcheck-cli --bench NAME`` (built if needed)."""
+    out = cargo("bench", "-p", "crankcheck-cli", "--no-run", "--bench", name, "--message-format=json")
     for line in out.splitlines():
         msg = json.loads(line)
         if msg.get("reason") == "compiler-artifact" and msg["target"]["name"] == name and msg.get("executable"):
@@ -407,11 +407,11 @@ def main() -> None:
 
     # 5. criterion: importer against the chain in process.
     a, b = criterion_estimate("dvm_step", "importer"), criterion_estimate("dvm_step", "in_process")
-    print("\nDVM per communication step (criterion medians of `cargo bench --bench fmu_step`)")
+    print("\nDVM per communication step (criterion medians of `cargo bench -p crankcheck-cli --bench fmu_step`)")
     if a and b:
         print(f"  importer {a * 1e9:.0f} ns, in process {b * 1e9:.0f} ns: ratio {a / b:.2f} (target ≤ 2)")
     else:
-        print("  no criterion estimates: run `cargo bench --bench fmu_step` first")
+        print("  no criterion estimates: run `cargo bench -p crankcheck-cli --bench fmu_step` first")
 
     if opts.json:
         opts.json.write_text(json.dumps(
@@ -491,7 +491,7 @@ def system_workload(opts, n: int, exe: Path, system_inproc: Path, fmu_dir: Path,
     models = m["models"]
     if models is not None:
         parts = {k: statistics.median(r["result"][k] for r in models["runs"]) for k in ("tables_s", "plants_s", "dvm_s")}
-        report(w, "the models alone, in process (benches/system_inproc.rs)", models, ours_s,
+        report(w, "the models alone, in process (crates/cli/benches/system_inproc.rs)", models, ours_s,
                note="no FMI, master or output: tables {tables_s:.4f} s, plants {plants_s:.4f} s, "
                     "DVM {dvm_s:.4f} s".format(**parts))
         if m["fmpy.ssp"] is not None:

@@ -5,7 +5,8 @@
 //! ECM's signal. See `ARCHITECTURE.md` for the code map.
 //!
 //! Invariant: this library knows nothing about FMI, files or the command line. It parses text
-//! handed to it (tables) but never opens a file, and it contains no `unsafe`.
+//! handed to it (tables) but never opens a file, and it contains no `unsafe`. It has no features
+//! and no command-line dependency; the command line is the crate `crankcheck-cli`.
 #![forbid(unsafe_code)]
 
 pub mod calibrate;
@@ -15,6 +16,3 @@ pub mod params;
 pub mod signal;
 pub mod stages;
 pub mod table;
-
-#[cfg(feature = "cli")]
-pub mod cli;

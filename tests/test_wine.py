@@ -319,7 +319,7 @@ def test_windows_resource_location_without_tables_names_the_mapped_path(tmp_path
 
 @pytest.fixture(scope="session")
 def linux_crankcheck() -> Path:
-    build = subprocess.run(["cargo", "build", "--release", "--quiet", "--locked", "-p", "crankcheck", "--bin",
+    build = subprocess.run(["cargo", "build", "--release", "--quiet", "--locked", "-p", "crankcheck-cli", "--bin",
                             "crankcheck"], cwd=ROOT, capture_output=True, text=True)
     if build.returncode != 0:
         pytest.fail(f"building crankcheck failed:\n{build.stderr}")

@@ -192,7 +192,7 @@ pub fn build_fmu_dlls(profile: &str, packages: &[&str]) -> Result<Option<PathBuf
 pub fn build_exe() -> Result<PathBuf> {
     ensure_toolchain()?;
     let mut build = cargo_build("release");
-    build.args(["-p", "crankcheck", "--bin", "crankcheck"]);
+    build.args(["-p", "crankcheck-cli", "--bin", "crankcheck"]);
     run_command(build)?;
     let exe = output_dir("release").join("crankcheck.exe");
     if !exe.is_file() {

@@ -12,7 +12,7 @@ use super::error::InputError;
 use super::input_file;
 use super::units::Unit;
 use super::vehicle::{Input, Vehicle};
-use crate::table::csv::RecordLines;
+use crankcheck::table::csv::RecordLines;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
@@ -94,7 +94,7 @@ impl NominatedLog {
     pub fn parameters(
         &self,
         vehicle: &Vehicle,
-    ) -> Result<(crate::params::ChainParameters, Option<(f64, f64)>), InputError> {
+    ) -> Result<(crankcheck::params::ChainParameters, Option<(f64, f64)>), InputError> {
         let mut params = vehicle.parameters.clone();
         let Some((start_s, end_s)) = vehicle.auto_zero_window_s else {
             return Ok((params, None));
@@ -102,7 +102,7 @@ impl NominatedLog {
         let time = self.time_s();
         let first = time.partition_point(|&t| t < start_s);
         let end = time.partition_point(|&t| t <= end_s);
-        let wheel = crate::stages::conditioning::auto_zero(
+        let wheel = crankcheck::stages::conditioning::auto_zero(
             &params.wheel,
             self.get(Input::WheelTorqueLeft),
             self.get(Input::WheelTorqueRight),

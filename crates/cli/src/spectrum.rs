@@ -4,7 +4,7 @@
 //! The signal is a nominated chain input (`engineSpeed`, …: read from its column, converted to
 //! SI) or any raw column of the log (kept as recorded). The time base is the nominated `time`
 //! column when a vehicle is known, else a column named `time` in seconds. The spectrum is the
-//! library's [`crate::signal::spectrum::amplitude_spectrum`] with a Hann window; it is written
+//! library's [`crankcheck::signal::spectrum::amplitude_spectrum`] with a Hann window; it is written
 //! as `frequency_Hz,amplitude` and drawn up to 10 Hz with the configured cutoff marked.
 
 use super::EXIT_PASS;
@@ -13,8 +13,8 @@ use super::log::{ColumnRequest, check_time, headers, mean_step, read_columns};
 use super::plot::{self, Panel, Series, Style, colors};
 use super::units::Unit;
 use super::vehicle::{Input, Vehicle};
-use crate::signal::spectrum::{Window, amplitude_spectrum};
 use anyhow::{Context, Result};
+use crankcheck::signal::spectrum::{Window, amplitude_spectrum};
 use std::path::PathBuf;
 
 /// Highest frequency drawn \[Hz\].

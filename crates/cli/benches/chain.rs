@@ -10,7 +10,7 @@
 //! * `chain/causal_evaluate_commit`: one `CausalChain::evaluate` + `commit` (what the FMU does
 //!   per communication step), cycling over the same signal.
 //!
-//! `cargo bench --bench chain`; under `cargo test` each runs once on a short signal.
+//! `cargo bench -p crankcheck-cli --bench chain`; under `cargo test` each runs once on a short signal.
 
 mod support;
 

@@ -25,12 +25,14 @@ use super::plot::{self, Panel, Series, Style, colors};
 use super::units::{k_to_degc, rad_s_to_rpm};
 use super::vehicle::{Input, Vehicle};
 use super::{EXIT_ERROR, EXIT_FAIL, EXIT_PASS};
-use crate::chain::{ChainOutputs, FilterMode, OfflineError, RawSample, Tables, run_offline_with};
-use crate::compare::{self as cmp, CompareSettings, Comparison, PlateauReport, Verdict};
-use crate::params::format_number as fmt_number;
-use crate::signal::delay::{advance, estimate_delay};
-use crate::stages::conditioning;
 use anyhow::{Context, Result};
+use crankcheck::chain::{
+    ChainOutputs, FilterMode, OfflineError, RawSample, Tables, run_offline_with,
+};
+use crankcheck::compare::{self as cmp, CompareSettings, Comparison, PlateauReport, Verdict};
+use crankcheck::params::format_number as fmt_number;
+use crankcheck::signal::delay::{advance, estimate_delay};
+use crankcheck::stages::conditioning;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -581,7 +583,7 @@ pub const MAX_GAP_STEPS: f64 = 5.0;
 /// and the times.
 pub(crate) fn check_steps(
     log: &NominatedLog,
-    params: &crate::params::ChainParameters,
+    params: &crankcheck::params::ChainParameters,
 ) -> Result<()> {
     let time = log.time_s();
     if time.len() < 2 {
@@ -634,7 +636,7 @@ pub(crate) fn check_steps(
 /// otherwise take that loss as 0 on every such sample.
 fn check_table_gears(
     log: &NominatedLog,
-    params: &crate::params::ChainParameters,
+    params: &crankcheck::params::ChainParameters,
     tables: &Tables,
     vehicle: &Vehicle,
 ) -> Result<()> {
@@ -861,7 +863,7 @@ impl TableFlags<'_> {
 }
 
 /// The band in words: `±5.0 % of the reference, at least ±5.0 N·m`.
-fn band_text(params: &crate::params::ChainParameters) -> String {
+fn band_text(params: &crankcheck::params::ChainParameters) -> String {
     format!(
         "±{:.1} % of the reference, at least ±{:.1} N·m",
         100.0 * params.tolerance,
@@ -989,7 +991,7 @@ fn deviation_figure(
     time: &[f64],
     outputs: KeptView<'_>,
     aligned_deviation: &[f64],
-    params: &crate::params::ChainParameters,
+    params: &crankcheck::params::ChainParameters,
 ) -> Result<(), plot::PlotError> {
     // Only evaluated samples are drawn (the rest is NaN, which breaks the lines).
     let gated = |o: &KeptRow, v: f64| if o.evaluation_valid { v } else { f64::NAN };
@@ -1063,7 +1065,7 @@ fn plateau_figure(
     path: &Path,
     time: &[f64],
     outputs: KeptView<'_>,
-    params: &crate::params::ChainParameters,
+    params: &crankcheck::params::ChainParameters,
     caption: &str,
 ) -> Result<(), plot::PlotError> {
     let mut torques = Vec::new();
@@ -1219,11 +1221,11 @@ fn residual_figure(path: &Path, tables: &Tables) -> Result<(), plot::PlotError> 
 #[allow(clippy::too_many_arguments)]
 fn report_markdown(
     vehicle: &Vehicle,
-    p: &crate::params::ChainParameters,
+    p: &crankcheck::params::ChainParameters,
     offsets: Option<(f64, f64)>,
     job: &Job,
     log: &NominatedLog,
-    delay: &Result<crate::signal::delay::DelayEstimate, String>,
+    delay: &Result<crankcheck::signal::delay::DelayEstimate, String>,
     unaligned: &Comparison,
     aligned: &Comparison,
     figures: &[(String, String)],

@@ -9,7 +9,7 @@
 //!
 //! * `tables_s`: reading and parsing the vehicle's four table files (`tables::load`);
 //! * `read_s`: reading and converting the nominated CSV columns alone
-//!   (`crankcheck::cli::log::read_nominated`);
+//!   (`crankcheck_cli::log::read_nominated`);
 //! * `chain_s`: the chain over the samples already in memory (`run_offline`, zero-phase), the
 //!   per-sample loop `crankcheck verify` runs;
 //!
@@ -23,14 +23,14 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use crankcheck::chain::{ChainOutputs, FilterMode, RawSample, run_offline};
-use crankcheck::cli::log::read_nominated;
-use crankcheck::cli::tables;
-use crankcheck::cli::vehicle::{Input, Vehicle};
+use crankcheck_cli::log::read_nominated;
+use crankcheck_cli::tables;
+use crankcheck_cli::vehicle::{Input, Vehicle};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut log: Option<PathBuf> = None;
-    let mut vehicle =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/vehicle/vehicle.toml");
+    let mut vehicle = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .join("examples/vehicle/vehicle.toml");
     let mut repeat = 5usize;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {

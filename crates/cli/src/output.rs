@@ -1,11 +1,11 @@
 //! Output files: `processed.csv` (the chain's per-sample outputs under their FMU interface names)
 //! and small formatting helpers for tables printed to the terminal and the report.
 
-use crate::chain::ChainOutputs;
+use crankcheck::chain::ChainOutputs;
 use std::path::Path;
 
 /// The columns of `processed.csv` after `time`, in order: every output of the DVM FMU.
-pub const PROCESSED_COLUMNS: [&str; 19] = crate::chain::OUTPUT_NAMES;
+pub const PROCESSED_COLUMNS: [&str; 19] = crankcheck::chain::OUTPUT_NAMES;
 
 /// The FMU interface's column names.
 pub fn processed_columns() -> &'static [&'static str] {
@@ -66,7 +66,7 @@ fn push_row(out: &mut Vec<u8>, t: f64, o: &ChainOutputs) {
 ///
 /// ```no_run
 /// # fn demo(time_s: &[f64], outputs: &[crankcheck::chain::ChainOutputs]) -> anyhow::Result<()> {
-/// use crankcheck::cli::output::ProcessedWriter;
+/// use crankcheck_cli::output::ProcessedWriter;
 /// let mut writer = ProcessedWriter::create(std::path::Path::new("processed.csv"))?;
 /// for (&t, o) in time_s.iter().zip(outputs) {
 ///     writer.write_row(t, o)?;
@@ -215,7 +215,7 @@ pub fn format_table(header: &[&str], rows: &[Vec<String>], markdown: bool) -> St
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain::{StageInputs, StageOutputs};
+    use crankcheck::chain::{StageInputs, StageOutputs};
 
     #[test]
     fn the_column_list_matches_the_spec() {

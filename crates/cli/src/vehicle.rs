@@ -28,7 +28,7 @@
 
 use super::error::{InputError, line_column};
 use super::units::{Quantity, Unit};
-use crate::params::{ChainParameters, GEAR_COUNT, MAX_LOSS_ITERATIONS, is_gate_gear};
+use crankcheck::params::{ChainParameters, GEAR_COUNT, MAX_LOSS_ITERATIONS, is_gate_gear};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -536,7 +536,7 @@ impl Checker<'_> {
             Err(self.error(
                 value,
                 key,
-                format!("{expected}, found {}", crate::params::format_number(v)),
+                format!("{expected}, found {}", crankcheck::params::format_number(v)),
             ))
         }
     }

@@ -1,7 +1,7 @@
 //! `crankcheck cosim` end to end: signals, negative numbers on the command line, exit codes.
 //! The system is the C fixture FMU of the importer's tests (`y = k·u`, `x' = u`).
 
-#[path = "../crates/fmi2-import/tests/support/mod.rs"]
+#[path = "../../fmi2-import/tests/support/mod.rs"]
 mod support;
 
 use std::path::Path;
@@ -142,7 +142,7 @@ fn negative_numbers_are_values_of_the_time_options() {
 
 /// The repository's root (the example vehicle, the model descriptions).
 fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
 /// An unpacked "FMU" holding only the DVM's model description: enough for the checks of

@@ -223,7 +223,7 @@ fn describe_dead(h: &ChannelHealth) -> String {
         Some(Dead::AllInvalid) => format!("all {} samples are invalid (not finite)", h.invalid),
         Some(Dead::Constant(v)) => format!(
             "constant at {} over the whole log",
-            crate::params::format_number(v)
+            crankcheck::params::format_number(v)
         ),
         None => String::new(),
     }

@@ -1,4 +1,4 @@
-//! The `crankcheck` command line (feature `cli`).
+//! The `crankcheck` command line.
 //!
 //! Arguments are parsed by clap into validated configurations (vehicle, tables, output paths)
 //! before any work starts; each subcommand is one module. [`run`] only maps the outcome to the
@@ -236,7 +236,7 @@ fn resolve_vehicle(given: Option<PathBuf>) -> anyhow::Result<PathBuf> {
 
 fn load_vehicle(
     given: Option<PathBuf>,
-) -> anyhow::Result<(vehicle::Vehicle, crate::chain::Tables)> {
+) -> anyhow::Result<(vehicle::Vehicle, crankcheck::chain::Tables)> {
     let path = resolve_vehicle(given)?;
     let vehicle = vehicle::Vehicle::load(&path)?;
     let tables = tables::load(&vehicle.tables)?;

@@ -51,7 +51,7 @@ pub enum InputError {
     Mdf(#[from] crankcheck_mdf4::MdfError),
     /// A table file the library's parser refused (its message names file, line and column).
     #[error(transparent)]
-    Table(#[from] crate::table::csv::CsvError),
+    Table(#[from] crankcheck::table::csv::CsvError),
 }
 
 /// Line and column (both 1-based) of a byte offset in a text.

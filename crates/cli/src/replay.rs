@@ -25,7 +25,7 @@ use crankcheck_cosim::ssp::{Origin, Parameter, ParameterValue};
 use super::error::InputError;
 use super::log::{NominatedLog, mean_step, read_nominated};
 use super::vehicle::{Input, Vehicle};
-use crate::params::{ChainParameters, Gate};
+use crankcheck::params::{ChainParameters, Gate};
 
 /// The largest deviation of a log's step from its mean, relative to the mean.
 const UNEVEN_STEP: f64 = 1e-6;
@@ -300,7 +300,7 @@ mod tests {
 
     /// The repository's root (the example log and vehicle, the model descriptions).
     fn root() -> &'static Path {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
+        Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
     }
 
     /// The DVM's model description as an unpacked FMU folder (the replay reads only that).

@@ -6,14 +6,14 @@
 use std::path::{Path, PathBuf};
 
 use crankcheck::chain::{RawSample, Tables};
-use crankcheck::cli::log::read_nominated;
-use crankcheck::cli::tables;
-use crankcheck::cli::vehicle::{Input, Vehicle};
 use crankcheck::params::ChainParameters;
+use crankcheck_cli::log::read_nominated;
+use crankcheck_cli::tables;
+use crankcheck_cli::vehicle::{Input, Vehicle};
 
 /// The repository root.
 pub fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
 }
 
 /// The median of `v` (the mean of the middle two for an even count; NaN for none).

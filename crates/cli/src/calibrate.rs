@@ -8,7 +8,7 @@
 //! minus the engine inertia term when `compensate_engine_inertia` is on: the thesis's fit "with
 //! engine inertia influence", so that on the calibration run the full chain, residual and engine
 //! inertia included, equals the reference; the ECM's torque excludes engine inertia) over the
-//! filtered engine speed is fitted by the library's [`crate::calibrate`]: a line and a two-segment
+//! filtered engine speed is fitted by the library's [`crankcheck::calibrate`]: a line and a two-segment
 //! line with a break at the variable-valve-timing point (detected, or `--break-rpm`). The chosen
 //! model is written as `speed_rpm,residual_Nm` in the chain's table format.
 
@@ -17,14 +17,14 @@ use super::log::read_nominated;
 use super::plot::{self, Panel, Series, Style, colors};
 use super::units::rad_s_to_rpm;
 use super::vehicle::Vehicle;
-use crate::calibrate::{
+use anyhow::{Context, Result};
+use crankcheck::calibrate::{
     BreakChoice, Continuity, ResidualFit, ResidualModel, fit_line, fit_piecewise,
 };
-use crate::chain::{FilterMode, Tables, run_offline};
-use crate::compare::{PlateauSettings, find_plateaus};
-use crate::table::Curve;
-use crate::table::csv::write_residual;
-use anyhow::{Context, Result};
+use crankcheck::chain::{FilterMode, Tables, run_offline};
+use crankcheck::compare::{PlateauSettings, find_plateaus};
+use crankcheck::table::Curve;
+use crankcheck::table::csv::write_residual;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 

@@ -11,8 +11,10 @@ use std::process::{Command, Output};
 
 const BIN: &str = env!("CARGO_BIN_EXE_crankcheck");
 
+/// The repository's root (two folders above this crate's manifest).
 fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    manifest.join("../..").canonicalize().unwrap()
 }
 
 fn run(args: &[&str], cwd: &Path) -> (i32, String, String) {

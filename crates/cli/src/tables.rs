@@ -1,13 +1,13 @@
 //! Loading the vehicle's four table files into the chain's [`Tables`].
 //!
 //! The files are read here; parsing and validation (header, numbers, increasing axes, full
-//! grid) are the library's [`crate::table::csv`], whose errors name the file, line and column.
+//! grid) are the library's [`crankcheck::table::csv`], whose errors name the file, line and column.
 
 use super::error::InputError;
 use super::input_file;
 use super::vehicle::TablePaths;
-use crate::chain::Tables;
-use crate::table::csv::{CsvError, parse_converter, parse_loss_map, parse_residual};
+use crankcheck::chain::Tables;
+use crankcheck::table::csv::{CsvError, parse_converter, parse_loss_map, parse_residual};
 use std::path::Path;
 
 /// Reads and parses the four tables named in `vehicle.toml`.
