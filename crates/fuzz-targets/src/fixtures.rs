@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use crankcheck::cli::vehicle::Vehicle;
+use crankcheck_cli::vehicle::Vehicle;
 
 /// The demo vehicle's `vehicle.toml`, as committed.
 pub const DEMO_VEHICLE_TOML: &str = include_str!("../../../examples/vehicle/vehicle.toml");

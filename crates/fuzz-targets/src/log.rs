@@ -3,8 +3,8 @@
 use std::io::Write as _;
 use std::path::Path;
 
-use crankcheck::cli::log::read_nominated;
-use crankcheck::cli::vehicle::Vehicle;
+use crankcheck_cli::log::read_nominated;
+use crankcheck_cli::vehicle::Vehicle;
 
 use crate::fixtures::demo_vehicle;
 
@@ -22,7 +22,7 @@ pub fn log_csv(data: &[u8]) {
     let Ok(log) = read_nominated(file.path(), vehicle) else {
         return;
     };
-    for input in crankcheck::cli::vehicle::Input::ALL {
+    for input in crankcheck_cli::vehicle::Input::ALL {
         assert_eq!(
             log.get(input).len(),
             log.len(),

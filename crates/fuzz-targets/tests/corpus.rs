@@ -134,7 +134,7 @@ fn the_hand_picked_seeds_are_accepted_by_their_readers() {
         4
     );
     let toml = seed("vehicle_toml", "demo_vehicle.toml");
-    crankcheck::cli::vehicle::Vehicle::parse(&toml, Path::new("v.toml")).unwrap();
+    crankcheck_cli::vehicle::Vehicle::parse(&toml, Path::new("v.toml")).unwrap();
     for name in [
         "CrankshaftTorqueDVM.xml",
         "Driveline.xml",
@@ -155,12 +155,12 @@ fn the_log_and_ssv_seeds_are_accepted_through_their_files() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("log.csv");
     std::fs::write(&log, seed("log_csv", "thesis_3rd_gear_head")).unwrap();
-    let vehicle = crankcheck::cli::vehicle::Vehicle::parse(
+    let vehicle = crankcheck_cli::vehicle::Vehicle::parse(
         &seed("vehicle_toml", "demo_vehicle.toml"),
         Path::new("v.toml"),
     )
     .unwrap();
-    let read = crankcheck::cli::log::read_nominated(&log, &vehicle).unwrap();
+    let read = crankcheck_cli::log::read_nominated(&log, &vehicle).unwrap();
     assert_eq!(read.len(), 20);
     std::fs::write(dir.path().join("p.ssv"), seed("ssv", "parameter_set.ssv")).unwrap();
     let system = crankcheck_cosim::ssp::parse_ssd(

@@ -4,7 +4,7 @@
 //! The signal is a nominated chain input (`engineSpeed`, …: read from its column, converted to
 //! SI) or any raw column of the log (kept as recorded). The time base is the nominated `time`
 //! column when a vehicle is known, else a column named `time` in seconds. The spectrum is the
-//! library's [`crate::signal::spectrum::amplitude_spectrum`] with a Hann window; it is written
+//! library's [`crankcheck::signal::spectrum::amplitude_spectrum`] with a Hann window; it is written
 //! as `frequency_Hz,amplitude` and drawn up to 10 Hz with the configured cutoff marked.
 
 use super::EXIT_PASS;
@@ -13,8 +13,8 @@ use super::log::{ColumnRequest, check_time, headers, mean_step, read_columns};
 use super::plot::{self, Panel, Series, Style, colors};
 use super::units::Unit;
 use super::vehicle::{Input, Vehicle};
-use crate::signal::spectrum::{Window, amplitude_spectrum};
 use anyhow::{Context, Result};
+use crankcheck::signal::spectrum::{Window, amplitude_spectrum};
 use std::path::PathBuf;
 
 /// Highest frequency drawn \[Hz\].
@@ -176,7 +176,7 @@ fn column_requests(config: &SpectrumConfig) -> Result<(ColumnRequest, ColumnRequ
 /// Writes the spectrum as `frequency_Hz,amplitude` rows to `csv_path`.
 fn write_spectrum_csv(
     csv_path: &std::path::Path,
-    spectrum: &crate::signal::spectrum::Spectrum,
+    spectrum: &crankcheck::signal::spectrum::Spectrum,
 ) -> Result<()> {
     let mut writer = csv::Writer::from_path(csv_path)
         .with_context(|| format!("{}: cannot create", csv_path.display()))?;
@@ -198,7 +198,7 @@ fn write_spectrum_csv(
 fn plot_spectrum(
     config: &SpectrumConfig,
     svg_path: &std::path::Path,
-    spectrum: &crate::signal::spectrum::Spectrum,
+    spectrum: &crankcheck::signal::spectrum::Spectrum,
     unit_label: &str,
 ) {
     let keep: Vec<usize> = (0..spectrum.frequency_hz.len())
