@@ -5,7 +5,7 @@
 //! blocks on it or reads forever.
 
 use super::error::InputError;
-use std::fs::{File, Metadata};
+use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
@@ -14,17 +14,23 @@ pub const MAX_INPUT_BYTES: u64 = 4 << 30;
 
 /// Opens the regular file at `path` for reading; returns it with its size in bytes.
 ///
-/// The type and size are checked on the path's metadata before opening (opening a FIFO would
-/// wait for a writer) and again on the opened file, which the path may no longer name.
+/// The importer's check (`crankcheck_fmi2_import::regular_file::open`) does the work: the type
+/// and size on the path's metadata before opening, a non-blocking open (a FIFO swapped in
+/// meanwhile cannot block it), and the opened file's metadata again.
 pub fn open(path: &Path) -> Result<(File, u64), InputError> {
-    let read_error = |source| InputError::Read {
-        path: path.to_path_buf(),
-        source,
-    };
-    check(path, &std::fs::metadata(path).map_err(read_error)?)?;
-    let file = File::open(path).map_err(read_error)?;
-    let size = check(path, &file.metadata().map_err(read_error)?)?;
-    Ok((file, size))
+    crankcheck_fmi2_import::regular_file::open(path, MAX_INPUT_BYTES).map_err(|source| {
+        if source.kind() == std::io::ErrorKind::InvalidInput {
+            InputError::File {
+                path: path.to_path_buf(),
+                message: source.to_string(),
+            }
+        } else {
+            InputError::Read {
+                path: path.to_path_buf(),
+                source,
+            }
+        }
+    })
 }
 
 /// The whole text of the regular file at `path` (see [`open`]), which must be UTF-8.
@@ -37,52 +43,6 @@ pub fn read_to_string(path: &Path) -> Result<String, InputError> {
             source,
         })?;
     Ok(text)
-}
-
-/// The size of the file `metadata` describes if it is a regular file within the limit.
-fn check(path: &Path, metadata: &Metadata) -> Result<u64, InputError> {
-    let refuse = |message: String| InputError::File {
-        path: path.to_path_buf(),
-        message,
-    };
-    if !metadata.is_file() {
-        return Err(refuse(format!(
-            "not a regular file ({}), expected a file to read",
-            kind(metadata)
-        )));
-    }
-    let size = metadata.len();
-    if size > MAX_INPUT_BYTES {
-        return Err(refuse(format!(
-            "{size} bytes, more than the {MAX_INPUT_BYTES} bytes (4 GiB) an input file may have"
-        )));
-    }
-    Ok(size)
-}
-
-/// What a file that is not a regular one is, for the message.
-fn kind(metadata: &Metadata) -> &'static str {
-    let file_type = metadata.file_type();
-    if file_type.is_dir() {
-        return "a folder";
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if file_type.is_fifo() {
-            return "a FIFO";
-        }
-        if file_type.is_char_device() {
-            return "a character device";
-        }
-        if file_type.is_block_device() {
-            return "a block device";
-        }
-        if file_type.is_socket() {
-            return "a socket";
-        }
-    }
-    "not a file"
 }
 
 #[cfg(test)]
@@ -104,7 +64,7 @@ mod tests {
         let dir = tempfile::tempdir().expect("temp dir");
         let message = open(dir.path()).unwrap_err().to_string();
         assert!(
-            message.contains("not a regular file (a folder)"),
+            message.contains("not a regular file (a directory)"),
             "{message}"
         );
         let missing = dir.path().join("missing.csv");
@@ -118,7 +78,7 @@ mod tests {
         let message = open(Path::new("/dev/zero")).unwrap_err().to_string();
         assert_eq!(
             message,
-            "/dev/zero: not a regular file (a character device), expected a file to read"
+            "/dev/zero: not a regular file (a character device); only regular files are read"
         );
         let dir = tempfile::tempdir().expect("temp dir");
         let fifo = dir.path().join("log.csv");
@@ -142,7 +102,7 @@ mod tests {
         file.set_len(MAX_INPUT_BYTES + 1).expect("set_len");
         let message = open(&path).unwrap_err().to_string();
         assert!(
-            message.contains("4294967297 bytes, more than the 4294967296 bytes (4 GiB)"),
+            message.contains("the file has 4294967297 bytes, above the limit of 4294967296 bytes"),
             "{message}"
         );
         file.set_len(MAX_INPUT_BYTES).expect("set_len");

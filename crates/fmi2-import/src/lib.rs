@@ -45,7 +45,7 @@ mod fmu;
 mod instance;
 mod library_check;
 pub mod model_description;
-mod regular_file;
+pub mod regular_file;
 pub mod xml;
 
 pub use archive::FmuSource;

@@ -65,7 +65,7 @@ fn too_large(size_bytes: u64, limit_bytes: u64) -> io::Error {
 
 /// Opens the regular file `path` of at most `limit_bytes` for reading, without blocking on
 /// a FIFO; returns the file and its size in bytes.
-pub(crate) fn open(path: &Path, limit_bytes: u64) -> io::Result<(File, u64)> {
+pub fn open(path: &Path, limit_bytes: u64) -> io::Result<(File, u64)> {
     check(&std::fs::metadata(path)?, limit_bytes)?;
     let mut options = std::fs::OpenOptions::new();
     options.read(true);
