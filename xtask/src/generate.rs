@@ -14,11 +14,12 @@
 //! - `gen example-log`: the example measurement log (see `example_log.rs`).
 //! - `gen model-descriptions`: `modelDescription/<modelIdentifier>.xml` of every FMU, written
 //!   by the export layer from the FMU's variable table and metadata (`fmus/<Name>/src/
-//!   variables.rs`); each FMU crate's tests fail while a committed file differs.
+//!   variables.rs`), through each FMU crate's own test (which, without the switch, fails
+//!   while the committed file differs).
 
 use anyhow::{Context, Result, bail};
 use clap::Subcommand;
-use crankcheck_fmi2_export::model_description::{DescriptionError, model_description};
+use crankcheck_fmi2_export::model_description;
 use crankcheck_plant::coupled;
 use crankcheck_plant::driveline::{
     Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams, DrivelineTables,
@@ -50,51 +51,45 @@ pub fn run(what: What) -> Result<()> {
     }
 }
 
-/// Every FMU's modelDescription.xml: (modelIdentifier, the written XML).
-fn descriptions() -> Vec<(&'static str, Result<String, DescriptionError>)> {
-    use crankcheck_fmi2_export::Model;
-    fn one<M: Model>(
-        info: &crankcheck_fmi2_export::ModelInfo,
-    ) -> (&'static str, Result<String, DescriptionError>) {
-        (M::MODEL_IDENTIFIER, model_description::<M>(info))
-    }
-    vec![
-        one::<crankshaft_torque_dvm::Dvm>(&crankshaft_torque_dvm::variables::INFO),
-        one::<driveline::DrivelineFmu>(&driveline::variables::INFO),
-        one::<driver_scenario::DriverScenarioFmu>(&driver_scenario::variables::INFO),
-        one::<engine_ecm::EngineEcmFmu>(&engine_ecm::variables::INFO),
-    ]
-}
-
-/// Writes `modelDescription/<modelIdentifier>.xml` of every FMU crate under `fmus/`; an FMU
-/// crate this command does not know is an error (add it to [`descriptions`]).
+/// Writes `modelDescription/<Name>.xml` of every FMU crate `fmus/<Name>/`: runs the crate's
+/// own test `the_committed_model_description…` with
+/// [`model_description::WRITE_ENV`]` = 1`, which writes the file from the crate's variable
+/// table. Each crate is built on its own: every FMU crate exports the same `fmi2*` C symbols,
+/// so one program linking two of them does not link.
 fn model_descriptions() -> Result<()> {
     let root = crate::util::root();
-    let written = descriptions();
-    let mut crates: Vec<String> = std::fs::read_dir(root.join("fmus"))
+    let python = crate::test::venv()?;
+    let bindgen = crate::test::bindgen_env(&python)?;
+    let mut names: Vec<String> = std::fs::read_dir(root.join("fmus"))
         .context("listing fmus/")?
         .filter_map(|entry| entry.ok())
         .filter(|entry| entry.path().join("Cargo.toml").is_file())
         .map(|entry| entry.file_name().to_string_lossy().into_owned())
         .collect();
-    crates.sort();
-    for name in &crates {
-        if !written.iter().any(|(identifier, _)| identifier == name) {
-            bail!("fmus/{name} has no model description writer: add it to xtask/src/generate.rs");
+    names.sort();
+    for name in &names {
+        let mut test = crate::util::cargo();
+        test.arg("test")
+            .arg("--manifest-path")
+            .arg(root.join("fmus").join(name).join("Cargo.toml"))
+            .args([
+                "--lib",
+                "--locked",
+                "--quiet",
+                "the_committed_model_description",
+            ])
+            .env(model_description::WRITE_ENV, "1")
+            .envs(bindgen.iter().cloned());
+        crate::util::run(test)?;
+        let path = root.join("modelDescription").join(format!("{name}.xml"));
+        if !path.is_file() {
+            bail!(
+                "fmus/{name} wrote no {}: its variables.rs needs the test \
+                 `the_committed_model_description_is_the_one_the_table_gives`",
+                path.display()
+            );
         }
-    }
-    // Every description is written in memory first: a bad table changes no file.
-    let written = written
-        .into_iter()
-        .map(|(identifier, xml)| xml.map(|xml| (identifier, xml)))
-        .collect::<Result<Vec<_>, _>>()?;
-    for (identifier, xml) in written {
-        write(
-            &root
-                .join("modelDescription")
-                .join(format!("{identifier}.xml")),
-            &xml,
-        )?;
+        eprintln!("xtask: {} is its variable table's", path.display());
     }
     Ok(())
 }

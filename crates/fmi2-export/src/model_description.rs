@@ -93,11 +93,24 @@ pub fn write(
 /// The command that writes every committed modelDescription.xml.
 pub const REGENERATE: &str = "cargo xtask gen model-descriptions";
 
+/// The environment variable that makes [`compare_with_file`] write the file instead of comparing
+/// it, when set to `1`. [`REGENERATE`] sets it and runs each FMU crate's test, so the tool that
+/// writes the files never links two FMU crates (each exports the same `fmi2*` C symbols).
+pub const WRITE_ENV: &str = "CRANKCHECK_WRITE_MODEL_DESCRIPTION";
+
 /// Compares the committed `path` with what [`model_description`] writes for `M`: `Err` names
 /// the file, the first line that differs (committed and written) and the command that
-/// regenerates the file. An FMU crate calls it in a test.
+/// regenerates the file. An FMU crate calls it in a test. With [`WRITE_ENV`]` = 1` it writes
+/// `path` instead (only when its text changes).
 pub fn compare_with_file<M: Model>(info: &ModelInfo, path: &std::path::Path) -> Result<(), String> {
     let written = model_description::<M>(info).map_err(|e| e.to_string())?;
+    if std::env::var_os(WRITE_ENV).is_some_and(|value| value == "1") {
+        if std::fs::read_to_string(path).ok().as_deref() == Some(written.as_str()) {
+            return Ok(());
+        }
+        return std::fs::write(path, &written)
+            .map_err(|e| format!("writing {}: {e}", path.display()));
+    }
     let committed = std::fs::read_to_string(path)
         .map_err(|e| format!("{}: {e} (write it with `{REGENERATE}`)", path.display()))?;
     compare_text(&path.display().to_string(), &committed, &written)
