@@ -19,6 +19,7 @@
 
 pub mod coupled;
 pub mod driveline;
+pub mod driveline2;
 pub mod driver;
 pub mod engine_ecm;
 pub mod noise;
