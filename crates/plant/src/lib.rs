@@ -13,16 +13,18 @@
 //!   modeled torque with its errors and CAN delay;
 //! - [`driveline`]: lumped engine-side inertia, losses, final drive, compliant half-shafts,
 //!   vehicle, oil temperature and wheel torque sensors;
+//! - [`powertrain`]: the car's own physics (four bodies, open or locked converter,
+//!   clutch-to-clutch shifts, energy balance), not yet behind the Driveline FMU;
 //! - [`noise`]: the seeded Gaussian noise source of the sensors;
 //! - [`coupled`]: the three plants coupled as a co-simulation master couples their FMUs.
 #![forbid(unsafe_code)]
 
 pub mod coupled;
 pub mod driveline;
-pub mod driveline2;
 pub mod driver;
 pub mod engine_ecm;
 pub mod noise;
+pub mod powertrain;
 pub mod table;
 pub mod vehicle_data;
 

@@ -38,7 +38,7 @@
 //! torques on the output. The mesh loss depends on `T_X`; a fixed-point iteration on `L_X`
 //! converges because `|∂L_X/∂T_X|` is a few per cent.
 
-use crate::driveline2::physics::{
+use crate::powertrain::physics::{
     ConverterParams, FinalDriveParams, GearboxLossParams, OilPumpParams,
 };
 

@@ -1,6 +1,10 @@
 //! Driveline, vehicle and wheel torque sensors: the car's own physics, with an open or closed
 //! torque converter and clutch-to-clutch shifts through gears 1–8.
 //!
+//! It shares nothing with the DVM and is the successor of [`crate::driveline`] (the DVM's chain
+//! run forwards, which the Driveline FMU still wraps): the FMU, the coupled run and the demo
+//! are not on this model yet.
+//!
 //! Four bodies (engine + converter pump, turbine + gearbox input, gearbox output + final
 //! drive, wheels + vehicle) joined by the converter and its lock-up clutch, the gearbox's
 //! clutch paths and the compliant half-shafts; the equations and the torques between the

@@ -1,7 +1,7 @@
 //! The Driveline's parameters: the demo car by default, each checked against its rule.
 
-use crate::driveline2::bodies::{Bodies, Losses, RoadLoad};
-use crate::driveline2::physics::{
+use crate::powertrain::bodies::{Bodies, Losses, RoadLoad};
+use crate::powertrain::physics::{
     ConverterParams, FinalDriveParams, GearboxLossParams, OilPumpParams,
 };
 use crate::vehicle_data as vd;

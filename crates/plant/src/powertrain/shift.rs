@@ -30,8 +30,8 @@
 //!
 //! A new gear request during a shift is kept and served after the shift.
 
-use crate::driveline2::bodies::Path;
-use crate::driveline2::params::ShiftParams;
+use crate::powertrain::bodies::Path;
+use crate::powertrain::params::ShiftParams;
 
 /// Phase of the gearbox control (`shiftPhase`: 0 steady, 1 fill, 2 torque phase or release,
 /// 3 inertia phase or synchronization, 4 completion).
