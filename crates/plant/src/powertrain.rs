@@ -298,6 +298,7 @@ impl Driveline {
             w_o,
             on_coming_slip,
             self.lockup_locked,
+            self.last.gearbox_input_torque_nm,
         );
         (c.paths, c.intervention_nm)
     }

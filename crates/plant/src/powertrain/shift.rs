@@ -14,10 +14,12 @@
 //!    `i_b·T` (the torque hole of a real upshift); `A` breaks loose when it can no longer hold;
 //! 3. inertia phase: the engine is asked to reduce its torque by `s·J_s·Δω/t_i`
 //!    (`torqueIntervention`; `s` = `shift.interventionShare`, `t_i` = `shift.inertiaPhaseTime`)
-//!    and `C_B = |T_est| + (1 − s)·J_s·Δω/t_i` with the lock-up clutch locked (the reduction
-//!    then reaches the turbine directly), `|T_est| + J_s·Δω/t_i` with it open (the reduction
+//!    and `C_B = |T_in| + (1 − s)·J_s·Δω/t_i` with the lock-up clutch locked (the reduction
+//!    then reaches the turbine directly), `|T_in| + J_s·Δω/t_i` with it open (`T_in` the
+//!    gearbox input torque at the time: the turbine torque of an open converter rises as the
+//!    turbine slows down) (the reduction
 //!    only keeps the engine from flaring), so the turbine decelerates to `i_b·ω_o` in about
-//!    `t_i` without a surge of output torque; it ends when `B` locks (synchronous); should it not
+//!    `t_i` without a surge of output torque; `C_B` rises to that value over 60 ms; it ends when `B` locks (synchronous); should it not
 //!    within `3·t_i`, `C_B` grows by `|T_est|` per second;
 //! 4. completion (`shift.completionTime`): `C_B` ramps to `clutch.capacity`, the intervention
 //!    back to 0. Then `b` is the engaged gear.
@@ -32,6 +34,10 @@
 
 use crate::powertrain::bodies::Path;
 use crate::powertrain::params::ShiftParams;
+
+/// Time the on-coming clutch's pressure takes to rise from its torque-phase value to the
+/// inertia phase's [s] (a step would jolt the output, whose inertia is small).
+const PRESSURE_RISE_S: f64 = 0.06;
 
 /// Phase of the gearbox control (`shiftPhase`: 0 steady, 1 fill, 2 torque phase or release,
 /// 3 inertia phase or synchronization, 4 completion).
@@ -124,6 +130,7 @@ impl ShiftControl {
         output_speed_rad_s: f64,
         on_coming_slip_rad_s: f64,
         engine_coupled: bool,
+        input_torque_now_nm: f64,
     ) -> Command {
         let elapsed = t_s - self.phase_start_s;
         let path = |gear_index: usize, capacity_nm: f64| {
@@ -176,7 +183,12 @@ impl ShiftControl {
                 let overdue = (elapsed - 3.0 * p.inertia_phase_time_s).max(0.0);
                 // The intervention reaches the turbine only through a locked lock-up clutch.
                 let clutch_share = if engine_coupled { 1.0 - share } else { 1.0 };
-                let mut on = t_est + clutch_share * self.sync_torque_nm + t_est.max(20.0) * overdue;
+                // The input torque now (the converter's turbine torque rises as the turbine
+                // slows down), not the one at the start, so the deceleration stays as aimed.
+                let carried = input_torque_now_nm.abs();
+                let aimed = carried + clutch_share * self.sync_torque_nm;
+                let rise = (elapsed / PRESSURE_RISE_S).min(1.0);
+                let mut on = t_est + (aimed - t_est) * rise + t_est.max(20.0) * overdue;
                 let delta =
                     (ratios[self.engaged] - ratios[target]).abs() * output_speed_rad_s.abs();
                 if !up && self.input_torque_nm > 0.0 && on_coming_slip_rad_s.abs() > 0.1 * delta {
