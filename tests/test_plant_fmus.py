@@ -6,9 +6,8 @@
   so this compares the FMU binaries driven by fmpy with the models run directly);
 * determinism: the same `seed` gives bit-identical results, another seed changes only the sensor
   noise;
-* the Driveline's true internal torques equal the true crankshaft torque pushed forward through the
-  nominal tables `examples/vehicle/*.csv` here, with scipy's interpolation (an implementation
-  independent of the plant's);
+* the Driveline's energy balance closes, its reported torques fit together and its sensors carry
+  the half-shaft torque as documented;
 * the EngineEcm's CAN delay is a pure shift of whole samples when it is a multiple of the step.
 
 Run from the repository root: `.venv/bin/python -m pytest tests/test_plant_fmus.py`.
@@ -24,7 +23,6 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
-from scipy.interpolate import RegularGridInterpolator
 
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = ["DriverScenario", "EngineEcm", "Driveline"]
@@ -111,31 +109,6 @@ def test_same_seed_is_bit_identical_and_another_seed_changes_only_the_noise():
             assert np.array_equal(a[column], c[column]), column
 
 
-def loss_interpolator(path: Path, gear: int) -> RegularGridInterpolator:
-    table = np.genfromtxt(path, delimiter=",", names=True)
-    rows = table[table["gear"] == gear]
-    axes = [np.unique(rows[c]) for c in ("oil_temperature_degC", "speed_rpm", "torque_Nm")]
-    values = np.full([len(a) for a in axes], np.nan)
-    for row in rows:
-        index = tuple(
-            int(np.searchsorted(axis, row[c]))
-            for axis, c in zip(axes, ("oil_temperature_degC", "speed_rpm", "torque_Nm"))
-        )
-        values[index] = row["loss_Nm"]
-    assert not np.isnan(values).any(), f"{path} gear {gear}: incomplete grid"
-    interpolator = RegularGridInterpolator(axes, values, method="linear")
-
-    def lookup(temperature_k, speed_rad_s, torque_nm):
-        points = np.column_stack(
-            [temperature_k - 273.15, speed_rad_s * 30.0 / np.pi, torque_nm]
-        )
-        for k, axis in enumerate(axes):
-            points[:, k] = np.clip(points[:, k], axis[0], axis[-1])
-        return interpolator(points)
-
-    return lookup
-
-
 NOMINAL = {"sensor.noiseStdDev": 0.0}
 # A car further from the nominal data, on a hill, with sensor errors and an accessory load.
 OFF_NOMINAL = {
@@ -155,57 +128,39 @@ OFF_NOMINAL = {
 
 
 @pytest.mark.parametrize("parameters", [NOMINAL, OFF_NOMINAL], ids=["nominal", "off-nominal"])
-def test_true_torques_equal_the_truth_through_the_nominal_tables(parameters):
-    """The truth pushed forward through the nominal tables `examples/vehicle/*.csv` (scaled by the
-    truth parameters) gives the Driveline's internal torques; with scales 1, no noise and no
-    accessory load these are the DVM's nominal data forwards."""
+def test_energy_balance_and_torque_identities(parameters):
+    """Over the reference run, the crankshaft's work equals what went into losses, brake, accessory
+    and road plus the change of kinetic and elastic energy (to 1e-6 of the work); the torques the
+    FMU reports fit together (gearbox input = turbine + lock-up clutch), and the sensors carry
+    half the half-shafts' torque each, the right one inverted, with their gains and offsets."""
     result = run("Driveline", start_values=parameters)
     p = {
-        "truth.gearboxLossScale": 1.0,
-        "truth.oilPumpLossScale": 1.0,
-        "truth.inertiaScale": 1.0,
-        "accessoryTorque": 0.0,
         "sensor.gainLeft": 1.0,
         "sensor.gainRight": 1.0,
         "sensor.offsetLeft": 0.0,
         "sensor.offsetRight": 0.0,
     } | parameters
-    tau_in = read_csv(str(ROOT / "fmus/Driveline/Driveline_in.csv"))["trueCrankshaftTorque"]
-    # fmpy records the outputs after each step with the inputs of that step still set.
-    tau_c = np.concatenate([[tau_in[0]], tau_in[:-1]])
-    gearbox = loss_interpolator(ROOT / "examples/vehicle/gearbox_loss.csv", 3)
-    pump = loss_interpolator(ROOT / "examples/vehicle/oil_pump_loss.csv", 3)
-    alpha = result["trueEngineAcceleration"]
-    omega = result["engineSpeed"]
-    theta = result["oilTemperature"]
-    # Demo vehicle: J_e 0.18, J_conv 0.12, J_gb 0.035, J_o 0.05 kg·m², i_3 1.95,
-    # i_fd 3.075, η_fd 0.97 (LossyGear).
-    s = p["truth.inertiaScale"]
-    tau_oil = tau_c - p["accessoryTorque"] - s * (0.18 + 0.12) * alpha
-    pump_loss = p["truth.oilPumpLossScale"] * pump(theta, omega, tau_oil)
-    tau_input = tau_oil - pump_loss
-    tau_mesh = tau_input - s * 0.035 * alpha
-    gear_loss = p["truth.gearboxLossScale"] * gearbox(theta, omega, tau_mesh)
-    tau_output = (tau_mesh - gear_loss) * 1.95
-    net = tau_output - s * 0.05 * alpha / 1.95
-    tau_wheel = np.where(net >= 0, net * 3.075 * 0.97, net * 3.075 / 0.97)
-    checks = {
-        "trueOilPumpInputTorque": tau_oil,
-        "trueOilPumpLoss": pump_loss,
-        "trueGearboxInputTorque": tau_input,
-        "trueGearboxLoss": gear_loss,
-        "trueGearboxOutputTorque": tau_output,
-        "trueWheelTorque": tau_wheel,
-    }
-    for column, expected in checks.items():
-        np.testing.assert_allclose(result[column], expected, rtol=1e-9, atol=1e-9, err_msg=column)
-    # The sensors carry half the wheel torque each, the right one inverted, with gain and offset.
+    work = result["trueEngineWork"]
+    stored = result["trueStoredEnergy"]
+    imbalance = work - result["trueDissipatedEnergy"] - (stored - stored[0])
+    assert abs(work[-1]) > 1e5
+    assert np.max(np.abs(imbalance)) < 1e-6 * np.max(np.abs(work)), np.max(np.abs(imbalance))
+    np.testing.assert_allclose(
+        result["trueGearboxInputTorque"],
+        result["trueConverterTurbineTorque"] + result["trueLockupClutchTorque"],
+        rtol=1e-12,
+        atol=1e-9,
+    )
+    wheel = result["trueWheelTorque"]
     left = (result["wheelTorqueLeft"] - p["sensor.offsetLeft"]) / p["sensor.gainLeft"]
     right = -(result["wheelTorqueRight"] - p["sensor.offsetRight"]) / p["sensor.gainRight"]
-    np.testing.assert_allclose(left, tau_wheel / 2, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(right, tau_wheel / 2, rtol=1e-9, atol=1e-9)
-    # Both driving and coasting were exercised.
-    assert tau_wheel.max() > 1000.0 and tau_wheel.min() < -100.0
+    np.testing.assert_allclose(left, wheel / 2, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(right, wheel / 2, rtol=1e-9, atol=1e-9)
+    # Both driving and coasting were exercised; every loss is a loss.
+    assert wheel.max() > 1000.0 and wheel.min() < -100.0
+    for column in ("trueOilPumpLoss", "trueGearboxLoss", "trueFinalDriveLoss"):
+        assert result[column].min() >= 0.0, column
+    assert not result["trueTableClamped"].any()
 
 
 def test_can_delay_is_a_shift_of_whole_samples():

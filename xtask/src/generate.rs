@@ -21,9 +21,7 @@ use anyhow::{Context, Result, bail};
 use clap::Subcommand;
 use crankcheck_fmi2_export::model_description;
 use crankcheck_plant::coupled;
-use crankcheck_plant::driveline::{
-    Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams, DrivelineTables,
-};
+use crankcheck_plant::driveline::{Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams};
 use crankcheck_plant::driver::Scenario;
 use crankcheck_plant::engine_ecm::{EngineEcm, EngineEcmInputs, EngineEcmParams};
 use crankcheck_plant::vehicle_data;
@@ -148,12 +146,10 @@ fn plant_refs() -> Result<()> {
     write(&fmus.join("DriverScenario/DriverScenario_ref.csv"), &text)?;
 
     // The inputs of the other two: the coupled run of scenario 1.
-    let tables = DrivelineTables::nominal()?;
     let samples = coupled::run(
         1,
         EngineEcmParams::default(),
         DrivelineParams::default(),
-        tables.clone(),
         PLANT_STEP_S,
         PLANT_STOP_S,
     )?;
@@ -209,15 +205,20 @@ fn plant_refs() -> Result<()> {
             true_crankshaft_torque_nm: s.true_crankshaft_torque_nm,
             gear_request: s.gear_request,
             lockup_command: s.lockup_command,
+            brake_torque_nm: 0.0,
         })
         .collect();
-    let mut plant = Driveline::new(DrivelineParams::default(), tables, 0.0, driveline_inputs[0])?;
+    let mut plant = Driveline::new(DrivelineParams::default(), 0.0, driveline_inputs[0])?;
     let mut text = String::from(DRIVELINE_HEADER);
     text.push('\n');
     let mut held = driveline_inputs[0];
     for (k, inputs) in driveline_inputs.iter().enumerate() {
         let t = time_at(k as u64, PLANT_STEP_S);
-        driveline_row(&mut text, t, &plant.outputs(held.true_crankshaft_torque_nm))?;
+        driveline_row(
+            &mut text,
+            t,
+            &plant.outputs_with(held.true_crankshaft_torque_nm),
+        )?;
         if k + 1 < driveline_inputs.len() {
             plant.do_step(*inputs, time_at(k as u64 + 1, PLANT_STEP_S) - t)?;
             held = *inputs;
@@ -248,13 +249,13 @@ fn driveline_row(text: &mut String, t: f64, o: &DrivelineOutputs) -> Result<()> 
         bit(o.lockup_closed),
         o.vehicle_speed_m_s,
         i.engine_acceleration_rad_s2,
-        i.oil_pump_input_torque_nm,
-        i.oil_pump_loss_nm,
+        o.oil_pump_input_torque_nm,
+        i.pump_drive_torque_nm,
         i.gearbox_input_torque_nm,
-        i.gearbox_loss_nm,
+        o.gearbox_loss_nm,
         i.gearbox_output_torque_nm,
         i.wheel_torque_nm,
-        bit(i.table_clamped)
+        0
     )?;
     Ok(())
 }

@@ -30,7 +30,7 @@ use std::time::Instant;
 use crankcheck::chain::{CausalChain, RawSample, Tables};
 use crankcheck::params::ChainParameters;
 use crankcheck_plant::coupled;
-use crankcheck_plant::driveline::{DrivelineParams, DrivelineTables};
+use crankcheck_plant::driveline::DrivelineParams;
 use crankcheck_plant::engine_ecm::EngineEcmParams;
 use crankcheck_plant::vehicle_data as vd;
 
@@ -76,8 +76,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut steps = 0;
     for _ in 0..repeat {
         let t = Instant::now();
-        let plant_tables =
-            DrivelineTables::parse(&gearbox, "gearbox_loss.csv", &oil_pump, "oil_pump_loss.csv")?;
         let chain_tables = Tables::from_csv(
             ("gearbox_loss.csv", &gearbox),
             ("oil_pump_loss.csv", &oil_pump),
@@ -91,7 +89,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             1,
             EngineEcmParams::default(),
             DrivelineParams::default(),
-            plant_tables,
             step,
             stop,
         )?;

@@ -77,6 +77,15 @@ pub const UNITS: &[Unit] = &[
     unit("1", NONE),
     unit("Hz", BaseUnit { s: -1, ..NONE }),
     unit(
+        "J",
+        BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -2,
+            ..NONE
+        },
+    ),
+    unit(
         "J/K",
         BaseUnit {
             kg: 1,

@@ -1,9 +1,9 @@
-//! A 1→2 upshift with the converter open, then the lock-up clutch closing, on the powertrain
+//! A 1→2 upshift with the converter open, then the lock-up clutch closing, on the driveline
 //! model: prints `docs/plant/upshift_1_2.csv` (plotted by `docs/plant/plot_upshift.py`).
 //!
 //! `cargo run -p crankcheck-plant --example upshift > docs/plant/upshift_1_2.csv`
 
-use crankcheck_plant::powertrain::{Driveline, DrivelineInputs, DrivelineParams};
+use crankcheck_plant::driveline::{Driveline, DrivelineInputs, DrivelineParams};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let params = DrivelineParams {

@@ -11,10 +11,9 @@
 //! - [`driver`]: time schedules of torque request, gear request and lock-up command;
 //! - [`engine_ecm`]: engine torque (first-order lag, full load, fuel-cut drag) and the ECM's
 //!   modeled torque with its errors and CAN delay;
-//! - [`driveline`]: lumped engine-side inertia, losses, final drive, compliant half-shafts,
-//!   vehicle, oil temperature and wheel torque sensors;
-//! - [`powertrain`]: the car's own physics (four bodies, open or locked converter,
-//!   clutch-to-clutch shifts, energy balance), not yet behind the Driveline FMU;
+//! - [`driveline`]: the car's own physics: engine, converter turbine, gearbox output and
+//!   vehicle bodies, open or locked converter, clutch-to-clutch shifts, losses, compliant
+//!   half-shafts, oil temperature, wheel torque sensors, energy balance;
 //! - [`noise`]: the seeded Gaussian noise source of the sensors;
 //! - [`coupled`]: the three plants coupled as a co-simulation master couples their FMUs.
 #![forbid(unsafe_code)]
@@ -24,7 +23,6 @@ pub mod driveline;
 pub mod driver;
 pub mod engine_ecm;
 pub mod noise;
-pub mod powertrain;
 pub mod table;
 pub mod vehicle_data;
 

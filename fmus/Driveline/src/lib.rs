@@ -3,9 +3,10 @@
 //!
 //! A thin adapter: the variable table is in [`variables`], the FMI side in
 //! `crankcheck_fmi2_export`. Parameters are fixed; `fmi2ExitInitializationMode` validates them
-//! (a bad one is named), reads the two true loss tables from `resources/` and builds the plant
-//! from the inputs set during initialization (gear, lock-up, crankshaft torque: the half-shaft
-//! starts pre-twisted so that nothing shuffles at the start).
+//! (a bad one is named) and builds the plant from the inputs set during initialization (gear,
+//! lock-up, crankshaft torque: the half-shaft starts pre-twisted so that nothing shuffles at
+//! the start). The two `table.*` parameters are kept for existing parameter sets and not used:
+//! the losses are physical models.
 //!
 //! Timing: `fmi2DoStep(t_k, h)` integrates with the inputs held (RK4 sub-steps of at most
 //! `solver.maxStepSize`) and samples the sensors at `t_k + h`. The speeds, the oil temperature,
@@ -21,10 +22,8 @@ use crankcheck_fmi2_export::{
 };
 use crankcheck_plant::PlantError;
 use crankcheck_plant::driveline::{
-    Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams, DrivelineSnapshot,
-    DrivelineState, DrivelineTables, IgnoredCommands,
+    Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams, IgnoredCommands,
 };
-use crankcheck_plant::noise::GaussianNoise;
 use std::path::{Path, PathBuf};
 use variables as v;
 
@@ -40,8 +39,6 @@ pub struct DrivelineFmu {
     tables: [String; 2],
     inputs: DrivelineInputs,
     plant: Option<Driveline>,
-    /// Parsed tables and the file names they came from.
-    loaded: Option<([String; 2], DrivelineTables)>,
     start_time_s: f64,
     warned: IgnoredCommands,
     /// The outputs for the crankshaft torque they were computed with; cleared whenever the
@@ -56,24 +53,30 @@ pub struct DrivelineFmu {
 struct OutputValues {
     /// `trueCrankshaftTorque` (its bits) the values were computed with.
     torque_bits: u64,
-    /// The Real outputs at their value references (3..=18; 8 and 10 unused).
+    /// The Real outputs at their value references (unused slots 0).
     reals: [f64; REAL_SLOTS],
     gear: i32,
+    shift_phase: i32,
     lockup_closed: bool,
     table_clamped: bool,
 }
 
 /// Value references below this one index [`OutputValues::reals`].
-const REAL_SLOTS: usize = v::TRUE_WHEEL_TORQUE as usize + 1;
+const REAL_SLOTS: usize = v::TRUE_STORED_ENERGY as usize + 1;
 
 /// The value references of the Real outputs, one bit each.
-const REAL_OUTPUTS: u32 = {
-    let mut mask = 0u32;
+const REAL_OUTPUTS: u128 = {
+    let mut mask = 0u128;
     let mut vr = v::WHEEL_TORQUE_LEFT;
     while vr <= v::TRUE_WHEEL_TORQUE {
         if vr != v::GEAR && vr != v::LOCKUP_CLOSED {
             mask |= 1 << vr;
         }
+        vr += 1;
+    }
+    let mut vr = v::TORQUE_INTERVENTION;
+    while vr <= v::TRUE_STORED_ENERGY {
+        mask |= 1 << vr;
         vr += 1;
     }
     mask
@@ -82,11 +85,11 @@ const REAL_OUTPUTS: u32 = {
 /// The slot of a Real output in [`OutputValues::reals`].
 #[inline(always)]
 fn real_output_slot(vr: u32) -> Option<usize> {
-    (vr < u32::BITS && REAL_OUTPUTS >> vr & 1 == 1).then_some(vr as usize)
+    (vr < u128::BITS && REAL_OUTPUTS >> vr & 1 == 1).then_some(vr as usize)
 }
 
 impl OutputValues {
-    fn new(torque_bits: u64, o: &DrivelineOutputs) -> Self {
+    fn new(torque_bits: u64, o: &DrivelineOutputs, energy: &EnergyFigures) -> Self {
         let i = &o.internals;
         let mut reals = [0.0; REAL_SLOTS];
         for (vr, value) in [
@@ -98,12 +101,24 @@ impl OutputValues {
             (v::OIL_TEMPERATURE, o.oil_temperature_k),
             (v::VEHICLE_SPEED, o.vehicle_speed_m_s),
             (v::TRUE_ENGINE_ACCELERATION, i.engine_acceleration_rad_s2),
-            (v::TRUE_OIL_PUMP_INPUT_TORQUE, i.oil_pump_input_torque_nm),
-            (v::TRUE_OIL_PUMP_LOSS, i.oil_pump_loss_nm),
+            (v::TRUE_OIL_PUMP_INPUT_TORQUE, o.oil_pump_input_torque_nm),
+            (v::TRUE_OIL_PUMP_LOSS, i.pump_drive_torque_nm),
             (v::TRUE_GEARBOX_INPUT_TORQUE, i.gearbox_input_torque_nm),
-            (v::TRUE_GEARBOX_LOSS, i.gearbox_loss_nm),
+            (v::TRUE_GEARBOX_LOSS, o.gearbox_loss_nm),
             (v::TRUE_GEARBOX_OUTPUT_TORQUE, i.gearbox_output_torque_nm),
             (v::TRUE_WHEEL_TORQUE, i.wheel_torque_nm),
+            (v::TORQUE_INTERVENTION, o.torque_intervention_nm),
+            (v::TRUE_CONVERTER_PUMP_TORQUE, i.converter_pump_torque_nm),
+            (
+                v::TRUE_CONVERTER_TURBINE_TORQUE,
+                i.converter_turbine_torque_nm,
+            ),
+            (v::TRUE_LOCKUP_CLUTCH_TORQUE, i.lockup_torque_nm),
+            (v::TRUE_FINAL_DRIVE_LOSS, i.final_drive_loss_nm),
+            (v::TRUE_TURBINE_ACCELERATION, i.turbine_acceleration_rad_s2),
+            (v::TRUE_ENGINE_WORK, energy.engine_work_j),
+            (v::TRUE_DISSIPATED_ENERGY, energy.dissipated_j),
+            (v::TRUE_STORED_ENERGY, energy.stored_j),
         ] {
             reals[vr as usize] = value;
         }
@@ -111,8 +126,28 @@ impl OutputValues {
             torque_bits,
             reals,
             gear: o.gear,
+            shift_phase: o.shift_phase,
             lockup_closed: o.lockup_closed,
-            table_clamped: i.table_clamped,
+            table_clamped: false,
+        }
+    }
+}
+
+/// The energy outputs [J].
+#[derive(Debug, Clone, Copy)]
+struct EnergyFigures {
+    engine_work_j: f64,
+    dissipated_j: f64,
+    stored_j: f64,
+}
+
+impl EnergyFigures {
+    fn of(plant: &Driveline) -> Self {
+        let e = plant.energy();
+        Self {
+            engine_work_j: e.engine_j,
+            dissipated_j: e.spent_j(),
+            stored_j: plant.stored_energy_j(),
         }
     }
 }
@@ -125,6 +160,9 @@ fn input_or_parameter(
 ) -> Result<f64, ModelError> {
     if vr == v::TRUE_CRANKSHAFT_TORQUE {
         return Ok(inputs.true_crankshaft_torque_nm);
+    }
+    if vr == v::BRAKE_TORQUE {
+        return Ok(inputs.brake_torque_nm);
     }
     match v::real_parameter(params, vr) {
         Some(x) => Ok(*x),
@@ -143,20 +181,6 @@ fn plant_error(error: PlantError) -> ModelError {
     }
 }
 
-fn read_table(resources: Option<&Path>, parameter: &str, file: &str) -> Result<String, ModelError> {
-    let Some(dir) = resources else {
-        return Err(ModelError::parameter(
-            parameter,
-            format!("cannot read \"{file}\": the importer gave no resource location"),
-        ));
-    };
-    let path = dir.join(file);
-    std::fs::read_to_string(&path).map_err(|e| ModelError::Resource {
-        path: path.display().to_string(),
-        message: format!("{e} (parameter {parameter})"),
-    })
-}
-
 impl DrivelineFmu {
     fn fresh(resources: Option<PathBuf>) -> Self {
         let params = DrivelineParams::default();
@@ -169,9 +193,9 @@ impl DrivelineFmu {
                 true_crankshaft_torque_nm: v::START_CRANKSHAFT_TORQUE_NM,
                 gear_request: v::START_GEAR,
                 lockup_command: true,
+                brake_torque_nm: 0.0,
             },
             plant: None,
-            loaded: None,
             start_time_s: 0.0,
             warned: IgnoredCommands::default(),
             cached: None,
@@ -184,35 +208,8 @@ impl DrivelineFmu {
         params
     }
 
-    fn tables(&mut self) -> Result<DrivelineTables, ModelError> {
-        if let Some((names, tables)) = &self.loaded
-            && *names == self.tables
-        {
-            return Ok(tables.clone());
-        }
-        let resources = self.resources.as_deref();
-        let gearbox = read_table(resources, "table.gearboxLoss", &self.tables[0])?;
-        let pump = read_table(resources, "table.oilPumpLoss", &self.tables[1])?;
-        let tables = DrivelineTables::parse(&gearbox, &self.tables[0], &pump, &self.tables[1])
-            .map_err(|e| {
-                let file = match &e {
-                    PlantError::Table { source_name, .. }
-                    | PlantError::TableGrid { source_name, .. } => source_name.clone(),
-                    PlantError::Parameter { .. } => self.tables[0].clone(),
-                };
-                ModelError::Resource {
-                    path: resources.map_or(file.clone(), |d| d.join(&file).display().to_string()),
-                    message: e.to_string(),
-                }
-            })?;
-        self.loaded = Some((self.tables.clone(), tables.clone()));
-        Ok(tables)
-    }
-
     fn build(&mut self) -> Result<Driveline, ModelError> {
-        let tables = self.tables()?;
-        Driveline::new(self.parameters(), tables, self.start_time_s, self.inputs)
-            .map_err(plant_error)
+        Driveline::new(self.parameters(), self.start_time_s, self.inputs).map_err(plant_error)
     }
 
     /// The outputs at the current state and inputs, computed into the cache unless it
@@ -232,7 +229,12 @@ impl DrivelineFmu {
     #[inline(never)]
     fn compute_outputs(&mut self) -> Result<(), ModelError> {
         let tau_c = self.inputs.true_crankshaft_torque_nm;
-        let outputs = OutputValues::new(tau_c.to_bits(), &self.current()?.outputs(tau_c));
+        let plant = self.current()?;
+        let outputs = OutputValues::new(
+            tau_c.to_bits(),
+            &plant.outputs_with(tau_c),
+            &EnergyFigures::of(&plant),
+        );
         self.cached = Some(outputs);
         Ok(())
     }
@@ -288,7 +290,7 @@ impl Model for DrivelineFmu {
         log.info(&format!(
             "Driveline: gear {}, engine speed {:.3} rad/s at t = {}",
             plant.gear(),
-            plant.state().engine_speed_rad_s,
+            plant.outputs().engine_speed_rad_s,
             self.start_time_s
         ));
         self.plant = Some(plant);
@@ -336,6 +338,15 @@ impl Model for DrivelineFmu {
             self.inputs.true_crankshaft_torque_nm = value;
             return Ok(());
         }
+        if vr == v::BRAKE_TORQUE {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ModelError::other(format!(
+                    "brakeTorque must be finite and >= 0, was {value}"
+                )));
+            }
+            self.inputs.brake_torque_nm = value;
+            return Ok(());
+        }
         match v::real_parameter(&mut self.params, vr) {
             Some(slot) => {
                 *slot = value;
@@ -350,6 +361,7 @@ impl Model for DrivelineFmu {
             v::GEAR_REQUEST => Ok(self.inputs.gear_request),
             v::SEED => Ok(self.seed),
             v::GEAR => Ok(self.outputs()?.gear),
+            v::SHIFT_PHASE => Ok(self.outputs()?.shift_phase),
             other => Err(ModelError::UnknownValueReference(other)),
         }
     }
@@ -418,35 +430,19 @@ impl Model for DrivelineFmu {
         self.cached = None;
         plant.do_step(inputs, step).map_err(plant_error)?;
         let ignored = plant.ignored_commands();
-        let mut warnings = Vec::new();
-        if ignored.gear_change && !self.warned.gear_change {
-            warnings.push(format!(
-                "gearRequest changed to {}: shifts are not modeled, gear {} stays engaged",
+        if ignored.gear_out_of_range && !self.warned.gear_out_of_range {
+            log.warning(&format!(
+                "gearRequest {} is not a forward gear 1..=8: ignored, gear {} stays engaged",
                 inputs.gear_request,
                 plant.gear()
             ));
         }
-        if ignored.lockup_open && !self.warned.lockup_open {
-            warnings.push(
-                "lockupCommand false: an open converter is not modeled, the lock-up stays closed"
-                    .to_owned(),
-            );
-        }
         self.warned = ignored;
-        if warnings.is_empty() {
-            Ok(StepOutcome::Complete)
-        } else {
-            for w in &warnings {
-                log.warning(w);
-            }
-            Ok(StepOutcome::Complete)
-        }
+        Ok(StepOutcome::Complete)
     }
 
     fn reset(&mut self) -> Result<(), ModelError> {
-        let loaded = self.loaded.take();
         *self = Self::fresh(self.resources.take());
-        self.loaded = loaded;
         Ok(())
     }
 
@@ -463,27 +459,16 @@ impl Model for DrivelineFmu {
         w.f64(self.inputs.true_crankshaft_torque_nm)
             .u32(self.inputs.gear_request as u32)
             .bool(self.inputs.lockup_command)
+            .f64(self.inputs.brake_torque_nm)
             .f64(self.start_time_s)
-            .bool(self.warned.gear_change)
-            .bool(self.warned.lockup_open);
+            .bool(self.warned.gear_out_of_range);
         match &self.plant {
             Some(plant) => {
-                let s = plant.snapshot();
-                let (noise_state, spare) = s.noise.to_parts();
-                w.bool(true)
-                    .f64(s.time_s)
-                    .u32(s.gear as u32)
-                    .f64(s.state.engine_speed_rad_s)
-                    .f64(s.state.twist_rad)
-                    .f64(s.state.wheel_speed_rad_s)
-                    .f64(s.state.oil_temperature_k)
-                    .u64(noise_state)
-                    .bool(spare.is_some())
-                    .f64(spare.unwrap_or(0.0))
-                    .f64(s.noise_left_nm)
-                    .f64(s.noise_right_nm)
-                    .bool(s.ignored.gear_change)
-                    .bool(s.ignored.lockup_open);
+                let words = plant.save();
+                w.bool(true).u64(words.len() as u64);
+                for word in words {
+                    w.u64(word);
+                }
             }
             None => {
                 w.bool(false);
@@ -514,36 +499,24 @@ impl Model for DrivelineFmu {
             true_crankshaft_torque_nm: r.f64("trueCrankshaftTorque").map_err(bad)?,
             gear_request: r.u32("gearRequest").map_err(bad)? as i32,
             lockup_command: r.bool("lockupCommand").map_err(bad)?,
+            brake_torque_nm: r.f64("brakeTorque").map_err(bad)?,
         };
         let start_time_s = r.f64("the start time").map_err(bad)?;
         let warned = IgnoredCommands {
-            gear_change: r.bool("a warning flag").map_err(bad)?,
-            lockup_open: r.bool("a warning flag").map_err(bad)?,
+            gear_out_of_range: r.bool("a warning flag").map_err(bad)?,
         };
-        let snapshot = if r.bool("the plant flag").map_err(bad)? {
-            let time_s = r.f64("the time").map_err(bad)?;
-            let gear = r.u32("the gear").map_err(bad)? as i32;
-            let state = DrivelineState {
-                engine_speed_rad_s: r.f64("the engine speed").map_err(bad)?,
-                twist_rad: r.f64("the twist").map_err(bad)?,
-                wheel_speed_rad_s: r.f64("the wheel speed").map_err(bad)?,
-                oil_temperature_k: r.f64("the oil temperature").map_err(bad)?,
-            };
-            let noise_state = r.u64("the noise state").map_err(bad)?;
-            let has_spare = r.bool("the noise flag").map_err(bad)?;
-            let spare = r.f64("the spare normal").map_err(bad)?;
-            Some(DrivelineSnapshot {
-                time_s,
-                gear,
-                state,
-                noise: GaussianNoise::from_parts(noise_state, has_spare.then_some(spare)),
-                noise_left_nm: r.f64("the left noise").map_err(bad)?,
-                noise_right_nm: r.f64("the right noise").map_err(bad)?,
-                ignored: IgnoredCommands {
-                    gear_change: r.bool("a flag").map_err(bad)?,
-                    lockup_open: r.bool("a flag").map_err(bad)?,
-                },
-            })
+        let words = if r.bool("the plant flag").map_err(bad)? {
+            let count = r.u64("the plant's word count").map_err(bad)?;
+            if count > 4096 {
+                return Err(bad(format!(
+                    "the plant's word count is {count}, at most 4096"
+                )));
+            }
+            let mut words = Vec::with_capacity(count as usize);
+            for _ in 0..count {
+                words.push(r.u64("a plant word").map_err(bad)?);
+            }
+            Some(words)
         } else {
             None
         };
@@ -555,18 +528,19 @@ impl Model for DrivelineFmu {
         self.warned = warned;
         self.plant = None;
         self.cached = None;
-        if let Some(snapshot) = snapshot {
-            // Rebuild with the saved parameters in the saved gear, then restore the state.
-            self.inputs = DrivelineInputs {
-                gear_request: snapshot.gear,
-                lockup_command: true,
-                ..inputs
-            };
-            let mut plant = self.build()?;
-            plant.restore(&snapshot).map_err(plant_error)?;
+        self.inputs = inputs;
+        if let Some(words) = words {
+            // Rebuild with the saved parameters (in any valid gear), then restore the state.
+            let requested = self.inputs.gear_request;
+            if !(1..=8).contains(&requested) {
+                self.inputs.gear_request = 1;
+            }
+            let built = self.build();
+            self.inputs.gear_request = requested;
+            let mut plant = built?;
+            plant.load(&words).map_err(plant_error)?;
             self.plant = Some(plant);
         }
-        self.inputs = inputs;
         Ok(())
     }
 }

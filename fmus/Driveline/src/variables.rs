@@ -10,7 +10,7 @@ use crankcheck_plant::driveline::DrivelineParams;
 
 /// The model's metadata in modelDescription.xml.
 pub const INFO: ModelInfo = ModelInfo {
-    description: "Driveline, vehicle and wheel torque sensors of the demo car (lock-up closed, fixed gear) with the true internal torques",
+    description: "Driveline, vehicle and wheel torque sensors of the demo car: torque converter with lock-up clutch, clutch-to-clutch shifts 1-8, physical losses; with the true internal torques and energies",
     author: "crankcheck",
     version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment {
@@ -47,6 +47,18 @@ pub const TRUE_TABLE_CLAMPED: u32 = 19;
 pub const SEED: u32 = 29;
 pub const TABLE_GEARBOX_LOSS: u32 = 37;
 pub const TABLE_OIL_PUMP_LOSS: u32 = 38;
+// Added with the converter and the shifts.
+pub const BRAKE_TORQUE: u32 = 61;
+pub const SHIFT_PHASE: u32 = 62;
+pub const TORQUE_INTERVENTION: u32 = 63;
+pub const TRUE_CONVERTER_PUMP_TORQUE: u32 = 64;
+pub const TRUE_CONVERTER_TURBINE_TORQUE: u32 = 65;
+pub const TRUE_LOCKUP_CLUTCH_TORQUE: u32 = 66;
+pub const TRUE_FINAL_DRIVE_LOSS: u32 = 67;
+pub const TRUE_TURBINE_ACCELERATION: u32 = 68;
+pub const TRUE_ENGINE_WORK: u32 = 69;
+pub const TRUE_DISSIPATED_ENERGY: u32 = 70;
+pub const TRUE_STORED_ENERGY: u32 = 71;
 
 /// Start value of `trueCrankshaftTorque` [N·m] (scenario 1 starts with 20 N·m).
 pub const START_CRANKSHAFT_TORQUE_NM: f64 = 20.0;
@@ -214,12 +226,77 @@ pub const HEAT_CONDUCTANCE: (u32, &str, Option<&str>, &str) = (
     "Heat conductance from the oil to ambient",
 );
 
+/// The Real parameters of the converter, the clutches and the shift control.
+pub const CONTROL_PARAMETERS: [(u32, &str, Option<&str>, &str); 10] = [
+    (
+        72,
+        "truth.finalDriveLossScale",
+        Some("1"),
+        "True final drive loss = this x its physical model",
+    ),
+    (
+        73,
+        "clutch.capacity",
+        Some("N.m"),
+        "Holding torque capacity of the engaged gear's clutches, at the gearbox input",
+    ),
+    (
+        74,
+        "shift.fillTime",
+        Some("s"),
+        "Shift: filling of the on-coming clutch before it carries torque",
+    ),
+    (
+        75,
+        "shift.torquePhaseTime",
+        Some("s"),
+        "Shift: torque phase of an upshift (capacity exchange), release of a downshift",
+    ),
+    (
+        76,
+        "shift.inertiaPhaseTime",
+        Some("s"),
+        "Shift: aimed duration of the speed synchronization (inertia phase)",
+    ),
+    (
+        77,
+        "shift.interventionShare",
+        Some("1"),
+        "Shift: share of the synchronization torque asked of the engine (torqueIntervention) in an upshift",
+    ),
+    (
+        78,
+        "shift.completionTime",
+        Some("s"),
+        "Shift: ramp of the on-coming clutch to its holding capacity",
+    ),
+    (
+        79,
+        "lockup.capacity",
+        Some("N.m"),
+        "Torque capacity of the fully applied lock-up clutch",
+    ),
+    (
+        80,
+        "lockup.engageTime",
+        Some("s"),
+        "Lock-up clutch capacity ramp 0 -> full on closing (slip-controlled engagement)",
+    ),
+    (
+        81,
+        "lockup.releaseTime",
+        Some("s"),
+        "Lock-up clutch capacity ramp full -> 0 on opening",
+    ),
+];
+
 /// Every Real parameter in value-reference order.
 pub fn real_parameters()
 -> impl Iterator<Item = (u32, &'static str, Option<&'static str>, &'static str)> {
     REAL_PARAMETERS
         .into_iter()
         .chain(std::iter::once(HEAT_CONDUCTANCE))
+        .chain(CONTROL_PARAMETERS)
 }
 
 /// The field of `params` behind a Real parameter's value reference.
@@ -256,6 +333,16 @@ pub fn real_parameter(params: &mut DrivelineParams, vr: u32) -> Option<&mut f64>
         58 => &mut params.ambient_temperature_k,
         59 => &mut params.oil_heat_capacity_j_per_k,
         60 => &mut params.oil_heat_conductance_w_per_k,
+        72 => &mut params.final_drive_loss_scale,
+        73 => &mut params.clutch_capacity_nm,
+        74 => &mut params.shift.fill_time_s,
+        75 => &mut params.shift.torque_phase_time_s,
+        76 => &mut params.shift.inertia_phase_time_s,
+        77 => &mut params.shift.intervention_share,
+        78 => &mut params.shift.completion_time_s,
+        79 => &mut params.lockup.capacity_nm,
+        80 => &mut params.lockup.engage_time_s,
+        81 => &mut params.lockup.release_time_s,
         _ => return None,
     })
 }
@@ -331,7 +418,7 @@ pub fn table() -> Vec<Variable> {
             VarType::Integer,
             Causality::Input,
             Variability::Discrete,
-            "Requested gear (the gear at initialization is engaged; shifts are not modeled)",
+            "Requested gear 1-8: a change starts a clutch-to-clutch shift (others are ignored, with a warning)",
         )
         .with_start(Start::Integer(START_GEAR)),
         Variable::new(
@@ -340,7 +427,7 @@ pub fn table() -> Vec<Variable> {
             VarType::Boolean,
             Causality::Input,
             Variability::Discrete,
-            "Lock-up clutch command (must be true: only a closed lock-up clutch is modeled)",
+            "Lock-up clutch command: true ramps its capacity up (it locks at zero slip), false ramps it down",
         )
         .with_start(Start::Boolean(true)),
         output(
@@ -411,7 +498,7 @@ pub fn table() -> Vec<Variable> {
             TRUE_OIL_PUMP_INPUT_TORQUE,
             VarType::Real,
             Some("N.m"),
-            "True oil pump input-side torque (crankshaft torque minus accessory load and engine + converter inertia)",
+            "True oil pump input-side torque (crankshaft torque minus accessory load and the engine + converter pump inertia)",
         ),
         output(
             "trueOilPumpLoss",
@@ -425,14 +512,14 @@ pub fn table() -> Vec<Variable> {
             TRUE_GEARBOX_INPUT_TORQUE,
             VarType::Real,
             Some("N.m"),
-            "True gearbox input torque (converter output, lock-up closed)",
+            "True gearbox input torque: converter turbine torque plus lock-up clutch torque",
         ),
         output(
             "trueGearboxLoss",
             TRUE_GEARBOX_LOSS,
             VarType::Real,
             Some("N.m"),
-            "True gearbox loss, input-referred",
+            "True gearbox loss, input-referred: drag (bearings, churning, open clutches) plus mesh losses",
         ),
         output(
             "trueGearboxOutputTorque",
@@ -452,7 +539,7 @@ pub fn table() -> Vec<Variable> {
             "trueTableClamped",
             TRUE_TABLE_CLAMPED,
             VarType::Boolean,
-            "A true loss table was evaluated outside its axes",
+            "Always false: the losses are physical models, not tables (kept for existing connections)",
         ),
     ];
     for row in real_parameters().take(9) {
@@ -471,15 +558,89 @@ pub fn table() -> Vec<Variable> {
         "table.gearboxLoss",
         TABLE_GEARBOX_LOSS,
         TABLE_FILES[0],
-        "True gearbox loss table under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)",
+        "Not used: the losses are physical models (kept so existing parameter sets load)",
     ));
     rows.push(Variable::string_parameter(
         "table.oilPumpLoss",
         TABLE_OIL_PUMP_LOSS,
         TABLE_FILES[1],
-        "True oil pump loss table under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)",
+        "Not used: the oil pump loss is a physical model (kept so existing parameter sets load)",
     ));
-    for row in real_parameters().skip(16) {
+    for row in real_parameters().skip(16).take(22) {
+        rows.push(parameter_row(&mut defaults, row));
+    }
+    rows.push(Variable::real_input(
+        "brakeTorque",
+        BRAKE_TORQUE,
+        0.0,
+        Some("N.m"),
+        "Brake torque, total at the wheels (>= 0, opposes the wheels' rotation)",
+    ));
+    rows.push(discrete_output(
+        "shiftPhase",
+        SHIFT_PHASE,
+        VarType::Integer,
+        "Gearbox control phase: 0 steady, 1 fill, 2 torque phase (release), 3 inertia phase (synchronization), 4 completion",
+    ));
+    for (name, vr, unit, description) in [
+        (
+            "torqueIntervention",
+            TORQUE_INTERVENTION,
+            "N.m",
+            "Engine torque reduction the gearbox control requests during a shift (to EngineEcm)",
+        ),
+        (
+            "trueConverterPumpTorque",
+            TRUE_CONVERTER_PUMP_TORQUE,
+            "N.m",
+            "True hydraulic torque the converter pump absorbs",
+        ),
+        (
+            "trueConverterTurbineTorque",
+            TRUE_CONVERTER_TURBINE_TORQUE,
+            "N.m",
+            "True hydraulic torque the converter turbine delivers",
+        ),
+        (
+            "trueLockupClutchTorque",
+            TRUE_LOCKUP_CLUTCH_TORQUE,
+            "N.m",
+            "True torque through the lock-up clutch",
+        ),
+        (
+            "trueFinalDriveLoss",
+            TRUE_FINAL_DRIVE_LOSS,
+            "N.m",
+            "True final drive loss, referred to its input",
+        ),
+        (
+            "trueTurbineAcceleration",
+            TRUE_TURBINE_ACCELERATION,
+            "rad/s2",
+            "True turbine (gearbox input) angular acceleration",
+        ),
+        (
+            "trueEngineWork",
+            TRUE_ENGINE_WORK,
+            "J",
+            "Work of the crankshaft torque since the start",
+        ),
+        (
+            "trueDissipatedEnergy",
+            TRUE_DISSIPATED_ENERGY,
+            "J",
+            "Energy since the start into every loss, the brake, the accessory load and the road load",
+        ),
+        (
+            "trueStoredEnergy",
+            TRUE_STORED_ENERGY,
+            "J",
+            "Kinetic and elastic energy stored now (trueEngineWork - trueDissipatedEnergy - its change is 0)",
+        ),
+    ] {
+        rows.push(output(name, vr, VarType::Real, Some(unit), description));
+    }
+    for row in real_parameters().skip(38) {
         rows.push(parameter_row(&mut defaults, row));
     }
     rows
@@ -489,6 +650,8 @@ pub fn table() -> Vec<Variable> {
 pub fn has_direct_feedthrough(vr: u32) -> bool {
     (TRUE_ENGINE_ACCELERATION..=TRUE_GEARBOX_OUTPUT_TORQUE).contains(&vr)
         || vr == TRUE_TABLE_CLAMPED
+        || vr == TRUE_LOCKUP_CLUTCH_TORQUE
+        || vr == TRUE_TURBINE_ACCELERATION
 }
 
 #[cfg(test)]

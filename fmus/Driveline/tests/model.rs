@@ -3,13 +3,13 @@
 //! `src/variables.rs`): outputs against the plant model, parameters, FMU states.
 
 use crankcheck_fmi2_export::{InstantiateContext, Logger, Model, ModelError};
-use crankcheck_plant::driveline::{Driveline, DrivelineInputs, DrivelineParams, DrivelineTables};
+use crankcheck_plant::driveline::{Driveline, DrivelineInputs, DrivelineParams};
 use driveline::DrivelineFmu;
 use driveline::variables as v;
 use std::path::Path;
 
 fn instance() -> DrivelineFmu {
-    // The tables `cargo xtask fmus` packs under `resources/`.
+    // What `cargo xtask fmus` packs under `resources/` (the plant reads none of it).
     let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/vehicle");
     let context = InstantiateContext {
         instance_name: "test",
@@ -38,20 +38,15 @@ fn outputs_equal_the_plant_model() {
         true_crankshaft_torque_nm: tau,
         gear_request: 3,
         lockup_command: true,
+        brake_torque_nm: 0.0,
     };
-    let mut plant = Driveline::new(
-        params,
-        DrivelineTables::nominal().unwrap(),
-        0.0,
-        inputs(250.0),
-    )
-    .unwrap();
+    let mut plant = Driveline::new(params, 0.0, inputs(250.0)).unwrap();
     for k in 0..50 {
         let tau = 250.0 + k as f64;
         fmu.set_real(v::TRUE_CRANKSHAFT_TORQUE, tau, &log).unwrap();
         fmu.do_step(k as f64 * 0.01, 0.01, &log).unwrap();
         plant.do_step(inputs(tau), 0.01).unwrap();
-        let o = plant.outputs(tau);
+        let o = plant.outputs_with(tau);
         assert_eq!(fmu.get_real(v::ENGINE_SPEED).unwrap(), o.engine_speed_rad_s);
         assert_eq!(
             fmu.get_real(v::WHEEL_TORQUE_LEFT).unwrap(),
@@ -106,7 +101,7 @@ fn fmu_state_round_trip_continues_identically() {
 }
 
 #[test]
-fn bad_parameters_and_tables_are_named() {
+fn bad_parameters_are_named() {
     let log = Logger::memory("test");
     let mut fmu = instance();
     fmu.set_real(40, 1.5, &log).unwrap(); // finalDriveEfficiency
@@ -114,11 +109,6 @@ fn bad_parameters_and_tables_are_named() {
         Err(ModelError::Parameter { name, .. }) => assert_eq!(name, "finalDriveEfficiency"),
         other => panic!("{other:?}"),
     }
-    let mut fmu = instance();
-    fmu.set_string(v::TABLE_GEARBOX_LOSS, "missing.csv", &log)
-        .unwrap();
-    let error = fmu.exit_initialization_mode(&log).unwrap_err().to_string();
-    assert!(error.contains("missing.csv"), "{error}");
     let mut fmu = instance();
     fmu.set_integer(v::GEAR_REQUEST, 0, &log).unwrap();
     match fmu.exit_initialization_mode(&log) {
@@ -164,7 +154,7 @@ const READ: [u32; 17] = [
 
 /// What [`READ`] must return: the plant's outputs under `tau`, the input, the parameter.
 fn expected(plant: &Driveline, tau: f64, offset_left: f64) -> [f64; 17] {
-    let o = plant.outputs(tau);
+    let o = plant.outputs_with(tau);
     let i = o.internals;
     [
         o.wheel_torque_left_nm,
@@ -177,10 +167,10 @@ fn expected(plant: &Driveline, tau: f64, offset_left: f64) -> [f64; 17] {
         o.vehicle_speed_m_s,
         offset_left,
         i.engine_acceleration_rad_s2,
-        i.oil_pump_input_torque_nm,
-        i.oil_pump_loss_nm,
+        o.oil_pump_input_torque_nm,
+        i.pump_drive_torque_nm,
         i.gearbox_input_torque_nm,
-        i.gearbox_loss_nm,
+        o.gearbox_loss_nm,
         i.gearbox_output_torque_nm,
         i.wheel_torque_nm,
         i.wheel_torque_nm,
@@ -199,6 +189,7 @@ fn batched_reads_equal_the_plant_and_follow_every_change() {
         true_crankshaft_torque_nm: tau,
         gear_request: gear,
         lockup_command: true,
+        brake_torque_nm: 0.0,
     };
     let plant_with = |offset_left: f64, tau: f64, gear: i32| {
         let params = DrivelineParams {
@@ -208,13 +199,7 @@ fn batched_reads_equal_the_plant_and_follow_every_change() {
             },
             ..Default::default()
         };
-        Driveline::new(
-            params,
-            DrivelineTables::nominal().unwrap(),
-            0.0,
-            inputs(tau, gear),
-        )
-        .unwrap()
+        Driveline::new(params, 0.0, inputs(tau, gear)).unwrap()
     };
     let mut values = [0.0; 17];
     // Initialization mode: each read reflects the values set so far.
@@ -266,7 +251,6 @@ fn batched_reads_equal_the_plant_and_follow_every_change() {
             bits(&expected(&plant, later, 5.0)),
             "step {k}"
         );
-        let clamped = plant.outputs(later).internals.table_clamped;
-        assert_eq!(fmu.get_boolean(v::TRUE_TABLE_CLAMPED).unwrap(), clamped);
+        assert!(!fmu.get_boolean(v::TRUE_TABLE_CLAMPED).unwrap());
     }
 }

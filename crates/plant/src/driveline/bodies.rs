@@ -38,7 +38,7 @@
 //! torques on the output. The mesh loss depends on `T_X`; a fixed-point iteration on `L_X`
 //! converges because `|∂L_X/∂T_X|` is a few per cent.
 
-use crate::powertrain::physics::{
+use crate::driveline::physics::{
     ConverterParams, FinalDriveParams, GearboxLossParams, OilPumpParams,
 };
 

@@ -32,8 +32,8 @@
 //!
 //! A new gear request during a shift is kept and served after the shift.
 
-use crate::powertrain::bodies::Path;
-use crate::powertrain::params::ShiftParams;
+use crate::driveline::bodies::Path;
+use crate::driveline::params::ShiftParams;
 
 /// Time the on-coming clutch's pressure takes to rise from its torque-phase value to the
 /// inertia phase's [s] (a step would jolt the output, whose inertia is small).

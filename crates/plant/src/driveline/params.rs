@@ -1,7 +1,7 @@
 //! The Driveline's parameters: the demo car by default, each checked against its rule.
 
-use crate::powertrain::bodies::{Bodies, Losses, RoadLoad};
-use crate::powertrain::physics::{
+use crate::driveline::bodies::{Bodies, Losses, RoadLoad};
+use crate::driveline::physics::{
     ConverterParams, FinalDriveParams, GearboxLossParams, OilPumpParams,
 };
 use crate::vehicle_data as vd;
