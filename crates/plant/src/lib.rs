@@ -21,7 +21,9 @@ pub mod coupled;
 pub mod driveline;
 pub mod driver;
 pub mod engine_ecm;
+pub mod losses;
 pub mod noise;
+pub mod oil;
 pub mod table;
 pub mod vehicle_data;
 
