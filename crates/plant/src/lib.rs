@@ -17,6 +17,7 @@
 //! - [`coupled`]: the three plants coupled as a co-simulation master couples their FMUs.
 #![forbid(unsafe_code)]
 
+pub mod converter;
 pub mod coupled;
 pub mod driveline;
 pub mod driver;
