@@ -26,6 +26,7 @@ pub mod losses;
 pub mod noise;
 pub mod oil;
 pub mod table;
+pub mod variation;
 pub mod vehicle_data;
 
 /// Errors of the plant models: bad parameters and bad tables.
