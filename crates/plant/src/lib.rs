@@ -18,12 +18,16 @@
 //! - [`coupled`]: the three plants coupled as a co-simulation master couples their FMUs.
 #![forbid(unsafe_code)]
 
+pub mod converter;
 pub mod coupled;
 pub mod driveline;
 pub mod driver;
 pub mod engine_ecm;
+pub mod losses;
 pub mod noise;
+pub mod oil;
 pub mod table;
+pub mod variation;
 pub mod vehicle_data;
 
 /// Errors of the plant models: bad parameters and bad tables.
