@@ -51,7 +51,6 @@
 
 pub mod bodies;
 pub mod params;
-pub mod physics;
 pub mod shift;
 pub mod snapshot;
 

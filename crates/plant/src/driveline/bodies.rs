@@ -38,9 +38,8 @@
 //! torques on the output. The mesh loss depends on `T_X`; a fixed-point iteration on `L_X`
 //! converges because `|∂L_X/∂T_X|` is a few per cent.
 
-use crate::driveline::physics::{
-    ConverterParams, FinalDriveParams, GearboxLossParams, OilPumpParams,
-};
+use crate::converter::ConverterParams;
+use crate::losses::{FinalDriveParams, GearboxLossParams, OilPumpParams};
 
 /// Index of each entry of the state vector.
 pub mod ix {

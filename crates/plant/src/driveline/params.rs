@@ -1,9 +1,8 @@
 //! The Driveline's parameters: the demo car by default, each checked against its rule.
 
+use crate::converter::ConverterParams;
 use crate::driveline::bodies::{Bodies, Losses, RoadLoad};
-use crate::driveline::physics::{
-    ConverterParams, FinalDriveParams, GearboxLossParams, OilPumpParams,
-};
+use crate::losses::{FinalDriveParams, GearboxLossParams, OilPumpParams};
 use crate::vehicle_data as vd;
 use crate::{PlantError, check};
 
@@ -249,7 +248,10 @@ impl DrivelineParams {
         for (name, value, rule) in self.rules() {
             check(name, value, rule.text(), |v| rule.holds(v))?;
         }
-        Ok(())
+        self.gearbox_losses.validate()?;
+        self.final_drive.validate()?;
+        self.oil_pump.validate()?;
+        self.converter.validate()
     }
 
     /// The scalar parameters as (name, value, rule), in the order they are checked.
