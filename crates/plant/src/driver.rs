@@ -1,10 +1,27 @@
-//! Driver scenarios: time schedules of torque request, gear request and lock-up command.
+//! The driver and the TCU's strategy: scenarios 1–7, a closed-loop speed driver, brake,
+//! pedal → torque request (fuel cut, idle governor), shift and lock-up schedules.
 //!
-//! A scenario is open loop in time: the torque request is piecewise linear between breakpoints
-//! `(t, τ_req)` and held after the last one; the gear request and the lock-up command are
-//! constant. A torque request ≤ 0 means fuel cut (see [`crate::engine_ecm`]). The speeds given
-//! below are those the nominal demo vehicle (1700 kg, flat road, `initialVehicleSpeed` 6.7 m/s
-//! ≈ 1200 rpm in 3rd) reaches; a heavier car or a grade shifts them.
+//! The driver is a stepped model ([`Driver`]): its outputs (`torqueRequest`, `gearRequest`,
+//! `lockupCommand`, `pedal`, `brakeTorque`) are functions of its state only; the inputs
+//! (`vehicleSpeed`, `engineSpeed`, `gear`, from the Driveline) sampled at the start of a step
+//! act at its end. Scenarios 1 and 2 are open loop in time (a torque timeline, gear 3,
+//! lock-up closed); 3–7 are programs of stages ([`program`]) that end on time, engine speed,
+//! vehicle speed or the engaged gear. A torque request ≤ 0 means fuel cut (see
+//! [`crate::engine_ecm`]). Speeds below are those of the nominal demo vehicle (1700 kg, flat
+//! road).
+//!
+//! | part | module | what |
+//! |---|---|---|
+//! | timelines | [`timeline`] | scenarios 1 and 2: torque piecewise linear in time |
+//! | speed driver | [`speed_control`] | PI + acceleration feed-forward, anti-windup, pedal/brake split with a dead band |
+//! | pedal → torque | [`engine_request`] | `τ_req = pedal·τ_FL(ω_e)`, fuel cut 1200/1000 rpm, idle governor at 750 rpm |
+//! | shift schedule | [`shift_schedule`] | up/down lines in speed × pedal, 1 s minimum in a gear, kick-down |
+//! | lock-up schedule | [`lockup_schedule`] | closed from 3rd above 20 km/h, open on coast below 1100 rpm |
+//! | WLTC | [`wltc`] | the class 3b trace, `crates/plant/data/wltc_class3.csv` |
+//! | programs | [`program`] | the stages of scenarios 3–7 |
+//!
+//! In scenarios 1 and 2, `pedal` = `torqueRequest / τ_FL(engineSpeed)` (at most 1) and
+//! `brakeTorque` = 0. In every torque stage of scenario 3 the same holds.
 //!
 //! # Scenario 1: the thesis test (3rd gear, lock-up closed, warm oil)
 //!
@@ -43,241 +60,74 @@
 //! # Scenario 2: coast-down only
 //!
 //! Fuel cut from t = 0 (start the Driveline at `initialVehicleSpeed` ≈ 30.7 m/s for 5500 rpm
-//! in 3rd); the car coasts in 3rd gear. For residual-loss calibration runs.
+//! in 3rd); the car coasts in 3rd gear for 60 s. For residual-loss calibration runs.
 
-use crate::PlantError;
+//! # Scenario 3: the thesis test in gears 2–6 (lock-up closed)
+//!
+//! For each gear 2, 3, 4, 5, 6 in turn and each level L = 250, 300, 350 N·m: the request
+//! ramps to L in 0.5 s and holds until the engine speed input reaches **4000 rpm**; then to 0
+//! in 0.3 s (fuel cut) until it falls to **1000 rpm**; then a light request of 60 N·m (ramp
+//! 0.5 s) until **1200 rpm**, except after a gear's last level, where it runs on to
+//! `1200·i_g/i_{g+1}` rpm (1864, 1606, 1432, 1465 rpm), the gear request steps up and 20 N·m
+//! is held for 2 s: the next gear starts at 1200 rpm. The scenario starts with 2 s at
+//! 20 N·m in 2nd (start the Driveline at 4.32 m/s ≈ 1200 rpm in 2nd) and ends after the
+//! last coast-down in 6th, then holds fuel cut. Each phase also ends after a time limit
+//! (plateau 120 s, coast-down 240 s, recovery 60 s) should its speed never come.
+//!
+//! # Scenario 4: WLTC class 3b
+//!
+//! The speed driver follows the WLTC class 3b trace (1800 s), the shift and lock-up
+//! schedules live; start at standstill in 1st with the lock-up open.
+//!
+//! # Scenario 5: launches
+//!
+//! For pedal 30, 60 and 90 % in turn: 2 s held at a stop by the brake (1500 N·m), the pedal
+//! stepped to its value until the schedule has shifted 1→2→3→4 and 4th is engaged, 1 s
+//! more, then 1800 N·m of brake (pedal 0) until the car has stopped (< 0.05 m/s).
+//!
+//! # Scenario 6: tip-ins and tip-outs
+//!
+//! Gear held (schedule bypassed), lock-up closed. A block is pedal 10 % for 5 s, 60 % for
+//! 3 s (tip-in), 10 % for 5 s (tip-out), 0 for 5 s (tip-out to fuel cut); two blocks in 3rd
+//! (0–36 s), 3rd → 4th → 5th (36–40 s, 10 %), two blocks in 5th (40–76 s), then 10 % in 5th.
+//! Start the Driveline at ≈ 8.4 m/s (1500 rpm in 3rd).
+//!
+//! # Scenario 7: coast-downs
+//!
+//! Twice: 2 s held at a stop; the speed driver on a ramp at 1.5 m/s² to 100 km/h, held
+//! until 30 s after the ramp's start; pedal 0 (fuel cut) with the schedules live, so the
+//! gear steps down by the downshift lines, the fuel comes back below 1000 rpm and the
+//! lock-up opens on coast below 1100 rpm, until 10 km/h; then 1200 N·m of brake to a stop.
+//!
+//! # Durations
+//!
+//! | scenario | duration \[s\] |
+//! |---|---|
+//! | 1 | 196.3 (the timeline) |
+//! | 2 | 60 |
+//! | 3 | 1300 (the point-mass car: 1133) |
+//! | 4 | 1800 (the trace) |
+//! | 5 | 90 (65) |
+//! | 6 | 80 |
+//! | 7 | 300 (252) |
+//!
+//! The durations of 3, 5 and 7 are what the point-mass car of the tests needs (in
+//! brackets: when it enters the last stage), with a margin for the inertias and losses of
+//! the Driveline; a heavier car or a grade needs longer. After its last phase a scenario
+//! holds its last stage (fuel cut, the brake at a stop, or 10 % pedal).
 
-/// One phase of a scenario timeline: from `start_s`, the request goes linearly to
-/// `torque_nm` over `ramp_s` and is then held until the next phase.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Phase {
-    pub start_s: f64,
-    pub ramp_s: f64,
-    pub torque_nm: f64,
-    /// What the phase is for (documentation and plots).
-    pub label: &'static str,
-}
-
-const fn phase(start_s: f64, ramp_s: f64, torque_nm: f64, label: &'static str) -> Phase {
-    Phase {
-        start_s,
-        ramp_s,
-        torque_nm,
-        label,
-    }
-}
-
-/// Scenario 1 timeline (nominal demo vehicle).
-pub const SCENARIO_1_TIMELINE: [Phase; 13] = [
-    phase(0.0, 0.0, 20.0, "cruise at 1200 rpm"),
-    phase(2.0, 0.5, 250.0, "250 N.m plateau, 1200 -> 4000 rpm"),
-    phase(9.5, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
-    phase(12.5, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
-    phase(63.9, 0.5, 60.0, "back to 1200 rpm"),
-    phase(69.9, 0.5, 300.0, "300 N.m plateau, 1200 -> 4000 rpm"),
-    phase(76.1, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
-    phase(79.0, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
-    phase(130.5, 0.5, 60.0, "back to 1200 rpm"),
-    phase(136.4, 0.5, 350.0, "350 N.m plateau, 1200 -> 4000 rpm"),
-    phase(141.8, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
-    phase(144.6, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
-    phase(196.3, 0.0, 0.0, "end"),
-];
-
-/// Scenario 2 timeline.
-pub const SCENARIO_2_TIMELINE: [Phase; 1] = [phase(0.0, 0.0, 0.0, "fuel-cut coast-down in 3rd")];
-
-/// Commands of the driver at one instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DriverCommands {
-    /// `torqueRequest` [N·m].
-    pub torque_request_nm: f64,
-    /// `gearRequest`.
-    pub gear_request: i32,
-    /// `lockupCommand`.
-    pub lockup_command: bool,
-}
-
-/// A built-in scenario.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scenario {
-    timeline: &'static [Phase],
-    gear: i32,
-    lockup: bool,
-}
-
-impl Scenario {
-    /// The built-in scenario `number` (parameter `scenario`).
-    pub fn new(number: i32) -> Result<Self, PlantError> {
-        match number {
-            1 => Ok(Self {
-                timeline: &SCENARIO_1_TIMELINE,
-                gear: 3,
-                lockup: true,
-            }),
-            2 => Ok(Self {
-                timeline: &SCENARIO_2_TIMELINE,
-                gear: 3,
-                lockup: true,
-            }),
-            other => Err(PlantError::Parameter {
-                name: "scenario",
-                expected: "1 (thesis test) or 2 (coast-down)",
-                actual: format!("{other}"),
-            }),
-        }
-    }
-
-    pub fn timeline(&self) -> &'static [Phase] {
-        self.timeline
-    }
-
-    /// The end of the timeline \[s\] (the last phase's start plus its ramp).
-    pub fn duration_s(&self) -> f64 {
-        self.timeline.last().map_or(0.0, |p| p.start_s + p.ramp_s)
-    }
-
-    /// The commands at time `t_s`.
-    pub fn commands(&self, t_s: f64) -> DriverCommands {
-        self.commands_near(t_s, &mut 0)
-    }
-
-    /// [`Scenario::commands`], the phase search starting at `phase_hint` (the previous call's
-    /// phase: communication points move forward one phase at a time) and leaving the phase
-    /// found there. The result does not depend on the hint.
-    ///
-    /// The commands at `t` come from the last phase that has started by `t` (the first
-    /// phase whose start lies after `t` ends the timeline for `t`; a NaN `t` passes every
-    /// phase) and the torque of the phase before it, which a ramp starts from.
-    pub fn commands_near(&self, t_s: f64, phase_hint: &mut usize) -> DriverCommands {
-        let timeline = self.timeline;
-        let count = timeline.len();
-        // `started` = the index of the first phase that has not started by t (or `count`).
-        // The starts do not decrease, so checking the neighbours of the hint is enough.
-        let waits = |k: usize| t_s < timeline[k].start_s;
-        let mut started = (*phase_hint).min(count);
-        if !((started == 0 || !waits(started - 1)) && (started == count || waits(started))) {
-            started = timeline
-                .iter()
-                .position(|p| t_s < p.start_s)
-                .unwrap_or(count);
-        }
-        *phase_hint = started;
-        let first = timeline.first().map_or(0.0, |p| p.torque_nm);
-        let torque = match started.checked_sub(1).and_then(|k| timeline.get(k)) {
-            None => first,
-            Some(p) => {
-                let held = started
-                    .checked_sub(2)
-                    .and_then(|k| timeline.get(k))
-                    .map_or(first, |q| q.torque_nm);
-                if p.ramp_s > 0.0 && t_s < p.start_s + p.ramp_s {
-                    held + (p.torque_nm - held) * (t_s - p.start_s) / p.ramp_s
-                } else {
-                    p.torque_nm
-                }
-            }
-        };
-        DriverCommands {
-            torque_request_nm: torque,
-            gear_request: self.gear,
-            lockup_command: self.lockup,
-        }
-    }
-}
-
+pub mod engine_request;
+pub mod lockup_schedule;
+mod model;
+pub mod program;
+mod scenario;
+pub mod shift_schedule;
+pub mod speed_control;
 #[cfg(test)]
-mod tests {
-    use super::*;
+mod tests;
+pub mod timeline;
+pub mod wltc;
 
-    #[test]
-    fn schedule_interpolates_the_ramps() {
-        let s = Scenario::new(1).unwrap();
-        assert_eq!(s.commands(0.0).torque_request_nm, 20.0);
-        assert_eq!(s.commands(1.99).torque_request_nm, 20.0);
-        // Halfway up the first ramp: 20 + 0.5·(250 − 20) = 135.
-        assert!((s.commands(2.25).torque_request_nm - 135.0).abs() < 1e-12);
-        assert_eq!(s.commands(5.0).torque_request_nm, 250.0);
-        assert_eq!(s.commands(20.0).torque_request_nm, 0.0);
-        assert_eq!(s.commands(1e6).torque_request_nm, 0.0);
-        let c = s.commands(3.0);
-        assert_eq!((c.gear_request, c.lockup_command), (3, true));
-    }
-
-    /// The schedule as a scan of the whole timeline: each phase that has started replaces
-    /// the torque, a ramp starting from the torque of the phase before.
-    fn scanned(s: &Scenario, t_s: f64) -> f64 {
-        let mut torque = s.timeline().first().map_or(0.0, |p| p.torque_nm);
-        let mut held = torque;
-        for p in s.timeline() {
-            if t_s < p.start_s {
-                break;
-            }
-            torque = if p.ramp_s > 0.0 && t_s < p.start_s + p.ramp_s {
-                held + (p.torque_nm - held) * (t_s - p.start_s) / p.ramp_s
-            } else {
-                p.torque_nm
-            };
-            held = p.torque_nm;
-        }
-        torque
-    }
-
-    #[test]
-    fn the_phase_hint_changes_no_command() {
-        for number in [1, 2] {
-            let s = Scenario::new(number).unwrap();
-            let mut times: Vec<f64> = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0];
-            for p in s.timeline() {
-                for dt in [-1e-9, 0.0, 1e-9, 0.1] {
-                    times.push(p.start_s + dt);
-                    times.push(p.start_s + p.ramp_s + dt);
-                }
-            }
-            // Forward in 10 ms steps, then the same times in a shuffled order.
-            times.extend((0..20_000).map(|k| k as f64 * 0.01));
-            let shuffled: Vec<f64> = (0..times.len())
-                .map(|k| times[(k * 7919) % times.len()])
-                .collect();
-            let mut hint = 0;
-            for t in times.iter().chain(&shuffled).copied() {
-                let expected = scanned(&s, t);
-                for start in [hint, 0, 5, 13, 99] {
-                    let mut h = start;
-                    let c = s.commands_near(t, &mut h);
-                    assert_eq!(
-                        c.torque_request_nm.to_bits(),
-                        expected.to_bits(),
-                        "{t} {start}"
-                    );
-                }
-                s.commands_near(t, &mut hint);
-                assert_eq!(
-                    s.commands(t).torque_request_nm.to_bits(),
-                    expected.to_bits()
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn timelines_are_ordered() {
-        for number in [1, 2] {
-            let s = Scenario::new(number).unwrap();
-            for pair in s.timeline().windows(2) {
-                assert!(pair[0].start_s + pair[0].ramp_s <= pair[1].start_s);
-            }
-        }
-    }
-
-    #[test]
-    fn unknown_scenario_is_refused() {
-        assert!(matches!(
-            Scenario::new(7),
-            Err(PlantError::Parameter {
-                name: "scenario",
-                ..
-            })
-        ));
-    }
-}
+pub use model::{Driver, DriverInputs, DriverOutputs, DriverState, START_INPUTS, STATE_VALUES};
+pub use scenario::{DriverCommands, Scenario, VALID_SCENARIOS};
+pub use timeline::{Phase, SCENARIO_1_TIMELINE, SCENARIO_2_TIMELINE};

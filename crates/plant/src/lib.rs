@@ -8,7 +8,8 @@
 //! - [`vehicle_data`]: the demo vehicle's formulas (loss maps, converter, engine curves) and the
 //!   CSV tables generated from them;
 //! - [`table`]: the long-form loss-map CSV reader with multilinear interpolation;
-//! - [`driver`]: time schedules of torque request, gear request and lock-up command;
+//! - [`driver`]: the driver scenarios 1–7, the closed-loop speed driver, brake, fuel cut and
+//!   idle governor, and the shift and lock-up schedules;
 //! - [`engine_ecm`]: engine torque (first-order lag, full load, fuel-cut drag) and the ECM's
 //!   modeled torque with its errors and CAN delay;
 //! - [`driveline`]: lumped engine-side inertia, losses, final drive, compliant half-shafts,
