@@ -1,9 +1,11 @@
-//! `DriverScenario.fmu`: the built-in driver scenarios of [`crankcheck_plant::driver`] as an
-//! FMI 2.0 Co-Simulation FMU.
+//! `DriverScenario.fmu`: the driver of [`crankcheck_plant::driver`] as an FMI 2.0
+//! Co-Simulation FMU.
 //!
-//! Integer parameter `scenario` (1: the thesis test, 2: coast-down only; see the module docs
-//! of `crankcheck_plant::driver` for the timelines); outputs `torqueRequest`, `gearRequest`,
-//! `lockupCommand` at the current time, measured from the experiment's start time. No inputs.
+//! Integer parameter `scenario` (1–7; see the module docs of `crankcheck_plant::driver`);
+//! inputs `vehicleSpeed`, `engineSpeed`, `gear` (from the Driveline); outputs
+//! `torqueRequest`, `gearRequest`, `lockupCommand`, `pedal`, `brakeTorque`. The scenario's
+//! time counts from the experiment's start time. The outputs are functions of the state:
+//! a step from `t` to `t + h` uses the inputs set before it and sets the outputs of `t + h`.
 
 pub mod variables;
 
@@ -12,8 +14,13 @@ use crankcheck_fmi2_export::{
     export_fmi2,
 };
 use crankcheck_plant::PlantError;
-use crankcheck_plant::driver::{DriverCommands, Scenario};
-pub use variables::{GEAR_REQUEST, LOCKUP_COMMAND, SCENARIO, TORQUE_REQUEST};
+use crankcheck_plant::driver::{
+    Driver, DriverInputs, DriverOutputs, DriverState, START_INPUTS, STATE_VALUES,
+};
+pub use variables::{
+    BRAKE_TORQUE, ENGINE_SPEED, GEAR, GEAR_REQUEST, LOCKUP_COMMAND, PEDAL, SCENARIO,
+    TORQUE_REQUEST, VEHICLE_SPEED,
+};
 
 /// The GUID of modelDescription/DriverScenario.xml.
 pub const GUID: &str = "{e7a4b2c9-6d13-4f80-b5e2-9c3a1f7d0e58}";
@@ -23,57 +30,41 @@ pub const GUID: &str = "{e7a4b2c9-6d13-4f80-b5e2-9c3a1f7d0e58}";
 pub struct DriverScenarioFmu {
     number: i32,
     start_time_s: f64,
-    time_s: f64,
-    /// The commands of the last query and the (scenario, time) they are for: the outputs of
-    /// one communication point are read by up to three calls.
-    cached: Option<(i32, f64, DriverCommands)>,
-    /// The scenario of `number` once built, and the phase of the last commands (where the
-    /// next phase search starts; no result depends on it).
-    built: Option<(i32, Scenario)>,
-    phase_hint: usize,
+    inputs: DriverInputs,
+    /// The driver from the end of initialization on.
+    driver: Option<Driver>,
 }
 
-fn scenario(number: i32) -> Result<Scenario, ModelError> {
-    Scenario::new(number).map_err(|e| match e {
+fn plant_error(error: PlantError) -> ModelError {
+    match error {
         PlantError::Parameter {
             name,
             expected,
             actual,
         } => ModelError::parameter(name, format!("expected {expected}, got {actual}")),
         other => ModelError::other(other.to_string()),
-    })
+    }
 }
 
 impl DriverScenarioFmu {
-    fn fresh(number: i32, start_time_s: f64, time_s: f64) -> Self {
+    fn fresh() -> Self {
         Self {
-            number,
-            start_time_s,
-            time_s,
-            cached: None,
-            built: None,
-            phase_hint: 0,
+            number: 1,
+            start_time_s: 0.0,
+            inputs: START_INPUTS,
+            driver: None,
         }
     }
 
-    fn commands(&mut self) -> Result<DriverCommands, ModelError> {
-        if let Some((number, time_s, commands)) = self.cached
-            && number == self.number
-            && time_s.to_bits() == self.time_s.to_bits()
-        {
-            return Ok(commands);
+    /// The outputs: the driver's, or before the end of initialization those a driver
+    /// started now from the present inputs would have.
+    fn outputs(&self) -> Result<DriverOutputs, ModelError> {
+        match &self.driver {
+            Some(driver) => Ok(driver.outputs()),
+            None => Driver::new(self.number, self.inputs)
+                .map(|d| d.outputs())
+                .map_err(plant_error),
         }
-        let built = match self.built {
-            Some((number, built)) if number == self.number => built,
-            _ => {
-                let built = scenario(self.number)?;
-                self.built = Some((self.number, built));
-                built
-            }
-        };
-        let commands = built.commands_near(self.time_s - self.start_time_s, &mut self.phase_hint);
-        self.cached = Some((self.number, self.time_s, commands));
-        Ok(commands)
     }
 }
 
@@ -86,7 +77,7 @@ impl Model for DriverScenarioFmu {
     }
 
     fn instantiate(_context: &InstantiateContext<'_>, _log: &Logger) -> Result<Self, ModelError> {
-        Ok(Self::fresh(1, 0.0, 0.0))
+        Ok(Self::fresh())
     }
 
     fn setup_experiment(
@@ -96,44 +87,61 @@ impl Model for DriverScenarioFmu {
         _tolerance: Option<f64>,
     ) -> Result<(), ModelError> {
         self.start_time_s = start_time;
-        self.time_s = start_time;
-        self.cached = None;
         Ok(())
     }
 
     fn exit_initialization_mode(&mut self, _log: &Logger) -> Result<Warnings, ModelError> {
-        scenario(self.number)?;
+        self.driver = Some(Driver::new(self.number, self.inputs).map_err(plant_error)?);
         Ok(Vec::new())
     }
 
     fn get_real(&mut self, vr: u32) -> Result<f64, ModelError> {
         match vr {
-            TORQUE_REQUEST => Ok(self.commands()?.torque_request_nm),
+            TORQUE_REQUEST => Ok(self.outputs()?.torque_request_nm),
+            PEDAL => Ok(self.outputs()?.pedal),
+            BRAKE_TORQUE => Ok(self.outputs()?.brake_torque_nm),
+            VEHICLE_SPEED => Ok(self.inputs.vehicle_speed_m_s),
+            ENGINE_SPEED => Ok(self.inputs.engine_speed_rad_s),
             other => Err(ModelError::UnknownValueReference(other)),
         }
+    }
+
+    fn set_real(&mut self, vr: u32, value: f64, _log: &Logger) -> Result<(), ModelError> {
+        let (slot, name) = match vr {
+            VEHICLE_SPEED => (&mut self.inputs.vehicle_speed_m_s, "vehicleSpeed"),
+            ENGINE_SPEED => (&mut self.inputs.engine_speed_rad_s, "engineSpeed"),
+            other => return Err(ModelError::UnknownValueReference(other)),
+        };
+        if !value.is_finite() {
+            return Err(ModelError::other(format!(
+                "input {name} must be finite, was {value}"
+            )));
+        }
+        *slot = value;
+        Ok(())
     }
 
     fn get_integer(&mut self, vr: u32) -> Result<i32, ModelError> {
         match vr {
             SCENARIO => Ok(self.number),
-            GEAR_REQUEST => Ok(self.commands()?.gear_request),
+            GEAR_REQUEST => Ok(self.outputs()?.gear_request),
+            GEAR => Ok(self.inputs.gear),
             other => Err(ModelError::UnknownValueReference(other)),
         }
     }
 
     fn set_integer(&mut self, vr: u32, value: i32, _log: &Logger) -> Result<(), ModelError> {
         match vr {
-            SCENARIO => {
-                self.number = value;
-                Ok(())
-            }
-            other => Err(ModelError::UnknownValueReference(other)),
+            SCENARIO => self.number = value,
+            GEAR => self.inputs.gear = value,
+            other => return Err(ModelError::UnknownValueReference(other)),
         }
+        Ok(())
     }
 
     fn get_boolean(&mut self, vr: u32) -> Result<bool, ModelError> {
         match vr {
-            LOCKUP_COMMAND => Ok(self.commands()?.lockup_command),
+            LOCKUP_COMMAND => Ok(self.outputs()?.lockup_command),
             other => Err(ModelError::UnknownValueReference(other)),
         }
     }
@@ -144,30 +152,70 @@ impl Model for DriverScenarioFmu {
         step: f64,
         _log: &Logger,
     ) -> Result<StepOutcome, ModelError> {
-        self.time_s = current_time + step;
+        let inputs = self.inputs;
+        let time_s = current_time + step - self.start_time_s;
+        self.driver
+            .as_mut()
+            .ok_or_else(|| ModelError::other("fmi2DoStep before initialization"))?
+            .advance_to(time_s, inputs)
+            .map_err(plant_error)?;
         Ok(StepOutcome::Complete)
     }
 
     fn reset(&mut self) -> Result<(), ModelError> {
-        *self = Self::fresh(1, 0.0, 0.0);
+        *self = Self::fresh();
         Ok(())
     }
 
+    /// The number, the start time, the inputs, then the driver's state if initialized.
     fn state(&self) -> Vec<u8> {
         let mut w = Writer::new();
         w.u32(self.number as u32)
             .f64(self.start_time_s)
-            .f64(self.time_s);
+            .f64(self.inputs.vehicle_speed_m_s)
+            .f64(self.inputs.engine_speed_rad_s)
+            .u32(self.inputs.gear as u32);
+        match &self.driver {
+            Some(driver) => {
+                w.bool(true);
+                for value in driver.state().to_values() {
+                    w.f64(value);
+                }
+            }
+            None => {
+                w.bool(false);
+            }
+        }
         w.finish()
     }
 
     fn set_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        let bad = ModelError::Other;
         let mut r = Reader::new(bytes);
-        let number = r.u32("scenario").map_err(ModelError::Other)? as i32;
-        let start_time_s = r.f64("the start time").map_err(ModelError::Other)?;
-        let time_s = r.f64("the time").map_err(ModelError::Other)?;
-        r.finish().map_err(ModelError::Other)?;
-        *self = Self::fresh(number, start_time_s, time_s);
+        let number = r.u32("scenario").map_err(bad)? as i32;
+        let start_time_s = r.f64("the start time").map_err(bad)?;
+        let inputs = DriverInputs {
+            vehicle_speed_m_s: r.f64("vehicleSpeed").map_err(bad)?,
+            engine_speed_rad_s: r.f64("engineSpeed").map_err(bad)?,
+            gear: r.u32("gear").map_err(bad)? as i32,
+        };
+        let driver = if r.bool("the driver flag").map_err(bad)? {
+            let mut values = [0.0; STATE_VALUES];
+            for value in &mut values {
+                *value = r.f64("a driver state value").map_err(bad)?;
+            }
+            let state = DriverState::from_values(&values).map_err(plant_error)?;
+            Some(Driver::from_state(number, state).map_err(plant_error)?)
+        } else {
+            None
+        };
+        r.finish().map_err(bad)?;
+        *self = Self {
+            number,
+            start_time_s,
+            inputs,
+            driver,
+        };
         Ok(())
     }
 }
