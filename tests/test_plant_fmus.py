@@ -9,7 +9,9 @@
 * the Driveline's true internal torques equal the true crankshaft torque pushed forward through the
   nominal tables `examples/vehicle/*.csv` here, with scipy's interpolation (an implementation
   independent of the plant's);
-* the EngineEcm's CAN delay is a pure shift of whole samples when it is a multiple of the step.
+* the EngineEcm's CAN delay is a pure shift of whole samples when it is a multiple of the step;
+* the DriverScenario's closed-loop driver (scenario 4) follows the WLTC class 3b trace on a
+  point-mass car written here in numpy.
 
 Run from the repository root: `.venv/bin/python -m pytest tests/test_plant_fmus.py`.
 The FMUs come from `cargo xtask fmus` (`$CARGO_TARGET_DIR/fmus` or `target/fmus`).
@@ -289,3 +291,87 @@ def test_three_plants_coupled_without_algebraic_loop():
     expected_torque = read_csv(str(ROOT / "fmus/Driveline/Driveline_in.csv"))["trueCrankshaftTorque"]
     np.testing.assert_allclose(speeds, expected_speed, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(torques, expected_torque, rtol=1e-12, atol=1e-9)
+
+
+# The demo car's full-load curve (rpm, N·m) and fuel-cut drag, as documented in
+# crates/plant/src/vehicle_data.rs, for the point-mass car below.
+FULL_LOAD = ([700, 1000, 1250, 1500, 4500, 5500, 6000, 6500, 7000],
+             [140, 200, 280, 350, 350, 320, 295, 260, 200])
+RATIOS = [5.250, 3.029, 1.950, 1.457, 1.221, 1.000, 0.809, 0.673]
+
+
+def test_driver_follows_the_wltc_on_a_point_mass_car():
+    """DriverScenario scenario 4 through fmpy's FMU2Slave, its loop closed by a point-mass car
+    written here (1700 kg, r 0.32 m, η 0.9, c_r 0.012, C_dA 0.68 m², ρ 1.2, a 0.1 s engine lag,
+    engine speed at least 750 rpm, shifts of 0.3 s): the car follows the trace (committed as
+    crates/plant/data/wltc_class3.csv) within ±2 km/h for at least 98 % of the 1800 s, pedal and
+    brake are never both on, and the gear requests use the schedule's gears."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    lines = (ROOT / "crates/plant/data/wltc_class3.csv").read_text().splitlines()
+    rows = [line for line in lines if not line.startswith("#")]
+    assert rows[0] == "time_s,speed_km_h"
+    trace = np.genfromtxt(rows, delimiter=",", names=True)
+    assert len(trace) == 1801
+    # Published figures for class 3b: 23.27 km, 131.3 km/h.
+    assert abs(np.trapezoid(trace["speed_km_h"] / 3.6, trace["time_s"]) / 1000 - 23.27) < 0.005
+    assert trace["speed_km_h"].max() == 131.3
+
+    path = str(fmu_path("DriverScenario"))
+    description = read_model_description(path)
+    vr = {v.name: v.valueReference for v in description.modelVariables}
+    slave = FMU2Slave(guid=description.guid, unzipDirectory=extract(path),
+                      modelIdentifier="DriverScenario", instanceName="driver")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.setInteger([vr["scenario"]], [4])
+    v, tau, gear, pending = 0.0, 0.0, 1, 0.0
+
+    def engine_speed():
+        return max(v / 0.32 * RATIOS[gear - 1] * 3.075, 750 * np.pi / 30)
+
+    def set_inputs():
+        slave.setReal([vr["vehicleSpeed"], vr["engineSpeed"]], [v, engine_speed()])
+        slave.setInteger([vr["gear"]], [gear])
+
+    set_inputs()
+    slave.exitInitializationMode()
+    h, steps = 0.05, 36000
+    errors, requested = [], set()
+    outputs = [vr[n] for n in ("torqueRequest", "pedal", "brakeTorque")]
+    for k in range(steps + 1):
+        request, pedal, brake = slave.getReal(outputs)
+        gear_request = slave.getInteger([vr["gearRequest"]])[0]
+        assert pedal == 0.0 or brake == 0.0, (k, pedal, brake)
+        requested.add(gear_request)
+        errors.append(np.interp(k * h, trace["time_s"], trace["speed_km_h"]) - v * 3.6)
+        if k == steps:
+            break
+        set_inputs()
+        slave.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        # The car's step with the outputs read at the step's start.
+        omega = engine_speed()
+        n = omega * 30 / np.pi
+        target = min(request, np.interp(n, *FULL_LOAD)) if request > 0 else -(
+            18 + 2.5 * n / 1000 + 0.2 * (n / 1000) ** 2)
+        tau += (target - tau) * (1 - np.exp(-h / 0.1))
+        drive = tau * RATIOS[gear - 1] * 3.075 * 0.9 / 0.32
+        rolling, aero = 0.012 * 1700 * 9.81, 0.5 * 1.2 * 0.68 * v * v
+        if v <= 0 and drive <= rolling + brake / 0.32:
+            v = 0.0
+        else:
+            v = max(0.0, v + (drive - rolling - aero - brake / 0.32) / 1700 * h)
+        if gear_request != gear:
+            pending += h
+            if pending >= 0.3 - 1e-9:
+                gear, pending = gear_request, 0.0
+        else:
+            pending = 0.0
+    slave.terminate()
+    slave.freeInstance()
+    errors = np.abs(errors)
+    share = np.mean(errors <= 2.0)
+    assert share >= 0.98, (share, errors.max())
+    assert requested >= {1, 2, 3, 4, 5, 6}, requested
