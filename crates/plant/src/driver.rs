@@ -16,7 +16,7 @@
 //! | speed driver | [`speed_control`] | PI + acceleration feed-forward, anti-windup, pedal/brake split with a dead band |
 //! | pedal → torque | [`engine_request`] | `τ_req = pedal·τ_FL(ω_e)`, fuel cut 1200/1000 rpm, idle governor at 750 rpm |
 //! | shift schedule | [`shift_schedule`] | up/down lines in speed × pedal, 1 s minimum in a gear, kick-down |
-//! | lock-up schedule | [`lockup_schedule`] | closed from 3rd above 20 km/h, open on coast below 1100 rpm |
+//! | lock-up schedule | [`lockup_schedule`] | closed from 3rd above 20 km/h and 1300 rpm, open on coast below 1100 rpm |
 //! | WLTC | [`wltc`] | the class 3b trace, `crates/plant/data/wltc_class3.csv` |
 //! | programs | [`program`] | the stages of scenarios 3–7 |
 //!
@@ -81,7 +81,7 @@
 //!
 //! # Scenario 5: launches
 //!
-//! For pedal 30, 60 and 90 % in turn: 2 s held at a stop by the brake (1500 N·m), the pedal
+//! For pedal 30, 60 and 90 % in turn: 3 s held at a stop by the brake (1500 N·m), the pedal
 //! stepped to its value until the schedule has shifted 1→2→3→4 and 4th is engaged, 1 s
 //! more, then 1800 N·m of brake (pedal 0) until the car has stopped (< 0.05 m/s).
 //!
@@ -94,7 +94,7 @@
 //!
 //! # Scenario 7: coast-downs
 //!
-//! Twice: 2 s held at a stop; the speed driver on a ramp at 1.5 m/s² to 100 km/h, held
+//! Twice: 3 s held at a stop; the speed driver on a ramp at 1.5 m/s² to 100 km/h, held
 //! until 30 s after the ramp's start; pedal 0 (fuel cut) with the schedules live, so the
 //! gear steps down by the downshift lines, the fuel comes back below 1000 rpm and the
 //! lock-up opens on coast below 1100 rpm, until 10 km/h; then 1200 N·m of brake to a stop.
@@ -107,9 +107,9 @@
 //! | 2 | 60 |
 //! | 3 | 1300 (the point-mass car: 1133) |
 //! | 4 | 1800 (the trace) |
-//! | 5 | 90 (65) |
+//! | 5 | 90 (68) |
 //! | 6 | 80 |
-//! | 7 | 300 (252) |
+//! | 7 | 300 (253) |
 //!
 //! The durations of 3, 5 and 7 are what the point-mass car of the tests needs (in
 //! brackets: when it enters the last stage), with a margin for the inertias and losses of

@@ -2,10 +2,12 @@
 //!
 //! | | condition (all of them to close, any of them to open) |
 //! |---|---|
-//! | close | engaged gear ≥ 3, no shift in progress (engaged gear = requested gear) for ≥ 0.5 s, vehicle speed ≥ 20 km/h, and pedal > 0 or engine speed ≥ 1300 rpm |
+//! | close | engaged gear ≥ 3, no shift in progress (engaged gear = requested gear) for ≥ 0.5 s, vehicle speed ≥ 20 km/h, engine speed ≥ 1300 rpm |
 //! | open | engaged gear < 3, a shift in progress, vehicle speed < 15 km/h (so at a launch and at a stop), or pedal 0 (coast) with engine speed < 1100 rpm |
 //!
-//! The gaps (20/15 km/h, 1300/1100 rpm) are the hysteresis.
+//! The gaps (20/15 km/h, 1300/1100 rpm) are the hysteresis. Closing does not look at the
+//! pedal, so a pedal that hovers about 0 cannot make the lock-up chatter: once opened on
+//! coast it closes again only 200 rpm higher.
 
 use crate::rad_s_to_rpm;
 
@@ -17,8 +19,8 @@ pub const LOCKUP_CLOSE_KM_H: f64 = 20.0;
 pub const LOCKUP_OPEN_KM_H: f64 = 15.0;
 /// On coast, below this engine speed the lock-up opens \[rpm\].
 pub const LOCKUP_COAST_OPEN_RPM: f64 = 1100.0;
-/// On coast, closing needs at least this engine speed \[rpm\].
-pub const LOCKUP_COAST_CLOSE_RPM: f64 = 1300.0;
+/// Closing needs at least this engine speed \[rpm\].
+pub const LOCKUP_CLOSE_RPM: f64 = 1300.0;
 /// Closing waits this long after a shift request ended \[s\].
 pub const LOCKUP_AFTER_SHIFT_S: f64 = 0.5;
 
@@ -77,7 +79,7 @@ impl LockupSchedule {
                 && s.engaged_gear >= LOCKUP_MIN_GEAR
                 && self.since_shift_s >= LOCKUP_AFTER_SHIFT_S
                 && speed_km_h >= LOCKUP_CLOSE_KM_H
-                && (!coast || engine_rpm >= LOCKUP_COAST_CLOSE_RPM);
+                && engine_rpm >= LOCKUP_CLOSE_RPM;
         }
         self.closed
     }
@@ -101,8 +103,9 @@ mod tests {
     #[test]
     fn closes_above_20_km_h_in_third_and_opens_below_15() {
         let mut l = LockupSchedule::new(false);
-        assert!(!l.update(at(19.0, 950.0, 0.2, 3, 3), 0.1));
-        assert!(l.update(at(20.0, 1000.0, 0.2, 3, 3), 0.1));
+        assert!(!l.update(at(19.0, 1400.0, 0.2, 3, 3), 0.1));
+        assert!(!l.update(at(25.0, 1250.0, 0.2, 3, 3), 0.1));
+        assert!(l.update(at(20.0, 1300.0, 0.2, 3, 3), 0.1));
         // Hysteresis: stays closed down to 15 km/h with the pedal pressed.
         assert!(l.update(at(16.0, 800.0, 0.2, 3, 3), 0.1));
         assert!(!l.update(at(14.9, 750.0, 0.2, 3, 3), 0.1));
@@ -129,14 +132,17 @@ mod tests {
     }
 
     #[test]
-    fn coast_opens_below_1100_rpm_and_recloses_only_above_1300() {
+    fn coast_opens_below_1100_rpm_and_it_recloses_only_from_1300() {
         let mut l = LockupSchedule::new(true);
         assert!(l.update(at(40.0, 1150.0, 0.0, 5, 5), 0.1));
         assert!(!l.update(at(39.0, 1090.0, 0.0, 5, 5), 0.1));
         assert!(!l.update(at(45.0, 1250.0, 0.0, 5, 5), 0.1));
         assert!(l.update(at(50.0, 1310.0, 0.0, 5, 5), 0.1));
-        // With the pedal pressed the engine speed does not matter.
-        let mut l = LockupSchedule::new(false);
-        assert!(l.update(at(40.0, 1000.0, 0.1, 5, 5), 0.1));
+        // Pressing the pedal again does not close it below 1300 rpm: no chatter.
+        let mut l = LockupSchedule::new(true);
+        assert!(!l.update(at(40.0, 1090.0, 0.0, 5, 5), 0.1));
+        assert!(!l.update(at(40.0, 1090.0, 0.1, 5, 5), 0.1));
+        assert!(!l.update(at(40.0, 1290.0, 0.1, 5, 5), 0.1));
+        assert!(l.update(at(40.0, 1300.0, 0.1, 5, 5), 0.1));
     }
 }

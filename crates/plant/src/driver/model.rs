@@ -78,7 +78,7 @@ impl DriverState {
             f64::from(u8::from(self.engine.fuel_cut)),
             self.engine.idle_integral_nm,
             f64::from(self.shift.gear_request),
-            self.shift.since_request_s,
+            self.shift.in_gear_s,
             f64::from(u8::from(self.lockup.closed)),
             self.lockup.since_shift_s,
             o.torque_request_nm,
@@ -128,7 +128,7 @@ impl DriverState {
             },
             shift: ShiftSchedule {
                 gear_request: gear("driver gear request", v[7])?,
-                since_request_s: v[8],
+                in_gear_s: v[8],
             },
             lockup: LockupSchedule {
                 closed: flag("driver lock-up", v[9])?,
@@ -341,12 +341,8 @@ impl Driver {
         });
         let gear_request = match stage.gear {
             Some(gear) => {
-                if s.shift.gear_request != gear {
-                    s.shift.gear_request = gear;
-                    s.shift.since_request_s = 0.0;
-                } else {
-                    s.shift.since_request_s = (s.shift.since_request_s + step_s).min(1e9);
-                }
+                s.shift.gear_request = gear;
+                s.shift.track(inputs.gear, step_s);
                 gear
             }
             None => s

@@ -191,6 +191,9 @@ fn wltc() -> Vec<Stage> {
 /// Scenario 5's launch pedals and brake torque [N·m].
 pub const LAUNCH_PEDALS: [f64; 3] = [0.3, 0.6, 0.9];
 pub const LAUNCH_STOP_BRAKE_NM: f64 = 1800.0;
+/// How long the car is held at a stop before a launch [s] (enough for the schedule to
+/// step down to 1st after a stop in 3rd).
+pub const HOLD_AT_STOP_S: f64 = 3.0;
 /// The speed below which the car counts as stopped [m/s].
 pub const STOPPED_M_S: f64 = 0.05;
 
@@ -204,7 +207,7 @@ fn launches() -> Vec<Stage> {
             None,
             None,
             Until::Elapsed,
-            2.0,
+            HOLD_AT_STOP_S,
             "held at a stop",
         ));
         stages.push(stage(
@@ -311,7 +314,7 @@ fn coast_downs() -> Vec<Stage> {
             None,
             None,
             Until::Elapsed,
-            2.0,
+            HOLD_AT_STOP_S,
             "held at a stop",
         ));
         stages.push(stage(

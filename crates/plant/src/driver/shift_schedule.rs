@@ -25,8 +25,10 @@
 //! `i_g/i_{g+1}` further; judged this way the shift back is still on the far side of the
 //! hysteresis, so the schedule does not hunt.
 //!
-//! - **Minimum time in a gear** [`MIN_TIME_IN_GEAR_S`] = 1 s after a request, and no new
-//!   request while the engaged gear (the `gear` input) differs from the request.
+//! - **Minimum time in a gear** [`MIN_TIME_IN_GEAR_S`] = 1 s, counted from when the engaged
+//!   gear (the `gear` input) became the requested one; no new request while they differ.
+//!   The lock-up (which closes 0.5 s after a shift) so stays closed for at least 0.5 s
+//!   between two shifts.
 //! - **Kick-down**: pedal ≥ [`KICKDOWN_PEDAL`] = 0.95 requests at once the lowest gear whose
 //!   full-pedal downshift line is above the speed (several gears in one request).
 //! - Otherwise one gear at a time: up when the speed is at or above the upshift line, down
@@ -56,7 +58,7 @@ pub const DOWNSHIFT_KM_H: [(f64, f64); 7] = [
     (54.0, 175.0),
     (66.0, 215.0),
 ];
-/// Minimum time between two shift requests [s].
+/// Minimum time in a gear before the next shift request [s].
 pub const MIN_TIME_IN_GEAR_S: f64 = 1.0;
 /// Pedal at and above which kick-down acts.
 pub const KICKDOWN_PEDAL: f64 = 0.95;
@@ -89,11 +91,12 @@ pub fn downshift_speed_m_s(gear: i32, pedal: f64) -> Option<f64> {
     Some(line_m_s(line, judged_pedal(pedal, gear, gear - 1)))
 }
 
-/// The schedule's state: the requested gear and the time since it was requested.
+/// The schedule's state: the requested gear and the time it has been engaged.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShiftSchedule {
     pub gear_request: i32,
-    pub since_request_s: f64,
+    /// The time since the engaged gear became the requested one (0 while they differ) [s].
+    pub in_gear_s: f64,
 }
 
 impl ShiftSchedule {
@@ -101,7 +104,7 @@ impl ShiftSchedule {
     pub fn new(gear: i32) -> Self {
         Self {
             gear_request: gear.clamp(1, 8),
-            since_request_s: MIN_TIME_IN_GEAR_S,
+            in_gear_s: MIN_TIME_IN_GEAR_S,
         }
     }
 
@@ -114,8 +117,8 @@ impl ShiftSchedule {
         engaged_gear: i32,
         step_s: f64,
     ) -> i32 {
-        self.since_request_s = (self.since_request_s + step_s.max(0.0)).min(1e9);
-        if self.since_request_s < MIN_TIME_IN_GEAR_S || engaged_gear != self.gear_request {
+        self.track(engaged_gear, step_s);
+        if self.in_gear_s < MIN_TIME_IN_GEAR_S {
             return self.gear_request;
         }
         let gear = self.gear_request;
@@ -138,9 +141,19 @@ impl ShiftSchedule {
         }
         if target != gear {
             self.gear_request = target;
-            self.since_request_s = 0.0;
+            self.in_gear_s = 0.0;
         }
         self.gear_request
+    }
+
+    /// Counts the time in the requested gear: 0 while the engaged gear differs from it.
+    /// (A stage that bypasses the schedule sets the request and keeps this count.)
+    pub fn track(&mut self, engaged_gear: i32, step_s: f64) {
+        self.in_gear_s = if engaged_gear == self.gear_request {
+            (self.in_gear_s + step_s.max(0.0)).min(1e9)
+        } else {
+            0.0
+        };
     }
 }
 
@@ -219,9 +232,12 @@ mod tests {
             assert_eq!(schedule.update(20.0, 0.1, 2, 0.125), 2);
         }
         assert_eq!(schedule.update(20.0, 0.1, 2, 0.125), 3);
-        // The engaged gear lags: no new request until it is 3.
+        // The engaged gear lags: no new request until 3 has been engaged for 1 s.
         for _ in 0..30 {
             assert_eq!(schedule.update(20.0, 0.1, 2, 0.125), 3);
+        }
+        for _ in 0..7 {
+            assert_eq!(schedule.update(20.0, 0.1, 3, 0.125), 3);
         }
         assert_eq!(schedule.update(20.0, 0.1, 3, 0.125), 4);
     }

@@ -248,6 +248,32 @@ fn scenario_4_follows_the_wltc_within_2_km_h() {
     );
     assert!(share >= 0.98, "{share}");
     no_overlap(&rows);
+    let shifts = distinct(rows.iter().map(|r| r.out.gear_request)).len() - 1;
+    let toggles = distinct(rows.iter().map(|r| i32::from(r.out.lockup_command))).len() - 1;
+    let fuel_cut_s = rows
+        .iter()
+        .filter(|r| r.out.torque_request_nm == 0.0)
+        .count() as f64
+        * STEP_S;
+    let brake_s = rows.iter().filter(|r| r.out.brake_torque_nm > 0.0).count() as f64 * STEP_S;
+    eprintln!(
+        "{shifts} shift requests, {toggles} lock-up changes, {fuel_cut_s:.0} s fuel cut, {brake_s:.0} s braking"
+    );
+    let changes: Vec<f64> = rows
+        .windows(2)
+        .filter(|w| w[0].out.lockup_command != w[1].out.lockup_command)
+        .map(|w| w[1].time_s)
+        .collect();
+    let shortest_s = changes
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
+    eprintln!("shortest time between lock-up changes {shortest_s:.2} s");
+    // No hunting: a few hundred shifts in 30 min, the lock-up opened and closed about once
+    // per shift, each state held for at least 0.5 s.
+    assert!((100..600).contains(&shifts), "{shifts}");
+    assert!(toggles <= 2 * shifts, "{toggles}");
+    assert!(shortest_s >= 0.5 - 1e-9, "{shortest_s}");
     // The schedule used every gear up to 7th at least and the lock-up both ways.
     let top = rows.iter().map(|r| r.inputs.gear).max().unwrap();
     assert!(top >= 7, "{top}");
