@@ -28,7 +28,7 @@ pub const LOCKUP_AFTER_SHIFT_S: f64 = 0.5;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LockupSchedule {
     pub closed: bool,
-    /// The time since the engaged gear last differed from the requested one [s].
+    /// The time since the engaged gear last differed from the requested one \[s\].
     pub since_shift_s: f64,
 }
 

@@ -47,9 +47,9 @@ pub struct DriverOutputs {
 /// Everything the driver remembers between steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DriverState {
-    /// The scenario time of the outputs [s].
+    /// The scenario time of the outputs \[s\].
     pub time_s: f64,
-    /// The program's stage and when it started [s].
+    /// The program's stage and when it started \[s\].
     pub stage: usize,
     pub stage_start_s: f64,
     /// The torque request [N·m] (torque stages) or the vehicle speed [m/s] (speed ramps) at
@@ -289,12 +289,15 @@ impl Driver {
         }
     }
 
-    /// One step of a closed-loop scenario: the stage's demand, pedal → torque, the gear and
-    /// the lock-up command.
-    fn closed_loop_step(&mut self, time_s: f64, inputs: DriverInputs, step_s: f64) {
-        let Some(stage) = self.stages.get(self.state.stage).copied() else {
-            return;
-        };
+    /// The stage's demand at `time_s` as (pedal, brake torque [N·m], torque request [N·m]
+    /// of a torque stage), the speed controller advanced over `step_s`.
+    fn demand_step(
+        &mut self,
+        stage: &Stage,
+        time_s: f64,
+        inputs: DriverInputs,
+        step_s: f64,
+    ) -> (f64, f64, Option<f64>) {
         let s = &mut self.state;
         let elapsed_s = time_s - s.stage_start_s;
         let speed = |reference_m_s, reference_accel_m_s2| SpeedSituation {
@@ -304,7 +307,7 @@ impl Driver {
             engine_speed_rad_s: inputs.engine_speed_rad_s,
             gear: inputs.gear,
         };
-        let (pedal, brake_torque_nm, torque) = match stage.demand {
+        match stage.demand {
             Demand::Torque { torque_nm, ramp_s } => {
                 let share = if ramp_s > 0.0 {
                     (elapsed_s / ramp_s).clamp(0.0, 1.0)
@@ -334,7 +337,17 @@ impl Driver {
                 let out = s.speed_control.update(speed(v_ref, a_ref), step_s);
                 (out.pedal, out.brake_torque_nm, None)
             }
+        }
+    }
+
+    /// One step of a closed-loop scenario: the stage's demand, pedal → torque, the gear and
+    /// the lock-up command.
+    fn closed_loop_step(&mut self, time_s: f64, inputs: DriverInputs, step_s: f64) {
+        let Some(stage) = self.stages.get(self.state.stage).copied() else {
+            return;
         };
+        let (pedal, brake_torque_nm, torque) = self.demand_step(&stage, time_s, inputs, step_s);
+        let s = &mut self.state;
         let torque_request_nm = torque.unwrap_or_else(|| {
             s.engine
                 .request_nm(pedal, inputs.engine_speed_rad_s, step_s)

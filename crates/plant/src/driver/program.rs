@@ -47,7 +47,7 @@ pub struct Stage {
     /// `Some(closed)`: the lock-up commanded so; `None`: the lock-up schedule.
     pub lockup: Option<bool>,
     pub until: Until,
-    /// The stage ends after this long at the latest [s].
+    /// The stage ends after this long at the latest \[s\].
     pub max_s: f64,
     pub label: &'static str,
 }
@@ -191,7 +191,7 @@ fn wltc() -> Vec<Stage> {
 /// Scenario 5's launch pedals and brake torque [N·m].
 pub const LAUNCH_PEDALS: [f64; 3] = [0.3, 0.6, 0.9];
 pub const LAUNCH_STOP_BRAKE_NM: f64 = 1800.0;
-/// How long the car is held at a stop before a launch [s] (enough for the schedule to
+/// How long the car is held at a stop before a launch \[s\] (enough for the schedule to
 /// step down to 1st after a stop in 3rd).
 pub const HOLD_AT_STOP_S: f64 = 3.0;
 /// The speed below which the car counts as stopped [m/s].

@@ -58,7 +58,7 @@ pub const DOWNSHIFT_KM_H: [(f64, f64); 7] = [
     (54.0, 175.0),
     (66.0, 215.0),
 ];
-/// Minimum time in a gear before the next shift request [s].
+/// Minimum time in a gear before the next shift request \[s\].
 pub const MIN_TIME_IN_GEAR_S: f64 = 1.0;
 /// Pedal at and above which kick-down acts.
 pub const KICKDOWN_PEDAL: f64 = 0.95;
@@ -95,7 +95,7 @@ pub fn downshift_speed_m_s(gear: i32, pedal: f64) -> Option<f64> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ShiftSchedule {
     pub gear_request: i32,
-    /// The time since the engaged gear became the requested one (0 while they differ) [s].
+    /// The time since the engaged gear became the requested one (0 while they differ) \[s\].
     pub in_gear_s: f64,
 }
 

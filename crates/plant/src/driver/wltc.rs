@@ -86,7 +86,7 @@ impl SpeedTrace {
         Ok(Self { speeds_m_s })
     }
 
-    /// The trace's length [s].
+    /// The trace's length \[s\].
     pub fn duration_s(&self) -> f64 {
         (self.speeds_m_s.len() - 1) as f64
     }
