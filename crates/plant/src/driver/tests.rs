@@ -225,6 +225,7 @@ fn the_pi_driver_follows_a_ramp_within_half_a_km_h_after_5_s() {
         car.step(out, STEP_S);
         out = next;
     }
+    eprintln!("ramp at 1 m/s²: worst error 5-10 s into it {worst_after_5_s:.3} km/h");
     assert!(worst_after_5_s < 0.5, "{worst_after_5_s} km/h");
 }
 
