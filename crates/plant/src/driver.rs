@@ -21,7 +21,9 @@
 //! | programs | [`program`] | the stages of scenarios 3–7 |
 //!
 //! In scenarios 1 and 2, `pedal` = `torqueRequest / τ_FL(engineSpeed)` (at most 1) and
-//! `brakeTorque` = 0. In every torque stage of scenario 3 the same holds.
+//! `brakeTorque` = 0. In every torque stage of scenario 3 the same holds. A `gear` input
+//! that differs from `gearRequest` (outside 1–8 too, such as a neutral) counts as a shift in
+//! progress: no new shift request, lock-up open under the schedule.
 //!
 //! # Scenario 1: the thesis test (3rd gear, lock-up closed, warm oil)
 //!
@@ -61,7 +63,7 @@
 //!
 //! Fuel cut from t = 0 (start the Driveline at `initialVehicleSpeed` ≈ 30.7 m/s for 5500 rpm
 //! in 3rd); the car coasts in 3rd gear for 60 s. For residual-loss calibration runs.
-
+//!
 //! # Scenario 3: the thesis test in gears 2–6 (lock-up closed)
 //!
 //! For each gear 2, 3, 4, 5, 6 in turn and each level L = 250, 300, 350 N·m: the request
