@@ -167,7 +167,8 @@ impl Driver {
     pub fn new(number: i32, inputs: DriverInputs) -> Result<Self, PlantError> {
         let scenario = Scenario::new(number)?;
         let stages = stages(number);
-        let first_torque = match stages.first().map(|s| s.demand) {
+        // Where the first stage's ramp starts: at its own torque (no ramp), or at the speed.
+        let start_value = match stages.first().map(|s| s.demand) {
             Some(Demand::Torque { torque_nm, .. }) => torque_nm,
             Some(Demand::SpeedRamp { .. }) => inputs.vehicle_speed_m_s,
             _ => 0.0,
@@ -176,13 +177,14 @@ impl Driver {
             time_s: 0.0,
             stage: 0,
             stage_start_s: 0.0,
-            stage_start_value: first_torque,
+            stage_start_value: start_value,
             speed_control: SpeedControl::default(),
             engine: EngineRequest::default(),
             shift: ShiftSchedule::new(scenario.initial_gear()),
             lockup: LockupSchedule::new(scenario.initial_lockup()),
+            // Replaced by the step to time 0 below.
             outputs: DriverOutputs {
-                torque_request_nm: first_torque,
+                torque_request_nm: 0.0,
                 gear_request: scenario.initial_gear(),
                 lockup_command: scenario.initial_lockup(),
                 pedal: 0.0,
