@@ -16,6 +16,9 @@ struct Car {
     engine_torque_nm: f64,
     gear: i32,
     shift_left_s: f64,
+    mass_kg: f64,
+    /// Engine-side inertia [kg·m²] (0: the point mass of the task).
+    inertia_kgm2: f64,
 }
 
 impl Car {
@@ -25,6 +28,8 @@ impl Car {
             engine_torque_nm: 0.0,
             gear,
             shift_left_s: 0.0,
+            mass_kg: 1700.0,
+            inertia_kgm2: 0.0,
         }
     }
 
@@ -54,13 +59,15 @@ impl Car {
         self.engine_torque_nm += (target - self.engine_torque_nm) * (1.0 - (-dt / 0.1).exp());
         let drive_n = self.engine_torque_nm * self.ratio() * 0.9 / 0.32;
         let v = self.speed_m_s;
-        let rolling_n = 0.012 * 1700.0 * 9.81;
+        let rolling_n = 0.012 * self.mass_kg * 9.81;
         let aero_n = 0.5 * 1.2 * 0.68 * v * v;
         let brake_n = out.brake_torque_nm / 0.32;
         if v <= 0.0 && drive_n <= rolling_n + brake_n {
             self.speed_m_s = 0.0;
         } else {
-            let a = (drive_n - rolling_n - aero_n - brake_n) / 1700.0;
+            let ratio_per_m = self.ratio() / 0.32;
+            let mass_kg = self.mass_kg + self.inertia_kgm2 * ratio_per_m * ratio_per_m;
+            let a = (drive_n - rolling_n - aero_n - brake_n) / mass_kg;
             self.speed_m_s = (v + a * dt).max(0.0);
         }
         if out.gear_request != self.gear {
@@ -229,19 +236,41 @@ fn the_pi_driver_follows_a_ramp_within_half_a_km_h_after_5_s() {
     assert!(worst_after_5_s < 0.5, "{worst_after_5_s} km/h");
 }
 
+/// The share of `rows` within ±2 km/h of the WLTC trace, and the worst error [km/h].
+fn wltc_tracking(rows: &[Row]) -> (f64, f64) {
+    let trace = wltc::SpeedTrace::wltc_class3().unwrap();
+    let errors: Vec<f64> = rows
+        .iter()
+        .map(|r| (trace.at(r.time_s).0 - r.inputs.vehicle_speed_m_s).abs() * 3.6)
+        .collect();
+    let within = errors.iter().filter(|&&e| e <= 2.0).count();
+    let worst = errors.iter().copied().fold(0.0f64, f64::max);
+    (within as f64 / rows.len() as f64, worst)
+}
+
+#[test]
+fn the_wltc_driver_copes_with_a_heavier_car_and_rotating_inertia() {
+    // 10 % more mass than the driver assumes and 0.3 kg·m² on the engine side (≈ 760 kg
+    // more in 1st, 12 kg in 8th).
+    let car = Car {
+        mass_kg: 1870.0,
+        inertia_kgm2: 0.3,
+        ..Car::new(0.0, 1)
+    };
+    let rows = scenario_run(4, car);
+    let (share, worst) = wltc_tracking(&rows);
+    eprintln!(
+        "WLTC, heavier car: {:.2} % within ±2 km/h, worst {worst:.2} km/h",
+        100.0 * share
+    );
+    assert!(share >= 0.98, "{share}");
+    no_overlap(&rows);
+}
+
 #[test]
 fn scenario_4_follows_the_wltc_within_2_km_h() {
     let rows = scenario_run(4, Car::new(0.0, 1));
-    let trace = wltc::SpeedTrace::wltc_class3().unwrap();
-    let within = rows
-        .iter()
-        .filter(|r| (trace.at(r.time_s).0 - r.inputs.vehicle_speed_m_s).abs() * 3.6 <= 2.0)
-        .count();
-    let share = within as f64 / rows.len() as f64;
-    let worst = rows
-        .iter()
-        .map(|r| (trace.at(r.time_s).0 - r.inputs.vehicle_speed_m_s).abs() * 3.6)
-        .fold(0.0f64, f64::max);
+    let (share, worst) = wltc_tracking(&rows);
     eprintln!(
         "WLTC on the point-mass car: {:.2} % of {} points within ±2 km/h, worst {worst:.2} km/h",
         100.0 * share,
