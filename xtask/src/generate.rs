@@ -1,9 +1,11 @@
 //! `cargo xtask gen …`: regenerates committed data files from their formulas.
 //!
-//! - `gen vehicle`: the demo vehicle's nominal tables `examples/vehicle/{gearbox_loss,
-//!   oil_pump_loss,converter,residual_loss}.csv` from `crankcheck_plant::vehicle_data` (the
-//!   Driveline FMU packs the two loss maps as its true tables, scaled by its `truth.*Scale`
-//!   parameters).
+//! - `gen vehicle`: the demo vehicle's nominal residual loss table
+//!   `examples/vehicle/residual_loss.csv` from `crankcheck_plant::vehicle_data`.
+//! - `gen rig`: the DVM's gearbox loss, oil pump loss and converter tables
+//!   `examples/vehicle/{gearbox_loss,oil_pump_loss,converter}.csv`, measured from the plant's
+//!   loss and converter models by the simulated supplier rig of `crankcheck_plant::rig`
+//!   (default rig, nominal plant, fixed seed).
 //! - `gen plant-refs`: the plant FMUs' reference results, computed with the plant models in
 //!   Rust the way `fmpy.simulate_fmu` drives the FMUs (inputs set at `t_k` from `<Name>_in.csv`,
 //!   then `doStep(t_k, h)`, outputs recorded at `t_{k+1}` before the next inputs are set):
@@ -26,14 +28,16 @@ use crankcheck_plant::driveline::{
 };
 use crankcheck_plant::driver::Scenario;
 use crankcheck_plant::engine_ecm::{EngineEcm, EngineEcmInputs, EngineEcmParams};
-use crankcheck_plant::vehicle_data;
+use crankcheck_plant::{rig, vehicle_data};
 use std::fmt::Write as _;
 use std::path::Path;
 
 #[derive(Subcommand)]
 pub enum What {
-    /// examples/vehicle/*.csv (and the Driveline FMU's resources/), from the demo vehicle's formulas.
+    /// examples/vehicle/residual_loss.csv, from the demo vehicle's formulas.
     Vehicle,
+    /// examples/vehicle/{gearbox_loss,oil_pump_loss,converter}.csv, measured by the simulated rig.
+    Rig,
     /// fmus/<Name>/<Name>_ref.csv and <Name>_in.csv of the plant FMUs, from the plant models.
     PlantRefs,
     /// examples/logs/thesis_3rd_gear.csv, by the quasi-static forward calculation of xtask/src/example_log.rs.
@@ -45,6 +49,7 @@ pub enum What {
 pub fn run(what: What) -> Result<()> {
     match what {
         What::Vehicle => vehicle(),
+        What::Rig => rig(),
         What::PlantRefs => plant_refs(),
         What::ExampleLog => crate::example_log::run(),
         What::ModelDescriptions => model_descriptions(),
@@ -104,9 +109,19 @@ fn write(path: &Path, text: &str) -> Result<()> {
     Ok(())
 }
 
+/// Writes the residual loss table; the other three tables are the rig's ([`rig`]).
 fn vehicle() -> Result<()> {
     let root = crate::util::root();
-    for (name, text) in vehicle_data::nominal_tables() {
+    write(
+        &root.join("examples/vehicle/residual_loss.csv"),
+        &vehicle_data::residual_loss_csv(),
+    )
+}
+
+/// Writes the tables the simulated rig measures on the nominal plant.
+fn rig() -> Result<()> {
+    let root = crate::util::root();
+    for (name, text) in rig::nominal_tables() {
         write(&root.join("examples/vehicle").join(name), &text)?;
     }
     Ok(())

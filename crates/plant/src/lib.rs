@@ -25,6 +25,7 @@ pub mod engine_ecm;
 pub mod losses;
 pub mod noise;
 pub mod oil;
+pub mod rig;
 pub mod table;
 pub mod variation;
 pub mod vehicle_data;

@@ -354,19 +354,13 @@ mod tests {
     }
 
     #[test]
-    fn committed_tables_equal_the_formulas() {
-        // `cargo xtask gen vehicle` writes these; a stale file fails here.
-        let committed = [
-            include_str!("../../../examples/vehicle/gearbox_loss.csv"),
-            include_str!("../../../examples/vehicle/oil_pump_loss.csv"),
-            include_str!("../../../examples/vehicle/converter.csv"),
-            include_str!("../../../examples/vehicle/residual_loss.csv"),
-        ];
-        for ((name, generated), file) in nominal_tables().iter().zip(committed) {
-            assert!(
-                generated == file,
-                "examples/vehicle/{name} is stale: run `cargo xtask gen vehicle`"
-            );
-        }
+    fn committed_residual_table_equals_the_formula() {
+        // `cargo xtask gen vehicle` writes it; a stale file fails here. The other three tables
+        // of examples/vehicle are measured by the rig (`crate::rig`, `cargo xtask gen rig`).
+        let committed = include_str!("../../../examples/vehicle/residual_loss.csv");
+        assert!(
+            residual_loss_csv() == committed,
+            "examples/vehicle/residual_loss.csv is stale: run `cargo xtask gen vehicle`"
+        );
     }
 }
