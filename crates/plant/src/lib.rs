@@ -13,6 +13,7 @@
 //!   modeled torque with its errors and CAN delay;
 //! - [`driveline`]: lumped engine-side inertia, losses, final drive, compliant half-shafts,
 //!   vehicle, oil temperature and wheel torque sensors;
+//! - [`measurement`]: torque sensor, CAN signal and toothed-wheel speed sensor as a car has them;
 //! - [`noise`]: the seeded Gaussian noise source of the sensors;
 //! - [`coupled`]: the three plants coupled as a co-simulation master couples their FMUs.
 #![forbid(unsafe_code)]
@@ -21,6 +22,7 @@ pub mod coupled;
 pub mod driveline;
 pub mod driver;
 pub mod engine_ecm;
+pub mod measurement;
 pub mod noise;
 pub mod table;
 pub mod vehicle_data;
