@@ -209,9 +209,11 @@ def test_true_torques_equal_the_truth_through_the_nominal_tables(parameters):
 
 
 def test_can_delay_is_a_shift_of_whole_samples():
-    """ecm.canDelay = 5 steps: referenceTorque(t_k) = undelayed referenceTorque(t_{k−5})."""
-    delayed = run("EngineEcm", start_values={"ecm.canDelay": 0.05})
-    undelayed = run("EngineEcm", start_values={"ecm.canDelay": 0.0})
+    """ecm.canDelay = 5 steps: referenceTorque(t_k) = undelayed referenceTorque(t_{k−5}).
+    Without quantization and without the ECM's own model lag, the reference is the truth's image."""
+    plain = {"ecm.canResolution": 0.0, "ecm.modelTimeConstant": 0.0}
+    delayed = run("EngineEcm", start_values={"ecm.canDelay": 0.05, **plain})
+    undelayed = run("EngineEcm", start_values={"ecm.canDelay": 0.0, **plain})
     assert np.array_equal(delayed["trueCrankshaftTorque"], undelayed["trueCrankshaftTorque"])
     ref_d = delayed["referenceTorque"]
     ref_u = undelayed["referenceTorque"]

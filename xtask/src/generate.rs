@@ -183,6 +183,7 @@ fn plant_refs() -> Result<()> {
         .map(|s| EngineEcmInputs {
             torque_request_nm: s.torque_request_nm,
             engine_speed_rad_s: s.outputs.engine_speed_rad_s,
+            torque_intervention_nm: 0.0,
         })
         .collect();
     let mut ecm = EngineEcm::new(EngineEcmParams::default(), 0.0, ecm_inputs[0])?;

@@ -51,6 +51,7 @@ pub fn run(
         EngineEcmInputs {
             torque_request_nm: commands.torque_request_nm,
             engine_speed_rad_s: start_engine_speed,
+            torque_intervention_nm: 0.0,
         },
     )?;
     let mut plant = Driveline::new(
@@ -86,6 +87,7 @@ pub fn run(
             EngineEcmInputs {
                 torque_request_nm: commands.torque_request_nm,
                 engine_speed_rad_s: outputs.engine_speed_rad_s,
+                torque_intervention_nm: 0.0,
             },
             step_s,
         )?;

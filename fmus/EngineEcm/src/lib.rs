@@ -1,10 +1,13 @@
 //! `EngineEcm.fmu`: the engine and ECM of [`crankcheck_plant::engine_ecm`] as an FMI 2.0
 //! Co-Simulation FMU.
 //!
-//! Inputs `torqueRequest` (≤ 0 N·m: fuel cut) and `engineSpeed`; outputs
-//! `trueCrankshaftTorque` (first-order lag to min(request, full load), or minus the fuel-cut
-//! drag) and `referenceTorque` (the ECM's modeled torque with gain error, offset and a VVT
-//! step when fired, exact in fuel cut, delayed by `ecm.canDelay`: with a fixed step `h` and
+//! Inputs `torqueRequest` (≤ 0 N·m: fuel cut), `engineSpeed` and `torqueIntervention` (the
+//! gearbox control's torque reduction request, ≥ 0); outputs `trueCrankshaftTorque`
+//! (first-order lag to min(request, full load), or minus the fuel-cut drag, less the spark
+//! retard's reduction) and `referenceTorque` (the ECM's modeled torque with gain error, offset,
+//! VVT step, friction-model error, its own model lag and intervention error, carried by a CAN
+//! signal: cycle `ecm.canCycle`, resolution `ecm.canResolution`, delay `ecm.canDelay`, jitter
+//! `ecm.canJitter`; with a fixed step `h = ecm.canCycle`, no jitter, resolution 0 and
 //! `ecm.canDelay = m·h`, `referenceTorque` at `t_k` is the undelayed model at `t_{k−m}`).
 //! Both outputs are functions of the state only (no direct feedthrough), so a loop through
 //! the Driveline's `engineSpeed` is not algebraic. The inputs are held over each step.
@@ -17,12 +20,14 @@ use crankcheck_fmi2_export::{
 };
 use crankcheck_plant::PlantError;
 use crankcheck_plant::engine_ecm::{
-    EngineEcm, EngineEcmInputs, EngineEcmParams, EngineEcmSnapshot, target_torque_nm,
+    EngineEcm, EngineEcmInputs, EngineEcmParams, EngineEcmSnapshot, initial_torque_nm,
 };
+use crankcheck_plant::measurement::CanState;
 use variables::parameter;
 pub use variables::{
-    ENGINE_SPEED, PARAMETERS, REFERENCE_TORQUE, START_ENGINE_SPEED_RAD_S, START_TORQUE_REQUEST_NM,
-    TORQUE_REQUEST, TRUE_CRANKSHAFT_TORQUE,
+    ENGINE_SPEED, PARAMETERS, REFERENCE_TORQUE, SEED, START_ENGINE_SPEED_RAD_S,
+    START_TORQUE_INTERVENTION_NM, START_TORQUE_REQUEST_NM, TORQUE_INTERVENTION, TORQUE_REQUEST,
+    TRUE_CRANKSHAFT_TORQUE,
 };
 
 /// The GUID of modelDescription/EngineEcm.xml.
@@ -55,6 +60,7 @@ impl EngineEcmFmu {
             inputs: EngineEcmInputs {
                 torque_request_nm: START_TORQUE_REQUEST_NM,
                 engine_speed_rad_s: START_ENGINE_SPEED_RAD_S,
+                torque_intervention_nm: START_TORQUE_INTERVENTION_NM,
             },
             model: None,
             start_time_s: 0.0,
@@ -105,9 +111,10 @@ impl Model for EngineEcmFmu {
         match vr {
             TORQUE_REQUEST => Ok(self.inputs.torque_request_nm),
             ENGINE_SPEED => Ok(self.inputs.engine_speed_rad_s),
+            TORQUE_INTERVENTION => Ok(self.inputs.torque_intervention_nm),
             TRUE_CRANKSHAFT_TORQUE => Ok(match &self.model {
                 Some(model) => model.true_crankshaft_torque_nm(),
-                None => target_torque_nm(self.inputs),
+                None => initial_torque_nm(self.inputs),
             }),
             REFERENCE_TORQUE => Ok(self.current()?.reference_torque_nm()),
             other => parameter(&mut self.params, other)
@@ -120,6 +127,7 @@ impl Model for EngineEcmFmu {
         let slot = match vr {
             TORQUE_REQUEST => &mut self.inputs.torque_request_nm,
             ENGINE_SPEED => &mut self.inputs.engine_speed_rad_s,
+            TORQUE_INTERVENTION => &mut self.inputs.torque_intervention_nm,
             other => parameter(&mut self.params, other)
                 .ok_or(ModelError::UnknownValueReference(other))?,
         };
@@ -128,8 +136,30 @@ impl Model for EngineEcmFmu {
                 "input {vr} must be finite, was {value}"
             )));
         }
+        if vr == TORQUE_INTERVENTION && !(value.is_finite() && value >= 0.0) {
+            return Err(ModelError::other(format!(
+                "input torqueIntervention must be finite and >= 0 N.m, was {value}"
+            )));
+        }
         *slot = value;
         Ok(())
+    }
+
+    fn get_integer(&mut self, vr: u32) -> Result<i32, ModelError> {
+        match vr {
+            SEED => Ok(self.params.seed as u32 as i32),
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
+    }
+
+    fn set_integer(&mut self, vr: u32, value: i32, _log: &Logger) -> Result<(), ModelError> {
+        match vr {
+            SEED => {
+                self.params.seed = u64::from(value as u32);
+                Ok(())
+            }
+            other => Err(ModelError::UnknownValueReference(other)),
+        }
     }
 
     fn do_step(
@@ -158,8 +188,10 @@ impl Model for EngineEcmFmu {
         for (vr, ..) in PARAMETERS {
             w.f64(parameter(&mut params, vr).map_or(f64::NAN, |x| *x));
         }
-        w.f64(self.inputs.torque_request_nm)
+        w.u64(self.params.seed)
+            .f64(self.inputs.torque_request_nm)
             .f64(self.inputs.engine_speed_rad_s)
+            .f64(self.inputs.torque_intervention_nm)
             .f64(self.start_time_s);
         match &self.model {
             Some(model) => {
@@ -167,10 +199,10 @@ impl Model for EngineEcmFmu {
                 w.bool(true)
                     .f64(s.time_s)
                     .f64(s.torque_nm)
-                    .u64(s.history.len() as u64);
-                for (t, r) in s.history {
-                    w.f64(t).f64(r);
-                }
+                    .f64(s.air_torque_nm)
+                    .f64(s.model_air_torque_nm)
+                    .f64(s.spark_reduction_nm);
+                write_can_state(&mut w, &s.can);
             }
             None => {
                 w.bool(false);
@@ -189,31 +221,21 @@ impl Model for EngineEcmFmu {
                 *slot = value;
             }
         }
+        params.seed = r.u64("seed").map_err(bad)?;
         let inputs = EngineEcmInputs {
             torque_request_nm: r.f64("torqueRequest").map_err(bad)?,
             engine_speed_rad_s: r.f64("engineSpeed").map_err(bad)?,
+            torque_intervention_nm: r.f64("torqueIntervention").map_err(bad)?,
         };
         let start_time_s = r.f64("the start time").map_err(bad)?;
         let model = if r.bool("the model flag").map_err(bad)? {
-            let time_s = r.f64("the time").map_err(bad)?;
-            let torque_nm = r.f64("the torque").map_err(bad)?;
-            let count = r.u64("the delay line length").map_err(bad)? as usize;
-            if count > r.remaining() / 16 {
-                return Err(bad(format!(
-                    "delay line of {count} samples does not fit the state"
-                )));
-            }
-            let mut history = Vec::with_capacity(count);
-            for _ in 0..count {
-                history.push((
-                    r.f64("a delay line time").map_err(bad)?,
-                    r.f64("a delay line value").map_err(bad)?,
-                ));
-            }
             let snapshot = EngineEcmSnapshot {
-                time_s,
-                torque_nm,
-                history,
+                time_s: r.f64("the time").map_err(bad)?,
+                torque_nm: r.f64("the torque").map_err(bad)?,
+                air_torque_nm: r.f64("the air-path torque").map_err(bad)?,
+                model_air_torque_nm: r.f64("the modeled air-path torque").map_err(bad)?,
+                spark_reduction_nm: r.f64("the spark reduction").map_err(bad)?,
+                can: read_can_state(&mut r).map_err(bad)?,
             };
             Some(EngineEcm::from_snapshot(params.clone(), &snapshot).map_err(plant_error)?)
         } else {
@@ -226,6 +248,55 @@ impl Model for EngineEcmFmu {
         self.model = model;
         Ok(())
     }
+}
+
+/// Writes a CAN signal's state: the last update, the held value, the next frame and its
+/// jitter, the jitter stream, the frames in flight.
+fn write_can_state(w: &mut Writer, s: &CanState<f64>) {
+    let (t0, t, x) = s.last_update.unwrap_or((f64::NAN, f64::NAN, f64::NAN));
+    w.bool(s.last_update.is_some()).f64(t0).f64(t).f64(x);
+    w.bool(s.held.is_some()).f64(s.held.unwrap_or(f64::NAN));
+    w.u64(s.next_frame).f64(s.next_jitter_s);
+    w.u64(s.noise.0)
+        .bool(s.noise.1.is_some())
+        .f64(s.noise.1.unwrap_or(f64::NAN));
+    w.u64(s.in_flight.len() as u64);
+    for (arrival_s, value) in &s.in_flight {
+        w.f64(*arrival_s).f64(*value);
+    }
+}
+
+/// Reads what [`write_can_state`] wrote.
+fn read_can_state(r: &mut Reader<'_>) -> Result<CanState<f64>, String> {
+    let updated = r.bool("the CAN update flag")?;
+    let (t0, t, x) = (
+        r.f64("the CAN start time")?,
+        r.f64("the CAN update time")?,
+        r.f64("the CAN update value")?,
+    );
+    let has_held = r.bool("the CAN held flag")?;
+    let held = r.f64("the CAN held value")?;
+    let next_frame = r.u64("the next CAN frame")?;
+    let next_jitter_s = r.f64("the next CAN jitter")?;
+    let noise_state = r.u64("the CAN jitter stream")?;
+    let has_spare = r.bool("the CAN jitter spare flag")?;
+    let spare = r.f64("the CAN jitter spare")?;
+    let count = r.u64("the CAN frames in flight")? as usize;
+    if count > r.remaining() / 16 {
+        return Err(format!("{count} CAN frames in flight do not fit the state"));
+    }
+    let mut in_flight = Vec::with_capacity(count);
+    for _ in 0..count {
+        in_flight.push((r.f64("a CAN frame time")?, r.f64("a CAN frame value")?));
+    }
+    Ok(CanState {
+        last_update: updated.then_some((t0, t, x)),
+        held: has_held.then_some(held),
+        next_frame,
+        next_jitter_s,
+        noise: (noise_state, has_spare.then_some(spare)),
+        in_flight,
+    })
 }
 
 export_fmi2!(EngineEcmFmu);

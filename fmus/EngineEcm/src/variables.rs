@@ -10,7 +10,7 @@ use crankcheck_plant::engine_ecm::EngineEcmParams;
 
 /// The model's metadata in modelDescription.xml.
 pub const INFO: ModelInfo = ModelInfo {
-    description: "Engine and ECM of the demo car: true crankshaft torque (first-order lag, full load, fuel-cut drag) and the ECM's modeled torque (gain error, offset, VVT step, CAN delay)",
+    description: "Engine and ECM of the demo car: true crankshaft torque (first-order lag, full load, fuel-cut drag, spark intervention) and the ECM's modeled torque (gain error, offset, VVT step, friction-model error, model lag, intervention error, CAN cycle, resolution and delay)",
     author: "crankcheck",
     version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment {
@@ -24,17 +24,22 @@ pub const INFO: ModelInfo = ModelInfo {
 // Inputs.
 pub const TORQUE_REQUEST: u32 = 0;
 pub const ENGINE_SPEED: u32 = 1;
+pub const TORQUE_INTERVENTION: u32 = 10;
 // Outputs.
 pub const TRUE_CRANKSHAFT_TORQUE: u32 = 2;
 pub const REFERENCE_TORQUE: u32 = 3;
+// The Integer parameter.
+pub const SEED: u32 = 19;
 
 /// Start value of `engineSpeed` [rad/s]: 1200 rpm.
 pub const START_ENGINE_SPEED_RAD_S: f64 = 125.66370614359172;
 /// Start value of `torqueRequest` [N·m].
 pub const START_TORQUE_REQUEST_NM: f64 = 20.0;
+/// Start value of `torqueIntervention` [N·m].
+pub const START_TORQUE_INTERVENTION_NM: f64 = 0.0;
 
 /// The Real parameters: (value reference, name, unit, description).
-pub const PARAMETERS: [(u32, &str, &str, &str); 6] = [
+pub const PARAMETERS: [(u32, &str, &str, &str); 14] = [
     (
         4,
         "ecm.gainError",
@@ -69,7 +74,55 @@ pub const PARAMETERS: [(u32, &str, &str, &str); 6] = [
         9,
         "engine.timeConstant",
         "s",
-        "Time constant of the engine torque's first-order lag",
+        "Time constant of the engine torque's first-order lag (air path)",
+    ),
+    (
+        11,
+        "ecm.frictionError",
+        "N.m",
+        "Error of the ECM's friction model (fired and in fuel cut; positive: friction underestimated)",
+    ),
+    (
+        12,
+        "ecm.frictionErrorSlope",
+        "N.m.s/rad",
+        "Speed slope of the friction model's error (1 N.m per 1000 rpm = 0.0095493 N.m.s/rad)",
+    ),
+    (
+        13,
+        "ecm.modelTimeConstant",
+        "s",
+        "Time constant of the ECM's own model of the torque build-up; 0 = engine.timeConstant",
+    ),
+    (
+        14,
+        "ecm.interventionError",
+        "1",
+        "Relative error of the ECM's model of the spark intervention's torque reduction",
+    ),
+    (
+        15,
+        "engine.interventionTimeConstant",
+        "s",
+        "Time constant of the spark retard's torque reduction; 0 = at once",
+    ),
+    (
+        16,
+        "ecm.canCycle",
+        "s",
+        "CAN frame cycle of referenceTorque",
+    ),
+    (
+        17,
+        "ecm.canResolution",
+        "N.m",
+        "CAN resolution of referenceTorque; 0 = not quantized",
+    ),
+    (
+        18,
+        "ecm.canJitter",
+        "s",
+        "Half-width of the uniform CAN frame jitter of referenceTorque (below half the cycle)",
     ),
 ];
 
@@ -82,6 +135,14 @@ pub fn parameter(params: &mut EngineEcmParams, vr: u32) -> Option<&mut f64> {
         7 => &mut params.vvt_speed_rad_s,
         8 => &mut params.can_delay_s,
         9 => &mut params.time_constant_s,
+        11 => &mut params.friction_error_nm,
+        12 => &mut params.friction_error_slope_nm_s_per_rad,
+        13 => &mut params.model_time_constant_s,
+        14 => &mut params.intervention_error,
+        15 => &mut params.intervention_time_constant_s,
+        16 => &mut params.can_cycle_s,
+        17 => &mut params.can_resolution_nm,
+        18 => &mut params.can_jitter_s,
         _ => return None,
     })
 }
@@ -111,6 +172,13 @@ pub fn table() -> Vec<Variable> {
             "Engine speed",
         )
         .with_display_unit(Some("rpm")),
+        Variable::real_input(
+            "torqueIntervention",
+            TORQUE_INTERVENTION,
+            START_TORQUE_INTERVENTION_NM,
+            Some("N.m"),
+            "Torque reduction the gearbox control requests during a shift's inertia phase; >= 0",
+        ),
         Variable::new(
             "trueCrankshaftTorque",
             TRUE_CRANKSHAFT_TORQUE,
@@ -127,7 +195,7 @@ pub fn table() -> Vec<Variable> {
             VarType::Real,
             Causality::Output,
             Variability::Continuous,
-            "ECM modeled actual crankshaft torque, after the CAN delay",
+            "ECM modeled actual crankshaft torque, as the CAN bus carries it (cycle, resolution, delay)",
         )
         .with_unit(Some("N.m"))
         .with_dependencies(&[]),
@@ -139,6 +207,12 @@ pub fn table() -> Vec<Variable> {
                 .with_display_unit(display_unit(unit)),
         );
     }
+    rows.push(Variable::integer_parameter(
+        "seed",
+        SEED,
+        defaults.seed as i32,
+        "Seed of the CAN jitter (its 32-bit pattern gives the channel-0 seed)",
+    ));
     rows
 }
 
