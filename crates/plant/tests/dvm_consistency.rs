@@ -100,7 +100,8 @@ fn dvm_on_scenario_1(engine: EngineEcmParams) -> (Vec<coupled::Sample>, Vec<Chai
     (samples, out)
 }
 
-/// Scenario 1 with a perfect ECM (no gain error, offset, VVT step or delay), no sensor noise,
+/// Scenario 1 with a perfect ECM (no gain error, offset, VVT step, model lag of its own, CAN
+/// quantization or delay), no sensor noise,
 /// true data = nominal data: the offline DVM's processed torque follows the reference on the
 /// plateaus to a few hundredths of a N·m (measured: 0.002 N·m; the rest is the filter and
 /// the central differences).
@@ -111,6 +112,8 @@ fn offline_dvm_recovers_the_truth_on_the_plateaus() {
         offset_nm: 0.0,
         vvt_step_nm: 0.0,
         can_delay_s: 0.0,
+        model_time_constant_s: 0.0,
+        can_resolution_nm: 0.0,
         ..Default::default()
     };
     let (samples, out) = dvm_on_scenario_1(engine);
