@@ -15,6 +15,7 @@
 //! - [`driveline`]: the car's own physics: engine, converter turbine, gearbox output and
 //!   vehicle bodies, open or locked converter, clutch-to-clutch shifts, losses, compliant
 //!   half-shafts, oil temperature, wheel torque sensors, energy balance;
+//! - [`measurement`]: torque sensor, CAN signal and toothed-wheel speed sensor as a car has them;
 //! - [`noise`]: the seeded Gaussian noise source of the sensors;
 //! - [`coupled`]: the three plants coupled as a co-simulation master couples their FMUs.
 #![forbid(unsafe_code)]
@@ -25,6 +26,7 @@ pub mod driveline;
 pub mod driver;
 pub mod engine_ecm;
 pub mod losses;
+pub mod measurement;
 pub mod noise;
 pub mod oil;
 pub mod rig;

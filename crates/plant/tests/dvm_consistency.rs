@@ -99,7 +99,7 @@ fn dvm_on_scenario_1(engine: EngineEcmParams) -> (Vec<coupled::Sample>, Vec<Chai
     (samples, out)
 }
 
-/// Scenario 1 with a perfect ECM (no gain error, offset, VVT step or delay) and no sensor
+/// Scenario 1 with a perfect ECM (no gain error, offset, VVT step, model lag of its own, CAN quantization or delay) and no sensor
 /// noise: the offline DVM, whose tables the rig measured from the plant, follows the true
 /// crankshaft torque on the plateaus within the method's own uncertainty. What is left is
 /// what separates the DVM's model from the car: the rig's noise and bias, interpolation
@@ -112,6 +112,8 @@ fn offline_dvm_follows_the_truth_on_the_plateaus() {
         offset_nm: 0.0,
         vvt_step_nm: 0.0,
         can_delay_s: 0.0,
+        model_time_constant_s: 0.0,
+        can_resolution_nm: 0.0,
         ..Default::default()
     };
     let (samples, out) = dvm_on_scenario_1(engine);
