@@ -444,7 +444,7 @@ def system_workload(opts, n: int, exe: Path, system_inproc: Path, fmu_dir: Path,
     """2. The demo system."""
     ssd = ROOT / "examples/thesis/thesis.ssd"
     ssp = pack_ssp(ssd, fmu_dir, work / "thesis.ssp")
-    sstop = opts.system_stop or (20.0 if opts.quick else 196.3)
+    sstop = opts.system_stop or (20.0 if opts.quick else 190.3)
     steps = int(round(sstop / H))
     w = f"demo system (4 FMUs), {steps} steps of {H} s"
     print(f"\n{w}")

@@ -54,7 +54,7 @@ NS = {
 }
 # Scenario 1's plateau phases (crates/plant/src/driver.rs, documented in the DriverScenario
 # FMU): requested level [N·m], phase start and end [s].
-PLATEAUS = [(250.0, 2.0, 9.5), (300.0, 69.9, 76.1), (350.0, 136.4, 141.8)]
+PLATEAUS = [(250.0, 2.0, 9.6), (300.0, 68.1, 74.3), (350.0, 132.6, 138.0)]
 CAN_DELAY_S = 0.03
 
 

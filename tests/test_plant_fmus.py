@@ -29,7 +29,7 @@ from fmpy.validation import validate_fmu
 ROOT = Path(__file__).resolve().parents[1]
 PLANTS = ["DriverScenario", "EngineEcm", "Driveline"]
 # Reference step and stop time of `cargo xtask gen plant-refs`.
-EXPERIMENT = {"DriverScenario": (0.1, 196.3), "EngineEcm": (0.01, 20.0), "Driveline": (0.01, 20.0)}
+EXPERIMENT = {"DriverScenario": (0.1, 190.3), "EngineEcm": (0.01, 20.0), "Driveline": (0.01, 20.0)}
 
 
 def target_dir() -> Path:

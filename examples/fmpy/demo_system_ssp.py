@@ -1,7 +1,7 @@
 """The demo system (driver, engine + ECM, driveline, DVM) through `fmpy.ssp`.
 
     .venv/bin/python examples/fmpy/demo_system_ssp.py [--ssd examples/thesis/thesis.ssd]
-        [--step 0.01] [--stop-time 196.3] [--out demo_system.png]
+        [--step 0.01] [--stop-time 190.3] [--out demo_system.png]
 
 `fmpy.ssp.simulate_ssp` runs an SSP archive, so the script packs the SSD and the four FMUs
 (`cargo xtask fmus`) into one. `crankcheck cosim examples/thesis/thesis.ssd` runs the same system;
@@ -72,7 +72,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--ssd", type=Path, default=ROOT / "examples/thesis/thesis.ssd")
     parser.add_argument("--step", type=float, default=0.01)
-    parser.add_argument("--stop-time", type=float, default=196.3)
+    parser.add_argument("--stop-time", type=float, default=190.3)
     parser.add_argument("--out", default="demo_system.png")
     args = parser.parse_args()
     result = run(args.ssd, args.step, args.stop_time)

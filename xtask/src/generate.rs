@@ -9,7 +9,7 @@
 //! - `gen plant-refs`: the plant FMUs' reference results, computed with the plant models in
 //!   Rust the way `fmpy.simulate_fmu` drives the FMUs (inputs set at `t_k` from `<Name>_in.csv`,
 //!   then `doStep(t_k, h)`, outputs recorded at `t_{k+1}` before the next inputs are set):
-//!   `fmus/DriverScenario/DriverScenario_ref.csv` (scenario 1, 0–196.3 s, h = 0.1 s);
+//!   `fmus/DriverScenario/DriverScenario_ref.csv` (scenario 1, 0–190.3 s, h = 0.1 s);
 //!   `fmus/EngineEcm/EngineEcm_{in,ref}.csv` and `fmus/Driveline/Driveline_{in,ref}.csv`
 //!   (0–20 s, h = 0.01 s; the inputs are those of the coupled run of all three plants in
 //!   scenario 1, default parameters).

@@ -1,16 +1,17 @@
-//! The three plants coupled in Rust, as a co-simulation master would couple their FMUs:
+//! The three plants coupled in Rust, as a co-simulation master couples their FMUs:
 //! `DriverScenario → EngineEcm (torqueRequest)`, `EngineEcm → Driveline (trueCrankshaftTorque)`,
-//! `Driveline → EngineEcm (engineSpeed)`, `DriverScenario → Driveline (gearRequest,
-//! lockupCommand)`.
+//! `Driveline → EngineEcm (engineSpeed, torqueIntervention)`, `DriverScenario → Driveline
+//! (gearRequest, lockupCommand, brakeTorque)`, `Driveline → DriverScenario (vehicleSpeed,
+//! engineSpeed, gear)`.
 //!
-//! At each communication point `t_k = t_0 + k·h` the outputs are read (the driver's at `t_k`,
-//! the engine's and the driveline's from their states), recorded, and set as the inputs of
-//! the step to `t_{k+1}`. No plant output used in a connection depends directly on an input
-//! of the same instant, so Jacobi and Gauss–Seidel orderings give the same result.
+//! At each communication point `t_k = t_0 + k·h` the outputs are read (each a function of its
+//! plant's state), recorded, and set as the inputs of the step to `t_{k+1}`. No plant output
+//! used in a connection depends directly on an input of the same instant, so Jacobi and
+//! Gauss–Seidel orderings give the same result.
 
 use crate::PlantError;
-use crate::driveline::{Driveline, DrivelineInputs, DrivelineParams};
-use crate::driver::Scenario;
+use crate::driveline::{Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams};
+use crate::driver::{Driver, DriverInputs, DriverOutputs};
 use crate::engine_ecm::{EngineEcm, EngineEcmInputs, EngineEcmParams};
 
 /// One recorded communication point.
@@ -20,12 +21,32 @@ pub struct Sample {
     pub torque_request_nm: f64,
     pub gear_request: i32,
     pub lockup_command: bool,
+    pub brake_torque_nm: f64,
+    pub pedal: f64,
     pub true_crankshaft_torque_nm: f64,
     pub reference_torque_nm: f64,
-    pub outputs: crate::driveline::DrivelineOutputs,
+    pub outputs: DrivelineOutputs,
+}
+
+fn driver_inputs(o: &DrivelineOutputs) -> DriverInputs {
+    DriverInputs {
+        vehicle_speed_m_s: o.vehicle_speed_m_s,
+        engine_speed_rad_s: o.engine_speed_rad_s,
+        gear: o.gear,
+    }
+}
+
+fn driveline_inputs(torque_nm: f64, c: &DriverOutputs) -> DrivelineInputs {
+    DrivelineInputs {
+        true_crankshaft_torque_nm: torque_nm,
+        gear_request: c.gear_request,
+        lockup_command: c.lockup_command,
+        brake_torque_nm: c.brake_torque_nm,
+    }
 }
 
 /// Runs scenario `scenario` from t = 0 to `stop_time_s` with communication step `step_s`.
+/// The driveline starts at its `initialVehicleSpeed` in the scenario's starting gear.
 pub fn run(
     scenario: i32,
     engine: EngineEcmParams,
@@ -33,17 +54,28 @@ pub fn run(
     step_s: f64,
     stop_time_s: f64,
 ) -> Result<Vec<Sample>, PlantError> {
-    let scenario = Scenario::new(scenario)?;
-    let commands = scenario.commands(0.0);
-    let gear_ratio = usize::try_from(commands.gear_request)
-        .ok()
-        .and_then(|g| g.checked_sub(1))
-        .and_then(|i| driveline.gear_ratios.get(i))
-        .copied()
-        .unwrap_or(1.0);
-    let start_engine_speed = driveline.initial_vehicle_speed_m_s / driveline.tyre_radius_m
-        * gear_ratio
-        * driveline.final_drive_ratio;
+    let gear_ratio = |gear: i32| {
+        usize::try_from(gear)
+            .ok()
+            .and_then(|g| g.checked_sub(1))
+            .and_then(|i| driveline.gear_ratios.get(i))
+            .copied()
+            .unwrap_or(1.0)
+    };
+    // The driver first (its outputs need the engine speed the driveline will start with).
+    let wheel_speed = driveline.initial_vehicle_speed_m_s / driveline.tyre_radius_m;
+    let probe = Driver::new(scenario, crate::driver::START_INPUTS)?;
+    let first_gear = probe.outputs().gear_request;
+    let start_engine_speed = wheel_speed * gear_ratio(first_gear) * driveline.final_drive_ratio;
+    let mut driver = Driver::new(
+        scenario,
+        DriverInputs {
+            vehicle_speed_m_s: driveline.initial_vehicle_speed_m_s,
+            engine_speed_rad_s: start_engine_speed,
+            gear: first_gear,
+        },
+    )?;
+    let commands = driver.outputs();
     let mut ecm = EngineEcm::new(
         engine,
         0.0,
@@ -56,18 +88,13 @@ pub fn run(
     let mut plant = Driveline::new(
         driveline,
         0.0,
-        DrivelineInputs {
-            true_crankshaft_torque_nm: ecm.true_crankshaft_torque_nm(),
-            gear_request: commands.gear_request,
-            lockup_command: commands.lockup_command,
-            brake_torque_nm: 0.0,
-        },
+        driveline_inputs(ecm.true_crankshaft_torque_nm(), &commands),
     )?;
     let steps = (stop_time_s / step_s).round() as u64;
     let mut samples = Vec::with_capacity(steps as usize + 1);
     for k in 0..=steps {
         let t = k as f64 * step_s;
-        let commands = scenario.commands(t);
+        let commands = driver.outputs();
         let tau_c = ecm.true_crankshaft_torque_nm();
         let outputs = plant.outputs_with(tau_c);
         samples.push(Sample {
@@ -75,6 +102,8 @@ pub fn run(
             torque_request_nm: commands.torque_request_nm,
             gear_request: commands.gear_request,
             lockup_command: commands.lockup_command,
+            brake_torque_nm: commands.brake_torque_nm,
+            pedal: commands.pedal,
             true_crankshaft_torque_nm: tau_c,
             reference_torque_nm: ecm.reference_torque_nm(),
             outputs,
@@ -82,23 +111,17 @@ pub fn run(
         if k == steps {
             break;
         }
+        let next = (k + 1) as f64 * step_s;
+        driver.advance_to(next, driver_inputs(&outputs))?;
         ecm.do_step(
             EngineEcmInputs {
                 torque_request_nm: commands.torque_request_nm,
                 engine_speed_rad_s: outputs.engine_speed_rad_s,
-                torque_intervention_nm: 0.0,
+                torque_intervention_nm: outputs.torque_intervention_nm,
             },
-            step_s,
+            next - t,
         )?;
-        plant.do_step(
-            DrivelineInputs {
-                true_crankshaft_torque_nm: tau_c,
-                gear_request: commands.gear_request,
-                lockup_command: commands.lockup_command,
-                brake_torque_nm: 0.0,
-            },
-            step_s,
-        )?;
+        plant.do_step(driveline_inputs(tau_c, &commands), next - t)?;
     }
     Ok(samples)
 }
@@ -117,7 +140,7 @@ mod tests {
             EngineEcmParams::default(),
             DrivelineParams::default(),
             0.01,
-            196.3,
+            190.3,
         )
         .unwrap();
         let rpm_at = |t: f64| -> f64 {
@@ -127,17 +150,17 @@ mod tests {
         // (phase start, expected engine speed there): the end of the previous phase.
         let expected = [
             (2.0, 1200.0),
-            (9.5, 4000.0),
-            (12.5, 5500.0),
-            (63.9, 800.0),
-            (69.9, 1200.0),
-            (76.1, 4000.0),
-            (79.0, 5500.0),
-            (130.5, 800.0),
-            (136.4, 1200.0),
-            (141.8, 4000.0),
-            (144.6, 5500.0),
-            (196.3, 800.0),
+            (9.6, 4000.0),
+            (12.6, 5500.0),
+            (62.0, 800.0),
+            (68.1, 1200.0),
+            (74.3, 4000.0),
+            (77.2, 5500.0),
+            (126.5, 800.0),
+            (132.6, 1200.0),
+            (138.0, 4000.0),
+            (140.8, 5500.0),
+            (190.3, 800.0),
         ];
         for (t, rpm) in expected {
             assert!(
@@ -146,12 +169,12 @@ mod tests {
             );
             let got = rpm_at(t);
             assert!(
-                (got - rpm).abs() < 150.0,
+                (got - rpm).abs() < 60.0,
                 "at {t} s: {got} rpm, expected ≈ {rpm}"
             );
         }
         // The plateaus are held at their level once full load allows it.
-        for (t, level) in [(6.0f64, 250.0), (74.0, 300.0), (140.0, 350.0)] {
+        for (t, level) in [(6.0f64, 250.0), (72.0, 300.0), (136.0, 350.0)] {
             let k = (t / 0.01).round() as usize;
             let tau = samples[k].true_crankshaft_torque_nm;
             assert!((tau - level).abs() < 1e-6, "at {t} s: {tau}");

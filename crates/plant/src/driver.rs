@@ -38,26 +38,27 @@
 //! 4. a light request (60 N·m) brings the engine back to ≈ 1200 rpm for the next level.
 //!
 //! The timeline (s) is in [`SCENARIO_1_TIMELINE`]; it starts with 2 s of steady cruise at
-//! 20 N·m and ends with the third coast-down at 196.3 s:
+//! 20 N·m and ends with the third coast-down at 190.3 s:
 //!
 //! | start \[s\] | request | what (nominal vehicle) |
 //! |---|---|---|
 //! | 0 | 20 N·m | cruise at 1200 rpm |
-//! | 2.0 | → 250 N·m in 0.5 s | plateau, 1200 → 4000 rpm (7.5 s) |
-//! | 9.5 | → 400 N·m | full load, 4000 → 5500 rpm |
-//! | 12.5 | → 0 in 0.3 s | fuel-cut coast-down, 5500 → 800 rpm |
-//! | 63.9 | → 60 N·m | back to 1200 rpm |
-//! | 69.9 | → 300 N·m | plateau (full-load limited below 1310 rpm), 1200 → 4000 rpm (6.2 s) |
-//! | 76.1 | → 400 N·m | full load, 4000 → 5500 rpm |
-//! | 79.0 | → 0 | fuel-cut coast-down, 5500 → 800 rpm |
-//! | 130.5 | → 60 N·m | back to 1200 rpm |
-//! | 136.4 | → 350 N·m | plateau (full-load limited below 1500 rpm), 1200 → 4000 rpm (5.4 s) |
-//! | 141.8 | → 400 N·m | full load, 4000 → 5500 rpm |
-//! | 144.6 | → 0 | fuel-cut coast-down, 5500 → 800 rpm |
-//! | 196.3 | 0 | end |
+//! | 2.0 | → 250 N·m in 0.5 s | plateau, 1200 → 4000 rpm (7.6 s) |
+//! | 9.6 | → 400 N·m | full load, 4000 → 5500 rpm |
+//! | 12.6 | → 0 in 0.3 s | fuel-cut coast-down, 5500 → 800 rpm |
+//! | 62.0 | → 60 N·m | back to 1200 rpm |
+//! | 68.1 | → 300 N·m | plateau (full-load limited below 1310 rpm), 1200 → 4000 rpm (6.2 s) |
+//! | 74.3 | → 400 N·m | full load, 4000 → 5500 rpm |
+//! | 77.2 | → 0 | fuel-cut coast-down, 5500 → 800 rpm |
+//! | 126.5 | → 60 N·m | back to 1200 rpm |
+//! | 132.6 | → 350 N·m | plateau (full-load limited below 1500 rpm), 1200 → 4000 rpm (5.4 s) |
+//! | 138.0 | → 400 N·m | full load, 4000 → 5500 rpm |
+//! | 140.8 | → 0 | fuel-cut coast-down, 5500 → 800 rpm |
+//! | 190.3 | 0 | end |
 //!
 //! The start times were found by running the nominal coupled plants with phase switches on
-//! the engine-speed thresholds and rounding up to 0.1 s; a test checks the speeds.
+//! the engine-speed thresholds and rounding up to 0.1 s (`cargo run -p crankcheck-plant
+//! --example scenario_1_timing`); a test checks the speeds.
 //!
 //! # Scenario 2: coast-down only
 //!
@@ -105,7 +106,7 @@
 //!
 //! | scenario | duration \[s\] |
 //! |---|---|
-//! | 1 | 196.3 (the timeline) |
+//! | 1 | 190.3 (the timeline) |
 //! | 2 | 60 |
 //! | 3 | 1300 (the point-mass car: 1133) |
 //! | 4 | 1800 (the trace) |

@@ -60,7 +60,7 @@ fn dvm_on_scenario_1(engine: EngineEcmParams) -> (Vec<coupled::Sample>, Vec<Chai
         },
         ..Default::default()
     };
-    let samples = coupled::run(1, engine, driveline, 0.01, 196.3).unwrap();
+    let samples = coupled::run(1, engine, driveline, 0.01, 190.3).unwrap();
     let raw: Vec<RawSample> = samples
         .iter()
         .map(|s| RawSample {
@@ -120,8 +120,8 @@ fn offline_dvm_follows_the_truth_on_the_plateaus() {
     // The middle of each plateau (away from the ramps, where the 1 Hz filter smears).
     for (from, to, level) in [
         (4.0, 8.5, 250.0),
-        (72.0, 75.0, 300.0),
-        (138.5, 141.0, 350.0),
+        (70.5, 73.5, 300.0),
+        (135.0, 137.5, 350.0),
     ] {
         let window: Vec<_> = out
             .iter()

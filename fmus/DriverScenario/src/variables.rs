@@ -10,12 +10,12 @@ use crankcheck_plant::driver::START_INPUTS;
 
 /// The model's metadata in modelDescription.xml.
 pub const INFO: ModelInfo = ModelInfo {
-    description: "The demo car's driver and TCU strategy. Scenario 1, the thesis test (3rd gear, lock-up closed): 0 s cruise 20 N.m; 2.0 s 250 N.m plateau (1200-4000 rpm); 9.5 s full load to 5500 rpm; 12.5 s fuel cut, coast-down to 800 rpm; 63.9 s 60 N.m back to 1200 rpm; 69.9 s 300 N.m plateau; 76.1 s full load; 79.0 s fuel cut; 130.5 s 60 N.m; 136.4 s 350 N.m plateau; 141.8 s full load; 144.6 s fuel cut; end 196.3 s. Scenario 2: fuel-cut coast-down in 3rd from t = 0 (60 s). Closed loop on vehicleSpeed, engineSpeed and gear: 3 the thesis test in gears 2-6 (1300 s), 4 WLTC class 3b with PI speed driver and shift and lock-up schedules (1800 s), 5 launches at 30/60/90 % pedal (90 s), 6 tip-ins and tip-outs in 3rd and 5th (80 s), 7 coast-downs from 100 km/h (300 s)",
+    description: "The demo car's driver and TCU strategy. Scenario 1, the thesis test (3rd gear, lock-up closed): 0 s cruise 20 N.m; 2.0 s 250 N.m plateau (1200-4000 rpm); 9.5 s full load to 5500 rpm; 12.5 s fuel cut, coast-down to 800 rpm; 63.9 s 60 N.m back to 1200 rpm; 69.9 s 300 N.m plateau; 76.1 s full load; 79.0 s fuel cut; 130.5 s 60 N.m; 136.4 s 350 N.m plateau; 141.8 s full load; 144.6 s fuel cut; end 190.3 s. Scenario 2: fuel-cut coast-down in 3rd from t = 0 (60 s). Closed loop on vehicleSpeed, engineSpeed and gear: 3 the thesis test in gears 2-6 (1300 s), 4 WLTC class 3b with PI speed driver and shift and lock-up schedules (1800 s), 5 launches at 30/60/90 % pedal (90 s), 6 tip-ins and tip-outs in 3rd and 5th (80 s), 7 coast-downs from 100 km/h (300 s)",
     author: "crankcheck",
     version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment {
         start_time_s: 0.0,
-        stop_time_s: 196.3,
+        stop_time_s: 190.3,
         step_size_s: 0.1,
     },
     can_handle_variable_communication_step_size: true,
@@ -55,7 +55,7 @@ pub fn table() -> Vec<Variable> {
             "scenario",
             SCENARIO,
             1,
-            "Built-in scenario: 1 = thesis test (3rd gear, lock-up closed; 250/300/350 N.m plateaus 1200-4000 rpm, full load to 5500 rpm, fuel-cut coast-down to 800 rpm; 196.3 s), 2 = fuel-cut coast-down in 3rd, 3 = thesis test in gears 2-6, 4 = WLTC class 3b, 5 = launches, 6 = tip-ins and tip-outs, 7 = coast-downs with downshifts",
+            "Built-in scenario: 1 = thesis test (3rd gear, lock-up closed; 250/300/350 N.m plateaus 1200-4000 rpm, full load to 5500 rpm, fuel-cut coast-down to 800 rpm; 190.3 s), 2 = fuel-cut coast-down in 3rd, 3 = thesis test in gears 2-6, 4 = WLTC class 3b, 5 = launches, 6 = tip-ins and tip-outs, 7 = coast-downs with downshifts",
         ),
         output(
             "torqueRequest",

@@ -36,7 +36,7 @@ impl Scenario {
     pub fn new(number: i32) -> Result<Self, PlantError> {
         let (timeline, initial_gear, initial_lockup, duration_s): (&'static [Phase], _, _, _) =
             match number {
-                1 => (&SCENARIO_1_TIMELINE, 3, true, 196.3),
+                1 => (&SCENARIO_1_TIMELINE, 3, true, 190.3),
                 2 => (&SCENARIO_2_TIMELINE, 3, true, 60.0),
                 3 => (&[], 2, true, THESIS_IN_GEARS_DURATION_S),
                 4 => (&[], 1, false, 1800.0),
@@ -129,7 +129,7 @@ mod tests {
         assert_eq!(s.commands(1e6).torque_request_nm, 0.0);
         let c = s.commands(3.0);
         assert_eq!((c.gear_request, c.lockup_command), (3, true));
-        assert_eq!(s.duration_s(), 196.3);
+        assert_eq!(s.duration_s(), 190.3);
     }
 
     #[test]

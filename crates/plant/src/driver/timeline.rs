@@ -25,17 +25,17 @@ const fn phase(start_s: f64, ramp_s: f64, torque_nm: f64, label: &'static str) -
 pub const SCENARIO_1_TIMELINE: [Phase; 13] = [
     phase(0.0, 0.0, 20.0, "cruise at 1200 rpm"),
     phase(2.0, 0.5, 250.0, "250 N.m plateau, 1200 -> 4000 rpm"),
-    phase(9.5, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
-    phase(12.5, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
-    phase(63.9, 0.5, 60.0, "back to 1200 rpm"),
-    phase(69.9, 0.5, 300.0, "300 N.m plateau, 1200 -> 4000 rpm"),
-    phase(76.1, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
-    phase(79.0, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
-    phase(130.5, 0.5, 60.0, "back to 1200 rpm"),
-    phase(136.4, 0.5, 350.0, "350 N.m plateau, 1200 -> 4000 rpm"),
-    phase(141.8, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
-    phase(144.6, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
-    phase(196.3, 0.0, 0.0, "end"),
+    phase(9.6, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
+    phase(12.6, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
+    phase(62.0, 0.5, 60.0, "back to 1200 rpm"),
+    phase(68.1, 0.5, 300.0, "300 N.m plateau, 1200 -> 4000 rpm"),
+    phase(74.3, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
+    phase(77.2, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
+    phase(126.5, 0.5, 60.0, "back to 1200 rpm"),
+    phase(132.6, 0.5, 350.0, "350 N.m plateau, 1200 -> 4000 rpm"),
+    phase(138.0, 0.5, 400.0, "full load, 4000 -> 5500 rpm"),
+    phase(140.8, 0.3, 0.0, "fuel-cut coast-down, 5500 -> 800 rpm"),
+    phase(190.3, 0.0, 0.0, "end"),
 ];
 
 /// Scenario 2 timeline.
