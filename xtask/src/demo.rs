@@ -43,7 +43,9 @@ use zip::{CompressionMethod, DateTime, ZipWriter};
 /// delay the DVM estimates (at 10 ms the estimate is 25.4 ms, at 5 ms 27.9 ms).
 pub const STEP_S: f64 = 0.005;
 
-/// The CAN delay the systems set (`ecm.canDelay`) [s].
+/// The CAN delay the systems set (`ecm.canDelay`) [s]. What the ECM's signal shows against
+/// the truth differs from it: the ECM models the engine's torque build-up with its own time
+/// constant (`ecm.modelTimeConstant`), so in transients its signal leads by the difference.
 pub const CAN_DELAY_S: f64 = 0.03;
 
 /// A detected plateau counts for a scenario plateau when its mean true torque is within this
@@ -58,7 +60,8 @@ const NOMINAL_RMS_LIMIT: f64 = 0.01;
 const OFFNOMINAL_MEAN_LIMIT: f64 = 0.02;
 /// Faulty ECM: the reading the DVM must report, ± this [1].
 const ECM_READING_TOLERANCE: f64 = 0.005;
-/// The CAN delay estimate must be within this of `ecm.canDelay` [s].
+/// The DVM's delay estimate must be within this of the delay the ECM's signal has against the
+/// truth [s].
 const DELAY_TOLERANCE_S: f64 = 0.005;
 
 /// What a variant must show.
@@ -158,6 +161,9 @@ struct VariantResult {
     /// Exit code of `crankcheck verify` (0 pass, 1 fail).
     verify_exit: i32,
     delay_s: Option<f64>,
+    /// The delay of the ECM's signal against the true crankshaft torque, estimated the way
+    /// `crankcheck verify` estimates it against the DVM's torque [s].
+    true_delay_s: Option<f64>,
     plateaus: Vec<PhaseFigures>,
     /// Calibrated residual loss at 800, 2900, 3100, 5500 rpm [N·m].
     residual_nm: [f64; 4],
@@ -247,11 +253,12 @@ fn run_variant(
     };
     let delay_s = reported_delay_s(&stdout);
 
-    let plateaus = measure(&log, &out.join("processed.csv"))?;
+    let (plateaus, true_delay_s) = measure(&log, &out.join("processed.csv"))?;
     let residual_nm = residual_at(&residual, [800.0, 2900.0, 3100.0, 5500.0])?;
     Ok(VariantResult {
         verify_exit,
         delay_s,
+        true_delay_s,
         plateaus,
         residual_nm,
     })
@@ -434,8 +441,36 @@ fn reported_delay_s(stdout: &str) -> Option<f64> {
     value.parse::<f64>().ok().map(|ms| ms / 1000.0)
 }
 
-/// The per-phase figures of one run.
-fn measure(log: &Path, processed: &Path) -> Result<Vec<PhaseFigures>> {
+/// The delay of `reference` against `truth` as `crankcheck verify` estimates it against its
+/// torque: first differences on the longest evaluated stretch, lags up to 0.5 s.
+fn true_delay_s(valid: &[bool], truth: &[f64], reference: &[f64], rate_hz: f64) -> Option<f64> {
+    let (mut best, mut start) = (0..0, None);
+    for k in 0..=valid.len() {
+        let ok = k < valid.len() && valid[k];
+        match (ok, start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                if k - s > best.len() {
+                    best = s..k;
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    let differences = |x: &[f64]| x.windows(2).map(|w| w[1] - w[0]).collect::<Vec<f64>>();
+    let estimate = crankcheck::signal::delay::estimate_delay(
+        &differences(&reference[best.clone()]),
+        &differences(&truth[best]),
+        rate_hz,
+        0.5,
+    )
+    .ok()?;
+    (!estimate.at_lag_limit).then_some(estimate.delay_s)
+}
+
+/// The per-phase figures of one run, and the delay of the ECM's signal against the truth.
+fn measure(log: &Path, processed: &Path) -> Result<(Vec<PhaseFigures>, Option<f64>)> {
     let cosim = read_columns(log, &["time", "engine.trueCrankshaftTorque"])?;
     let columns = read_columns(
         processed,
@@ -461,6 +496,7 @@ fn measure(log: &Path, processed: &Path) -> Result<Vec<PhaseFigures>> {
     let sos = butter_lowpass(params.filter.order, params.filter.cutoff_hz, rate_hz)?;
     let truth = sos.filtfilt(&cosim[1])?;
 
+    let delay = true_delay_s(&valid, &truth, reference, rate_hz);
     let settings = CompareSettings::for_parameters(&params);
     let comparison = compare::compare(time, crank, reference, &valid, &settings)?;
     let mut figures = Vec::new();
@@ -506,7 +542,7 @@ fn measure(log: &Path, processed: &Path) -> Result<Vec<PhaseFigures>> {
             ecm_true: (reference_nm - truth_nm) / truth_nm,
         });
     }
-    Ok(figures)
+    Ok((figures, delay))
 }
 
 /// One promised figure and whether it is met.
@@ -519,18 +555,19 @@ struct Check {
 fn checks(variant: &Variant, result: &VariantResult) -> Vec<Check> {
     let mut out = Vec::new();
     let pct = |x: f64| format!("{:+.2} %", 100.0 * x);
-    match result.delay_s {
-        Some(d) => out.push(Check {
+    match (result.delay_s, result.true_delay_s) {
+        (Some(d), Some(truth)) => out.push(Check {
             what: format!(
-                "CAN delay within ±{:.0} ms of {:.0} ms",
+                "CAN delay within ±{:.0} ms of what the truth shows ({:.1} ms; ecm.canDelay {:.0} ms)",
                 1000.0 * DELAY_TOLERANCE_S,
+                1000.0 * truth,
                 1000.0 * CAN_DELAY_S
             ),
             measured: format!("{:.1} ms", 1000.0 * d),
-            met: (d - CAN_DELAY_S).abs() <= DELAY_TOLERANCE_S,
+            met: (d - truth).abs() <= DELAY_TOLERANCE_S,
         }),
-        None => out.push(Check {
-            what: "CAN delay estimated".to_string(),
+        _ => out.push(Check {
+            what: "CAN delay estimated (by the DVM and against the truth)".to_string(),
             measured: "not estimated".to_string(),
             met: false,
         }),
