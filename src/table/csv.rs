@@ -902,14 +902,19 @@ mod tests {
 
     #[test]
     fn the_shipped_tables_hold_their_first_rows() {
-        // First data rows of the files, read off by hand.
-        let gearbox = parse_loss_map(
-            "gearbox_loss.csv",
-            include_str!("../../examples/vehicle/gearbox_loss.csv"),
-        )
-        .unwrap();
+        // First data rows of the files, read off by hand: gear 1, 20 °C, 0 rpm, −200 N·m.
+        let text = include_str!("../../examples/vehicle/gearbox_loss.csv");
+        let gearbox = parse_loss_map("gearbox_loss.csv", text).unwrap();
+        let first: Vec<f64> = text
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|c| c.parse().unwrap())
+            .collect();
+        assert_eq!(first[..4], [1.0, 20.0, 0.0, -200.0]);
         let l = gearbox.lookup(1, 293.15, 0.0, -200.0).unwrap();
-        assert_eq!(l.value, 15.5625);
+        assert_eq!(l.value, first[4]);
         let text = include_str!("../../examples/vehicle/converter.csv");
         let row: Vec<f64> = text
             .lines()

@@ -335,8 +335,8 @@ mod tests {
             &root().join("examples/vehicle/vehicle.toml"),
         )
         .unwrap();
-        // The log: 11495 samples 0.00 … 114.94 s every 10 ms.
-        assert_eq!((replay.start_s, replay.stop_s), (0.0, 114.94));
+        // The log: 11189 samples 0.00 … 111.88 s every 10 ms.
+        assert_eq!((replay.start_s, replay.stop_s), (0.0, 111.88));
         assert!((replay.step_s - 0.01).abs() < 1e-15, "{}", replay.step_s);
         // Its first row, converted by hand: 1200.56 rpm, 82.00 °C, gear 3, lock-up 1.
         let table = &replay.supplied.inputs[0];
@@ -346,7 +346,7 @@ mod tests {
         };
         assert_eq!(first("engineSpeed"), 1200.56 * std::f64::consts::PI / 30.0);
         assert_eq!(first("oilTemperature"), 82.0 + 273.15);
-        assert_eq!(first("wheelTorqueRight"), -147.77);
+        assert_eq!(first("wheelTorqueRight"), -143.43);
         assert_eq!((first("gear"), first("lockupClosed")), (3.0, 1.0));
         assert_eq!(table.columns.len(), 9);
         // The vehicle: 70 °C in K, the 3rd gear's ratio, types of the FMU's variables.
