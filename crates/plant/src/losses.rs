@@ -292,6 +292,19 @@ impl GearboxLossParams {
         low_speed * viscosity * law
     }
 
+    /// The whole gearbox loss at the input [N·m], ≥ 0: spin + mesh loss (what the rig
+    /// measures into the DVM's gearbox loss table).
+    pub fn loss_nm(
+        &self,
+        gear: usize,
+        input_torque_nm: f64,
+        input_speed_rad_s: f64,
+        oil_temperature_k: f64,
+    ) -> f64 {
+        self.spin_loss_nm(gear, input_speed_rad_s, oil_temperature_k)
+            + self.mesh_loss_nm(gear, input_torque_nm, input_speed_rad_s, oil_temperature_k)
+    }
+
     /// Laminar drag slope of one open pack `z·ρ·ν·π(r_o⁴ − r_i⁴)/(2h)` [N·m·s/rad].
     pub fn clutch_laminar_slope_nm_s(&self, oil_temperature_k: f64) -> f64 {
         let nu_m2_s = crate::oil::kinematic_viscosity_mm2_s(oil_temperature_k) * 1e-6;

@@ -139,8 +139,7 @@ fn loss_table_csv(rig: &RigParams, tag: u64, loss: impl Fn(usize, f64, f64, f64)
 /// torque).
 pub fn gearbox_loss_csv(rig: &RigParams, gearbox: &GearboxLossParams) -> String {
     loss_table_csv(rig, GEARBOX_TAG, |gear, temperature_k, speed, torque| {
-        gearbox.spin_loss_nm(gear, speed, temperature_k)
-            + gearbox.mesh_loss_nm(gear, torque, speed, temperature_k)
+        gearbox.loss_nm(gear, torque, speed, temperature_k)
     })
 }
 

@@ -128,6 +128,13 @@ fn mesh_loss_hand_values_and_efficiency_shape() {
         1e-5,
     );
     assert_eq!(p.mesh_loss_nm(4, 0.0, 100.0, 350.0), 0.0);
+    // The whole loss is spin + mesh.
+    let (w, t) = (rpm_to_rad_s(3000.0), degc_to_k(40.0));
+    let whole = p.loss_nm(1, -100.0, w, t);
+    assert_eq!(
+        whole,
+        p.spin_loss_nm(1, w, t) + p.mesh_loss_nm(1, -100.0, w, t)
+    );
     assert!(p.mesh_loss_nm(0, 10.0, 100.0, 350.0).is_nan());
     // The efficiency rises with load and is 96–99 % at 350 N·m in every gear (warm, 2000 rpm).
     let w = rpm_to_rad_s(2000.0);
