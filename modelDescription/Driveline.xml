@@ -412,6 +412,10 @@
     <ScalarVariable name="lockup.releaseTime" valueReference="81" causality="parameter" variability="fixed" description="Lock-up clutch capacity ramp full -&gt; 0 on opening">
       <Real start="0.2" unit="s"/>
     </ScalarVariable>
+    <!-- 83 -->
+    <ScalarVariable name="unitSeed" valueReference="82" causality="parameter" variability="fixed" description="Unit-to-unit variation: 0 the nominal car, any other value draws one unit's losses, inertias, converter capacity and sensor gains and offsets (give EngineEcm the same value)">
+      <Integer start="0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

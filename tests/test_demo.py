@@ -183,7 +183,12 @@ def test_fmpy_zero_start_is_a_transient_then_agrees(nominal_pair):
         a = ours[name][start + 1 : m + 1]
         b = theirs[name][start:m].astype(float)
         scale = max(1.0, float(np.max(np.abs(a))))
-        np.testing.assert_allclose(b, a, rtol=0, atol=1e-3 * scale, err_msg=name)
+        tolerance = 1e-3 * scale
+        if name == "engine.referenceTorque":
+            # Quantized on the CAN bus to ecm.canResolution (0.5 N·m): fmpy's summed time moves
+            # a frame across a rounding edge now and then, one quantum.
+            tolerance = max(tolerance, 0.5 + 1e-9)
+        np.testing.assert_allclose(b, a, rtol=0, atol=tolerance, err_msg=name)
         compared += 1
     assert compared >= 15
 

@@ -521,7 +521,7 @@ impl Driveline {
     /// The outputs at the current state with the crankshaft torque `torque_nm` (an importer
     /// may set a new one before reading the outputs: the internal torques follow it at once).
     pub fn outputs_with(&self, torque_nm: f64) -> DrivelineOutputs {
-        let s = &self.params.sensor;
+        let s = &self.params.sensor_of_unit();
         let n = if torque_nm.to_bits() == self.inputs.true_crankshaft_torque_nm.to_bits() {
             self.last
         } else {

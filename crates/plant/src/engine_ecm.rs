@@ -127,6 +127,18 @@ impl Default for EngineEcmParams {
 }
 
 impl EngineEcmParams {
+    /// These parameters for the unit `unit` ([`crate::variation`]): its ECM gain factor on
+    /// top of `ecm.gainError` (`(1 + g)·f − 1`), its offset and friction-model error added to
+    /// `ecm.offset` and `ecm.frictionError`.
+    pub fn for_unit(&self, unit: &crate::variation::UnitVariation) -> Self {
+        Self {
+            gain_error: (1.0 + self.gain_error) * unit.ecm_torque_gain_factor - 1.0,
+            offset_nm: self.offset_nm + unit.ecm_torque_offset_nm,
+            friction_error_nm: self.friction_error_nm + unit.ecm_friction_error_nm,
+            ..self.clone()
+        }
+    }
+
     pub fn validate(&self) -> Result<(), PlantError> {
         check("ecm.gainError", self.gain_error, "> -1", |v| v > -1.0)?;
         check("ecm.offset", self.offset_nm, "a finite number", |_| true)?;

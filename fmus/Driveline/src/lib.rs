@@ -24,6 +24,7 @@ use crankcheck_plant::PlantError;
 use crankcheck_plant::driveline::{
     Driveline, DrivelineInputs, DrivelineOutputs, DrivelineParams, IgnoredCommands,
 };
+use crankcheck_plant::variation::UnitVariation;
 use std::path::{Path, PathBuf};
 use variables as v;
 
@@ -36,6 +37,8 @@ pub struct DrivelineFmu {
     resources: Option<PathBuf>,
     params: DrivelineParams,
     seed: i32,
+    /// `unitSeed`: 0 the nominal car, else a unit drawn from it.
+    unit_seed: i32,
     tables: [String; 2],
     inputs: DrivelineInputs,
     plant: Option<Driveline>,
@@ -187,6 +190,7 @@ impl DrivelineFmu {
         Self {
             resources,
             seed: params.sensor.seed as i32,
+            unit_seed: 0,
             params,
             tables: v::TABLE_FILES.map(str::to_owned),
             inputs: DrivelineInputs {
@@ -205,6 +209,7 @@ impl DrivelineFmu {
     fn parameters(&self) -> DrivelineParams {
         let mut params = self.params.clone();
         params.sensor.seed = u64::from(self.seed as u32);
+        params.unit = UnitVariation::draw(self.unit_seed as u32);
         params
     }
 
@@ -360,6 +365,7 @@ impl Model for DrivelineFmu {
         match vr {
             v::GEAR_REQUEST => Ok(self.inputs.gear_request),
             v::SEED => Ok(self.seed),
+            v::UNIT_SEED => Ok(self.unit_seed),
             v::GEAR => Ok(self.outputs()?.gear),
             v::SHIFT_PHASE => Ok(self.outputs()?.shift_phase),
             other => Err(ModelError::UnknownValueReference(other)),
@@ -371,6 +377,7 @@ impl Model for DrivelineFmu {
         match vr {
             v::GEAR_REQUEST => self.inputs.gear_request = value,
             v::SEED => self.seed = value,
+            v::UNIT_SEED => self.unit_seed = value,
             other => return Err(ModelError::UnknownValueReference(other)),
         }
         Ok(())
@@ -452,7 +459,7 @@ impl Model for DrivelineFmu {
         for (vr, ..) in v::real_parameters() {
             w.f64(v::real_parameter(&mut params, vr).map_or(f64::NAN, |x| *x));
         }
-        w.u32(self.seed as u32);
+        w.u32(self.seed as u32).u32(self.unit_seed as u32);
         for table in &self.tables {
             w.bytes(table.as_bytes());
         }
@@ -488,6 +495,7 @@ impl Model for DrivelineFmu {
             }
         }
         let seed = r.u32("seed").map_err(bad)? as i32;
+        let unit_seed = r.u32("unitSeed").map_err(bad)? as i32;
         let mut tables: [String; 2] = Default::default();
         for table in &mut tables {
             let len = r.u64("a table name length").map_err(bad)? as usize;
@@ -523,6 +531,7 @@ impl Model for DrivelineFmu {
         r.finish().map_err(bad)?;
         self.params = params;
         self.seed = seed;
+        self.unit_seed = unit_seed;
         self.tables = tables;
         self.start_time_s = start_time_s;
         self.warned = warned;

@@ -59,6 +59,7 @@ pub const TRUE_TURBINE_ACCELERATION: u32 = 68;
 pub const TRUE_ENGINE_WORK: u32 = 69;
 pub const TRUE_DISSIPATED_ENERGY: u32 = 70;
 pub const TRUE_STORED_ENERGY: u32 = 71;
+pub const UNIT_SEED: u32 = 82;
 
 /// Start value of `trueCrankshaftTorque` [N·m] (scenario 1 starts with 20 N·m).
 pub const START_CRANKSHAFT_TORQUE_NM: f64 = 20.0;
@@ -643,6 +644,12 @@ pub fn table() -> Vec<Variable> {
     for row in real_parameters().skip(38) {
         rows.push(parameter_row(&mut defaults, row));
     }
+    rows.push(Variable::integer_parameter(
+        "unitSeed",
+        UNIT_SEED,
+        0,
+        "Unit-to-unit variation: 0 the nominal car, any other value draws one unit's losses, inertias, converter capacity and sensor gains and offsets (give EngineEcm the same value)",
+    ));
     rows
 }
 

@@ -166,7 +166,10 @@ impl RoadLoad {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Losses {
     pub gearbox: GearboxLossParams,
-    pub gearbox_scale: f64,
+    /// Scale of the load-independent gearbox drag.
+    pub spin_scale: f64,
+    /// Scale of the mesh losses.
+    pub mesh_scale: f64,
     pub final_drive: FinalDriveParams,
     pub final_drive_scale: f64,
     pub pump: OilPumpParams,
@@ -286,7 +289,7 @@ impl Model {
         let (tau_p, tau_t) = l.converter.torques_nm(w_e, w_t);
         n.converter_pump_torque_nm = tau_p;
         n.converter_turbine_torque_nm = tau_t;
-        n.spin_loss_nm = l.gearbox_scale
+        n.spin_loss_nm = l.spin_scale
             * l.gearbox
                 .spin_loss_nm(drive.spin_gear_index + 1, w_t, theta)
             * smooth_sign(w_t);
@@ -406,7 +409,7 @@ impl Model {
     /// smooth sign of the path's input speed).
     fn mesh_loss(&self, index: usize, torque_nm: f64, input_speed_rad_s: f64, theta: f64) -> f64 {
         let l = &self.losses;
-        l.gearbox_scale
+        l.mesh_scale
             * l.gearbox
                 .mesh_loss_nm(index + 1, torque_nm, input_speed_rad_s, theta)
             * smooth_sign(input_speed_rad_s)

@@ -3,6 +3,7 @@
 use crate::converter::ConverterParams;
 use crate::driveline::bodies::{Bodies, Losses, RoadLoad};
 use crate::losses::{FinalDriveParams, GearboxLossParams, OilPumpParams};
+use crate::variation::UnitVariation;
 use crate::vehicle_data as vd;
 use crate::{PlantError, check};
 
@@ -95,6 +96,10 @@ pub struct DrivelineParams {
     pub final_drive: FinalDriveParams,
     pub oil_pump: OilPumpParams,
     pub converter: ConverterParams,
+    /// The unit's deviations from the nominal car (`unitSeed`, [`crate::variation`]): its
+    /// loss, inertia and converter factors act on top of the `truth.*` parameters, its sensor
+    /// gains and offsets on top of `sensor.*` (see [`DrivelineParams::sensor_of_unit`]).
+    pub unit: UnitVariation,
 }
 
 /// The shift control's timing (clutch-to-clutch shifts, see the module doc).
@@ -186,6 +191,7 @@ impl Default for DrivelineParams {
             final_drive: FinalDriveParams::default(),
             oil_pump: OilPumpParams::default(),
             converter: ConverterParams::default(),
+            unit: UnitVariation::nominal(),
         }
     }
 }
@@ -399,7 +405,7 @@ impl DrivelineParams {
     /// The bodies of the car: inertias scaled by `truth.inertiaScale`, the converter's inertia
     /// split [`CONVERTER_PUMP_SHARE`] to the pump (engine) side and the rest to the turbine.
     pub fn bodies(&self) -> Bodies {
-        let s = self.inertia_scale;
+        let s = self.inertia_scale * self.unit.inertia_factor;
         let converter = self.converter_inertia_kgm2;
         Bodies {
             engine_kgm2: s * (self.engine_inertia_kgm2 + CONVERTER_PUMP_SHARE * converter),
@@ -424,6 +430,19 @@ impl DrivelineParams {
             + 2.0 * self.wheel_inertia_kgm2
     }
 
+    /// The wheel torque sensors of this unit: `sensor.*` with the unit's gain factors and
+    /// offsets on top.
+    pub fn sensor_of_unit(&self) -> SensorParams {
+        let u = &self.unit;
+        SensorParams {
+            gain_left: self.sensor.gain_left * u.wheel_sensor_gain_left,
+            gain_right: self.sensor.gain_right * u.wheel_sensor_gain_right,
+            offset_left_nm: self.sensor.offset_left_nm + u.wheel_sensor_offset_left_nm,
+            offset_right_nm: self.sensor.offset_right_nm + u.wheel_sensor_offset_right_nm,
+            ..self.sensor
+        }
+    }
+
     /// The road load's constant factors.
     pub fn road_load(&self) -> RoadLoad {
         let angle = self.road_grade.atan();
@@ -439,12 +458,16 @@ impl DrivelineParams {
     pub fn losses(&self) -> Losses {
         Losses {
             gearbox: self.gearbox_losses,
-            gearbox_scale: self.gearbox_loss_scale,
+            spin_scale: self.gearbox_loss_scale * self.unit.gearbox_spin_loss_factor,
+            mesh_scale: self.gearbox_loss_scale * self.unit.gearbox_mesh_loss_factor,
             final_drive: self.final_drive,
-            final_drive_scale: self.final_drive_loss_scale,
+            final_drive_scale: self.final_drive_loss_scale * self.unit.final_drive_loss_factor,
             pump: self.oil_pump,
-            pump_scale: self.oil_pump_loss_scale,
-            converter: self.converter,
+            pump_scale: self.oil_pump_loss_scale * self.unit.oil_pump_loss_factor,
+            converter: ConverterParams {
+                stall_k_factor: self.converter.stall_k_factor * self.unit.converter_k_factor_factor,
+                ..self.converter
+            },
         }
     }
 
