@@ -26,6 +26,11 @@ pub struct Sample {
     pub true_crankshaft_torque_nm: f64,
     pub reference_torque_nm: f64,
     pub outputs: DrivelineOutputs,
+    /// The driveline's energy integrals: the crankshaft's work, what went into losses, brake,
+    /// accessory and road, and the kinetic and elastic energy stored now [J].
+    pub engine_work_j: f64,
+    pub dissipated_j: f64,
+    pub stored_j: f64,
 }
 
 fn driver_inputs(o: &DrivelineOutputs) -> DriverInputs {
@@ -107,6 +112,9 @@ pub fn run(
             true_crankshaft_torque_nm: tau_c,
             reference_torque_nm: ecm.reference_torque_nm(),
             outputs,
+            engine_work_j: plant.energy().engine_j,
+            dissipated_j: plant.energy().spent_j(),
+            stored_j: plant.stored_energy_j(),
         });
         if k == steps {
             break;
@@ -184,6 +192,51 @@ mod tests {
             assert_eq!(s.outputs.gear, 3);
             assert!(s.outputs.lockup_closed);
             assert!(k_to_degc(s.outputs.oil_temperature_k) >= 70.0);
+        }
+    }
+
+    /// Every scenario, coupled (the first 150 s of the long ones): the energy balance closes
+    /// to 1e-6 of the work, and each scenario does what it is for.
+    #[test]
+    fn every_scenario_runs_coupled_and_keeps_the_energy_balance() {
+        // (scenario, start speed [m/s], seconds run)
+        for (scenario, speed, seconds) in [
+            (1, 6.7, 40.0),
+            (2, 30.7, 30.0),
+            (3, 4.32, 150.0),
+            (4, 0.0, 150.0),
+            (5, 0.0, 90.0),
+            (6, 8.4, 80.0),
+            (7, 0.0, 150.0),
+        ] {
+            let driveline = DrivelineParams {
+                initial_vehicle_speed_m_s: speed,
+                ..DrivelineParams::default()
+            };
+            let samples = run(scenario, EngineEcmParams::default(), driveline, 0.01, seconds)
+                .unwrap_or_else(|e| panic!("scenario {scenario}: {e}"));
+            let first = &samples[0];
+            let scale = samples
+                .iter()
+                .map(|s| s.engine_work_j.abs().max(s.dissipated_j.abs()))
+                .fold(1.0, f64::max);
+            let worst = samples
+                .iter()
+                .map(|s| (s.engine_work_j - s.dissipated_j - (s.stored_j - first.stored_j)).abs())
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-6 * scale, "scenario {scenario}: {worst} J of {scale} J");
+            let gears: std::collections::BTreeSet<i32> =
+                samples.iter().map(|s| s.outputs.gear).collect();
+            let opened = samples.iter().any(|s| !s.outputs.lockup_closed);
+            let closed = samples.iter().any(|s| s.outputs.lockup_closed);
+            match scenario {
+                1 | 2 => assert_eq!(gears.len(), 1, "scenario {scenario}: {gears:?}"),
+                // Scenario 3 is in its second gear after 150 s.
+                3 => assert!(gears.len() >= 2, "scenario 3: {gears:?}"),
+                4 | 5 => assert!(gears.len() >= 3, "scenario {scenario}: {gears:?}"),
+                7 => assert!(opened && closed, "scenario 7 opens and closes the lock-up"),
+                _ => {}
+            }
         }
     }
 }
