@@ -3,6 +3,7 @@
 //! Each command is one module; `main` only parses the arguments and maps errors to exit codes.
 
 mod demo;
+mod demo_scenarios;
 mod example_log;
 mod fmus;
 mod generate;

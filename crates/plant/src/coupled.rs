@@ -213,8 +213,14 @@ mod tests {
                 initial_vehicle_speed_m_s: speed,
                 ..DrivelineParams::default()
             };
-            let samples = run(scenario, EngineEcmParams::default(), driveline, 0.01, seconds)
-                .unwrap_or_else(|e| panic!("scenario {scenario}: {e}"));
+            let samples = run(
+                scenario,
+                EngineEcmParams::default(),
+                driveline,
+                0.01,
+                seconds,
+            )
+            .unwrap_or_else(|e| panic!("scenario {scenario}: {e}"));
             let first = &samples[0];
             let scale = samples
                 .iter()
@@ -224,7 +230,10 @@ mod tests {
                 .iter()
                 .map(|s| (s.engine_work_j - s.dissipated_j - (s.stored_j - first.stored_j)).abs())
                 .fold(0.0, f64::max);
-            assert!(worst < 1e-6 * scale, "scenario {scenario}: {worst} J of {scale} J");
+            assert!(
+                worst < 1e-6 * scale,
+                "scenario {scenario}: {worst} J of {scale} J"
+            );
             let gears: std::collections::BTreeSet<i32> =
                 samples.iter().map(|s| s.outputs.gear).collect();
             let opened = samples.iter().any(|s| !s.outputs.lockup_closed);

@@ -321,7 +321,12 @@ impl Driveline {
             }
             None => self.ignored.gear_out_of_range = true,
         }
-        let n = (step_s / self.sub_step_limit_s).ceil().max(1.0);
+        // A step a rounding error longer than a whole number of sub-steps (a master's
+        // t_{k+1} − t_k) keeps that number: the sub-steps then do not depend on how the
+        // importer keeps time.
+        let n = (step_s / self.sub_step_limit_s * (1.0 - 1e-9))
+            .ceil()
+            .max(1.0);
         let h = step_s / n;
         // `n` is at most step/1e-9: far below u64's range for any step an FMU takes.
         let count = n as u64;
