@@ -27,7 +27,7 @@
 //! **Downshift** (`i_b > i_a`): fill; release (`shift.torquePhaseTime`): `C_A` ramps
 //! `1.3·|T_est| + 10 N·m` → 0; synchronization: `C_B` = `|T_est| + J_s·Δω/t_i` (power-off: `B`
 //! slips backwards and pulls the turbine up) — with power on (`T_est > 0`) the engine flares
-//! the turbine up by itself and `B` is applied only within 10 % of synchronization; it ends
+//! the turbine up by itself and `B` is applied from 10 % short of synchronization on; it ends
 //! when `B` locks; completion as above.
 //!
 //! A new gear request during a shift is kept and served after the shift.
@@ -191,7 +191,10 @@ impl ShiftControl {
                 let mut on = t_est + (aimed - t_est) * rise + t_est.max(20.0) * overdue;
                 let delta =
                     (ratios[self.engaged] - ratios[target]).abs() * output_speed_rad_s.abs();
-                if !up && self.input_torque_nm > 0.0 && on_coming_slip_rad_s.abs() > 0.1 * delta {
+                // Power-on downshift: the engine flares the turbine up (the slip of the
+                // on-coming path rises from −Δω); its clutch is applied from 10 % short of
+                // synchronization on, and at once should the turbine overshoot within a step.
+                if !up && self.input_torque_nm > 0.0 && on_coming_slip_rad_s < -0.1 * delta {
                     on = 0.0;
                 }
                 (0.0, on, share * self.sync_torque_nm)
