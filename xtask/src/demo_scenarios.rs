@@ -243,7 +243,7 @@ fn report(rows: &BTreeMap<(i32, State), Sums>, verdicts: &[(i32, Option<i32>)]) 
          \"all\" counts every sample with a finite DVM torque, \"evaluated\" the samples the DVM \
          itself judges (its gates: lock-up closed, no shift, warm oil, …). Reported as \
          measured; nothing here is tuned.\n\n\
-         | scenario | gear | lock-up | shift | samples | evaluated | mean |truth| N·m | \
+         | scenario | gear | lock-up | shift | samples | evaluated | mean abs. truth N·m | \
          mean error N·m | RMS error N·m | RMS error, evaluated N·m |\n\
          |--:|--:|:--|:--|--:|--:|--:|--:|--:|--:|\n",
     );

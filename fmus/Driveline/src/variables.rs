@@ -74,13 +74,13 @@ pub const REAL_PARAMETERS: [(u32, &str, Option<&str>, &str); 37] = [
         20,
         "truth.gearboxLossScale",
         Some("1"),
-        "True gearbox loss = this x the table (the real car against the nominal data)",
+        "True gearbox losses (drag and mesh) = this x their physical model",
     ),
     (
         21,
         "truth.oilPumpLossScale",
         Some("1"),
-        "True oil pump loss = this x the table",
+        "True oil pump loss = this x its physical model",
     ),
     (
         22,
