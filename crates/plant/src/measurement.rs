@@ -25,9 +25,10 @@
 //! Every block that draws random numbers owns a [`crate::noise::GaussianNoise`] stream. An FMU
 //! with the seed `s` gives its measurement channel number `c` (0, 1, 2, … in the order the FMU
 //! documents) the seed [`channel_seed`]`(s, c) = s XOR ((c + 1)·0xD1B5_4A32_D192_ED03)` (wrapping
-//! multiplication; the odd constant is not a small multiple of SplitMix64's increment, so the
-//! channels' streams do not overlap in any run of practical length), so each channel's draws
-//! depend only on the seed and its number, not on the other channels.
+//! multiplication), so each channel's draws depend only on the seed and its number, not on the
+//! other channels. Two SplitMix64 streams overlap within `n` draws only if their start states
+//! differ by less than `n` increments; for the XOR-derived states that chance is about
+//! `n/2⁶⁴`.
 
 pub mod can;
 pub mod toothed_wheel;

@@ -6,7 +6,8 @@
 //! (the caller passes the shaft's accumulated angle). Between two updates the angle is taken
 //! as linear in time, so an edge at `i·p` between `(t_a, θ_a)` and `(t_b, θ_b)` happens at
 //! `t_a + (i·p − θ_a)/(θ_b − θ_a)·(t_b − t_a)`. A capture timer of resolution `r` records it
-//! as `r·⌊t/r⌋` (`r = 0`: exactly).
+//! as `r·⌊t/r⌋` (`r = 0`: exactly). An update at the time of the last one moves the angle
+//! without edges (no time has passed to place them in).
 //!
 //! # Speed
 //!
