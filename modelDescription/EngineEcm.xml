@@ -100,7 +100,7 @@
     </ScalarVariable>
     <!-- 14 -->
     <ScalarVariable name="ecm.modelTimeConstant" valueReference="13" causality="parameter" variability="fixed" description="Time constant of the ECM's own model of the torque build-up; 0 = engine.timeConstant">
-      <Real start="0.06" unit="s"/>
+      <Real start="0" unit="s"/>
     </ScalarVariable>
     <!-- 15 -->
     <ScalarVariable name="ecm.interventionError" valueReference="14" causality="parameter" variability="fixed" description="Relative error of the ECM's model of the spark intervention's torque reduction">

@@ -29,8 +29,11 @@
 //!
 //! The ECM computes the crankshaft torque as indicated torque minus its friction model, from its
 //! own model of the air path: `τ̂_a` follows the same target `τ*` with the ECM's time constant
-//! `T_m` (`ecm.modelTimeConstant`; 0 = no separate model, `τ̂_a = τ_a`), so during a tip-in
-//! with `T_m < T` the reference leads the truth. It knows the spark it commands but models the
+//! `T_m` (`ecm.modelTimeConstant`; 0, the default = no separate model, `τ̂_a = τ_a`), so during
+//! a tip-in with `T_m < T` the reference leads the truth. The lead is indistinguishable from a
+//! shorter transport delay: with `T_m = 0.06 s` against `T = 0.1 s` the DVM's delay estimate
+//! on scenario 1 reads about −4 ms instead of the 30 ms CAN delay, which is why the default
+//! leaves it off. It knows the spark it commands but models the
 //! reduction with the relative error `e_i` (`ecm.interventionError`: the torque-vs-spark model
 //! is least accurate far from optimum spark): the modeled reduction is `(1 + e_i)·Δ`.
 //! An error of its friction model, `e_f(ω) = ecm.frictionError + ecm.frictionErrorSlope·ω`
@@ -115,7 +118,7 @@ impl Default for EngineEcmParams {
             time_constant_s: 0.1,
             friction_error_nm: 0.0,
             friction_error_slope_nm_s_per_rad: 0.0,
-            model_time_constant_s: 0.06,
+            model_time_constant_s: 0.0,
             intervention_error: 0.15,
             intervention_time_constant_s: 0.02,
             can_cycle_s: 0.01,

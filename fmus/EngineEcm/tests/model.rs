@@ -71,6 +71,7 @@ fn fmu_state_round_trip_and_bad_parameter() {
     let mut a = instance();
     // Every new state in use: jitter (its stream and frames in flight), intervention, model lag.
     a.set_real(18, 0.002, &log).unwrap(); // ecm.canJitter
+    a.set_real(13, 0.06, &log).unwrap(); // ecm.modelTimeConstant
     a.set_integer(SEED, 77, &log).unwrap();
     a.exit_initialization_mode(&log).unwrap();
     for k in 0..10 {
