@@ -183,7 +183,16 @@ def test_fmpy_zero_start_is_a_transient_then_agrees(nominal_pair):
         a = ours[name][start + 1 : m + 1]
         b = theirs[name][start:m].astype(float)
         scale = max(1.0, float(np.max(np.abs(a))))
-        np.testing.assert_allclose(b, a, rtol=0, atol=1e-3 * scale, err_msg=name)
+        if name == "dvm.deviation":
+            # A difference of torques of the reference's size: the torques' tolerance.
+            scale = max(scale, float(np.max(np.abs(ours["engine.referenceTorque"][start + 1 : m + 1]))))
+        if name == "engine.referenceTorque":
+            # Quantized to ecm.canResolution (0.5 N·m): the transient's residue moves the few
+            # samples that sit on a rounding boundary by one quantum.
+            assert np.mean(np.abs(b - a) > 1e-3 * scale) < 0.05, name
+            np.testing.assert_allclose(b, a, rtol=0, atol=0.5 + 1e-9, err_msg=name)
+        else:
+            np.testing.assert_allclose(b, a, rtol=0, atol=1e-3 * scale, err_msg=name)
         compared += 1
     assert compared >= 15
 
