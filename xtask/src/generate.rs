@@ -157,13 +157,14 @@ fn plant_refs() -> Result<()> {
         PLANT_STEP_S,
         PLANT_STOP_S,
     )?;
-    let mut ecm_in = String::from("time,torqueRequest,engineSpeed\n");
+    // The coupled run shifts no gear, so the gearbox control requests no torque intervention.
+    let mut ecm_in = String::from("time,torqueRequest,engineSpeed,torqueIntervention\n");
     let mut driveline_in = String::from("time,trueCrankshaftTorque,gearRequest,lockupCommand\n");
     for (k, s) in samples.iter().enumerate() {
         let t = time_at(k as u64, PLANT_STEP_S);
         writeln!(
             ecm_in,
-            "{t},{},{}",
+            "{t},{},{},0",
             s.torque_request_nm, s.outputs.engine_speed_rad_s
         )?;
         writeln!(
