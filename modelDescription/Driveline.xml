@@ -165,11 +165,11 @@
       <Boolean/>
     </ScalarVariable>
     <!-- 21 -->
-    <ScalarVariable name="truth.gearboxLossScale" valueReference="20" causality="parameter" variability="fixed" description="True gearbox loss = this x the table (the real car against the nominal data)">
+    <ScalarVariable name="truth.gearboxLossScale" valueReference="20" causality="parameter" variability="fixed" description="True gearbox losses (drag and mesh) = this x their physical model">
       <Real start="1" unit="1"/>
     </ScalarVariable>
     <!-- 22 -->
-    <ScalarVariable name="truth.oilPumpLossScale" valueReference="21" causality="parameter" variability="fixed" description="True oil pump loss = this x the table">
+    <ScalarVariable name="truth.oilPumpLossScale" valueReference="21" causality="parameter" variability="fixed" description="True oil pump loss = this x its physical model">
       <Real start="1" unit="1"/>
     </ScalarVariable>
     <!-- 23 -->
