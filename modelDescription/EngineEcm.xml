@@ -126,6 +126,10 @@
     <ScalarVariable name="seed" valueReference="19" causality="parameter" variability="fixed" description="Seed of the CAN jitter (its 32-bit pattern gives the channel-0 seed)">
       <Integer start="1"/>
     </ScalarVariable>
+    <!-- 21 -->
+    <ScalarVariable name="unitSeed" valueReference="20" causality="parameter" variability="fixed" description="Unit-to-unit variation: 0 the nominal car, any other value draws one unit's ECM gain, offset and friction-model error (give the Driveline the same value)">
+      <Integer start="0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>

@@ -332,3 +332,25 @@ def test_driver_follows_the_wltc_on_a_point_mass_car():
     share = np.mean(errors <= 2.0)
     assert share >= 0.98, (share, errors.max())
     assert requested >= {1, 2, 3, 4, 5, 6}, requested
+
+
+def test_unit_seed_draws_a_car_and_zero_is_nominal():
+    """`unitSeed` 0 is the nominal car (the parameter's default); the same seed gives the same
+    car bit for bit; two seeds give two cars, in the Driveline's losses and sensors and in the
+    EngineEcm's modeled torque."""
+    nominal = run("Driveline")
+    zero = run("Driveline", start_values={"unitSeed": 0})
+    assert nominal.tobytes() == zero.tobytes()
+    a = run("Driveline", start_values={"unitSeed": 11})
+    b = run("Driveline", start_values={"unitSeed": 11})
+    c = run("Driveline", start_values={"unitSeed": 12})
+    assert a.tobytes() == b.tobytes()
+    for column in ("trueGearboxLoss", "trueOilPumpLoss", "wheelTorqueLeft", "engineSpeed"):
+        assert not np.array_equal(a[column], c[column]), column
+        assert not np.array_equal(a[column], nominal[column]), column
+    ecm_a = run("EngineEcm", start_values={"unitSeed": 11})
+    ecm_c = run("EngineEcm", start_values={"unitSeed": 12})
+    ecm_0 = run("EngineEcm")
+    # The truth is the engine's; the unit's ECM errors show in the reference only.
+    assert np.array_equal(ecm_a["trueCrankshaftTorque"], ecm_0["trueCrankshaftTorque"])
+    assert not np.array_equal(ecm_a["referenceTorque"], ecm_c["referenceTorque"])

@@ -23,11 +23,12 @@ use crankcheck_plant::engine_ecm::{
     EngineEcm, EngineEcmInputs, EngineEcmParams, EngineEcmSnapshot, initial_torque_nm,
 };
 use crankcheck_plant::measurement::CanState;
+use crankcheck_plant::variation::UnitVariation;
 use variables::parameter;
 pub use variables::{
     ENGINE_SPEED, PARAMETERS, REFERENCE_TORQUE, SEED, START_ENGINE_SPEED_RAD_S,
     START_TORQUE_INTERVENTION_NM, START_TORQUE_REQUEST_NM, TORQUE_INTERVENTION, TORQUE_REQUEST,
-    TRUE_CRANKSHAFT_TORQUE,
+    TRUE_CRANKSHAFT_TORQUE, UNIT_SEED,
 };
 
 /// The GUID of modelDescription/EngineEcm.xml.
@@ -37,6 +38,8 @@ pub const GUID: &str = "{b3e1c7d4-2a9f-4e58-8c06-7f1d2e9a4b63}";
 #[derive(Debug)]
 pub struct EngineEcmFmu {
     params: EngineEcmParams,
+    /// `unitSeed`: 0 the nominal car, else a unit drawn from it.
+    unit_seed: u32,
     inputs: EngineEcmInputs,
     model: Option<EngineEcm>,
     start_time_s: f64,
@@ -57,6 +60,7 @@ impl EngineEcmFmu {
     fn fresh() -> Self {
         Self {
             params: EngineEcmParams::default(),
+            unit_seed: 0,
             inputs: EngineEcmInputs {
                 torque_request_nm: START_TORQUE_REQUEST_NM,
                 engine_speed_rad_s: START_ENGINE_SPEED_RAD_S,
@@ -67,10 +71,15 @@ impl EngineEcmFmu {
         }
     }
 
+    /// The parameters with the unit's deviations (`unitSeed`) on top.
+    fn unit_params(&self) -> EngineEcmParams {
+        self.params.for_unit(&UnitVariation::draw(self.unit_seed))
+    }
+
     fn current(&self) -> Result<std::borrow::Cow<'_, EngineEcm>, ModelError> {
         match &self.model {
             Some(model) => Ok(std::borrow::Cow::Borrowed(model)),
-            None => EngineEcm::new(self.params.clone(), self.start_time_s, self.inputs)
+            None => EngineEcm::new(self.unit_params(), self.start_time_s, self.inputs)
                 .map(std::borrow::Cow::Owned)
                 .map_err(plant_error),
         }
@@ -101,7 +110,7 @@ impl Model for EngineEcmFmu {
 
     fn exit_initialization_mode(&mut self, _log: &Logger) -> Result<Warnings, ModelError> {
         self.model = Some(
-            EngineEcm::new(self.params.clone(), self.start_time_s, self.inputs)
+            EngineEcm::new(self.unit_params(), self.start_time_s, self.inputs)
                 .map_err(plant_error)?,
         );
         Ok(Vec::new())
@@ -148,6 +157,7 @@ impl Model for EngineEcmFmu {
     fn get_integer(&mut self, vr: u32) -> Result<i32, ModelError> {
         match vr {
             SEED => Ok(self.params.seed as u32 as i32),
+            UNIT_SEED => Ok(self.unit_seed as i32),
             other => Err(ModelError::UnknownValueReference(other)),
         }
     }
@@ -156,6 +166,10 @@ impl Model for EngineEcmFmu {
         match vr {
             SEED => {
                 self.params.seed = u64::from(value as u32);
+                Ok(())
+            }
+            UNIT_SEED => {
+                self.unit_seed = value as u32;
                 Ok(())
             }
             other => Err(ModelError::UnknownValueReference(other)),
@@ -189,6 +203,7 @@ impl Model for EngineEcmFmu {
             w.f64(parameter(&mut params, vr).map_or(f64::NAN, |x| *x));
         }
         w.u64(self.params.seed)
+            .u32(self.unit_seed)
             .f64(self.inputs.torque_request_nm)
             .f64(self.inputs.engine_speed_rad_s)
             .f64(self.inputs.torque_intervention_nm)
@@ -222,6 +237,8 @@ impl Model for EngineEcmFmu {
             }
         }
         params.seed = r.u64("seed").map_err(bad)?;
+        let unit_seed = r.u32("unitSeed").map_err(bad)?;
+        let unit = params.for_unit(&UnitVariation::draw(unit_seed));
         let inputs = EngineEcmInputs {
             torque_request_nm: r.f64("torqueRequest").map_err(bad)?,
             engine_speed_rad_s: r.f64("engineSpeed").map_err(bad)?,
@@ -237,12 +254,13 @@ impl Model for EngineEcmFmu {
                 spark_reduction_nm: r.f64("the spark reduction").map_err(bad)?,
                 can: read_can_state(&mut r).map_err(bad)?,
             };
-            Some(EngineEcm::from_snapshot(params.clone(), &snapshot).map_err(plant_error)?)
+            Some(EngineEcm::from_snapshot(unit, &snapshot).map_err(plant_error)?)
         } else {
             None
         };
         r.finish().map_err(bad)?;
         self.params = params;
+        self.unit_seed = unit_seed;
         self.inputs = inputs;
         self.start_time_s = start_time_s;
         self.model = model;

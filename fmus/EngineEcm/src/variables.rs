@@ -30,6 +30,7 @@ pub const TRUE_CRANKSHAFT_TORQUE: u32 = 2;
 pub const REFERENCE_TORQUE: u32 = 3;
 // The Integer parameter.
 pub const SEED: u32 = 19;
+pub const UNIT_SEED: u32 = 20;
 
 /// Start value of `engineSpeed` [rad/s]: 1200 rpm.
 pub const START_ENGINE_SPEED_RAD_S: f64 = 125.66370614359172;
@@ -212,6 +213,12 @@ pub fn table() -> Vec<Variable> {
         SEED,
         defaults.seed as i32,
         "Seed of the CAN jitter (its 32-bit pattern gives the channel-0 seed)",
+    ));
+    rows.push(Variable::integer_parameter(
+        "unitSeed",
+        UNIT_SEED,
+        0,
+        "Unit-to-unit variation: 0 the nominal car, any other value draws one unit's ECM gain, offset and friction-model error (give the Driveline the same value)",
     ));
     rows
 }

@@ -138,3 +138,32 @@ fn a_coast_down_downshifts_and_keeps_the_energy_balance() {
     let abs = e.engine_j - e.spent_j() - (plant.stored_energy_j() - e0);
     assert!((abs / scale).abs() < 1e-6, "{rel} {abs}");
 }
+
+#[test]
+fn two_unit_seeds_are_two_cars_and_seed_zero_is_nominal() {
+    let run = |unit_seed: u32| {
+        let params = DrivelineParams {
+            unit: crate::variation::UnitVariation::draw(unit_seed),
+            ..DrivelineParams::default()
+        };
+        let mut plant = Driveline::new(params, 0.0, inputs(200.0, 3, true, 0.0)).unwrap();
+        for _ in 0..200 {
+            plant.do_step(inputs(200.0, 3, true, 0.0), 0.01).unwrap();
+        }
+        plant.outputs()
+    };
+    let nominal = Driveline::new(DrivelineParams::default(), 0.0, inputs(200.0, 3, true, 0.0))
+        .map(|mut p| {
+            for _ in 0..200 {
+                p.do_step(inputs(200.0, 3, true, 0.0), 0.01).unwrap();
+            }
+            p.outputs()
+        })
+        .unwrap();
+    assert_eq!(run(0), nominal);
+    assert_eq!(run(7), run(7));
+    let (a, b) = (run(7), run(8));
+    assert_ne!(a.internals.spin_loss_nm, b.internals.spin_loss_nm);
+    assert_ne!(a.engine_speed_rad_s, b.engine_speed_rad_s);
+    assert_ne!(a.wheel_torque_left_nm, b.wheel_torque_left_nm);
+}
