@@ -91,7 +91,7 @@ pub fn run() -> Result<()> {
 fn load_map(path: &Path) -> Result<LossMap> {
     let text = std::fs::read_to_string(path).with_context(|| {
         format!(
-            "reading {} (run `cargo xtask gen vehicle` first)",
+            "reading {} (run `cargo xtask gen rig` first)",
             path.display()
         )
     })?;

@@ -1,9 +1,13 @@
 //! The demo vehicle: a 2014 mid-size car, 2.0 L turbo petrol, 8-speed FWD automatic.
 //!
-//! This module holds the formulas behind the DVM's nominal tables (`examples/vehicle/*.csv`,
-//! written by `cargo xtask gen vehicle`) and the plant's true tables (the same files, scaled by
-//! the `truth.*Scale` parameters of the Driveline). Every loss is a positive number of N·m that
-//! opposes forward rotation, in driving and in coasting alike.
+//! This module holds the vehicle's constants (ratios, inertias, mass, road load, full-load and
+//! drag curves), the table axes the DVM uses, and closed-form formulas of a synthetic loss map
+//! (the VECTO shape below). Those formulas are a fixture: the table readers' tests and the
+//! benchmark use tables made from them, because their exact values are known. Neither the
+//! plant's physics nor the demo vehicle's tables use them: the truth is `crate::losses` and
+//! `crate::converter`, the tables in `examples/vehicle/` are what `crate::rig` measured
+//! (`cargo xtask gen rig`); `cargo xtask gen vehicle` writes the residual table. Every loss is
+//! a positive number of N·m that opposes forward rotation, in driving and in coasting alike.
 //!
 //! # Gearbox loss `L_g(gear, θ, ω_in, τ_in)` [N·m, referred to the gearbox input]
 //!
