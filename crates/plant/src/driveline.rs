@@ -291,14 +291,16 @@ impl Driveline {
             .map_or(0.0, |g| self.x[ix::TURBINE_SPEED] - b.gear_ratios[g] * w_o);
         let c = shift.command(
             &self.params.shift,
-            self.params.clutch_capacity_nm,
-            &b.gear_ratios,
-            self.time_s,
-            sync_inertia,
-            w_o,
-            on_coming_slip,
-            self.lockup_locked,
-            self.last.gearbox_input_torque_nm,
+            &shift::Situation {
+                holding_nm: self.params.clutch_capacity_nm,
+                ratios: b.gear_ratios,
+                t_s: self.time_s,
+                sync_inertia_kgm2: sync_inertia,
+                output_speed_rad_s: w_o,
+                on_coming_slip_rad_s: on_coming_slip,
+                engine_coupled: self.lockup_locked,
+                input_torque_now_nm: self.last.gearbox_input_torque_nm,
+            },
         );
         (c.paths, c.intervention_nm)
     }
@@ -408,11 +410,12 @@ impl Driveline {
     /// impulse, its energy booked as the clutch's loss); a new slip sign is held otherwise.
     fn lock_on_zero_slip(&mut self, drive: &Drive, before: (f64, [f64; 8])) {
         let (lockup_after, paths_after) = self.slips();
-        if !self.lockup_locked && drive.lockup_capacity_nm > 0.0 {
-            if sign(lockup_after) != sign(before.0) || lockup_after == 0.0 {
-                self.snap_lockup();
-                self.lockup_locked = true;
-            }
+        if !self.lockup_locked
+            && drive.lockup_capacity_nm > 0.0
+            && (sign(lockup_after) != sign(before.0) || lockup_after == 0.0)
+        {
+            self.snap_lockup();
+            self.lockup_locked = true;
         }
         if !self.lockup_locked {
             self.lockup_slip_sign = sign(self.x[ix::ENGINE_SPEED] - self.x[ix::TURBINE_SPEED]);

@@ -80,6 +80,24 @@ pub struct ShiftControl {
     pub completion_from_nm: f64,
 }
 
+/// What the gearbox control knows at the start of a sub-step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Situation {
+    /// `clutch.capacity` [N·m].
+    pub holding_nm: f64,
+    pub ratios: [f64; 8],
+    pub t_s: f64,
+    /// `J_s` [kg·m²]: the turbine side, with the engine when the lock-up clutch is locked.
+    pub sync_inertia_kgm2: f64,
+    pub output_speed_rad_s: f64,
+    /// The on-coming path's slip `ω_t − i_b·ω_o` [rad/s].
+    pub on_coming_slip_rad_s: f64,
+    /// The lock-up clutch is locked (an engine torque reduction reaches the turbine).
+    pub engine_coupled: bool,
+    /// The gearbox input torque now [N·m].
+    pub input_torque_now_nm: f64,
+}
+
 /// What the control applies over the next sub-step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Command {
@@ -118,20 +136,20 @@ impl ShiftControl {
     }
 
     /// Advances the phases that end by time (fill, torque phase, completion) and returns the
-    /// capacities for the sub-step from `t_s`. `sync_inertia_kgm2` is `J_s`, `output_speed`
-    /// the gearbox output speed, `on_coming_slip` the slip of the on-coming path.
-    pub fn command(
-        &mut self,
-        p: &ShiftParams,
-        holding_nm: f64,
-        ratios: &[f64; 8],
-        t_s: f64,
-        sync_inertia_kgm2: f64,
-        output_speed_rad_s: f64,
-        on_coming_slip_rad_s: f64,
-        engine_coupled: bool,
-        input_torque_now_nm: f64,
-    ) -> Command {
+    /// capacities for the sub-step that starts now (`now`: the driveline's state as the
+    /// control sees it).
+    pub fn command(&mut self, p: &ShiftParams, now: &Situation) -> Command {
+        let Situation {
+            holding_nm,
+            ratios,
+            t_s,
+            sync_inertia_kgm2,
+            output_speed_rad_s,
+            on_coming_slip_rad_s,
+            engine_coupled,
+            input_torque_now_nm,
+        } = *now;
+        let ratios = &ratios;
         let elapsed = t_s - self.phase_start_s;
         let path = |gear_index: usize, capacity_nm: f64| {
             Some(Path {
