@@ -236,6 +236,7 @@ LIBCOSIM_RECORD = [
     "driveline.wheelTorqueRight",
     "driveline.engineSpeed",
     "driveline.oilTemperature",
+    "driveline.vehicleSpeed",
     "dvm.crankshaftTorque",
     "dvm.referenceTorqueFiltered",
 ]
@@ -281,6 +282,52 @@ def test_libcosim_agrees_with_crankcheck_sample_for_sample(release_crankcheck, f
     k = int(round(5.0 / STEP))
     expected = 270.0 if "plus8" in ssd else 258.0
     assert abs(theirs["engine.referenceTorque"][k] - expected) < 0.5
+
+
+def launch_ssd(tmp_path: Path) -> Path:
+    """The nominal system with the driver's scenario 5 (launches from standstill with 1→2→3→4
+    upshifts, converter open) and the car starting at rest, as the demo's second part runs it."""
+    text = (THESIS / "thesis.ssd").read_text()
+    seed_connector = '<ssd:Connector name="seed" kind="parameter"><ssc:Integer/></ssd:Connector>'
+    seed = '<ssv:Parameter name="seed"><ssv:Integer value="1"/></ssv:Parameter>'
+    scenario = '<ssv:Parameter name="scenario"><ssv:Integer value="1"/></ssv:Parameter>'
+    for part in (seed_connector, seed, scenario):
+        assert text.count(part) == 1, part
+    text = text.replace(scenario, scenario.replace('value="1"', 'value="5"'))
+    text = text.replace(
+        seed_connector,
+        seed_connector + '\n<ssd:Connector name="initialVehicleSpeed" kind="parameter"><ssc:Real unit="m/s"/></ssd:Connector>',
+    )
+    text = text.replace(seed, seed + '\n<ssv:Parameter name="initialVehicleSpeed"><ssv:Real value="0"/></ssv:Parameter>')
+    path = tmp_path / "thesis.ssd"
+    path.write_text(text)
+    return path
+
+
+def test_libcosim_and_crankcheck_run_the_launch_alike(release_crankcheck, fmus, tmp_path):
+    """Scenario 5's first launch (converter open, 1→2→3 upshifts by the schedule, the torque
+    intervention and the brake connected) in libcosim and in crankcheck cosim. Starting from
+    standstill with the converter open, the initialization has a loop (the driver's idle
+    governor reads the engine speed, the driveline's engine speed at rest follows from the
+    engine's torque, which follows the driver's request), and the two masters resolve it
+    differently: the first second differs (our engine starts at 110 rad/s, libcosim's at
+    86 rad/s). From there the runs agree: the engine speed within 2 % of its range after 3 s,
+    the vehicle speed within 0.5 % at 15 s."""
+    stop = 15.0
+    steps = int(round(stop / STEP))
+    ssp = pack_ssp(launch_ssd(tmp_path), fmus, tmp_path / "launch.ssp")
+    ours = cosim(release_crankcheck, ssp, tmp_path / "ours.csv", "--stop-time", stop)
+    gears = set(ours["driveline.gear"][: steps + 1])
+    assert {1.0, 2.0, 3.0} <= gears, gears
+    assert np.any(ours["driveline.lockupClosed"] == 0)
+    assert np.any(ours["driveline.torqueIntervention"] > 0)
+    theirs = libcosim_rows(ssp, steps)
+    w_ours, w_theirs = ours["driveline.engineSpeed"][1 : steps + 1], theirs["driveline.engineSpeed"]
+    settled = int(round(3.0 / STEP))
+    assert np.max(np.abs(w_ours[settled:] - w_theirs[settled:])) < 0.02 * np.max(w_ours)
+    v_ours, v_theirs = ours["driveline.vehicleSpeed"][steps], theirs["driveline.vehicleSpeed"][-1]
+    assert v_ours > 10.0
+    assert abs(v_ours - v_theirs) < 0.005 * v_ours, (v_ours, v_theirs)
 
 
 # --- the accuracy the demo promises -----------------------------------------------------------

@@ -151,6 +151,7 @@ pub fn run(
         .context("reading examples/thesis/thesis.ssd")?;
     let mut rows: BTreeMap<(i32, State), Sums> = BTreeMap::new();
     let mut verdicts = Vec::new();
+    let mut balances = Vec::new();
     for s in &SCENARIOS {
         let dir = demo.join(format!("scenario_{}", s.number));
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -183,11 +184,33 @@ pub fn run(
             .stdout(std::process::Stdio::null());
         let status = verify.status().context("running crankcheck verify")?;
         verdicts.push((s.number, status.code()));
+        balances.push((s.number, energy_balance(&log)?));
         for (state, sums) in measure(&log, &out.join("processed.csv"))? {
             rows.insert((s.number, state), sums);
         }
     }
-    Ok(report(&rows, &verdicts))
+    Ok(report(&rows, &verdicts, &balances))
+}
+
+/// The driveline's largest energy imbalance over the log, `|W_engine − W_dissipated −
+/// (E_stored − E_stored,0)|`, relative to the largest work.
+fn energy_balance(log: &Path) -> Result<f64> {
+    let c = crate::demo::read_columns(
+        log,
+        &[
+            "driveline.trueEngineWork",
+            "driveline.trueDissipatedEnergy",
+            "driveline.trueStoredEnergy",
+        ],
+    )?;
+    let stored_0 = c[2].first().copied().unwrap_or(0.0);
+    let mut worst: f64 = 0.0;
+    let mut scale: f64 = 1.0;
+    for k in 0..c[0].len() {
+        worst = worst.max((c[0][k] - c[1][k] - (c[2][k] - stored_0)).abs());
+        scale = scale.max(c[0][k].abs()).max(c[1][k].abs());
+    }
+    Ok(worst / scale)
 }
 
 /// Sums of the DVM's error against the truth per car state.
@@ -234,7 +257,11 @@ fn measure(log: &Path, processed: &Path) -> Result<BTreeMap<State, Sums>> {
     Ok(sums)
 }
 
-fn report(rows: &BTreeMap<(i32, State), Sums>, verdicts: &[(i32, Option<i32>)]) -> String {
+fn report(
+    rows: &BTreeMap<(i32, State), Sums>,
+    verdicts: &[(i32, Option<i32>)],
+    balances: &[(i32, f64)],
+) -> String {
     let mut text = String::from(
         "## Across the operating range (scenarios 3-7)\n\n\
          The DVM's crankshaft torque against the true one (both through the 1 Hz zero-phase \
@@ -281,6 +308,10 @@ fn report(rows: &BTreeMap<(i32, State), Sums>, verdicts: &[(i32, Option<i32>)]) 
             " scenario {scenario}: {};",
             code.map_or("killed".to_string(), |c| format!("exit {c}"))
         );
+    }
+    text.push_str("\n\nThe plant's energy balance over each whole run (engine work − every loss, brake, accessory and road work − change of stored energy, relative to the work):");
+    for (scenario, balance) in balances {
+        let _ = write!(text, " scenario {scenario}: {balance:.1e};");
     }
     text.push('\n');
     text
