@@ -23,6 +23,9 @@
     providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
+    <Unit name="Hz">
+      <BaseUnit s="-1"/>
+    </Unit>
     <Unit name="J">
       <BaseUnit kg="1" m="2" s="-2"/>
     </Unit>
@@ -38,6 +41,9 @@
     </Unit>
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/K">
+      <BaseUnit kg="1" m="2" s="-2" K="-1"/>
     </Unit>
     <Unit name="N.m/rad">
       <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
@@ -181,7 +187,7 @@
       <Real start="0" unit="N.m"/>
     </ScalarVariable>
     <!-- 25 -->
-    <ScalarVariable name="sensor.noiseStdDev" valueReference="24" causality="parameter" variability="fixed" description="Standard deviation of the Gaussian noise of each wheel torque sensor">
+    <ScalarVariable name="sensor.noiseStdDev" valueReference="24" causality="parameter" variability="fixed" description="Standard deviation of the Gaussian noise of each wheel torque sensor, one draw per sample">
       <Real start="0.5" unit="N.m"/>
     </ScalarVariable>
     <!-- 26 -->
@@ -413,6 +419,22 @@
       <Real start="0.2" unit="s"/>
     </ScalarVariable>
     <!-- 83 -->
+    <ScalarVariable name="sensor.bandwidth" valueReference="83" causality="parameter" variability="fixed" description="First-order bandwidth of each wheel torque sensor (0 = none)">
+      <Real start="200" unit="Hz"/>
+    </ScalarVariable>
+    <!-- 84 -->
+    <ScalarVariable name="sensor.rippleAmplitude" valueReference="84" causality="parameter" variability="fixed" description="Once-per-wheel-revolution ripple of each sensor, half of it twice per revolution too (0 = none)">
+      <Real start="1" unit="N.m"/>
+    </ScalarVariable>
+    <!-- 85 -->
+    <ScalarVariable name="sensor.offsetDrift" valueReference="85" causality="parameter" variability="fixed" description="Offset drift of each sensor with its temperature (oil.ambientTemperature) from 20 degC (0 = none)">
+      <Real start="0.05" unit="N.m/K"/>
+    </ScalarVariable>
+    <!-- 86 -->
+    <ScalarVariable name="sensor.sampleRate" valueReference="86" causality="parameter" variability="fixed" description="Data acquisition rate of the sensors: sample and hold, one noise draw per sample (0 = every internal step)">
+      <Real start="1000" unit="Hz"/>
+    </ScalarVariable>
+    <!-- 87 -->
     <ScalarVariable name="unitSeed" valueReference="82" causality="parameter" variability="fixed" description="Unit-to-unit variation: 0 the nominal car, any other value draws one unit's losses, inertias, converter capacity and sensor gains and offsets (give EngineEcm the same value)">
       <Integer start="0"/>
     </ScalarVariable>

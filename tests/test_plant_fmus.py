@@ -111,10 +111,16 @@ def test_same_seed_is_bit_identical_and_another_seed_changes_only_the_noise():
             assert np.array_equal(a[column], c[column]), column
 
 
-NOMINAL = {"sensor.noiseStdDev": 0.0}
-# A car further from the nominal data, on a hill, with sensor errors and an accessory load.
-OFF_NOMINAL = {
+# The sensors' dynamic effects off: the signals are then gain x torque + offset exactly.
+IDEAL_SENSORS = {
     "sensor.noiseStdDev": 0.0,
+    "sensor.bandwidth": 0.0,
+    "sensor.rippleAmplitude": 0.0,
+    "sensor.offsetDrift": 0.0,
+}
+NOMINAL = dict(IDEAL_SENSORS)
+# A car further from the nominal data, on a hill, with sensor errors and an accessory load.
+OFF_NOMINAL = IDEAL_SENSORS | {
     "truth.gearboxLossScale": 1.3,
     "truth.oilPumpLossScale": 0.7,
     "truth.inertiaScale": 1.15,
@@ -354,3 +360,19 @@ def test_unit_seed_draws_a_car_and_zero_is_nominal():
     # The truth is the engine's; the unit's ECM errors show in the reference only.
     assert np.array_equal(ecm_a["trueCrankshaftTorque"], ecm_0["trueCrankshaftTorque"])
     assert not np.array_equal(ecm_a["referenceTorque"], ecm_c["referenceTorque"])
+
+
+def test_hub_sensors_show_bandwidth_ripple_and_drift():
+    """With the default measurement effects the signals differ from gain x torque + offset by
+    the filter's lag, the ripple with the wheel's revolutions and the offset drift (5 K above
+    20 degC x 0.05 N.m/K = 0.25 N.m), and not by more than a few N.m."""
+    ideal = run("Driveline", start_values=IDEAL_SENSORS)
+    real = run("Driveline", start_values={"sensor.noiseStdDev": 0.0})
+    wheel = ideal["trueWheelTorque"]
+    np.testing.assert_array_equal(wheel, real["trueWheelTorque"])
+    difference = real["wheelTorqueLeft"] - ideal["wheelTorqueLeft"]
+    assert 0.3 < np.sqrt(np.mean(difference**2)) < 5.0, np.sqrt(np.mean(difference**2))
+    # The ripple turns with the wheel: its share of the difference changes sign.
+    assert difference.min() < 0.0 < difference.max()
+    drift_only = run("Driveline", start_values=IDEAL_SENSORS | {"sensor.offsetDrift": 0.05})
+    np.testing.assert_allclose(drift_only["wheelTorqueLeft"] - ideal["wheelTorqueLeft"], 0.25, atol=1e-9)

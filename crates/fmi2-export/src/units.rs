@@ -124,6 +124,16 @@ pub const UNITS: &[Unit] = &[
         },
     ),
     unit(
+        "N.m/K",
+        BaseUnit {
+            kg: 1,
+            m: 2,
+            s: -2,
+            k: -1,
+            ..NONE
+        },
+    ),
+    unit(
         "N.m/rad",
         BaseUnit {
             kg: 1,

@@ -36,12 +36,17 @@
 //! `W_engine − Σ W_losses − W_road − W_brake − ΔE_stored` is zero to the integrator's accuracy
 //! ([`Driveline::energy`], [`Driveline::stored_energy_j`]).
 //!
-//! # Sensors (sampled at the communication points)
+//! # Sensors
 //!
-//! Each hub sensor carries half the shaft torque. Left: `gain_L·τ_s/2 + offset_L + σ·n_L`;
-//! right, mounted inverted: `−gain_R·τ_s/2 + offset_R + σ·n_R`, `n` standard normals from
-//! [`GaussianNoise`] seeded with `seed` (one draw left then right at initialization and at the
-//! end of every step). The noise never feeds back into the physics.
+//! Each hub sensor carries half the shaft torque; the right one is mounted inverted (it sees
+//! `−τ_s/2`). Each is a [`crate::measurement::TorqueSensor`] updated at every sub-step end:
+//! `sensor.bandwidth` (first order), the once- and twice-per-revolution ripple of the wheel
+//! angle (`sensor.rippleAmplitude`), gain (`sensor.gain*`), offset (`sensor.offset*`) and its
+//! drift with the ambient temperature (`sensor.offsetDrift`), noise (`sensor.noiseStdDev`)
+//! drawn once per sample of the data acquisition (`sensor.sampleRate`, sample and hold), the
+//! left sensor seeded as measurement channel 0 of `seed`, the right one as channel 1. With
+//! bandwidth, ripple, drift and noise 0 the signals are `gain_L·τ_s/2 + offset_L` and
+//! `−gain_R·τ_s/2 + offset_R`. Nothing of the measurement feeds back into the physics.
 //!
 //! # Integration
 //!
@@ -58,7 +63,7 @@ pub use params::{DrivelineParams, LockupParams, SensorParams, ShiftParams};
 
 use crate::PlantError;
 use crate::check;
-use crate::noise::GaussianNoise;
+use crate::measurement::{TorqueSensor, channel_seed};
 use bodies::{Drive, Energy, Internals, Mode, Model, Path, StateVector, ix};
 use shift::{Phase, ShiftControl};
 
@@ -126,9 +131,8 @@ pub struct Driveline {
     line_pressure_pa: f64,
     last: Internals,
     inputs: DrivelineInputs,
-    noise: GaussianNoise,
-    noise_left_nm: f64,
-    noise_right_nm: f64,
+    /// The hub torque sensors (measurement channels 0 and 1 of `seed`).
+    sensors: [TorqueSensor; 2],
     ignored: IgnoredCommands,
     sub_step_limit_s: f64,
 }
@@ -186,7 +190,7 @@ impl Driveline {
             line_pressure_pa: params
                 .oil_pump
                 .line_pressure_pa(inputs.true_crankshaft_torque_nm),
-            noise: GaussianNoise::new(params.sensor.seed),
+            sensors: hub_sensors(&params)?,
             params,
             model,
             x,
@@ -199,8 +203,6 @@ impl Driveline {
             intervention_nm: 0.0,
             last: Internals::default(),
             inputs,
-            noise_left_nm: 0.0,
-            noise_right_nm: 0.0,
             ignored: IgnoredCommands::default(),
         };
         if !inputs.lockup_command {
@@ -208,7 +210,7 @@ impl Driveline {
         }
         plant.x[ix::TWIST] = plant.balanced_twist();
         plant.last = plant.evaluate().1;
-        plant.draw_noise();
+        plant.update_sensors()?;
         Ok(plant)
     }
 
@@ -335,11 +337,14 @@ impl Driveline {
         let start = self.time_s;
         for k in 0..count {
             self.sub_step(h);
-            self.time_s = start + (k + 1) as f64 * h;
+            self.time_s = if k + 1 == count {
+                start + step_s
+            } else {
+                start + (k + 1) as f64 * h
+            };
+            self.update_sensors()?;
         }
-        self.time_s = start + step_s;
         self.last = self.evaluate().1;
-        self.draw_noise();
         Ok(())
     }
 
@@ -515,10 +520,14 @@ impl Driveline {
         0.5 * (lo + hi) / b.shaft_stiffness_nm_per_rad
     }
 
-    fn draw_noise(&mut self) {
-        let sigma = self.params.sensor.noise_std_dev_nm;
-        self.noise_left_nm = sigma * self.noise.next_normal();
-        self.noise_right_nm = sigma * self.noise.next_normal();
+    /// Feeds the hub sensors the shaft torque, the wheel angle and their temperature now.
+    fn update_sensors(&mut self) -> Result<(), PlantError> {
+        let half = self.last.wheel_torque_nm / 2.0;
+        let angle = self.x[ix::WHEEL_ANGLE];
+        let temperature = self.params.ambient_temperature_k;
+        let [left, right] = &mut self.sensors;
+        left.update(self.time_s, half, angle, temperature)?;
+        right.update(self.time_s, -half, angle, temperature)
     }
 
     /// The outputs at the current time.
@@ -529,7 +538,6 @@ impl Driveline {
     /// The outputs at the current state with the crankshaft torque `torque_nm` (an importer
     /// may set a new one before reading the outputs: the internal torques follow it at once).
     pub fn outputs_with(&self, torque_nm: f64) -> DrivelineOutputs {
-        let s = &self.params.sensor_of_unit();
         let n = if torque_nm.to_bits() == self.inputs.true_crankshaft_torque_nm.to_bits() {
             self.last
         } else {
@@ -537,11 +545,10 @@ impl Driveline {
             plant.inputs.true_crankshaft_torque_nm = torque_nm;
             plant.evaluate().1
         };
-        let half = n.wheel_torque_nm / 2.0;
         let b = &self.model.bodies;
         DrivelineOutputs {
-            wheel_torque_left_nm: s.gain_left * half + s.offset_left_nm + self.noise_left_nm,
-            wheel_torque_right_nm: -s.gain_right * half + s.offset_right_nm + self.noise_right_nm,
+            wheel_torque_left_nm: self.sensors[0].value(),
+            wheel_torque_right_nm: self.sensors[1].value(),
             engine_speed_rad_s: self.x[ix::ENGINE_SPEED],
             turbine_speed_rad_s: self.x[ix::TURBINE_SPEED],
             gearbox_output_speed_rad_s: self.x[ix::OUTPUT_SPEED],
@@ -558,6 +565,16 @@ impl Driveline {
             internals: n,
         }
     }
+}
+
+/// The two hub sensors of `params` (its unit's gains and offsets included), seeded as
+/// measurement channels 0 (left) and 1 (right) of `seed`.
+fn hub_sensors(params: &DrivelineParams) -> Result<[TorqueSensor; 2], PlantError> {
+    let sensor = params.sensor_of_unit();
+    Ok([
+        TorqueSensor::new(sensor.hub(false), channel_seed(sensor.seed, 0))?,
+        TorqueSensor::new(sensor.hub(true), channel_seed(sensor.seed, 1))?,
+    ])
 }
 
 fn check_inputs(inputs: &DrivelineInputs) -> Result<(), PlantError> {

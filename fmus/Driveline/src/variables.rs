@@ -98,7 +98,7 @@ pub const REAL_PARAMETERS: [(u32, &str, Option<&str>, &str); 37] = [
         24,
         "sensor.noiseStdDev",
         Some("N.m"),
-        "Standard deviation of the Gaussian noise of each wheel torque sensor",
+        "Standard deviation of the Gaussian noise of each wheel torque sensor, one draw per sample",
     ),
     (
         25,
@@ -291,6 +291,34 @@ pub const CONTROL_PARAMETERS: [(u32, &str, Option<&str>, &str); 10] = [
     ),
 ];
 
+/// The Real parameters of the hub torque sensors' measurement effects.
+pub const SENSOR_PARAMETERS: [(u32, &str, Option<&str>, &str); 4] = [
+    (
+        83,
+        "sensor.bandwidth",
+        Some("Hz"),
+        "First-order bandwidth of each wheel torque sensor (0 = none)",
+    ),
+    (
+        84,
+        "sensor.rippleAmplitude",
+        Some("N.m"),
+        "Once-per-wheel-revolution ripple of each sensor, half of it twice per revolution too (0 = none)",
+    ),
+    (
+        85,
+        "sensor.offsetDrift",
+        Some("N.m/K"),
+        "Offset drift of each sensor with its temperature (oil.ambientTemperature) from 20 degC (0 = none)",
+    ),
+    (
+        86,
+        "sensor.sampleRate",
+        Some("Hz"),
+        "Data acquisition rate of the sensors: sample and hold, one noise draw per sample (0 = every internal step)",
+    ),
+];
+
 /// Every Real parameter in value-reference order.
 pub fn real_parameters()
 -> impl Iterator<Item = (u32, &'static str, Option<&'static str>, &'static str)> {
@@ -298,6 +326,7 @@ pub fn real_parameters()
         .into_iter()
         .chain(std::iter::once(HEAT_CONDUCTANCE))
         .chain(CONTROL_PARAMETERS)
+        .chain(SENSOR_PARAMETERS)
 }
 
 /// The field of `params` behind a Real parameter's value reference.
@@ -344,6 +373,10 @@ pub fn real_parameter(params: &mut DrivelineParams, vr: u32) -> Option<&mut f64>
         79 => &mut params.lockup.capacity_nm,
         80 => &mut params.lockup.engage_time_s,
         81 => &mut params.lockup.release_time_s,
+        83 => &mut params.sensor.bandwidth_hz,
+        84 => &mut params.sensor.ripple_amplitude_nm,
+        85 => &mut params.sensor.offset_drift_nm_per_k,
+        86 => &mut params.sensor.sample_rate_hz,
         _ => return None,
     })
 }

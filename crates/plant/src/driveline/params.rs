@@ -3,6 +3,7 @@
 use crate::converter::ConverterParams;
 use crate::driveline::bodies::{Bodies, Losses, RoadLoad};
 use crate::losses::{FinalDriveParams, GearboxLossParams, OilPumpParams};
+use crate::measurement::{Ripple, TorqueSensorParams};
 use crate::variation::UnitVariation;
 use crate::vehicle_data as vd;
 use crate::{PlantError, check};
@@ -22,6 +23,51 @@ pub struct SensorParams {
     pub offset_right_nm: f64,
     /// `seed`.
     pub seed: u64,
+    /// `sensor.bandwidth` [Hz]: the first-order bandwidth of each sensor; 0 = none.
+    pub bandwidth_hz: f64,
+    /// `sensor.rippleAmplitude` [N·m]: once-per-revolution ripple of each sensor (half of it
+    /// twice per revolution too); 0 = none.
+    pub ripple_amplitude_nm: f64,
+    /// `sensor.offsetDrift` [N·m/K]: offset drift with the sensor's temperature (the ambient
+    /// temperature `oil.ambientTemperature`) from 20 °C; 0 = none.
+    pub offset_drift_nm_per_k: f64,
+    /// `sensor.sampleRate` [Hz]: the data acquisition's rate (sample and hold, one noise draw
+    /// per sample); 0 = every sub-step.
+    pub sample_rate_hz: f64,
+}
+
+impl SensorParams {
+    /// The measurement block of the left (`right = false`) or right hub sensor. The right one
+    /// is mounted inverted: the Driveline feeds it `−τ_s/2`.
+    pub fn hub(&self, right: bool) -> TorqueSensorParams {
+        let (gain, offset) = if right {
+            (self.gain_right, self.offset_right_nm)
+        } else {
+            (self.gain_left, self.offset_left_nm)
+        };
+        let ripple = |order: f64, amplitude_nm: f64, phase_rad: f64| Ripple {
+            order,
+            amplitude_nm,
+            phase_rad,
+        };
+        TorqueSensorParams {
+            bandwidth_hz: self.bandwidth_hz,
+            ripple: [
+                ripple(1.0, self.ripple_amplitude_nm, if right { 1.9 } else { 0.0 }),
+                ripple(
+                    2.0,
+                    0.5 * self.ripple_amplitude_nm,
+                    if right { 2.6 } else { 0.7 },
+                ),
+            ],
+            gain_error: gain - 1.0,
+            offset_nm: offset,
+            offset_drift_nm_per_k: self.offset_drift_nm_per_k,
+            reference_temperature_k: 293.15,
+            noise_std_dev_nm: self.noise_std_dev_nm,
+            sample_rate_hz: self.sample_rate_hz,
+        }
+    }
 }
 
 impl Default for SensorParams {
@@ -33,6 +79,10 @@ impl Default for SensorParams {
             offset_left_nm: 0.0,
             offset_right_nm: 0.0,
             seed: 1,
+            bandwidth_hz: 200.0,
+            ripple_amplitude_nm: 1.0,
+            offset_drift_nm_per_k: 0.05,
+            sample_rate_hz: 1000.0,
         }
     }
 }
@@ -261,7 +311,7 @@ impl DrivelineParams {
     }
 
     /// The scalar parameters as (name, value, rule), in the order they are checked.
-    fn rules(&self) -> [(&'static str, f64, Rule); 40] {
+    fn rules(&self) -> [(&'static str, f64, Rule); 44] {
         [
             ("finalDriveRatio", self.final_drive_ratio, Rule::Positive),
             (
@@ -361,6 +411,26 @@ impl DrivelineParams {
                 Rule::Finite,
             ),
             ("solver.maxStepSize", self.max_sub_step_s, Rule::SubStep),
+            (
+                "sensor.bandwidth",
+                self.sensor.bandwidth_hz,
+                Rule::NonNegative,
+            ),
+            (
+                "sensor.rippleAmplitude",
+                self.sensor.ripple_amplitude_nm,
+                Rule::NonNegative,
+            ),
+            (
+                "sensor.offsetDrift",
+                self.sensor.offset_drift_nm_per_k,
+                Rule::Finite,
+            ),
+            (
+                "sensor.sampleRate",
+                self.sensor.sample_rate_hz,
+                Rule::NonNegative,
+            ),
             (
                 "truth.finalDriveLossScale",
                 self.final_drive_loss_scale,

@@ -6,10 +6,47 @@ use super::{Driveline, DrivelineInputs, IgnoredCommands};
 use crate::PlantError;
 use crate::driveline::bodies::ix;
 use crate::driveline::shift::{Phase, ShiftControl};
-use crate::noise::GaussianNoise;
+use crate::measurement::{TorqueSensor, TorqueSensorState};
 
 /// Number of words [`Driveline::save`] writes.
-pub const WORDS: usize = ix::LEN + 32;
+pub const WORDS: usize = ix::LEN + 27 + 2 * SENSOR_WORDS;
+
+/// Words of one hub sensor's state.
+const SENSOR_WORDS: usize = 11;
+
+fn push_sensor(w: &mut Vec<u64>, s: &TorqueSensorState) {
+    let (t0, t) = s.times_s.unwrap_or((f64::NAN, f64::NAN));
+    w.push(u64::from(s.times_s.is_some()));
+    w.extend([t0, t, s.filter_in_nm, s.filter_out_nm, s.electronics_nm].map(f64::to_bits));
+    w.push(s.next_sample);
+    w.push(s.held_nm.to_bits());
+    w.push(s.noise.0);
+    w.push(u64::from(s.noise.1.is_some()));
+    w.push(s.noise.1.unwrap_or(0.0).to_bits());
+}
+
+fn sensor_state(next: &mut impl FnMut() -> u64) -> TorqueSensorState {
+    let real = |w: u64| f64::from_bits(w);
+    let started = next() != 0;
+    let (t0, t) = (real(next()), real(next()));
+    let filter_in_nm = real(next());
+    let filter_out_nm = real(next());
+    let electronics_nm = real(next());
+    let next_sample = next();
+    let held_nm = real(next());
+    let noise_state = next();
+    let has_spare = next() != 0;
+    let spare = real(next());
+    TorqueSensorState {
+        times_s: started.then_some((t0, t)),
+        filter_in_nm,
+        filter_out_nm,
+        electronics_nm,
+        next_sample,
+        held_nm,
+        noise: (noise_state, has_spare.then_some(spare)),
+    }
+}
 
 /// Sentinel for "no gear" in the words.
 const NONE: u64 = u64::MAX;
@@ -79,12 +116,9 @@ impl Driveline {
         w.push(u64::from(i.gear_request as u32));
         w.push(u64::from(i.lockup_command));
         w.push(i.brake_torque_nm.to_bits());
-        let (noise, spare) = self.noise.to_parts();
-        w.push(noise);
-        w.push(u64::from(spare.is_some()));
-        w.push(spare.unwrap_or(0.0).to_bits());
-        w.push(self.noise_left_nm.to_bits());
-        w.push(self.noise_right_nm.to_bits());
+        for sensor in &self.sensors {
+            push_sensor(&mut w, &sensor.snapshot());
+        }
         w.push(u64::from(self.ignored.gear_out_of_range));
         w
     }
@@ -134,11 +168,8 @@ impl Driveline {
             lockup_command: next() != 0,
             brake_torque_nm: real(next()),
         };
-        let noise_state = next();
-        let has_spare = next() != 0;
-        let spare = real(next());
-        let noise_left_nm = real(next());
-        let noise_right_nm = real(next());
+        let left = sensor_state(&mut next);
+        let right = sensor_state(&mut next);
         let ignored = IgnoredCommands {
             gear_out_of_range: next() != 0,
         };
@@ -153,9 +184,11 @@ impl Driveline {
         self.intervention_nm = intervention_nm;
         self.line_pressure_pa = line_pressure_pa;
         self.inputs = inputs;
-        self.noise = GaussianNoise::from_parts(noise_state, has_spare.then_some(spare));
-        self.noise_left_nm = noise_left_nm;
-        self.noise_right_nm = noise_right_nm;
+        let [l, r] = &self.sensors;
+        self.sensors = [
+            TorqueSensor::from_snapshot(l.params().clone(), &left)?,
+            TorqueSensor::from_snapshot(r.params().clone(), &right)?,
+        ];
         self.ignored = ignored;
         self.last = self.evaluate().1;
         Ok(())
