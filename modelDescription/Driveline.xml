@@ -438,6 +438,50 @@
     <ScalarVariable name="unitSeed" valueReference="82" causality="parameter" variability="fixed" description="Unit-to-unit variation: 0 the nominal car, any other value draws one unit's losses, inertias, converter capacity and sensor gains and offsets (give EngineEcm the same value)">
       <Integer start="0"/>
     </ScalarVariable>
+    <!-- 88 -->
+    <ScalarVariable name="canEngineSpeed" valueReference="87" causality="output" description="Engine speed as on the CAN bus: crank toothed wheel (60 teeth), frame cycle, jitter, resolution, delay">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 89 -->
+    <ScalarVariable name="canTurbineSpeed" valueReference="88" causality="output" description="Turbine speed as on the CAN bus (toothed wheel, 48 teeth)">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 90 -->
+    <ScalarVariable name="canGearboxOutputSpeed" valueReference="89" causality="output" description="Gearbox output speed as on the CAN bus (toothed wheel, 48 teeth)">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 91 -->
+    <ScalarVariable name="canOilTemperature" valueReference="92" causality="output" description="Oil temperature as on the CAN bus (0.1 s cycle, 1 K resolution)">
+      <Real unit="K" displayUnit="degC"/>
+    </ScalarVariable>
+    <!-- 92 -->
+    <ScalarVariable name="canGear" valueReference="90" causality="output" variability="discrete" description="Engaged gear as on the CAN bus (frame cycle, delay)">
+      <Integer/>
+    </ScalarVariable>
+    <!-- 93 -->
+    <ScalarVariable name="canLockupClosed" valueReference="91" causality="output" variability="discrete" description="Lock-up clutch locked, as on the CAN bus">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- 94 -->
+    <ScalarVariable name="can.cycle" valueReference="93" causality="parameter" variability="fixed" description="Frame cycle of the can... outputs (the oil temperature: 0.1 s); 0 = every internal step">
+      <Real start="0.01" unit="s"/>
+    </ScalarVariable>
+    <!-- 95 -->
+    <ScalarVariable name="can.jitter" valueReference="94" causality="parameter" variability="fixed" description="Half-width of the uniform jitter of each frame of the can... outputs">
+      <Real start="0.001" unit="s"/>
+    </ScalarVariable>
+    <!-- 96 -->
+    <ScalarVariable name="can.delay" valueReference="95" causality="parameter" variability="fixed" description="Transport delay of the can... outputs">
+      <Real start="0.02" unit="s"/>
+    </ScalarVariable>
+    <!-- 97 -->
+    <ScalarVariable name="can.speedResolution" valueReference="96" causality="parameter" variability="fixed" description="Resolution of the can... speeds (0.25 rpm); 0 = none">
+      <Real start="0.02617993877991494" unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 98 -->
+    <ScalarVariable name="speedSensor.timerResolution" valueReference="97" causality="parameter" variability="fixed" description="Capture timer of the toothed-wheel speed sensors behind the can... speeds; 0 = exact edge times">
+      <Real start="0.000001" unit="s"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -468,6 +512,12 @@
       <Unknown index="70" dependencies=""/>
       <Unknown index="71" dependencies=""/>
       <Unknown index="72" dependencies=""/>
+      <Unknown index="88" dependencies=""/>
+      <Unknown index="89" dependencies=""/>
+      <Unknown index="90" dependencies=""/>
+      <Unknown index="91" dependencies=""/>
+      <Unknown index="92" dependencies=""/>
+      <Unknown index="93" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="4"/>
@@ -497,6 +547,12 @@
       <Unknown index="70"/>
       <Unknown index="71"/>
       <Unknown index="72"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -94,6 +94,8 @@ def test_reference_covers_the_scenario():
 
 
 NOISE_COLUMNS = {"wheelTorqueLeft", "wheelTorqueRight"}
+# The CAN frames' jitter draws from the seed too (measurement channels 2-7).
+JITTER_COLUMNS = {"canEngineSpeed", "canTurbineSpeed", "canGearboxOutputSpeed", "canGear", "canLockupClosed", "canOilTemperature"}
 
 
 def test_same_seed_is_bit_identical_and_another_seed_changes_only_the_noise():
@@ -107,7 +109,7 @@ def test_same_seed_is_bit_identical_and_another_seed_changes_only_the_noise():
             # The difference is noise of σ = 2 N·m per sensor: σ of the difference ≈ 2√2.
             spread = np.std(a[column] - c[column])
             assert 2.2 < spread < 3.4, (column, spread)
-        else:
+        elif column not in JITTER_COLUMNS:
             assert np.array_equal(a[column], c[column]), column
 
 
@@ -376,3 +378,25 @@ def test_hub_sensors_show_bandwidth_ripple_and_drift():
     assert difference.min() < 0.0 < difference.max()
     drift_only = run("Driveline", start_values=IDEAL_SENSORS | {"sensor.offsetDrift": 0.05})
     np.testing.assert_allclose(drift_only["wheelTorqueLeft"] - ideal["wheelTorqueLeft"], 0.25, atol=1e-9)
+
+
+def test_can_signals_are_the_speeds_late_quantized_and_held():
+    """The `can…` outputs: the toothed-wheel speeds, the gear, the lock-up state and the oil
+    temperature as a bus logger records them: held between 10 ms frames, 0.25 rpm steps, about
+    20 ms late (plus the speed sensors' edge latency), so they follow the exact signals shifted
+    by 2 to 3 steps of 10 ms."""
+    result = run("Driveline")
+    exact, can = result["engineSpeed"], result["canEngineSpeed"]
+    resolution = np.pi / 120.0
+    steps = np.round(can / resolution)
+    np.testing.assert_allclose(can, steps * resolution, rtol=0, atol=1e-9)
+    errors = {lag: np.sqrt(np.mean((can[lag:] - exact[: len(exact) - lag]) ** 2)) for lag in range(0, 6)}
+    best = min(errors, key=errors.get)
+    assert best in (2, 3), errors
+    assert errors[best] < 0.01 * np.max(exact), errors
+    assert errors[0] > errors[best]
+    np.testing.assert_allclose(result["canGearboxOutputSpeed"][3:], result["gearboxOutputSpeed"][:-3], rtol=0.02, atol=0.5)
+    assert np.all(result["canGear"] == 3)
+    assert np.all(result["canLockupClosed"])
+    np.testing.assert_allclose(result["canOilTemperature"], np.round(result["canOilTemperature"]), atol=1e-9)
+    assert np.max(np.abs(result["canOilTemperature"] - result["oilTemperature"])) <= 0.5 + 0.2

@@ -55,6 +55,7 @@
 //! 0.5/ω)`, `ω` the half-shaft mode's fastest rate ([`DrivelineParams::stable_sub_step_s`]).
 
 pub mod bodies;
+pub mod bus;
 pub mod params;
 pub mod shift;
 pub mod snapshot;
@@ -102,6 +103,8 @@ pub struct DrivelineOutputs {
     pub oil_pump_input_torque_nm: f64,
     /// `trueGearboxLoss`: drag plus the mesh losses of the applied paths, input-referred [N·m].
     pub gearbox_loss_nm: f64,
+    /// The `can…` outputs: the signals as a bus logger records them.
+    pub bus: bus::BusValues,
     pub internals: Internals,
 }
 
@@ -133,6 +136,8 @@ pub struct Driveline {
     inputs: DrivelineInputs,
     /// The hub torque sensors (measurement channels 0 and 1 of `seed`).
     sensors: [TorqueSensor; 2],
+    /// The signals on the bus (channels 2–7).
+    bus: bus::Bus,
     ignored: IgnoredCommands,
     sub_step_limit_s: f64,
 }
@@ -191,6 +196,7 @@ impl Driveline {
                 .oil_pump
                 .line_pressure_pa(inputs.true_crankshaft_torque_nm),
             sensors: hub_sensors(&params)?,
+            bus: bus::Bus::new(params.bus, params.sensor.seed, start_time_s, &x)?,
             params,
             model,
             x,
@@ -210,6 +216,12 @@ impl Driveline {
         }
         plant.x[ix::TWIST] = plant.balanced_twist();
         plant.last = plant.evaluate().1;
+        plant.bus = bus::Bus::new(
+            plant.params.bus,
+            plant.params.sensor.seed,
+            start_time_s,
+            &plant.x,
+        )?;
         plant.update_sensors()?;
         Ok(plant)
     }
@@ -527,7 +539,10 @@ impl Driveline {
         let temperature = self.params.ambient_temperature_k;
         let [left, right] = &mut self.sensors;
         left.update(self.time_s, half, angle, temperature)?;
-        right.update(self.time_s, -half, angle, temperature)
+        right.update(self.time_s, -half, angle, temperature)?;
+        let gear = self.gear();
+        self.bus
+            .update(self.time_s, &self.x, gear, self.lockup_locked)
     }
 
     /// The outputs at the current time.
@@ -559,6 +574,7 @@ impl Driveline {
             shift_phase: self.shift.phase.number(),
             torque_intervention_nm: self.intervention_nm,
             gearbox_loss_nm: n.spin_loss_nm + n.path_mesh_loss_nm.iter().sum::<f64>(),
+            bus: self.bus.values(),
             oil_pump_input_torque_nm: torque_nm
                 - self.params.accessory_torque_nm
                 - b.engine_kgm2 * n.engine_acceleration_rad_s2,

@@ -60,12 +60,14 @@ struct OutputValues {
     reals: [f64; REAL_SLOTS],
     gear: i32,
     shift_phase: i32,
+    can_gear: i32,
+    can_lockup_closed: bool,
     lockup_closed: bool,
     table_clamped: bool,
 }
 
 /// Value references below this one index [`OutputValues::reals`].
-const REAL_SLOTS: usize = v::TRUE_STORED_ENERGY as usize + 1;
+const REAL_SLOTS: usize = v::CAN_OIL_TEMPERATURE as usize + 1;
 
 /// The value references of the Real outputs, one bit each.
 const REAL_OUTPUTS: u128 = {
@@ -82,6 +84,10 @@ const REAL_OUTPUTS: u128 = {
         mask |= 1 << vr;
         vr += 1;
     }
+    mask |= 1 << v::CAN_ENGINE_SPEED;
+    mask |= 1 << v::CAN_TURBINE_SPEED;
+    mask |= 1 << v::CAN_GEARBOX_OUTPUT_SPEED;
+    mask |= 1 << v::CAN_OIL_TEMPERATURE;
     mask
 };
 
@@ -122,6 +128,10 @@ impl OutputValues {
             (v::TRUE_ENGINE_WORK, energy.engine_work_j),
             (v::TRUE_DISSIPATED_ENERGY, energy.dissipated_j),
             (v::TRUE_STORED_ENERGY, energy.stored_j),
+            (v::CAN_ENGINE_SPEED, o.bus.speeds_rad_s[0]),
+            (v::CAN_TURBINE_SPEED, o.bus.speeds_rad_s[1]),
+            (v::CAN_GEARBOX_OUTPUT_SPEED, o.bus.speeds_rad_s[2]),
+            (v::CAN_OIL_TEMPERATURE, o.bus.oil_temperature_k),
         ] {
             reals[vr as usize] = value;
         }
@@ -130,6 +140,8 @@ impl OutputValues {
             reals,
             gear: o.gear,
             shift_phase: o.shift_phase,
+            can_gear: o.bus.gear,
+            can_lockup_closed: o.bus.lockup_closed,
             lockup_closed: o.lockup_closed,
             table_clamped: false,
         }
@@ -249,6 +261,7 @@ impl DrivelineFmu {
         match vr {
             v::LOCKUP_COMMAND => Ok(self.inputs.lockup_command),
             v::LOCKUP_CLOSED => Ok(self.outputs()?.lockup_closed),
+            v::CAN_LOCKUP_CLOSED => Ok(self.outputs()?.can_lockup_closed),
             v::TRUE_TABLE_CLAMPED => Ok(self.outputs()?.table_clamped),
             other => Err(ModelError::UnknownValueReference(other)),
         }
@@ -368,6 +381,7 @@ impl Model for DrivelineFmu {
             v::UNIT_SEED => Ok(self.unit_seed),
             v::GEAR => Ok(self.outputs()?.gear),
             v::SHIFT_PHASE => Ok(self.outputs()?.shift_phase),
+            v::CAN_GEAR => Ok(self.outputs()?.can_gear),
             other => Err(ModelError::UnknownValueReference(other)),
         }
     }

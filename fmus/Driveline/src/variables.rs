@@ -60,6 +60,13 @@ pub const TRUE_ENGINE_WORK: u32 = 69;
 pub const TRUE_DISSIPATED_ENERGY: u32 = 70;
 pub const TRUE_STORED_ENERGY: u32 = 71;
 pub const UNIT_SEED: u32 = 82;
+// The signals as a bus logger records them.
+pub const CAN_ENGINE_SPEED: u32 = 87;
+pub const CAN_TURBINE_SPEED: u32 = 88;
+pub const CAN_GEARBOX_OUTPUT_SPEED: u32 = 89;
+pub const CAN_GEAR: u32 = 90;
+pub const CAN_LOCKUP_CLOSED: u32 = 91;
+pub const CAN_OIL_TEMPERATURE: u32 = 92;
 
 /// Start value of `trueCrankshaftTorque` [N·m] (scenario 1 starts with 20 N·m).
 pub const START_CRANKSHAFT_TORQUE_NM: f64 = 20.0;
@@ -319,6 +326,40 @@ pub const SENSOR_PARAMETERS: [(u32, &str, Option<&str>, &str); 4] = [
     ),
 ];
 
+/// The Real parameters of the bus signals (`can…` outputs).
+pub const BUS_PARAMETERS: [(u32, &str, Option<&str>, &str); 5] = [
+    (
+        93,
+        "can.cycle",
+        Some("s"),
+        "Frame cycle of the can... outputs (the oil temperature: 0.1 s); 0 = every internal step",
+    ),
+    (
+        94,
+        "can.jitter",
+        Some("s"),
+        "Half-width of the uniform jitter of each frame of the can... outputs",
+    ),
+    (
+        95,
+        "can.delay",
+        Some("s"),
+        "Transport delay of the can... outputs",
+    ),
+    (
+        96,
+        "can.speedResolution",
+        Some("rad/s"),
+        "Resolution of the can... speeds (0.25 rpm); 0 = none",
+    ),
+    (
+        97,
+        "speedSensor.timerResolution",
+        Some("s"),
+        "Capture timer of the toothed-wheel speed sensors behind the can... speeds; 0 = exact edge times",
+    ),
+];
+
 /// Every Real parameter in value-reference order.
 pub fn real_parameters()
 -> impl Iterator<Item = (u32, &'static str, Option<&'static str>, &'static str)> {
@@ -327,6 +368,7 @@ pub fn real_parameters()
         .chain(std::iter::once(HEAT_CONDUCTANCE))
         .chain(CONTROL_PARAMETERS)
         .chain(SENSOR_PARAMETERS)
+        .chain(BUS_PARAMETERS)
 }
 
 /// The field of `params` behind a Real parameter's value reference.
@@ -377,6 +419,11 @@ pub fn real_parameter(params: &mut DrivelineParams, vr: u32) -> Option<&mut f64>
         84 => &mut params.sensor.ripple_amplitude_nm,
         85 => &mut params.sensor.offset_drift_nm_per_k,
         86 => &mut params.sensor.sample_rate_hz,
+        93 => &mut params.bus.cycle_s,
+        94 => &mut params.bus.jitter_s,
+        95 => &mut params.bus.delay_s,
+        96 => &mut params.bus.speed_resolution_rad_s,
+        97 => &mut params.bus.timer_resolution_s,
         _ => return None,
     })
 }
@@ -674,7 +721,10 @@ pub fn table() -> Vec<Variable> {
     ] {
         rows.push(output(name, vr, VarType::Real, Some(unit), description));
     }
-    for row in real_parameters().skip(38) {
+    for row in real_parameters()
+        .skip(38)
+        .take(CONTROL_PARAMETERS.len() + SENSOR_PARAMETERS.len())
+    {
         rows.push(parameter_row(&mut defaults, row));
     }
     rows.push(Variable::integer_parameter(
@@ -683,6 +733,49 @@ pub fn table() -> Vec<Variable> {
         0,
         "Unit-to-unit variation: 0 the nominal car, any other value draws one unit's losses, inertias, converter capacity and sensor gains and offsets (give EngineEcm the same value)",
     ));
+    for (name, vr, unit, description) in [
+        (
+            "canEngineSpeed",
+            CAN_ENGINE_SPEED,
+            "rad/s",
+            "Engine speed as on the CAN bus: crank toothed wheel (60 teeth), frame cycle, jitter, resolution, delay",
+        ),
+        (
+            "canTurbineSpeed",
+            CAN_TURBINE_SPEED,
+            "rad/s",
+            "Turbine speed as on the CAN bus (toothed wheel, 48 teeth)",
+        ),
+        (
+            "canGearboxOutputSpeed",
+            CAN_GEARBOX_OUTPUT_SPEED,
+            "rad/s",
+            "Gearbox output speed as on the CAN bus (toothed wheel, 48 teeth)",
+        ),
+        (
+            "canOilTemperature",
+            CAN_OIL_TEMPERATURE,
+            "K",
+            "Oil temperature as on the CAN bus (0.1 s cycle, 1 K resolution)",
+        ),
+    ] {
+        rows.push(output(name, vr, VarType::Real, Some(unit), description));
+    }
+    rows.push(discrete_output(
+        "canGear",
+        CAN_GEAR,
+        VarType::Integer,
+        "Engaged gear as on the CAN bus (frame cycle, delay)",
+    ));
+    rows.push(discrete_output(
+        "canLockupClosed",
+        CAN_LOCKUP_CLOSED,
+        VarType::Boolean,
+        "Lock-up clutch locked, as on the CAN bus",
+    ));
+    for row in BUS_PARAMETERS {
+        rows.push(parameter_row(&mut defaults, row));
+    }
     rows
 }
 

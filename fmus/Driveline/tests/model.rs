@@ -90,6 +90,9 @@ fn fmu_state_round_trip_continues_identically() {
             v::ENGINE_SPEED,
             v::OIL_TEMPERATURE,
             v::TRUE_GEARBOX_LOSS,
+            v::CAN_ENGINE_SPEED,
+            v::CAN_GEARBOX_OUTPUT_SPEED,
+            v::CAN_OIL_TEMPERATURE,
         ] {
             assert_eq!(
                 a.get_real(vr).unwrap().to_bits(),

@@ -2,6 +2,7 @@
 
 use crate::converter::ConverterParams;
 use crate::driveline::bodies::{Bodies, Losses, RoadLoad};
+use crate::driveline::bus::BusParams;
 use crate::losses::{FinalDriveParams, GearboxLossParams, OilPumpParams};
 use crate::measurement::{Ripple, TorqueSensorParams};
 use crate::variation::UnitVariation;
@@ -150,6 +151,8 @@ pub struct DrivelineParams {
     /// loss, inertia and converter factors act on top of the `truth.*` parameters, its sensor
     /// gains and offsets on top of `sensor.*` (see [`DrivelineParams::sensor_of_unit`]).
     pub unit: UnitVariation,
+    /// The signals a bus logger records (`can.*`, `speedSensor.*`, see [`super::bus`]).
+    pub bus: BusParams,
 }
 
 /// The shift control's timing (clutch-to-clutch shifts, see the module doc).
@@ -242,6 +245,7 @@ impl Default for DrivelineParams {
             oil_pump: OilPumpParams::default(),
             converter: ConverterParams::default(),
             unit: UnitVariation::nominal(),
+            bus: BusParams::default(),
         }
     }
 }
@@ -311,7 +315,7 @@ impl DrivelineParams {
     }
 
     /// The scalar parameters as (name, value, rule), in the order they are checked.
-    fn rules(&self) -> [(&'static str, f64, Rule); 44] {
+    fn rules(&self) -> [(&'static str, f64, Rule); 49] {
         [
             ("finalDriveRatio", self.final_drive_ratio, Rule::Positive),
             (
@@ -429,6 +433,19 @@ impl DrivelineParams {
             (
                 "sensor.sampleRate",
                 self.sensor.sample_rate_hz,
+                Rule::NonNegative,
+            ),
+            ("can.cycle", self.bus.cycle_s, Rule::NonNegative),
+            ("can.jitter", self.bus.jitter_s, Rule::NonNegative),
+            ("can.delay", self.bus.delay_s, Rule::NonNegative),
+            (
+                "can.speedResolution",
+                self.bus.speed_resolution_rad_s,
+                Rule::NonNegative,
+            ),
+            (
+                "speedSensor.timerResolution",
+                self.bus.timer_resolution_s,
                 Rule::NonNegative,
             ),
             (

@@ -8,7 +8,7 @@ use crate::driveline::bodies::ix;
 use crate::driveline::shift::{Phase, ShiftControl};
 use crate::measurement::{TorqueSensor, TorqueSensorState};
 
-/// Number of words [`Driveline::save`] writes.
+/// Number of words [`Driveline::save`] writes before the bus signals' (whose queues vary).
 pub const WORDS: usize = ix::LEN + 27 + 2 * SENSOR_WORDS;
 
 /// Words of one hub sensor's state.
@@ -120,16 +120,17 @@ impl Driveline {
             push_sensor(&mut w, &sensor.snapshot());
         }
         w.push(u64::from(self.ignored.gear_out_of_range));
+        self.bus.save(&mut w);
         w
     }
 
     /// Restores what [`Driveline::save`] wrote (onto a plant built with the same parameters).
     pub fn load(&mut self, words: &[u64]) -> Result<(), PlantError> {
-        if words.len() != WORDS {
+        if words.len() < WORDS {
             return Err(PlantError::Parameter {
                 name: "FMU state",
                 expected: "the Driveline's state words",
-                actual: format!("{} words, expected {WORDS}", words.len()),
+                actual: format!("{} words, expected at least {WORDS}", words.len()),
             });
         }
         let mut it = words.iter().copied();
@@ -173,6 +174,16 @@ impl Driveline {
         let ignored = IgnoredCommands {
             gear_out_of_range: next() != 0,
         };
+        let mut bus = self.bus.clone();
+        let mut rest = words[WORDS..].iter().copied();
+        bus.load(&mut || rest.next())?;
+        if rest.next().is_some() {
+            return Err(PlantError::Parameter {
+                name: "FMU state",
+                expected: "the Driveline's state words",
+                actual: "words after the bus signals'".into(),
+            });
+        }
         self.time_s = time_s;
         self.x = x;
         self.lockup_locked = lockup_locked;
@@ -190,6 +201,7 @@ impl Driveline {
             TorqueSensor::from_snapshot(r.params().clone(), &right)?,
         ];
         self.ignored = ignored;
+        self.bus = bus;
         self.last = self.evaluate().1;
         Ok(())
     }

@@ -238,7 +238,8 @@ impl<T: CanValue> CanChannel<T> {
         check_update_time("CAN signal update time", last_time, time_s)?;
         let (t0, t_prev, x_prev) = self.last_update.unwrap_or((time_s, time_s, x));
         if self.held.is_none() {
-            self.held = Some(x);
+            // Held before the first frame arrives: on the bus, so on its grid too.
+            self.held = Some(x.quantize(self.params.resolution));
         }
         let tol = time_tolerance_s(time_s);
         // Frames sampled earlier and visible by now.
