@@ -174,7 +174,8 @@ def test_fmpy_zero_start_is_a_transient_then_agrees(nominal_pair):
     first = int(round(1.0 / STEP))
     start_gap = np.abs(theirs["dvm.referenceTorqueFiltered"][1:first] - ours["dvm.referenceTorqueFiltered"][2 : first + 1])
     assert np.max(start_gap) > 1.0  # fmpy's DVM filters start from 0
-    # From 5 s on, every recorded signal agrees (to 1e-3 of its range).
+    # From 5 s on, every recorded signal agrees (to 1e-3 of its range; the CAN-held ones and the
+    # DVM's outputs computed from them to one frame, below).
     start = int(round(5.0 / STEP))
     compared = 0
     for name in theirs.dtype.names:
@@ -191,6 +192,16 @@ def test_fmpy_zero_start_is_a_transient_then_agrees(nominal_pair):
             # samples that sit on a rounding boundary by one quantum.
             assert np.mean(np.abs(b - a) > 1e-3 * scale) < 0.05, name
             np.testing.assert_allclose(b, a, rtol=0, atol=0.5 + 1e-9, err_msg=name)
+        elif name.startswith("driveline.can"):
+            # Held between 10 ms CAN frames, sampled here every 5 ms: fmpy's summed time puts
+            # a communication point on the other side of a frame now and then, one frame.
+            frame = int(round(0.01 / STEP))
+            one_frame = float(np.max(np.abs(a[frame:] - a[:-frame]))) if len(a) > frame else 0.0
+            np.testing.assert_allclose(b, a, rtol=0, atol=max(1e-3 * scale, one_frame + 1e-9), err_msg=name)
+        elif name.startswith("dvm."):
+            # The DVM reads those speeds: a frame's shift moves its acceleration estimate and
+            # with it the inertia terms, by up to 1 N·m (0.3 % of the torque).
+            np.testing.assert_allclose(b, a, rtol=0, atol=4e-3 * scale, err_msg=name)
         else:
             np.testing.assert_allclose(b, a, rtol=0, atol=1e-3 * scale, err_msg=name)
         compared += 1
