@@ -206,9 +206,9 @@ fn energy_balance(log: &Path) -> Result<f64> {
     let stored_0 = c[2].first().copied().unwrap_or(0.0);
     let mut worst: f64 = 0.0;
     let mut scale: f64 = 1.0;
-    for k in 0..c[0].len() {
-        worst = worst.max((c[0][k] - c[1][k] - (c[2][k] - stored_0)).abs());
-        scale = scale.max(c[0][k].abs()).max(c[1][k].abs());
+    for ((work, dissipated), stored) in c[0].iter().zip(&c[1]).zip(&c[2]) {
+        worst = worst.max((work - dissipated - (stored - stored_0)).abs());
+        scale = scale.max(work.abs()).max(dissipated.abs());
     }
     Ok(worst / scale)
 }
