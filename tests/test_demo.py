@@ -295,24 +295,58 @@ def test_libcosim_agrees_with_crankcheck_sample_for_sample(release_crankcheck, f
     assert abs(theirs["engine.referenceTorque"][k] - expected) < 0.5
 
 
-def launch_ssd(tmp_path: Path) -> Path:
-    """The nominal system with the driver's scenario 5 (launches from standstill with 1→2→3→4
-    upshifts, converter open) and the car starting at rest, as the demo's second part runs it."""
+def scenario_ssd(tmp_path: Path, scenario: int, start_speed_m_s: float) -> Path:
+    """The nominal system with the driver's `scenario` and the car starting at
+    `start_speed_m_s`, as the demo's second part runs it."""
     text = (THESIS / "thesis.ssd").read_text()
     seed_connector = '<ssd:Connector name="seed" kind="parameter"><ssc:Integer/></ssd:Connector>'
     seed = '<ssv:Parameter name="seed"><ssv:Integer value="1"/></ssv:Parameter>'
-    scenario = '<ssv:Parameter name="scenario"><ssv:Integer value="1"/></ssv:Parameter>'
-    for part in (seed_connector, seed, scenario):
+    choice = '<ssv:Parameter name="scenario"><ssv:Integer value="1"/></ssv:Parameter>'
+    for part in (seed_connector, seed, choice):
         assert text.count(part) == 1, part
-    text = text.replace(scenario, scenario.replace('value="1"', 'value="5"'))
+    text = text.replace(choice, choice.replace('value="1"', f'value="{scenario}"'))
     text = text.replace(
         seed_connector,
         seed_connector + '\n<ssd:Connector name="initialVehicleSpeed" kind="parameter"><ssc:Real unit="m/s"/></ssd:Connector>',
     )
-    text = text.replace(seed, seed + '\n<ssv:Parameter name="initialVehicleSpeed"><ssv:Real value="0"/></ssv:Parameter>')
-    path = tmp_path / "thesis.ssd"
+    text = text.replace(
+        seed, seed + f'\n<ssv:Parameter name="initialVehicleSpeed"><ssv:Real value="{start_speed_m_s}"/></ssv:Parameter>'
+    )
+    path = tmp_path / f"scenario_{scenario}.ssd"
     path.write_text(text)
     return path
+
+
+def launch_ssd(tmp_path: Path) -> Path:
+    """Scenario 5 (launches from standstill with 1→2→3→4 upshifts, converter open)."""
+    return scenario_ssd(tmp_path, 5, 0.0)
+
+
+# (scenario, start speed [m/s]) of the demo's second part.
+SCENARIO_STARTS = [(3, 4.32), (4, 0.0), (5, 0.0), (6, 8.4), (7, 0.0)]
+
+
+@pytest.mark.parametrize("scenario, start_speed", SCENARIO_STARTS, ids=[f"scenario {s}" for s, _ in SCENARIO_STARTS])
+def test_fmpy_and_crankcheck_run_each_scenario_alike(release_crankcheck, fmus, tmp_path, scenario, start_speed):
+    """The first 30 s of scenarios 3-7 in fmpy.ssp (bindings passed) and in crankcheck cosim.
+    fmpy starts the connected inputs at 0 (the driveline sees gear request 0 for a step, the
+    driver a car at rest), so the first seconds differ; from 5 s on the vehicle speeds agree
+    within 3 % of the highest and the same gears are engaged."""
+    from fmpy.ssp.simulation import simulate_ssp
+
+    stop = 30.0
+    ssd = scenario_ssd(tmp_path, scenario, start_speed)
+    ssp = pack_ssp(ssd, fmus, tmp_path / "system.ssp")
+    ours = cosim(release_crankcheck, ssp, tmp_path / "ours.csv", "--stop-time", stop)
+    theirs = simulate_ssp(str(ssp), stop_time=stop, step_size=STEP, parameter_set=bindings(ssd))
+    m = min(len(theirs), int(round(stop / STEP)))
+    k = int(round(5.0 / STEP))
+    v_ours = ours["driveline.vehicleSpeed"][k + 1 : m + 1]
+    v_theirs = theirs["driveline.vehicleSpeed"][k:m].astype(float)
+    assert np.max(np.abs(v_ours - v_theirs)) < 0.03 * max(1.0, np.max(v_ours)), scenario
+    gears_ours = set(ours["driveline.gear"][k + 1 : m + 1].astype(int))
+    gears_theirs = set(theirs["driveline.gear"][k:m].astype(int))
+    assert gears_ours == gears_theirs, (gears_ours, gears_theirs)
 
 
 def test_libcosim_and_crankcheck_run_the_launch_alike(release_crankcheck, fmus, tmp_path):
