@@ -146,7 +146,7 @@
       <Real unit="1"/>
     </ScalarVariable>
     <!-- 24 -->
-    <ScalarVariable name="withinTolerance" valueReference="114" causality="output" variability="discrete" description="|relativeDeviation| &lt;= tolerance">
+    <ScalarVariable name="withinTolerance" valueReference="114" causality="output" variability="discrete" description="|deviation| &lt;= max(tolerance*|referenceTorqueFiltered|, toleranceAbsolute)">
       <Boolean/>
     </ScalarVariable>
     <!-- 25 -->
@@ -266,38 +266,42 @@
       <Real start="0.05" unit="1"/>
     </ScalarVariable>
     <!-- 54 -->
+    <ScalarVariable name="toleranceAbsolute" valueReference="234" causality="parameter" variability="fixed" description="Smallest half-width of the tolerance band (band = max(tolerance*|reference|, toleranceAbsolute))">
+      <Real start="5" unit="N.m"/>
+    </ScalarVariable>
+    <!-- 55 -->
     <ScalarVariable name="referenceDelay" valueReference="225" causality="parameter" variability="fixed" description="Delay applied to the filtered reference torque">
       <Real start="0" unit="s"/>
     </ScalarVariable>
-    <!-- 55 -->
+    <!-- 56 -->
     <ScalarVariable name="gate.gear" valueReference="226" causality="parameter" variability="fixed" description="Gear evaluated by the gate">
       <Integer start="3"/>
     </ScalarVariable>
-    <!-- 56 -->
+    <!-- 57 -->
     <ScalarVariable name="gate.minOilTemperature" valueReference="227" causality="parameter" variability="fixed" description="Minimum oil temperature of the gate">
       <Real start="343.15" unit="K" displayUnit="degC"/>
     </ScalarVariable>
-    <!-- 57 -->
+    <!-- 58 -->
     <ScalarVariable name="compensateEngineInertia" valueReference="228" causality="parameter" variability="fixed" description="Stage 10 (engine inertia) on for crankshaftTorque">
       <Boolean start="true"/>
     </ScalarVariable>
-    <!-- 58 -->
+    <!-- 59 -->
     <ScalarVariable name="compensateResidualLoss" valueReference="229" causality="parameter" variability="fixed" description="Stage 9 (residual loss) on for crankshaftTorque">
       <Boolean start="true"/>
     </ScalarVariable>
-    <!-- 59 -->
+    <!-- 60 -->
     <ScalarVariable name="table.gearboxLoss" valueReference="230" causality="parameter" variability="fixed" description="Gearbox loss table file under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)">
       <String start="gearbox_loss.csv"/>
     </ScalarVariable>
-    <!-- 60 -->
+    <!-- 61 -->
     <ScalarVariable name="table.oilPumpLoss" valueReference="231" causality="parameter" variability="fixed" description="Oil pump loss table file under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)">
       <String start="oil_pump_loss.csv"/>
     </ScalarVariable>
-    <!-- 61 -->
+    <!-- 62 -->
     <ScalarVariable name="table.converter" valueReference="232" causality="parameter" variability="fixed" description="Converter factor table file under resources/ (speed_ratio,factor)">
       <String start="converter.csv"/>
     </ScalarVariable>
-    <!-- 62 -->
+    <!-- 63 -->
     <ScalarVariable name="table.residualLoss" valueReference="233" causality="parameter" variability="fixed" description="Residual loss table file under resources/ (speed_rpm,residual_Nm)">
       <String start="residual_loss.csv"/>
     </ScalarVariable>

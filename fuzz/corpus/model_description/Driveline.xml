@@ -3,7 +3,7 @@
   fmiVersion="2.0"
   modelName="Driveline"
   guid="{5d0f3a52-8e61-4b7c-a9d2-2f4c6b8e1a07}"
-  description="Driveline, vehicle and wheel torque sensors of the demo car (lock-up closed, fixed gear) with the true internal torques"
+  description="Driveline, vehicle and wheel torque sensors of the demo car: torque converter with lock-up clutch, clutch-to-clutch shifts 1-8, physical losses; with the true internal torques and energies"
   author="crankcheck"
   version="0.1.0"
   generationTool="crankcheck"
@@ -23,6 +23,12 @@
     providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1"/>
+    <Unit name="Hz">
+      <BaseUnit s="-1"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
     <Unit name="J/K">
       <BaseUnit kg="1" m="2" s="-2" K="-1"/>
     </Unit>
@@ -35,6 +41,9 @@
     </Unit>
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="N.m/K">
+      <BaseUnit kg="1" m="2" s="-2" K="-1"/>
     </Unit>
     <Unit name="N.m/rad">
       <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
@@ -86,11 +95,11 @@
       <Real start="20" unit="N.m"/>
     </ScalarVariable>
     <!-- 2 -->
-    <ScalarVariable name="gearRequest" valueReference="1" causality="input" variability="discrete" description="Requested gear (the gear at initialization is engaged; shifts are not modeled)">
+    <ScalarVariable name="gearRequest" valueReference="1" causality="input" variability="discrete" description="Requested gear 1-8: a change starts a clutch-to-clutch shift (others are ignored, with a warning)">
       <Integer start="3"/>
     </ScalarVariable>
     <!-- 3 -->
-    <ScalarVariable name="lockupCommand" valueReference="2" causality="input" variability="discrete" description="Lock-up clutch command (must be true: only a closed lock-up clutch is modeled)">
+    <ScalarVariable name="lockupCommand" valueReference="2" causality="input" variability="discrete" description="Lock-up clutch command: true ramps its capacity up (it locks at zero slip), false ramps it down">
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- 4 -->
@@ -134,7 +143,7 @@
       <Real unit="rad/s2"/>
     </ScalarVariable>
     <!-- 14 -->
-    <ScalarVariable name="trueOilPumpInputTorque" valueReference="13" causality="output" description="True oil pump input-side torque (crankshaft torque minus accessory load and engine + converter inertia)">
+    <ScalarVariable name="trueOilPumpInputTorque" valueReference="13" causality="output" description="True oil pump input-side torque (crankshaft torque minus accessory load and the engine + converter pump inertia)">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- 15 -->
@@ -142,11 +151,11 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- 16 -->
-    <ScalarVariable name="trueGearboxInputTorque" valueReference="15" causality="output" description="True gearbox input torque (converter output, lock-up closed)">
+    <ScalarVariable name="trueGearboxInputTorque" valueReference="15" causality="output" description="True gearbox input torque: converter turbine torque plus lock-up clutch torque">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- 17 -->
-    <ScalarVariable name="trueGearboxLoss" valueReference="16" causality="output" description="True gearbox loss, input-referred">
+    <ScalarVariable name="trueGearboxLoss" valueReference="16" causality="output" description="True gearbox loss, input-referred: drag (bearings, churning, open clutches) plus mesh losses">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- 18 -->
@@ -158,15 +167,15 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- 20 -->
-    <ScalarVariable name="trueTableClamped" valueReference="19" causality="output" variability="discrete" description="A true loss table was evaluated outside its axes">
+    <ScalarVariable name="trueTableClamped" valueReference="19" causality="output" variability="discrete" description="Always false: the losses are physical models, not tables (kept for existing connections)">
       <Boolean/>
     </ScalarVariable>
     <!-- 21 -->
-    <ScalarVariable name="truth.gearboxLossScale" valueReference="20" causality="parameter" variability="fixed" description="True gearbox loss = this x the table (the real car against the nominal data)">
+    <ScalarVariable name="truth.gearboxLossScale" valueReference="20" causality="parameter" variability="fixed" description="True gearbox losses (drag and mesh) = this x their physical model">
       <Real start="1" unit="1"/>
     </ScalarVariable>
     <!-- 22 -->
-    <ScalarVariable name="truth.oilPumpLossScale" valueReference="21" causality="parameter" variability="fixed" description="True oil pump loss = this x the table">
+    <ScalarVariable name="truth.oilPumpLossScale" valueReference="21" causality="parameter" variability="fixed" description="True oil pump loss = this x its physical model">
       <Real start="1" unit="1"/>
     </ScalarVariable>
     <!-- 23 -->
@@ -178,7 +187,7 @@
       <Real start="0" unit="N.m"/>
     </ScalarVariable>
     <!-- 25 -->
-    <ScalarVariable name="sensor.noiseStdDev" valueReference="24" causality="parameter" variability="fixed" description="Standard deviation of the Gaussian noise of each wheel torque sensor">
+    <ScalarVariable name="sensor.noiseStdDev" valueReference="24" causality="parameter" variability="fixed" description="Standard deviation of the Gaussian noise of each wheel torque sensor, one draw per sample">
       <Real start="0.5" unit="N.m"/>
     </ScalarVariable>
     <!-- 26 -->
@@ -227,14 +236,14 @@
     </ScalarVariable>
     <!-- 37 -->
     <ScalarVariable name="solver.maxStepSize" valueReference="36" causality="parameter" variability="fixed" description="Largest internal RK4 step (smaller where the half-shaft mode of the gear needs it, at most 0.5/omega); each communication step is cut into equal sub-steps">
-      <Real start="0.01" unit="s"/>
+      <Real start="0.001" unit="s"/>
     </ScalarVariable>
     <!-- 38 -->
-    <ScalarVariable name="table.gearboxLoss" valueReference="37" causality="parameter" variability="fixed" description="True gearbox loss table under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)">
+    <ScalarVariable name="table.gearboxLoss" valueReference="37" causality="parameter" variability="fixed" description="Not used: the losses are physical models (kept so existing parameter sets load)">
       <String start="gearbox_loss.csv"/>
     </ScalarVariable>
     <!-- 39 -->
-    <ScalarVariable name="table.oilPumpLoss" valueReference="38" causality="parameter" variability="fixed" description="True oil pump loss table under resources/ (gear,oil_temperature_degC,speed_rpm,torque_Nm,loss_Nm)">
+    <ScalarVariable name="table.oilPumpLoss" valueReference="38" causality="parameter" variability="fixed" description="Not used: the oil pump loss is a physical model (kept so existing parameter sets load)">
       <String start="oil_pump_loss.csv"/>
     </ScalarVariable>
     <!-- 40 -->
@@ -325,6 +334,154 @@
     <ScalarVariable name="oil.heatConductance" valueReference="60" causality="parameter" variability="fixed" description="Heat conductance from the oil to ambient">
       <Real start="25" unit="W/K"/>
     </ScalarVariable>
+    <!-- 62 -->
+    <ScalarVariable name="brakeTorque" valueReference="61" causality="input" description="Brake torque, total at the wheels (&gt;= 0, opposes the wheels' rotation)">
+      <Real start="0" unit="N.m"/>
+    </ScalarVariable>
+    <!-- 63 -->
+    <ScalarVariable name="shiftPhase" valueReference="62" causality="output" variability="discrete" description="Gearbox control phase: 0 steady, 1 fill, 2 torque phase (release), 3 inertia phase (synchronization), 4 completion">
+      <Integer/>
+    </ScalarVariable>
+    <!-- 64 -->
+    <ScalarVariable name="torqueIntervention" valueReference="63" causality="output" description="Engine torque reduction the gearbox control requests during a shift (to EngineEcm)">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- 65 -->
+    <ScalarVariable name="trueConverterPumpTorque" valueReference="64" causality="output" description="True hydraulic torque the converter pump absorbs">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- 66 -->
+    <ScalarVariable name="trueConverterTurbineTorque" valueReference="65" causality="output" description="True hydraulic torque the converter turbine delivers">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- 67 -->
+    <ScalarVariable name="trueLockupClutchTorque" valueReference="66" causality="output" description="True torque through the lock-up clutch">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- 68 -->
+    <ScalarVariable name="trueFinalDriveLoss" valueReference="67" causality="output" description="True final drive loss, referred to its input">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- 69 -->
+    <ScalarVariable name="trueTurbineAcceleration" valueReference="68" causality="output" description="True turbine (gearbox input) angular acceleration">
+      <Real unit="rad/s2"/>
+    </ScalarVariable>
+    <!-- 70 -->
+    <ScalarVariable name="trueEngineWork" valueReference="69" causality="output" description="Work of the crankshaft torque since the start">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 71 -->
+    <ScalarVariable name="trueDissipatedEnergy" valueReference="70" causality="output" description="Energy since the start into every loss, the brake, the accessory load and the road load">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 72 -->
+    <ScalarVariable name="trueStoredEnergy" valueReference="71" causality="output" description="Kinetic and elastic energy stored now (trueEngineWork - trueDissipatedEnergy - its change is 0)">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 73 -->
+    <ScalarVariable name="truth.finalDriveLossScale" valueReference="72" causality="parameter" variability="fixed" description="True final drive loss = this x its physical model">
+      <Real start="1" unit="1"/>
+    </ScalarVariable>
+    <!-- 74 -->
+    <ScalarVariable name="clutch.capacity" valueReference="73" causality="parameter" variability="fixed" description="Holding torque capacity of the engaged gear's clutches, at the gearbox input">
+      <Real start="1200" unit="N.m"/>
+    </ScalarVariable>
+    <!-- 75 -->
+    <ScalarVariable name="shift.fillTime" valueReference="74" causality="parameter" variability="fixed" description="Shift: filling of the on-coming clutch before it carries torque">
+      <Real start="0.08" unit="s"/>
+    </ScalarVariable>
+    <!-- 76 -->
+    <ScalarVariable name="shift.torquePhaseTime" valueReference="75" causality="parameter" variability="fixed" description="Shift: torque phase of an upshift (capacity exchange), release of a downshift">
+      <Real start="0.2" unit="s"/>
+    </ScalarVariable>
+    <!-- 77 -->
+    <ScalarVariable name="shift.inertiaPhaseTime" valueReference="76" causality="parameter" variability="fixed" description="Shift: aimed duration of the speed synchronization (inertia phase)">
+      <Real start="0.35" unit="s"/>
+    </ScalarVariable>
+    <!-- 78 -->
+    <ScalarVariable name="shift.interventionShare" valueReference="77" causality="parameter" variability="fixed" description="Shift: share of the synchronization torque asked of the engine (torqueIntervention) in an upshift">
+      <Real start="0.7" unit="1"/>
+    </ScalarVariable>
+    <!-- 79 -->
+    <ScalarVariable name="shift.completionTime" valueReference="78" causality="parameter" variability="fixed" description="Shift: ramp of the on-coming clutch to its holding capacity">
+      <Real start="0.15" unit="s"/>
+    </ScalarVariable>
+    <!-- 80 -->
+    <ScalarVariable name="lockup.capacity" valueReference="79" causality="parameter" variability="fixed" description="Torque capacity of the fully applied lock-up clutch">
+      <Real start="700" unit="N.m"/>
+    </ScalarVariable>
+    <!-- 81 -->
+    <ScalarVariable name="lockup.engageTime" valueReference="80" causality="parameter" variability="fixed" description="Lock-up clutch capacity ramp 0 -&gt; full on closing (slip-controlled engagement)">
+      <Real start="1" unit="s"/>
+    </ScalarVariable>
+    <!-- 82 -->
+    <ScalarVariable name="lockup.releaseTime" valueReference="81" causality="parameter" variability="fixed" description="Lock-up clutch capacity ramp full -&gt; 0 on opening">
+      <Real start="0.2" unit="s"/>
+    </ScalarVariable>
+    <!-- 83 -->
+    <ScalarVariable name="sensor.bandwidth" valueReference="83" causality="parameter" variability="fixed" description="First-order bandwidth of each wheel torque sensor (0 = none)">
+      <Real start="200" unit="Hz"/>
+    </ScalarVariable>
+    <!-- 84 -->
+    <ScalarVariable name="sensor.rippleAmplitude" valueReference="84" causality="parameter" variability="fixed" description="Once-per-wheel-revolution ripple of each sensor, half of it twice per revolution too (0 = none)">
+      <Real start="1" unit="N.m"/>
+    </ScalarVariable>
+    <!-- 85 -->
+    <ScalarVariable name="sensor.offsetDrift" valueReference="85" causality="parameter" variability="fixed" description="Offset drift of each sensor with its temperature (oil.ambientTemperature) from 20 degC (0 = none)">
+      <Real start="0.05" unit="N.m/K"/>
+    </ScalarVariable>
+    <!-- 86 -->
+    <ScalarVariable name="sensor.sampleRate" valueReference="86" causality="parameter" variability="fixed" description="Data acquisition rate of the sensors: sample and hold, one noise draw per sample (0 = every internal step)">
+      <Real start="1000" unit="Hz"/>
+    </ScalarVariable>
+    <!-- 87 -->
+    <ScalarVariable name="unitSeed" valueReference="82" causality="parameter" variability="fixed" description="Unit-to-unit variation: 0 the nominal car, any other value draws one unit's losses, inertias, converter capacity and sensor gains and offsets (give EngineEcm the same value)">
+      <Integer start="0"/>
+    </ScalarVariable>
+    <!-- 88 -->
+    <ScalarVariable name="canEngineSpeed" valueReference="87" causality="output" description="Engine speed as on the CAN bus: crank toothed wheel (60 teeth), frame cycle, jitter, resolution, delay">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 89 -->
+    <ScalarVariable name="canTurbineSpeed" valueReference="88" causality="output" description="Turbine speed as on the CAN bus (toothed wheel, 48 teeth)">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 90 -->
+    <ScalarVariable name="canGearboxOutputSpeed" valueReference="89" causality="output" description="Gearbox output speed as on the CAN bus (toothed wheel, 48 teeth)">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 91 -->
+    <ScalarVariable name="canOilTemperature" valueReference="92" causality="output" description="Oil temperature as on the CAN bus (0.1 s cycle, 1 K resolution)">
+      <Real unit="K" displayUnit="degC"/>
+    </ScalarVariable>
+    <!-- 92 -->
+    <ScalarVariable name="canGear" valueReference="90" causality="output" variability="discrete" description="Engaged gear as on the CAN bus (frame cycle, delay)">
+      <Integer/>
+    </ScalarVariable>
+    <!-- 93 -->
+    <ScalarVariable name="canLockupClosed" valueReference="91" causality="output" variability="discrete" description="Lock-up clutch locked, as on the CAN bus">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- 94 -->
+    <ScalarVariable name="can.cycle" valueReference="93" causality="parameter" variability="fixed" description="Frame cycle of the can... outputs (the oil temperature: 0.1 s); 0 = every internal step">
+      <Real start="0.01" unit="s"/>
+    </ScalarVariable>
+    <!-- 95 -->
+    <ScalarVariable name="can.jitter" valueReference="94" causality="parameter" variability="fixed" description="Half-width of the uniform jitter of each frame of the can... outputs">
+      <Real start="0.001" unit="s"/>
+    </ScalarVariable>
+    <!-- 96 -->
+    <ScalarVariable name="can.delay" valueReference="95" causality="parameter" variability="fixed" description="Transport delay of the can... outputs">
+      <Real start="0.02" unit="s"/>
+    </ScalarVariable>
+    <!-- 97 -->
+    <ScalarVariable name="can.speedResolution" valueReference="96" causality="parameter" variability="fixed" description="Resolution of the can... speeds (0.25 rpm); 0 = none">
+      <Real start="0.02617993877991494" unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 98 -->
+    <ScalarVariable name="speedSensor.timerResolution" valueReference="97" causality="parameter" variability="fixed" description="Capture timer of the toothed-wheel speed sensors behind the can... speeds; 0 = exact edge times">
+      <Real start="0.000001" unit="s"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -345,6 +502,22 @@
       <Unknown index="18" dependencies="1"/>
       <Unknown index="19" dependencies=""/>
       <Unknown index="20" dependencies="1"/>
+      <Unknown index="63" dependencies=""/>
+      <Unknown index="64" dependencies=""/>
+      <Unknown index="65" dependencies=""/>
+      <Unknown index="66" dependencies=""/>
+      <Unknown index="67" dependencies="1"/>
+      <Unknown index="68" dependencies=""/>
+      <Unknown index="69" dependencies="1"/>
+      <Unknown index="70" dependencies=""/>
+      <Unknown index="71" dependencies=""/>
+      <Unknown index="72" dependencies=""/>
+      <Unknown index="88" dependencies=""/>
+      <Unknown index="89" dependencies=""/>
+      <Unknown index="90" dependencies=""/>
+      <Unknown index="91" dependencies=""/>
+      <Unknown index="92" dependencies=""/>
+      <Unknown index="93" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="4"/>
@@ -364,6 +537,22 @@
       <Unknown index="18"/>
       <Unknown index="19"/>
       <Unknown index="20"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>
