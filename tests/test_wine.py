@@ -154,8 +154,13 @@ def inputs_of(name: str, variables: list) -> tuple[list, np.ndarray]:
         else:
             columns, steps = {}, 600
     inputs = [v for v in variables if v.causality == "input"]
-    missing = [v.name for v in inputs if v.name not in columns]
-    assert not missing, f"{name}: no input values for {missing}"
+    # An input the reference run does not drive (the DriverScenario's closed-loop inputs) is
+    # held at its start value.
+    for v in inputs:
+        if v.name not in columns:
+            assert v.start is not None, f"{name}: no input values and no start value for {v.name}"
+            start = {"true": 1.0, "false": 0.0}.get(str(v.start).lower(), v.start)
+            columns[v.name] = np.full(steps, float(start))
     rows = np.column_stack([columns[v.name] for v in inputs]) if inputs else np.zeros((steps, 0))
     return inputs, rows
 

@@ -170,7 +170,8 @@ fn plant_refs() -> Result<()> {
     )?;
     // The coupled run shifts no gear, so the gearbox control requests no torque intervention.
     let mut ecm_in = String::from("time,torqueRequest,engineSpeed,torqueIntervention\n");
-    let mut driveline_in = String::from("time,trueCrankshaftTorque,gearRequest,lockupCommand\n");
+    let mut driveline_in =
+        String::from("time,trueCrankshaftTorque,gearRequest,lockupCommand,brakeTorque\n");
     for (k, s) in samples.iter().enumerate() {
         let t = time_at(k as u64, PLANT_STEP_S);
         writeln!(
@@ -180,10 +181,11 @@ fn plant_refs() -> Result<()> {
         )?;
         writeln!(
             driveline_in,
-            "{t},{},{},{}",
+            "{t},{},{},{},{}",
             s.true_crankshaft_torque_nm,
             s.gear_request,
-            bit(s.lockup_command)
+            bit(s.lockup_command),
+            s.brake_torque_nm
         )?;
     }
     write(&fmus.join("EngineEcm/EngineEcm_in.csv"), &ecm_in)?;
@@ -222,7 +224,7 @@ fn plant_refs() -> Result<()> {
             true_crankshaft_torque_nm: s.true_crankshaft_torque_nm,
             gear_request: s.gear_request,
             lockup_command: s.lockup_command,
-            brake_torque_nm: 0.0,
+            brake_torque_nm: s.brake_torque_nm,
         })
         .collect();
     let mut plant = Driveline::new(DrivelineParams::default(), 0.0, driveline_inputs[0])?;
