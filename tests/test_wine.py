@@ -348,7 +348,9 @@ def test_crankcheck_exe_cosim_under_wine_writes_the_linux_csv(tmp_path, wine, li
     print(f"crankcheck.exe cosim under Wine in {time.monotonic() - started:.1f} s")
     a, b = linux_csv.read_bytes(), windows_csv.read_bytes()
     assert len(a.splitlines()) > 1000, "the demo system recorded too few rows"
-    assert a == b, _csv_difference(linux_csv, windows_csv)
+    if a != b:
+        # Not `assert a == b`: pytest would diff two files of megabytes byte by byte.
+        pytest.fail(_csv_difference(linux_csv, windows_csv))
 
 
 def _csv_difference(a: Path, b: Path) -> str:

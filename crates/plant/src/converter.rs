@@ -37,6 +37,7 @@
 //! The torques are continuous everywhere (also across ω_t = 0 and ω_p = 0) and 0 when both
 //! speeds are 0.
 
+use crate::math::pow;
 use crate::{PlantError, check};
 
 /// The converter's characteristic (Default = the demo car; module doc).
@@ -116,7 +117,7 @@ impl ConverterParams {
     /// Drive capacity λ(SR) = λ₀·(1 − SRⁿ) for SR in [0, 1] (λ₀ below 0, 0 above 1).
     fn drive_capacity(&self, speed_ratio: f64) -> f64 {
         let sr = speed_ratio.clamp(0.0, 1.0);
-        self.stall_capacity() * (1.0 - sr.powf(self.capacity_exponent))
+        self.stall_capacity() * (1.0 - pow(sr, self.capacity_exponent))
     }
 
     /// Overrun capacity λ_o(SR') = a·λ₀·(1 − SR'^m) for SR' = ω_p/ω_t in [0, 1].
@@ -124,7 +125,7 @@ impl ConverterParams {
         let sr = inverse_speed_ratio.clamp(0.0, 1.0);
         self.overrun_capacity_ratio
             * self.stall_capacity()
-            * (1.0 - sr.powf(self.overrun_exponent()))
+            * (1.0 - pow(sr, self.overrun_exponent()))
     }
 
     /// Hydraulic torques (pump torque τ_p, turbine torque τ_t) [N·m] at pump speed ω_p and
@@ -175,7 +176,7 @@ impl ConverterParams {
     /// point, 1 from there on (overrun included).
     pub fn torque_ratio(&self, speed_ratio: f64) -> f64 {
         let x = (speed_ratio / self.coupling_speed_ratio).clamp(0.0, 1.0);
-        1.0 + (self.stall_torque_ratio - 1.0) * (1.0 - x).powf(self.torque_ratio_exponent)
+        1.0 + (self.stall_torque_ratio - 1.0) * pow(1.0 - x, self.torque_ratio_exponent)
     }
 
     /// The pump speed [rad/s] at which the converter holds a pump torque at stall (ω_t = 0):

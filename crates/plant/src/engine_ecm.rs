@@ -68,6 +68,7 @@
 //! state), so coupling `trueCrankshaftTorque → Driveline → engineSpeed → EngineEcm` has no
 //! algebraic loop.
 
+use crate::math::exp;
 use crate::measurement::{CanParams, CanSignal, CanState, channel_seed};
 use crate::vehicle_data::{fuel_cut_drag_nm, full_load_torque_nm};
 use crate::{PlantError, check};
@@ -267,7 +268,7 @@ impl StepDecay {
         match self.last {
             Some((bits, decay)) if bits == step_s.to_bits() => decay,
             _ => {
-                let decay = (-step_s / time_constant_s).exp();
+                let decay = exp(-step_s / time_constant_s);
                 self.last = Some((step_s.to_bits(), decay));
                 decay
             }

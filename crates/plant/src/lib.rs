@@ -26,6 +26,7 @@ pub mod driveline;
 pub mod driver;
 pub mod engine_ecm;
 pub mod losses;
+pub mod math;
 pub mod measurement;
 pub mod noise;
 pub mod oil;

@@ -73,6 +73,7 @@
 //! V = 14 cm³/rev (a gear/vane pump of an 8-speed), η_m = 0.85: ≈ 2.0 N·m at idle without load,
 //! ≈ 5.7 N·m at 7000 rpm and 500 N·m (2–6 N·m).
 
+use crate::math::{exp, hypot, pow, tanh};
 use crate::oil::viscosity_ratio;
 use crate::{PlantError, check, rpm_to_rad_s};
 use std::f64::consts::PI;
@@ -87,13 +88,13 @@ pub fn reference_speed_rad_s() -> f64 {
 
 /// The smooth magnitude `√(x² + ε²) − ε`: 0 and flat at 0, `|x| − ε` far from it.
 pub(crate) fn smooth_abs(x: f64, epsilon: f64) -> f64 {
-    x.hypot(epsilon) - epsilon
+    hypot(x, epsilon) - epsilon
 }
 
 /// The load-dependent two-share law `k·s(τ) + c·τ_k·tanh(s(τ)/τ_k)`.
 fn two_share_loss_nm(torque_nm: f64, share: f64, light_share: f64, knee_nm: f64) -> f64 {
     let s = smooth_abs(torque_nm, MESH_SMOOTHING_NM);
-    share * s + light_share * knee_nm * (s / knee_nm).tanh()
+    share * s + light_share * knee_nm * tanh(s / knee_nm)
 }
 
 /// ε of the smooth magnitude of the load-dependent laws [N·m].
@@ -251,8 +252,8 @@ impl GearboxLossParams {
         };
         let speed = input_speed_rad_s.abs();
         let r = viscosity_ratio(oil_temperature_k);
-        let seal = self.seal_drag_nm * r.powf(0.25) * (speed / self.seal_speed_rad_s).tanh();
-        let churn = self.churning_drag_nm * r.sqrt() * (speed / reference_speed_rad_s()).powf(1.5);
+        let seal = self.seal_drag_nm * pow(r, 0.25) * tanh(speed / self.seal_speed_rad_s);
+        let churn = self.churning_drag_nm * r.sqrt() * pow(speed / reference_speed_rad_s(), 1.5);
         let clutches: f64 = self.open_clutch_slip_factors[index]
             .iter()
             .map(|factor| self.clutch_drag_nm(factor * speed, oil_temperature_k))
@@ -280,9 +281,8 @@ impl GearboxLossParams {
             self.coast_share_ratio
         };
         let low_speed = 1.0
-            + self.mesh_low_speed_rise
-                * (-input_speed_rad_s.abs() / self.mesh_low_speed_rad_s).exp();
-        let viscosity = viscosity_ratio(oil_temperature_k).powf(-0.05);
+            + self.mesh_low_speed_rise * exp(-input_speed_rad_s.abs() / self.mesh_low_speed_rad_s);
+        let viscosity = pow(viscosity_ratio(oil_temperature_k), -0.05);
         let law = two_share_loss_nm(
             input_torque_nm,
             direction * self.mesh_share[index],
@@ -317,9 +317,9 @@ impl GearboxLossParams {
     /// `D_sat·tanh(c_lam·Δω/D_sat)` (module doc).
     pub fn clutch_drag_nm(&self, slip_speed_rad_s: f64, oil_temperature_k: f64) -> f64 {
         let saturation =
-            self.clutch_saturation_drag_nm * viscosity_ratio(oil_temperature_k).powf(0.4);
+            self.clutch_saturation_drag_nm * pow(viscosity_ratio(oil_temperature_k), 0.4);
         let slope = self.clutch_laminar_slope_nm_s(oil_temperature_k);
-        saturation * (slope * slip_speed_rad_s / saturation).tanh()
+        saturation * tanh(slope * slip_speed_rad_s / saturation)
     }
 }
 
@@ -396,7 +396,7 @@ impl FinalDriveParams {
             self.coast_share_ratio
         };
         let r = viscosity_ratio(oil_temperature_k);
-        let load = r.powf(-0.05)
+        let load = pow(r, -0.05)
             * two_share_loss_nm(
                 referred_nm,
                 direction * self.share,
@@ -404,8 +404,8 @@ impl FinalDriveParams {
                 self.knee_nm,
             );
         let speed = input_speed_rad_s.abs();
-        let spin = self.seal_drag_nm * r.powf(0.25) * (speed / 5.0).tanh()
-            + self.churning_drag_nm * r.sqrt() * (speed / reference_speed_rad_s()).powf(1.5);
+        let spin = self.seal_drag_nm * pow(r, 0.25) * tanh(speed / 5.0)
+            + self.churning_drag_nm * r.sqrt() * pow(speed / reference_speed_rad_s(), 1.5);
         load + spin
     }
 }
@@ -516,7 +516,7 @@ impl OilPumpParams {
             / (2.0 * PI * self.mechanical_efficiency);
         let drag = viscosity_ratio(oil_temperature_k).sqrt()
             * (self.drag_nm + self.drag_at_reference_speed_nm * speed / reference_speed_rad_s());
-        speed.tanh() * (hydraulic + drag)
+        tanh(speed) * (hydraulic + drag)
     }
 }
 

@@ -8,6 +8,8 @@
 //! - normals: Box–Muller, both outputs used: `r = √(−2 ln u₁)`, `n₁ = r·cos(2π u₂)`,
 //!   `n₂ = r·sin(2π u₂)`.
 
+use crate::math::{cos, ln, sin};
+
 /// A standard-normal generator.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GaussianNoise {
@@ -53,10 +55,10 @@ impl GaussianNoise {
         }
         let u1 = self.next_uniform();
         let u2 = self.next_uniform();
-        let r = (-2.0 * u1.ln()).sqrt();
+        let r = (-2.0 * ln(u1)).sqrt();
         let angle = 2.0 * std::f64::consts::PI * u2;
-        self.spare = Some(r * angle.sin());
-        r * angle.cos()
+        self.spare = Some(r * sin(angle));
+        r * cos(angle)
     }
 }
 

@@ -18,6 +18,7 @@
 //! temperature).
 
 use crate::degc_to_k;
+use crate::math::{log10, pow};
 
 /// First fit point: 40 °C and its viscosity [mm²/s].
 pub const FIT_POINT_LOW: (f64, f64) = (40.0, 30.0);
@@ -33,14 +34,14 @@ pub const REFERENCE_TEMPERATURE_DEGC: f64 = 80.0;
 
 /// The Walther function `W(ν) = log10(log10(ν + 0.7))`.
 fn walther(viscosity_mm2_s: f64) -> f64 {
-    (viscosity_mm2_s + 0.7).log10().log10()
+    log10(log10(viscosity_mm2_s + 0.7))
 }
 
 /// The coefficients `(A, B)` of `W = A − B·log10(T)` through the two fit points.
 fn walther_coefficients() -> (f64, f64) {
     let (t1, nu1) = FIT_POINT_LOW;
     let (t2, nu2) = FIT_POINT_HIGH;
-    let (x1, x2) = (degc_to_k(t1).log10(), degc_to_k(t2).log10());
+    let (x1, x2) = (log10(degc_to_k(t1)), log10(degc_to_k(t2)));
     let b = (walther(nu1) - walther(nu2)) / (x2 - x1);
     (walther(nu1) + b * x1, b)
 }
@@ -54,8 +55,8 @@ pub fn kinematic_viscosity_mm2_s(oil_temperature_k: f64) -> f64 {
         degc_to_k(MAX_TEMPERATURE_DEGC),
     );
     let (a, b) = walther_coefficients();
-    let w = a - b * t_k.log10();
-    10f64.powf(10f64.powf(w)) - 0.7
+    let w = a - b * log10(t_k);
+    pow(10.0, pow(10.0, w)) - 0.7
 }
 
 /// The viscosity at an oil temperature relative to that at the 80 °C reference, `ν(T)/ν(80 °C)`:

@@ -40,6 +40,7 @@
 
 use crate::converter::ConverterParams;
 use crate::losses::{FinalDriveParams, GearboxLossParams, OilPumpParams};
+use crate::math::tanh;
 
 /// Index of each entry of the state vector.
 pub mod ix {
@@ -157,7 +158,7 @@ pub struct RoadLoad {
 
 impl RoadLoad {
     pub fn force_n(&self, speed_m_s: f64) -> f64 {
-        self.weight_n * (self.rolling_cos * (speed_m_s / 0.01).tanh() + self.grade_sin)
+        self.weight_n * (self.rolling_cos * tanh(speed_m_s / 0.01) + self.grade_sin)
             + self.half_rho_cda_kg_m * speed_m_s * speed_m_s.abs()
     }
 }
@@ -243,7 +244,7 @@ pub fn smooth_sign(speed_rad_s: f64) -> f64 {
     if speed_rad_s.abs() >= 20.0 {
         1.0f64.copysign(speed_rad_s)
     } else {
-        speed_rad_s.tanh()
+        tanh(speed_rad_s)
     }
 }
 
@@ -381,7 +382,7 @@ impl Model {
             .sum();
         let v = w_w * b.tyre_radius_m;
         n.road_force_n = self.road.force_n(v);
-        n.brake_torque_nm = drive.brake_torque_nm * (w_w / 0.05).tanh();
+        n.brake_torque_nm = drive.brake_torque_nm * tanh(w_w / 0.05);
         let a_w = (n.wheel_torque_nm - b.tyre_radius_m * n.road_force_n - n.brake_torque_nm)
             / b.road_kgm2;
         n.wheel_acceleration_rad_s2 = a_w;

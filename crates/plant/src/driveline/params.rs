@@ -4,6 +4,7 @@ use crate::converter::ConverterParams;
 use crate::driveline::bodies::{Bodies, Losses, RoadLoad};
 use crate::driveline::bus::BusParams;
 use crate::losses::{FinalDriveParams, GearboxLossParams, OilPumpParams};
+use crate::math::{atan, cos, sin};
 use crate::measurement::{Ripple, TorqueSensorParams};
 use crate::variation::UnitVariation;
 use crate::vehicle_data as vd;
@@ -532,11 +533,11 @@ impl DrivelineParams {
 
     /// The road load's constant factors.
     pub fn road_load(&self) -> RoadLoad {
-        let angle = self.road_grade.atan();
+        let angle = atan(self.road_grade);
         RoadLoad {
             weight_n: self.vehicle_mass_kg * vd::GRAVITY_M_S2,
-            rolling_cos: self.rolling_coefficient * angle.cos(),
-            grade_sin: angle.sin(),
+            rolling_cos: self.rolling_coefficient * cos(angle),
+            grade_sin: sin(angle),
             half_rho_cda_kg_m: 0.5 * self.air_density_kg_m3 * self.drag_area_m2,
         }
     }

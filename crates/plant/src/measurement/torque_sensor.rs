@@ -21,6 +21,7 @@
 //! The first update starts the filter settled (`y = u`) and takes the first sample.
 
 use super::{check_update_time, interpolate, time_tolerance_s};
+use crate::math::{exp_m1, sin};
 use crate::noise::GaussianNoise;
 use crate::{PlantError, check};
 
@@ -200,7 +201,7 @@ impl TorqueSensor {
         let u = torque_nm
             + p.ripple
                 .iter()
-                .map(|r| r.amplitude_nm * (r.order * wheel_angle_rad + r.phase_rad).sin())
+                .map(|r| r.amplitude_nm * sin(r.order * wheel_angle_rad + r.phase_rad))
                 .sum::<f64>();
         let (t0, t_prev) = self.state.times_s.unwrap_or((t_s, t_s));
         let y = match self.state.times_s {
@@ -234,7 +235,7 @@ impl TorqueSensor {
             return y_prev;
         }
         let tau = 1.0 / (2.0 * std::f64::consts::PI * self.params.bandwidth_hz);
-        let one_minus_alpha = -(-h / tau).exp_m1();
+        let one_minus_alpha = -exp_m1(-h / tau);
         let alpha = 1.0 - one_minus_alpha;
         alpha * y_prev + one_minus_alpha * u_prev + (u - u_prev) * (1.0 - tau / h * one_minus_alpha)
     }
