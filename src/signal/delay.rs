@@ -154,6 +154,26 @@ fn correlation_curve(a: &[f64], b: &[f64], max_lag: usize) -> Vec<f64> {
     r
 }
 
+/// The longest run of consecutive indices `k < len` for which `ok(k)` holds (the first of
+/// equally long runs), or `None` if there is none: the stretch a delay is estimated on.
+pub fn longest_run(len: usize, ok: impl Fn(usize) -> bool) -> Option<std::ops::Range<usize>> {
+    let mut best: Option<std::ops::Range<usize>> = None;
+    let mut start = None;
+    for k in 0..=len {
+        match (k < len && ok(k), start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                if best.as_ref().is_none_or(|r| k - s > r.len()) {
+                    best = Some(s..k);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    best
+}
+
 /// Estimates the delay of `reference` against `processed` (same length, sampled at
 /// `sample_rate_hz`) over lags up to `max_lag_s` either way.
 pub fn estimate_delay(
@@ -251,6 +271,16 @@ pub fn advance(x: &[f64], delay_samples: f64) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn longest_run_is_the_first_of_the_longest() {
+        let mask = [true, true, false, true, true, false, true];
+        assert_eq!(longest_run(mask.len(), |k| mask[k]), Some(0..2));
+        let mask = [false, true, false, true, true, true];
+        assert_eq!(longest_run(mask.len(), |k| mask[k]), Some(3..6));
+        assert_eq!(longest_run(3, |_| false), None);
+        assert_eq!(longest_run(0, |_| true), None);
+    }
     use std::f64::consts::PI;
 
     /// `r(L)` exactly as the module documentation writes it, one lag at a time: the reference

@@ -220,15 +220,7 @@ fn run_variant(
     let ssp = dir.join("thesis.ssp");
     pack_ssp(&examples.join(variant.ssd), fmu_dir, &ssp)?;
     let log = dir.join("cosim.csv");
-    let mut cosim = Command::new(binary);
-    cosim
-        .arg("cosim")
-        .arg(&ssp)
-        .args(["--step", &STEP_S.to_string(), "--algorithm", "jacobi"])
-        .arg("--output")
-        .arg(&log)
-        .arg("--quiet");
-    run_command(cosim)?;
+    cosim(binary, &ssp, STEP_S, &log)?;
 
     let nomination = examples.join("vehicle.toml");
     let residual = dir.join("residual.csv");
@@ -277,6 +269,28 @@ fn run_variant(
         plateaus,
         residual_nm,
     })
+}
+
+/// `crankcheck cosim ssp --step step_s --algorithm jacobi --output log --quiet`.
+pub(crate) fn cosim(binary: &Path, ssp: &Path, step_s: f64, log: &Path) -> Result<()> {
+    let mut cosim = Command::new(binary);
+    cosim
+        .arg("cosim")
+        .arg(ssp)
+        .args(["--step", &step_s.to_string(), "--algorithm", "jacobi"])
+        .arg("--output")
+        .arg(log)
+        .arg("--quiet");
+    run_command(cosim)
+}
+
+/// The true crankshaft torque of a log sampled at `time`, through the chain's zero-phase
+/// filter (as the DVM filters the reference); returns it with the sample rate.
+pub(crate) fn filtered_truth(time: &[f64], truth_nm: &[f64]) -> Result<(Vec<f64>, f64)> {
+    let params = ChainParameters::default();
+    let rate_hz = (time.len() - 1) as f64 / (time[time.len() - 1] - time[0]);
+    let sos = butter_lowpass(params.filter.order, params.filter.cutoff_hz, rate_hz)?;
+    Ok((sos.filtfilt(truth_nm)?, rate_hz))
 }
 
 /// Packs `ssd` and the FMUs it names (by file name, from `fmu_dir`) as an SSP archive.
@@ -459,20 +473,7 @@ fn reported_delay_s(stdout: &str) -> Option<f64> {
 /// The delay of `reference` against `truth` as `crankcheck verify` estimates it against its
 /// torque: first differences on the longest evaluated stretch, lags up to 0.5 s.
 fn true_delay_s(valid: &[bool], truth: &[f64], reference: &[f64], rate_hz: f64) -> Option<f64> {
-    let (mut best, mut start) = (0..0, None);
-    for k in 0..=valid.len() {
-        let ok = k < valid.len() && valid[k];
-        match (ok, start) {
-            (true, None) => start = Some(k),
-            (false, Some(s)) => {
-                if k - s > best.len() {
-                    best = s..k;
-                }
-                start = None;
-            }
-            _ => {}
-        }
-    }
+    let best = crankcheck::signal::delay::longest_run(valid.len(), |k| valid[k])?;
     let differences = |x: &[f64]| x.windows(2).map(|w| w[1] - w[0]).collect::<Vec<f64>>();
     let estimate = crankcheck::signal::delay::estimate_delay(
         &differences(&reference[best.clone()]),
@@ -507,9 +508,7 @@ fn measure(log: &Path, processed: &Path) -> Result<(Vec<PhaseFigures>, Option<f6
         );
     }
     let params = ChainParameters::default();
-    let rate_hz = (time.len() - 1) as f64 / (time[time.len() - 1] - time[0]);
-    let sos = butter_lowpass(params.filter.order, params.filter.cutoff_hz, rate_hz)?;
-    let truth = sos.filtfilt(&cosim[1])?;
+    let (truth, rate_hz) = filtered_truth(time, &cosim[1])?;
 
     let delay = true_delay_s(&valid, &truth, reference, rate_hz);
     let settings = CompareSettings::for_parameters(&params);

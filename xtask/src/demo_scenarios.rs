@@ -10,10 +10,7 @@
 //! zero-phase filter): the mean and RMS error over all samples of that state and over those
 //! the DVM evaluates. Nothing here is a promise: the figures are reported as measured.
 
-use crate::util::run as run_command;
 use anyhow::{Context, Result, bail};
-use crankcheck::params::ChainParameters;
-use crankcheck::signal::filter::butter_lowpass;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -162,15 +159,7 @@ pub fn run(
         let ssp = dir.join("system.ssp");
         crate::demo::pack_ssp(&system, fmu_dir, &ssp)?;
         let log = dir.join("cosim.csv");
-        let mut cosim = Command::new(binary);
-        cosim
-            .arg("cosim")
-            .arg(&ssp)
-            .args(["--step", &STEP_S.to_string(), "--algorithm", "jacobi"])
-            .arg("--output")
-            .arg(&log)
-            .arg("--quiet");
-        run_command(cosim)?;
+        crate::demo::cosim(binary, &ssp, STEP_S, &log)?;
         let out = dir.join("verify");
         let mut verify = Command::new(binary);
         verify
@@ -235,10 +224,7 @@ fn measure(log: &Path, processed: &Path) -> Result<BTreeMap<State, Sums>> {
             processed.display()
         );
     }
-    let params = ChainParameters::default();
-    let rate_hz = (time.len() - 1) as f64 / (time[time.len() - 1] - time[0]);
-    let sos = butter_lowpass(params.filter.order, params.filter.cutoff_hz, rate_hz)?;
-    let truth = sos.filtfilt(&cosim[1])?;
+    let (truth, _) = crate::demo::filtered_truth(time, &cosim[1])?;
     let mut sums: BTreeMap<State, Sums> = BTreeMap::new();
     for k in 0..time.len() {
         let crank = columns[1][k];

@@ -934,22 +934,9 @@ impl KeptView<'_> {
 
 /// The longest run of samples that are evaluated and finite in both signals.
 fn longest_run(valid: &[bool], a: &[f64], b: &[f64]) -> Option<std::ops::Range<usize>> {
-    let mut best: Option<std::ops::Range<usize>> = None;
-    let mut start = None;
-    for k in 0..=valid.len() {
-        let ok = k < valid.len() && valid[k] && a[k].is_finite() && b[k].is_finite();
-        match (ok, start) {
-            (true, None) => start = Some(k),
-            (false, Some(s)) => {
-                if best.as_ref().is_none_or(|r| k - s > r.len()) {
-                    best = Some(s..k);
-                }
-                start = None;
-            }
-            _ => {}
-        }
-    }
-    best
+    crankcheck::signal::delay::longest_run(valid.len(), |k| {
+        valid[k] && a[k].is_finite() && b[k].is_finite()
+    })
 }
 
 const PLATEAU_HEADER: [&str; 11] = [
